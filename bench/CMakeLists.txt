@@ -1,0 +1,9 @@
+# Benchmarks: programs that print figures and side-by-side ratios (never run as tests).
+file(GLOB POLAR_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+foreach(b ${POLAR_BENCHES})
+  get_filename_component(name ${b} NAME_WE)
+  string(REPLACE "_" "-" exe "polar-${name}")
+  add_executable(${exe} ${b})
+  polar_strict(${exe})
+  target_link_libraries(${exe} PRIVATE polar_core polar_scene)
+endforeach()

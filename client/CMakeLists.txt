@@ -1,0 +1,6 @@
+file(GLOB POLARCTL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(POLARCTL_SOURCES)
+  add_executable(polarctl ${POLARCTL_SOURCES})
+  polar_strict(polarctl)
+  target_link_libraries(polarctl PRIVATE polar_core)
+endif()

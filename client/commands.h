@@ -1,0 +1,14 @@
+#pragma once
+// polarctl subcommands. Each takes the arguments after its own name and returns the
+// process exit status: 0 success, 1 failure of the operation, 2 usage error.
+#include <span>
+#include <string_view>
+
+namespace polarctl {
+
+using Args = std::span<const std::string_view>;
+
+int demosaic_command(Args args); // offline demosaic of a raw mosaic file
+int model_command(Args args);    // model import-keras | info
+
+} // namespace polarctl

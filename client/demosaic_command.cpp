@@ -1,0 +1,131 @@
+// polarctl demosaic: the offline path of ARCHITECTURE.md §2 — a raw mosaic file in,
+// float TIFF planes and PNG previews out, with any method, model and mosaic phase.
+#include <chrono>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+
+#include "commands.h"
+#include "core/mosaic_io.h"
+#include "core/quality_metrics.h"
+#include "demosaic/demosaic_factory.h"
+#include "option_parser.h"
+#include "preview_images.h"
+
+namespace polarctl {
+namespace {
+
+int fail(const std::string &message) {
+  std::cerr << "polarctl demosaic: " << message << "\n";
+  return 1;
+}
+
+// Scores the result against ground truth written by polar-synth (truth_s0/aolp/dolp.tiff).
+int compare_with_truth(const std::string &dir, const polar::PolarPlanes &planes, const std::string &method) {
+  auto s0 = polar::read_float_tiff(dir + "/truth_s0.tiff");
+  auto aolp = polar::read_float_tiff(dir + "/truth_aolp.tiff");
+  auto dolp = polar::read_float_tiff(dir + "/truth_dolp.tiff");
+  for (const auto *r : {&s0, &aolp, &dolp})
+    if (!r->ok())
+      return fail("--truth-dir: " + r->message());
+  polar::QualityOptions options;
+  options.border = 8;
+  auto q = polar::measure_quality(planes.s0, planes.aolp, planes.dolp, *s0, *aolp, *dolp, options);
+  if (!q.ok())
+    return fail("--truth-dir: " + q.message());
+  std::cout << std::fixed << std::setprecision(3) << "accuracy " << method << ": S0 PSNR " << q->s0_psnr_db
+            << " dB, S0 MAE " << q->s0_mae << ", AoLP MAE " << q->aolp_mae_deg_masked << " deg (DoLP >= "
+            << options.dolp_mask_threshold << "), " << q->aolp_mae_deg << " deg (all), DoLP MAE " << q->dolp_mae
+            << "\n";
+  return 0;
+}
+
+} // namespace
+
+int demosaic_command(Args args) {
+  OptionParser p("polarctl demosaic --input RAW.png|.tiff --output-dir DIR [--method M] [options]",
+                 "Demosaics one raw IMX250MZR mosaic offline. Writes intensity.tiff (S0 in [0,2] of full\n"
+                 "scale), aolp.tiff (radians, [-pi/2, pi/2)), dolp.tiff ([0,1]) as 32-bit float TIFF,\n"
+                 "and previews intensity.png, aolp.png, dolp.png, composite.png.");
+  p.add_value("input", "FILE", "raw mosaic: 8/16-bit grayscale PNG or TIFF, or 32-bit float TIFF");
+  p.add_value("output-dir", "DIR", "where the planes and previews go (created if missing)");
+  p.add_value("method", "M", "demosaic method: " + polar::demosaic_method_list(), "bilinear");
+  p.add_value("model", "FILE", "PFADN model file (method pfadn; default: the model shipped with polard)");
+  p.add_value("phase", "P",
+              "mosaic phase of the file: top-left 2x2 cell such as 90-45/135-0 (the sensor's own), or dx,dy",
+              "90-45/135-0");
+  p.add_value("bits", "N", "significant bits of a 16-bit file, e.g. 12 (default: the file's depth)");
+  p.add_value("threads", "N", "worker threads for pfadn (default: all cores)");
+  p.add_value("truth-dir", "DIR", "also print accuracy against truth_s0/aolp/dolp.tiff in DIR (polar-synth output)");
+  p.add_flag("all-planes", "also write s0.tiff, s1.tiff and s2.tiff");
+  p.add_flag("no-previews", "skip the PNG previews");
+  if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
+    return p.finish(o);
+  if (!p.positional().empty()) {
+    std::cerr << "polarctl demosaic: unexpected argument '" << p.positional().front() << "'\n";
+    return 2;
+  }
+  for (const char *required : {"input", "output-dir"})
+    if (!p.has(required)) {
+      std::cerr << "polarctl demosaic: --" << required << " is required\n" << "(run with --help for all options)\n";
+      return 2;
+    }
+
+  std::string error;
+  polar::DemosaicSettings settings;
+  settings.method = *p.value("method");
+  if (auto model = p.value("model"))
+    settings.model_path = *model;
+  if (auto threads = p.integer("threads", 1, 256, error))
+    settings.threads = int(*threads);
+  polar::MosaicFileOptions file_options;
+  if (auto bits = p.integer("bits", 1, 16, error))
+    file_options.bits = int(*bits);
+  if (!error.empty()) {
+    std::cerr << "polarctl demosaic: " << error << "\n";
+    return 2;
+  }
+  auto phase = polar::MosaicPhase::parse(*p.value("phase"));
+  if (!phase.ok()) {
+    std::cerr << "polarctl demosaic: --phase: " << phase.message() << "\n";
+    return 2;
+  }
+
+  auto mosaic = polar::read_mosaic_file(*p.value("input"), file_options);
+  if (!mosaic.ok())
+    return fail(mosaic.message());
+  auto demosaicer = polar::make_demosaicer(settings);
+  if (!demosaicer.ok())
+    return fail(demosaicer.message());
+
+  polar::PolarPlanes planes;
+  const auto start = std::chrono::steady_clock::now();
+  if (auto s = (*demosaicer)->demosaic(*mosaic, *phase, planes); !s.ok())
+    return fail(s.message());
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+
+  const std::string dir = *p.value("output-dir");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec)
+    return fail("cannot create output directory '" + dir + "': " + ec.message());
+  std::vector<std::pair<std::string, const polar::ImageF *>> outputs = {
+      {"intensity.tiff", &planes.s0}, {"aolp.tiff", &planes.aolp}, {"dolp.tiff", &planes.dolp}};
+  if (p.has("all-planes"))
+    outputs.insert(outputs.end(), {{"s0.tiff", &planes.s0}, {"s1.tiff", &planes.s1}, {"s2.tiff", &planes.s2}});
+  for (const auto &[name, plane] : outputs)
+    if (auto s = polar::write_float_tiff(dir + "/" + name, *plane); !s.ok())
+      return fail(s.message());
+  if (!p.has("no-previews"))
+    if (auto s = write_previews(dir, planes); !s.ok())
+      return fail(s.message());
+
+  std::cout << "demosaiced " << mosaic->width() << "x" << mosaic->height() << " with "
+            << (*demosaicer)->name() << " in " << std::fixed << std::setprecision(1) << ms << " ms -> " << dir
+            << "\n";
+  if (auto truth = p.value("truth-dir"))
+    return compare_with_truth(*truth, planes, std::string((*demosaicer)->name()));
+  return 0;
+}
+
+} // namespace polarctl

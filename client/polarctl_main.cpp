@@ -1,0 +1,48 @@
+// polarctl: the client side of polard (offline demosaic and model tools today; status,
+// snapshot and camera control talk to a running daemon).
+#include <iostream>
+#include <string_view>
+#include <vector>
+
+#include "commands.h"
+
+namespace {
+
+struct Command {
+  std::string_view name;
+  int (*run)(polarctl::Args);
+  std::string_view summary;
+};
+
+constexpr Command kCommands[] = {
+    {"demosaic", polarctl::demosaic_command, "demosaic a raw mosaic file offline (planes + previews)"},
+    {"model", polarctl::model_command, "PFADN model files: import-keras, info"},
+};
+
+int usage(std::ostream &out, int status) {
+  out << "usage: polarctl COMMAND [options]   (polarctl COMMAND --help for each)\n\ncommands:\n";
+  for (const auto &c : kCommands)
+    out << "  " << c.name << std::string(12 - c.name.size(), ' ') << c.summary << "\n";
+  out << "  version     print the version\n";
+  return status;
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  const std::vector<std::string_view> args(argv + 1, argv + argc);
+  if (args.empty())
+    return usage(std::cerr, 2);
+  const std::string_view name = args.front();
+  if (name == "--help" || name == "-h" || name == "help")
+    return usage(std::cout, 0);
+  if (name == "version" || name == "--version") {
+    std::cout << "polarctl " << POLAR_VERSION << "\n";
+    return 0;
+  }
+  for (const auto &c : kCommands)
+    if (c.name == name)
+      return c.run(polarctl::Args(args).subspan(1));
+  std::cerr << "polarctl: unknown command '" << name << "'\n";
+  return usage(std::cerr, 2);
+}

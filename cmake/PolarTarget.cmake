@@ -1,0 +1,18 @@
+# Our own targets build with warnings as errors; generated code (protobuf) does not.
+function(polar_strict target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Werror)
+endfunction()
+
+# One gtest executable per *_test.cpp, its tests registered individually with ctest.
+function(polar_add_gtest source)
+  cmake_parse_arguments(ARG "" "LABEL" "LIBS" ${ARGN})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  polar_strict(${name})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    POLAR_SHARED_DIR="${POLAR_SHARED_DIR}"
+    POLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    POLAR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABEL}" DISCOVERY_TIMEOUT 60)
+endfunction()

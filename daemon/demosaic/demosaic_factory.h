@@ -1,0 +1,22 @@
+#pragma once
+// Builds the demosaicer a config or command line asks for: a classical method by name,
+// or PFADN with a model file (the shipped default when none is given).
+#include <memory>
+#include <string>
+
+#include "demosaic/demosaicer.h"
+
+namespace polar {
+
+struct DemosaicSettings {
+  std::string method = "bilinear";
+  std::string model_path; // pfadn only; empty = shipped default
+  int threads = 0;        // pfadn worker threads; 0 = all cores
+  int tile_size = 128;    // pfadn tile edge in pixels
+};
+
+// "pfadn, bilinear, bicubic, superpixel, ..." for help texts and error messages.
+std::string demosaic_method_list();
+Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings);
+
+} // namespace polar

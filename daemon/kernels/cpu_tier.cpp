@@ -1,0 +1,72 @@
+#include "kernels/cpu_tier.h"
+
+#include <cstdlib>
+#include <string>
+
+namespace polar::kernels {
+
+std::string_view tier_name(CpuTier tier) {
+  switch (tier) {
+  case CpuTier::Generic: return "generic";
+  case CpuTier::Avx2: return "avx2";
+  case CpuTier::Avx512: return "avx512";
+  }
+  return "unknown";
+}
+
+std::optional<CpuTier> parse_tier(std::string_view name) {
+  for (CpuTier t : {CpuTier::Generic, CpuTier::Avx2, CpuTier::Avx512})
+    if (name == tier_name(t))
+      return t;
+  return std::nullopt;
+}
+
+CpuTier detected_tier() {
+  static const CpuTier tier = [] {
+    __builtin_cpu_init();
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
+        __builtin_cpu_supports("fma"))
+      return CpuTier::Avx512;
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"))
+      return CpuTier::Avx2;
+    return CpuTier::Generic;
+  }();
+  return tier;
+}
+
+bool tier_supported(CpuTier tier) { return static_cast<int>(tier) <= static_cast<int>(detected_tier()); }
+
+namespace {
+struct Choice {
+  CpuTier tier;
+  std::string note;
+};
+const Choice &choice() {
+  static const Choice c = [] {
+    Choice out{detected_tier(), {}};
+    const char *env = std::getenv("POLAR_KERNEL_TIER");
+    if (!env || !*env)
+      return out;
+    const auto wanted = parse_tier(env);
+    if (!wanted) {
+      out.note = std::string("POLAR_KERNEL_TIER='") + env +
+                 "' is not one of generic, avx2, avx512; using " + std::string(tier_name(out.tier));
+    } else if (!tier_supported(*wanted)) {
+      out.note = std::string("POLAR_KERNEL_TIER=") + env + " is not supported by this CPU; using " +
+                 std::string(tier_name(out.tier));
+    } else if (*wanted != out.tier) {
+      out.tier = *wanted;
+      out.note = std::string("POLAR_KERNEL_TIER=") + env + " lowers the kernel tier from " +
+                 std::string(tier_name(detected_tier()));
+    }
+    return out;
+  }();
+  return c;
+}
+} // namespace
+
+CpuTier active_tier() { return choice().tier; }
+std::string_view tier_override_note() { return choice().note; }
+
+} // namespace polar::kernels

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages polard needs to build, test and run — only those
+# missing, non-interactively. Safe to run any number of times.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  g++ cmake make pkg-config git
+  # camera stack (aravis-0.8.pc requires libusb-1.0)
+  libaravis-dev libusb-1.0-0-dev libglib2.0-dev
+  # image processing, linear algebra, model files
+  libopencv-dev libeigen3-dev libhdf5-dev
+  # messaging and wire schema
+  libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler
+  # service integration (libsystemd for sd_notify; systemd for systemd-analyze verify)
+  libsystemd-dev systemd
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # Python side: subscriber client, tests (Debian's python3, /usr/bin/python3)
+  python3 python3-numpy python3-zmq python3-protobuf python3-opencv
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$p")
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "bootstrap: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+echo "bootstrap: installing ${missing[*]}"
+sudo=()
+if [[ $(id -u) -ne 0 ]]; then
+  command -v sudo >/dev/null || { echo "bootstrap: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  sudo=(sudo)
+fi
+export DEBIAN_FRONTEND=noninteractive
+"${sudo[@]}" apt-get update -q
+"${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Bootstrap, build and run the whole test suite, then the unit tests again under
+# AddressSanitizer + UndefinedBehaviorSanitizer. Exit status is the suite's.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+jobs=$(nproc 2>/dev/null || echo 2)
+
+scripts/bootstrap.sh || exit 1
+
+echo "== build (build/)"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >build-configure.log 2>&1 \
+  || { cat build-configure.log; exit 1; }
+cmake --build build -j"$jobs" || exit 1
+
+echo "== tests"
+ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
+status=$?
+
+echo "== unit tests under ASan+UBSan (build-asan/)"
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPOLAR_SANITIZE=ON >build-asan-configure.log 2>&1 \
+  || { cat build-asan-configure.log; exit 1; }
+cmake --build build-asan -j"$jobs" || exit 1
+export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1:strict_string_checks=1
+export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+ctest --test-dir build-asan --output-on-failure -j"$jobs" -L unit --timeout 1800
+asan_status=$?
+
+rm -f build-configure.log build-asan-configure.log
+if [[ $status -ne 0 || $asan_status -ne 0 ]]; then
+  echo "test.sh: FAILED (tests: $status, sanitizer tests: $asan_status)"
+  exit 1
+fi
+echo "test.sh: all passed"
