@@ -1,6 +1,9 @@
 # Our own targets build with warnings as errors; generated code (protobuf) does not.
+# GCC 12 reports -Wrestrict false positives inside std::string at -O3 (GCC bug 105651),
+# so that one warning is off.
 function(polar_strict target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Werror)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Werror
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 endfunction()
 
 # One gtest executable per *_test.cpp, its tests registered individually with ctest.
