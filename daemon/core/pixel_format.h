@@ -40,7 +40,9 @@ Result<const PixelFormatInfo *> find_pixel_format(std::string_view name);
 // whole image (rows are not padded), rounded up to whole bytes.
 std::size_t image_bytes(const PixelFormatInfo &format, int width, int height);
 
-// Decodes `data` (at least image_bytes() long; an error otherwise) into `out` (resized).
+// Decodes `data` (at least image_bytes() long; an error otherwise) into `out` (resized) as
+// value / (2^bits - 1). Values above that range in a 16-bit container clamp to 1. Width and
+// height must be in 1..65536.
 Status decode_mosaic(const PixelFormatInfo &format, std::span<const std::uint8_t> data, int width, int height,
                      ImageF &out);
 // Encodes normalised values (clamped to [0,1], rounded to nearest) into the format.
