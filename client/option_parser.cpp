@@ -48,7 +48,7 @@ OptionParser::Outcome OptionParser::parse(Args args) {
         error_ = "option --" + name + " takes no value";
         return Outcome::UsageError;
       }
-      values_[name] = "1";
+      values_.insert_or_assign(name, std::string(1, '1')); // (GCC 12 -Wrestrict false positive on = "1")
       continue;
     }
     if (inline_value) {

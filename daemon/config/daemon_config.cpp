@@ -1,0 +1,338 @@
+#include "config/daemon_config.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <glib.h>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "core/pixel_format.h"
+
+namespace polar {
+namespace {
+
+struct KeyFileFree {
+  void operator()(GKeyFile *k) const { g_key_file_free(k); }
+};
+struct GFreeStrv {
+  void operator()(gchar **v) const { g_strfreev(v); }
+};
+using KeyFilePtr = std::unique_ptr<GKeyFile, KeyFileFree>;
+using StrvPtr = std::unique_ptr<gchar *, GFreeStrv>;
+
+// Every accepted key, by group; anything else in a file is an error.
+const std::map<std::string, std::set<std::string>> &schema() {
+  static const std::map<std::string, std::set<std::string>> s = {
+      {"camera",
+       {"serial", "pixel_format", "exposure_us", "gain_db", "frame_rate", "width", "height", "offset_x", "offset_y",
+        "reverse_x", "reverse_y", "packet_size", "buffers", "lost_after_s", "reconnect_max_backoff_s"}},
+      {"demosaic", {"method", "model", "threads", "tile", "queue_depth", "drop_policy"}},
+      {"publish", {"endpoint", "planes", "dtype", "send_hwm", "preview_downscale"}},
+      {"control", {"endpoint", "max_request_bytes"}},
+      {"log", {"level"}},
+  };
+  return s;
+}
+
+std::string join(const std::set<std::string> &items) {
+  std::string out;
+  for (const auto &i : items)
+    out += (out.empty() ? "" : ", ") + i;
+  return out;
+}
+
+std::string join(const std::vector<std::string> &items) {
+  std::string out;
+  for (const auto &i : items)
+    out += (out.empty() ? "" : ", ") + i;
+  return out;
+}
+
+std::string trim(const std::string &s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos)
+    return "";
+  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
+}
+
+class Reader {
+public:
+  Reader(GKeyFile *file, std::string source) : file_(file), source_(std::move(source)) {}
+
+  std::optional<std::string> raw(const char *group, const char *key) {
+    if (!g_key_file_has_key(file_, group, key, nullptr))
+      return std::nullopt;
+    gchar *v = g_key_file_get_value(file_, group, key, nullptr);
+    std::string out = v ? trim(v) : "";
+    g_free(v);
+    return out;
+  }
+
+  void fail(const char *group, const char *key, const std::string &value, const std::string &accepted) {
+    if (error_.empty())
+      error_ = source_ + ": [" + group + "] " + key + " = '" + value + "' is invalid: expected " + accepted;
+  }
+
+  void string(const char *group, const char *key, std::string &out, bool required = false) {
+    auto v = raw(group, key);
+    if (!v) {
+      if (required && error_.empty())
+        error_ = source_ + ": [" + group + "] " + key + " is required";
+      return;
+    }
+    if (v->empty() && required)
+      return fail(group, key, *v, "a non-empty value");
+    out = *v;
+  }
+
+  template <typename T> void integer(const char *group, const char *key, T &out, long min, long max) {
+    auto v = raw(group, key);
+    if (!v)
+      return;
+    errno = 0;
+    char *end = nullptr;
+    const long n = std::strtol(v->c_str(), &end, 10);
+    if (v->empty() || *end || errno || n < min || n > max)
+      return fail(group, key, *v, "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    out = T(n);
+  }
+
+  template <typename T> void real(const char *group, const char *key, T &out, double min, double max) {
+    auto v = raw(group, key);
+    if (!v)
+      return;
+    errno = 0;
+    char *end = nullptr;
+    const double n = std::strtod(v->c_str(), &end);
+    if (v->empty() || *end || errno || !std::isfinite(n) || n < min || n > max) {
+      std::ostringstream range;
+      range << "a number in [" << min << ", " << max << "]";
+      return fail(group, key, *v, range.str());
+    }
+    out = n;
+  }
+
+  template <typename T> void boolean(const char *group, const char *key, T &out) {
+    auto v = raw(group, key);
+    if (!v)
+      return;
+    if (*v == "true" || *v == "yes" || *v == "1")
+      out = true;
+    else if (*v == "false" || *v == "no" || *v == "0")
+      out = false;
+    else
+      fail(group, key, *v, "true or false");
+  }
+
+  template <typename E>
+  void choice(const char *group, const char *key, E &out, const std::vector<std::pair<std::string, E>> &options) {
+    auto v = raw(group, key);
+    if (!v)
+      return;
+    std::vector<std::string> names;
+    for (const auto &[name, value] : options) {
+      if (*v == name) {
+        out = value;
+        return;
+      }
+      names.push_back(name);
+    }
+    fail(group, key, *v, "one of " + join(names));
+  }
+
+  std::optional<std::vector<std::string>> list(const char *group, const char *key) {
+    auto v = raw(group, key);
+    if (!v)
+      return std::nullopt;
+    std::vector<std::string> items;
+    std::stringstream ss(*v);
+    for (std::string item; std::getline(ss, item, ',');)
+      if (auto t = trim(item); !t.empty())
+        items.push_back(t);
+    return items;
+  }
+
+  const std::string &error() const { return error_; }
+  void set_error(std::string e) {
+    if (error_.empty())
+      error_ = std::move(e);
+  }
+  const std::string &source() const { return source_; }
+
+private:
+  GKeyFile *file_;
+  std::string source_;
+  std::string error_;
+};
+
+bool valid_endpoint(const std::string &e) {
+  // ZeroMQ transports polard serves on; the address part is checked by zmq_bind itself.
+  for (const char *prefix : {"tcp://", "ipc://", "inproc://"})
+    if (e.rfind(prefix, 0) == 0 && e.size() > std::string(prefix).size())
+      return true;
+  return false;
+}
+
+Status check_unknown(GKeyFile *file, const std::string &source) {
+  gsize ngroups = 0;
+  StrvPtr groups(g_key_file_get_groups(file, &ngroups));
+  std::set<std::string> group_names;
+  for (const auto &[g, keys] : schema())
+    group_names.insert(g);
+  for (gsize i = 0; i < ngroups; ++i) {
+    const std::string group = groups.get()[i];
+    auto it = schema().find(group);
+    if (it == schema().end())
+      return Status::error(source + ": unknown group [" + group + "]; accepted groups: " + join(group_names));
+    gsize nkeys = 0;
+    StrvPtr keys(g_key_file_get_keys(file, group.c_str(), &nkeys, nullptr));
+    for (gsize k = 0; k < nkeys; ++k)
+      if (!it->second.count(keys.get()[k]))
+        return Status::error(source + ": unknown key '" + keys.get()[k] + "' in [" + group +
+                             "]; accepted keys: " + join(it->second));
+  }
+  return {};
+}
+
+} // namespace
+
+const std::vector<std::string> &known_plane_names() {
+  static const std::vector<std::string> names = {"intensity", "aolp", "dolp", "s1", "s2", "raw"};
+  return names;
+}
+
+Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::string &source) {
+  KeyFilePtr file(g_key_file_new());
+  GError *gerror = nullptr;
+  if (!g_key_file_load_from_data(file.get(), text.data(), text.size(), G_KEY_FILE_NONE, &gerror)) {
+    std::string message = source + ": not a valid key-file: " + (gerror ? gerror->message : "unknown error");
+    g_clear_error(&gerror);
+    return Status::error(message);
+  }
+  if (auto s = check_unknown(file.get(), source); !s.ok())
+    return s;
+
+  DaemonConfig c;
+  c.source = source;
+  Reader r(file.get(), source);
+
+  auto &cam = c.camera;
+  r.string("camera", "serial", cam.serial, true);
+  if (auto pf = r.raw("camera", "pixel_format")) {
+    if (auto found = find_pixel_format(*pf); found.ok())
+      cam.pixel_format = *pf;
+    else
+      r.set_error(source + ": [camera] pixel_format: " + found.message());
+  }
+  r.real("camera", "exposure_us", cam.exposure_us, 1.0, 1e8);
+  r.real("camera", "gain_db", cam.gain_db, -20.0, 60.0);
+  r.real("camera", "frame_rate", cam.frame_rate, 0.01, 1000.0);
+  r.integer("camera", "width", cam.width, 2, 65536);
+  r.integer("camera", "height", cam.height, 2, 65536);
+  r.integer("camera", "offset_x", cam.offset_x, 0, 65536);
+  r.integer("camera", "offset_y", cam.offset_y, 0, 65536);
+  r.boolean("camera", "reverse_x", cam.reverse_x);
+  r.boolean("camera", "reverse_y", cam.reverse_y);
+  r.integer("camera", "packet_size", cam.packet_size, 0, 65535);
+  if (cam.packet_size != 0 && cam.packet_size < 576)
+    r.fail("camera", "packet_size", std::to_string(cam.packet_size), "0 (negotiate) or 576..65535 bytes");
+  r.integer("camera", "buffers", cam.buffers, 2, 256);
+  r.real("camera", "lost_after_s", cam.lost_after_s, 0.1, 3600.0);
+  r.real("camera", "reconnect_max_backoff_s", cam.reconnect_max_backoff_s, 0.1, 3600.0);
+  if (cam.width && *cam.width % 2)
+    r.fail("camera", "width", std::to_string(*cam.width), "an even number (whole 2x2 polarizer cells)");
+  if (cam.height && *cam.height % 2)
+    r.fail("camera", "height", std::to_string(*cam.height), "an even number (whole 2x2 polarizer cells)");
+
+  auto &dem = c.demosaic;
+  r.string("demosaic", "method", dem.method);
+  {
+    static const std::vector<std::string> methods = {"pfadn", "bilinear", "bicubic", "superpixel"};
+    if (std::find(methods.begin(), methods.end(), dem.method) == methods.end())
+      r.fail("demosaic", "method", dem.method, "one of " + join(methods));
+  }
+  r.string("demosaic", "model", dem.model);
+  r.integer("demosaic", "threads", dem.threads, 0, 256);
+  r.integer("demosaic", "tile", dem.tile, 32, 1024);
+  if (dem.tile % 4)
+    r.fail("demosaic", "tile", std::to_string(dem.tile), "a multiple of 4 in [32, 1024]");
+  r.integer("demosaic", "queue_depth", dem.queue_depth, 1, 64);
+  r.choice<DropPolicy>("demosaic", "drop_policy", dem.drop_policy,
+                       {{"oldest", DropPolicy::DropOldest}, {"newest", DropPolicy::DropNewest}});
+
+  auto &pub = c.publish;
+  if (auto endpoints = r.list("publish", "endpoint")) {
+    if (endpoints->empty())
+      r.fail("publish", "endpoint", "", "one or more ZeroMQ endpoints, e.g. tcp://127.0.0.1:5555");
+    for (const auto &e : *endpoints)
+      if (!valid_endpoint(e))
+        r.fail("publish", "endpoint", e, "a ZeroMQ endpoint such as tcp://127.0.0.1:5555 or ipc:///run/polard/x");
+    pub.endpoints = *endpoints;
+  }
+  if (auto planes = r.list("publish", "planes")) {
+    if (planes->empty())
+      r.fail("publish", "planes", "", "a comma-separated subset of " + join(known_plane_names()));
+    std::set<std::string> seen;
+    for (const auto &p : *planes) {
+      if (std::find(known_plane_names().begin(), known_plane_names().end(), p) == known_plane_names().end())
+        r.fail("publish", "planes", p, "a comma-separated subset of " + join(known_plane_names()));
+      if (!seen.insert(p).second)
+        r.fail("publish", "planes", p, "each plane at most once");
+    }
+    pub.planes = *planes;
+  }
+  r.choice<PlaneDtype>("publish", "dtype", pub.dtype,
+                       {{"f32", PlaneDtype::F32}, {"u16", PlaneDtype::U16}, {"u8", PlaneDtype::U8}});
+  r.integer("publish", "send_hwm", pub.send_hwm, 1, 1000);
+  r.integer("publish", "preview_downscale", pub.preview_downscale, 0, 8);
+  if (pub.preview_downscale != 0 && pub.preview_downscale != 2 && pub.preview_downscale != 4 &&
+      pub.preview_downscale != 8)
+    r.fail("publish", "preview_downscale", std::to_string(pub.preview_downscale), "0 (off), 2, 4 or 8");
+
+  r.string("control", "endpoint", c.control.endpoint);
+  if (!valid_endpoint(c.control.endpoint))
+    r.fail("control", "endpoint", c.control.endpoint, "a ZeroMQ endpoint such as tcp://127.0.0.1:5556");
+  for (const auto &e : pub.endpoints)
+    if (e == c.control.endpoint)
+      r.fail("control", "endpoint", e, "an endpoint different from [publish] endpoint");
+  r.integer("control", "max_request_bytes", c.control.max_request_bytes, 256, 1 << 20);
+
+  r.choice<std::string>("log", "level", c.log_level,
+                        {{"debug", "debug"}, {"info", "info"}, {"warning", "warning"}, {"error", "error"}});
+
+  if (!r.error().empty())
+    return Status::error(r.error());
+  return c;
+}
+
+Result<DaemonConfig> load_daemon_config(const std::string &path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in)
+    return Status::error("cannot open config file '" + path + "'");
+  constexpr std::size_t kMaxBytes = 1 << 20;
+  std::string text(kMaxBytes + 1, '\0');
+  in.read(text.data(), std::streamsize(text.size()));
+  text.resize(std::size_t(in.gcount()));
+  if (text.size() > kMaxBytes)
+    return Status::error("config file '" + path + "' is larger than 1 MiB");
+  return parse_daemon_config(text, path);
+}
+
+Result<std::string> config_path_for_serial(const std::string &serial, const std::string &dir) {
+  const bool ok = !serial.empty() && serial.size() <= 64 && serial.front() != '.' &&
+                  std::all_of(serial.begin(), serial.end(), [](char ch) {
+                    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.';
+                  });
+  if (!ok)
+    return Status::error("serial '" + serial +
+                         "' is not valid: expected 1-64 characters of letters, digits, '-', '_' or '.'");
+  return dir + "/" + serial + ".conf";
+}
+
+} // namespace polar

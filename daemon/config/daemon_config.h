@@ -1,0 +1,72 @@
+#pragma once
+// The per-camera configuration of polard: one GLib key-file per camera serial
+// (/etc/polard/<serial>.conf). Every key is documented in config/polard.conf.example;
+// unknown groups or keys and bad values are errors that name the key, the value and
+// what is accepted.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace polar {
+
+enum class DropPolicy { DropOldest, DropNewest };
+enum class PlaneDtype { F32, U16, U8 };
+
+struct CameraConfig {
+  std::string serial;                  // GenICam DeviceSerialNumber (required)
+  std::optional<std::string> pixel_format;
+  std::optional<double> exposure_us;
+  std::optional<double> gain_db;
+  std::optional<double> frame_rate;
+  std::optional<int> width, height, offset_x, offset_y;
+  std::optional<bool> reverse_x, reverse_y;
+  int packet_size = 0;                 // 0 = negotiate with the camera
+  int buffers = 8;                     // Aravis stream buffer pool
+  double lost_after_s = 3.0;           // no good frame for this long = camera lost
+  double reconnect_max_backoff_s = 10.0;
+};
+
+struct DemosaicConfig {
+  std::string method = "bilinear";
+  std::string model; // empty = the model shipped with polard
+  int threads = 0;   // 0 = all cores
+  int tile = 128;
+  int queue_depth = 4;
+  DropPolicy drop_policy = DropPolicy::DropOldest;
+};
+
+struct PublishConfig {
+  std::vector<std::string> endpoints = {"tcp://127.0.0.1:5555"};
+  std::vector<std::string> planes = {"intensity", "aolp", "dolp"};
+  PlaneDtype dtype = PlaneDtype::F32;
+  int send_hwm = 4;        // messages queued per subscriber before ZeroMQ drops
+  int preview_downscale = 0; // 0 = no preview stream, else 2, 4 or 8
+};
+
+struct ControlConfig {
+  std::string endpoint = "tcp://127.0.0.1:5556";
+  int max_request_bytes = 65536;
+};
+
+struct DaemonConfig {
+  std::string source; // file it came from, for messages
+  CameraConfig camera;
+  DemosaicConfig demosaic;
+  PublishConfig publish;
+  ControlConfig control;
+  std::string log_level = "info";
+};
+
+// Parses key-file text; `source` names it in error messages.
+Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::string &source);
+// Reads and parses a file (at most 1 MiB).
+Result<DaemonConfig> load_daemon_config(const std::string &path);
+// /etc/polard/<serial>.conf, or <dir>/<serial>.conf; the serial is validated (no path tricks).
+Result<std::string> config_path_for_serial(const std::string &serial, const std::string &dir = "/etc/polard");
+
+// The accepted plane names, in wire order.
+const std::vector<std::string> &known_plane_names();
+
+} // namespace polar

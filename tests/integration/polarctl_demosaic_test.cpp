@@ -1,0 +1,125 @@
+// polarctl demosaic as a user runs it: real processes, real files.
+#include <filesystem>
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <unistd.h>
+
+#include "child_process.h"
+#include "core/mosaic_io.h"
+#include "core/quality_metrics.h"
+
+namespace polar {
+namespace {
+
+namespace fs = std::filesystem;
+using test::binary;
+using test::run_command;
+
+class PolarctlDemosaic : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("polarctl-demosaic-" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    auto r = run_command({binary("scene/polar-synth"), "--scene", "spheres", "--seed", "3", "--width", "320",
+                          "--height", "256", "--output-dir", (dir_ / "scene").string()});
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path PolarctlDemosaic::dir_;
+
+TEST_F(PolarctlDemosaic, EveryClassicalMethodWritesPlanesAndPreviewsCloseToTruth) {
+  for (const std::string method : {"superpixel", "bilinear", "bicubic"}) {
+    SCOPED_TRACE(method);
+    const fs::path out = dir_ / method;
+    auto r = run_command({binary("client/polarctl"), "demosaic", "--input", (dir_ / "scene/mosaic.png").string(),
+                          "--method", method, "--output-dir", out.string(), "--all-planes"});
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    EXPECT_NE(r.out.find("demosaiced 320x256"), std::string::npos) << r.out;
+
+    auto s0 = read_float_tiff((out / "intensity.tiff").string());
+    auto aolp = read_float_tiff((out / "aolp.tiff").string());
+    auto dolp = read_float_tiff((out / "dolp.tiff").string());
+    auto ts0 = read_float_tiff((dir_ / "scene/truth_s0.tiff").string());
+    auto taolp = read_float_tiff((dir_ / "scene/truth_aolp.tiff").string());
+    auto tdolp = read_float_tiff((dir_ / "scene/truth_dolp.tiff").string());
+    for (auto *p : {&s0, &aolp, &dolp, &ts0, &taolp, &tdolp})
+      ASSERT_TRUE(p->ok()) << p->message();
+    for (const char *extra : {"s0.tiff", "s1.tiff", "s2.tiff"})
+      EXPECT_TRUE(fs::exists(out / extra)) << extra;
+    QualityOptions o;
+    o.border = 8;
+    auto q = measure_quality(*s0, *aolp, *dolp, *ts0, *taolp, *tdolp, o);
+    ASSERT_TRUE(q.ok()) << q.message();
+    // Loose bounds: the per-method accuracy test holds the tight ones; this checks the
+    // files carry the right planes in the right units (a swapped or mis-scaled plane fails).
+    EXPECT_GT(q->s0_psnr_db, 20.0);
+    EXPECT_LT(q->aolp_mae_deg_masked, 15.0);
+    EXPECT_LT(q->dolp_mae, 0.15);
+
+    for (const char *png : {"intensity.png", "aolp.png", "dolp.png", "composite.png"}) {
+      const cv::Mat m = cv::imread((out / png).string(), cv::IMREAD_UNCHANGED);
+      ASSERT_FALSE(m.empty()) << png;
+      EXPECT_EQ(m.cols, 320);
+      EXPECT_EQ(m.rows, 256);
+      EXPECT_EQ(m.depth(), CV_8U);
+    }
+  }
+}
+
+TEST_F(PolarctlDemosaic, TruthDirPrintsAccuracy) {
+  auto r = run_command({binary("client/polarctl"), "demosaic", "--input", (dir_ / "scene/mosaic.png").string(),
+                        "--method", "bilinear", "--output-dir", (dir_ / "acc").string(), "--truth-dir",
+                        (dir_ / "scene").string(), "--no-previews"});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("accuracy bilinear: S0 PSNR"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir_ / "acc/intensity.png"));
+}
+
+TEST_F(PolarctlDemosaic, UsageErrorsExitTwoAndNameTheProblem) {
+  const std::string input = (dir_ / "scene/mosaic.png").string();
+  struct Case {
+    std::vector<std::string> args;
+    std::string expected;
+  } cases[] = {
+      {{"demosaic"}, "--input is required"},
+      {{"demosaic", "--input", input}, "--output-dir is required"},
+      {{"demosaic", "--input", input, "--output-dir", "/tmp/x", "--bogus"}, "unknown option --bogus"},
+      {{"demosaic", "--input", input, "--output-dir", "/tmp/x", "--phase", "12,3"}, "mosaic phase '12,3'"},
+      {{"demosaic", "--input", input, "--output-dir", "/tmp/x", "--bits", "40"}, "--bits '40'"},
+      {{"demosaic", "--input", input, "--output-dir"}, "needs a value"},
+      {{"frobnicate"}, "unknown command 'frobnicate'"},
+  };
+  for (const auto &c : cases) {
+    std::vector<std::string> argv = {binary("client/polarctl")};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    auto r = run_command(argv);
+    EXPECT_EQ(r.exit_code, 2) << r.out;
+    EXPECT_NE(r.out.find(c.expected), std::string::npos) << "expected '" << c.expected << "' in:\n" << r.out;
+  }
+}
+
+TEST_F(PolarctlDemosaic, BadInputsFailWithReason) {
+  auto missing = run_command({binary("client/polarctl"), "demosaic", "--input", "/nonexistent.png",
+                              "--output-dir", (dir_ / "m").string()});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.out.find("does not exist"), std::string::npos) << missing.out;
+  auto method = run_command({binary("client/polarctl"), "demosaic", "--input",
+                             (dir_ / "scene/mosaic.png").string(), "--method", "magic", "--output-dir",
+                             (dir_ / "m").string()});
+  EXPECT_EQ(method.exit_code, 1);
+  EXPECT_NE(method.out.find("magic"), std::string::npos) << method.out;
+}
+
+TEST_F(PolarctlDemosaic, HelpListsOptions) {
+  auto r = run_command({binary("client/polarctl"), "demosaic", "--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("--method"), std::string::npos);
+  auto top = run_command({binary("client/polarctl"), "--help"});
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.out.find("demosaic"), std::string::npos);
+}
+
+} // namespace
+} // namespace polar

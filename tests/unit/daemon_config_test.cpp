@@ -1,0 +1,135 @@
+#include "config/daemon_config.h"
+
+#include <gtest/gtest.h>
+
+namespace polar {
+namespace {
+
+TEST(DaemonConfig, MinimalFileGetsDefaults) {
+  auto c = parse_daemon_config("[camera]\nserial=ABC123\n", "t.conf");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->camera.serial, "ABC123");
+  EXPECT_EQ(c->camera.buffers, 8);
+  EXPECT_EQ(c->demosaic.method, "bilinear");
+  EXPECT_EQ(c->demosaic.drop_policy, DropPolicy::DropOldest);
+  EXPECT_EQ(c->publish.endpoints, std::vector<std::string>{"tcp://127.0.0.1:5555"});
+  EXPECT_EQ(c->publish.planes, (std::vector<std::string>{"intensity", "aolp", "dolp"}));
+  EXPECT_EQ(c->publish.dtype, PlaneDtype::F32);
+  EXPECT_EQ(c->control.endpoint, "tcp://127.0.0.1:5556");
+  EXPECT_FALSE(c->camera.exposure_us.has_value());
+}
+
+TEST(DaemonConfig, FullFileParses) {
+  auto c = parse_daemon_config(R"([camera]
+serial = 22334455
+pixel_format = PolarizeMono12p
+exposure_us = 5000
+gain_db = 3.5
+frame_rate = 20
+width = 1224
+height = 1024
+offset_x = 1
+offset_y = 0
+reverse_x = true
+packet_size = 8972
+buffers = 16
+[demosaic]
+method = pfadn
+model = /var/lib/polard/cam.pfadn
+threads = 2
+tile = 96
+queue_depth = 3
+drop_policy = newest
+[publish]
+endpoint = tcp://127.0.0.1:6000, ipc:///run/polard/a
+planes = intensity, aolp, dolp, s1, s2, raw
+dtype = u16
+send_hwm = 2
+preview_downscale = 4
+[control]
+endpoint = tcp://127.0.0.1:6001
+[log]
+level = debug
+)",
+                               "full.conf");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(*c->camera.pixel_format, "PolarizeMono12p");
+  EXPECT_DOUBLE_EQ(*c->camera.gain_db, 3.5);
+  EXPECT_EQ(*c->camera.offset_x, 1);
+  EXPECT_TRUE(*c->camera.reverse_x);
+  EXPECT_EQ(c->demosaic.drop_policy, DropPolicy::DropNewest);
+  EXPECT_EQ(c->publish.endpoints.size(), 2u);
+  EXPECT_EQ(c->publish.endpoints[1], "ipc:///run/polard/a");
+  EXPECT_EQ(c->publish.planes.size(), 6u);
+  EXPECT_EQ(c->publish.dtype, PlaneDtype::U16);
+  EXPECT_EQ(c->publish.preview_downscale, 4);
+  EXPECT_EQ(c->log_level, "debug");
+}
+
+struct BadCase {
+  const char *text;
+  const char *expected;
+};
+
+TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
+  const BadCase cases[] = {
+      {"[camera]\n", "[camera] serial is required"},
+      {"[camera]\nserial=A\nfoo=1\n", "unknown key 'foo' in [camera]; accepted keys:"},
+      {"[camera]\nserial=A\n[cmaera]\n", "unknown group [cmaera]; accepted groups: camera, control"},
+      {"[camera]\nserial=A\nbuffers=1\n", "[camera] buffers = '1' is invalid: expected an integer in [2, 256]"},
+      {"[camera]\nserial=A\nbuffers=eight\n", "buffers = 'eight'"},
+      {"[camera]\nserial=A\nexposure_us=nan\n", "exposure_us = 'nan'"},
+      {"[camera]\nserial=A\nwidth=1225\n", "an even number"},
+      {"[camera]\nserial=A\npixel_format=RGB8\n", "pixel_format: "},
+      {"[camera]\nserial=A\nreverse_x=maybe\n", "true or false"},
+      {"[camera]\nserial=A\npacket_size=100\n", "576..65535"},
+      {"[camera]\nserial=A\n[demosaic]\nmethod=magic\n", "method = 'magic' is invalid: expected one of pfadn, bilinear"},
+      {"[camera]\nserial=A\n[demosaic]\ndrop_policy=random\n", "one of oldest, newest"},
+      {"[camera]\nserial=A\n[demosaic]\ntile=30\n", "[32, 1024]"},
+      {"[camera]\nserial=A\n[publish]\nplanes=intensity,colour\n", "planes = 'colour'"},
+      {"[camera]\nserial=A\n[publish]\nplanes=aolp,aolp\n", "each plane at most once"},
+      {"[camera]\nserial=A\n[publish]\ndtype=f64\n", "one of f32, u16, u8"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=http://x\n", "endpoint = 'http://x'"},
+      {"[camera]\nserial=A\n[publish]\npreview_downscale=3\n", "0 (off), 2, 4 or 8"},
+      {"[camera]\nserial=A\n[control]\nendpoint=tcp://127.0.0.1:5555\n", "different from [publish] endpoint"},
+      {"[camera]\nserial=A\n[log]\nlevel=loud\n", "one of debug, info"},
+      {"this is not a key file", "not a valid key-file"},
+  };
+  for (const auto &c : cases) {
+    auto r = parse_daemon_config(c.text, "bad.conf");
+    ASSERT_FALSE(r.ok()) << c.text;
+    EXPECT_NE(r.message().find(c.expected), std::string::npos) << "expected '" << c.expected << "' in: " << r.message();
+    EXPECT_EQ(r.message().rfind("bad.conf", 0), 0u) << r.message();
+  }
+}
+
+TEST(DaemonConfig, SerialPathRejectsTraversal) {
+  auto ok = config_path_for_serial("22334455", "/etc/polard");
+  ASSERT_TRUE(ok.ok());
+  EXPECT_EQ(*ok, "/etc/polard/22334455.conf");
+  for (const char *bad : {"", "../etc/passwd", "a/b", ".hidden", "x y"})
+    EXPECT_FALSE(config_path_for_serial(bad).ok()) << bad;
+}
+
+TEST(DaemonConfig, MissingFileIsAnError) {
+  auto r = load_daemon_config("/nonexistent/polard.conf");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("/nonexistent/polard.conf"), std::string::npos);
+}
+
+} // namespace
+} // namespace polar
+
+namespace polar {
+namespace {
+
+// The documented example and the demo config must stay valid as keys evolve.
+TEST(DaemonConfig, ShippedConfigsParse) {
+  for (const char *name : {"/config/polard.conf.example", "/config/demo.conf"}) {
+    auto c = load_daemon_config(std::string(POLAR_SOURCE_DIR) + name);
+    EXPECT_TRUE(c.ok()) << name << ": " << c.message();
+  }
+}
+
+} // namespace
+} // namespace polar
