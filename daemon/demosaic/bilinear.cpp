@@ -1,0 +1,10 @@
+#include "demosaic/bilinear.h"
+
+namespace polar {
+
+// Halfway between two samples the linear kernel weighs each by 1/2.
+BilinearDemosaicer::BilinearDemosaicer() : HalfSampleDemosaicer({{0.5f, 0.0f}, 1}) {}
+
+std::string_view BilinearDemosaicer::name() const { return "bilinear"; }
+
+} // namespace polar
