@@ -1,0 +1,564 @@
+#include "demosaic/pfadn/tiling.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "demosaic/pfadn/network.h"
+
+namespace polar::pfadn {
+
+namespace {
+
+int floor_div2(int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); }
+Span clip(Span s, int length) { return {std::max(s.begin, 0), std::min(s.end, length)}; }
+Span grow(Span s, int r) { return {s.begin - r, s.end + r}; }
+Span hull(Span a, Span b) {
+  if (a.size() == 0)
+    return b;
+  if (b.size() == 0)
+    return a;
+  return {std::min(a.begin, b.begin), std::max(a.end, b.end)};
+}
+
+} // namespace
+
+AxisPlan plan_axis(Span output, int image_length) {
+  const int len = image_length;
+  const int n = len / 2;
+  AxisPlan p;
+  auto set = [&](TileTensor t, Span window, int limit) {
+    p.window[t] = window;
+    p.computed[t] = clip(window, limit);
+  };
+  const int a = output.begin / 2; // output cells [a, b)
+  const int b = output.end / 2;
+  set(kUV, output, len);
+  set(kIntensity, output, len);
+
+  // Intensity branch, backwards. The transposed conv's output [2a, 2b) reads cells
+  // [a-1, b+1); cells outside the image count as zeros.
+  set(kInt6, {a - 1, b + 1}, n);
+  set(kInt5, p.computed[kInt6], n); // 1x1
+  set(kInt4, grow(p.computed[kInt5], 1), n);
+  set(kInt3, grow(p.computed[kInt4], 1), n);
+  set(kInt2, grow(p.computed[kInt3], 1), n);
+  set(kInt1, grow(p.computed[kInt2], 1), n);
+  const Span cube_for_intensity = p.computed[kInt1]; // int.shrink is 1x1
+
+  // Angle branch, backwards. The 5x5 heads read the upsampled map two pixels around;
+  // bilinear row o reads cells floor((o-1)/2) .. floor((o+1)/2), clamped to the image.
+  set(kAngUp, grow(output, 2), len);
+  const Span up = p.computed[kAngUp];
+  set(kAng3, {std::max(floor_div2(up.begin - 1), 0), std::min(floor_div2(up.end), n - 1) + 1}, n);
+  set(kAng2, grow(p.computed[kAng3], 1), n);
+  set(kAng1, grow(p.computed[kAng2], 1), n);
+  const Span cube_for_angle = p.computed[kAng1]; // ang.reduce is 1x1
+
+  // The parity cube (block 1). At the image end its last pixel row/column is copied
+  // from two rows/columns back, so that row must be in the window too.
+  Span cube = hull(cube_for_intensity, cube_for_angle);
+  p.at_end = cube.end == n;
+  if (p.at_end)
+    cube.begin = std::min(cube.begin, n - 2);
+  p.window[kCube] = p.computed[kCube] = cube;
+
+  // Block 0 at full resolution: block 1's 2x2 windows reach one pixel further; its own
+  // last image row/column again comes from the border rule.
+  const Span block0{2 * cube.begin, std::min(2 * cube.end + 1, len)};
+  p.window[kBlock0] = block0;
+  p.computed[kBlock0] = {block0.begin, block0.end == len ? len - 1 : block0.end};
+  p.window[kMosaicIn] = p.computed[kMosaicIn] = {block0.begin, p.computed[kBlock0].end + 1};
+
+  // DoLP: bicubic output o reads cells floor(o/2 - 1/4) - 1 .. + 2, clamped.
+  p.window[kDolpCells] = p.computed[kDolpCells] = clip({a - 2, b + 2}, n);
+  return p;
+}
+
+std::vector<std::array<Span, 2>> make_tile_grid(int width, int height, int tile_width, int tile_height) {
+  auto split = [](int length, int tile) {
+    const int cells = length / 2;
+    const int tile_cells = std::max(tile / 2, 1);
+    const int count = std::max((cells + tile_cells - 1) / tile_cells, 1);
+    std::vector<Span> spans;
+    int begin = 0;
+    for (int i = 0; i < count; ++i) {
+      const int size = cells / count + (i < cells % count ? 1 : 0);
+      spans.push_back({2 * begin, 2 * (begin + size)});
+      begin += size;
+    }
+    return spans;
+  };
+  std::vector<std::array<Span, 2>> tiles;
+  const auto xs = split(width, tile_width);
+  const auto ys = split(height, tile_height);
+  for (const Span &y : ys)
+    for (const Span &x : xs)
+      tiles.push_back({x, y});
+  return tiles;
+}
+
+// ---------------------------------------------------------------------------------
+// Weights
+
+ConvWeights PreparedWeights::pack(const Model &model, int layer_index, std::vector<float> &kernel,
+                                  std::vector<float> &bias) {
+  const LayerSpec &l = layers()[std::size_t(layer_index)];
+  const Tensor &k = *model.find(kernel_name(l));
+  const Tensor &b = *model.find(bias_name(l));
+  ConvWeights w;
+  w.kh = w.kw = l.kernel;
+  w.cin = l.in_channels;
+  w.cout = l.out_channels;
+  w.co_stride = round_up_channels(w.cout);
+  kernel.assign(std::size_t(w.kh) * w.kw * w.cin * w.co_stride, 0.0f);
+  bias.assign(std::size_t(w.co_stride), 0.0f);
+  for (int tap = 0; tap < w.kh * w.kw; ++tap)
+    for (int ci = 0; ci < w.cin; ++ci)
+      for (int co = 0; co < w.cout; ++co)
+        kernel[(std::size_t(tap) * w.cin + ci) * w.co_stride + co] =
+            k.data[(std::size_t(tap) * w.cin + ci) * w.cout + co];
+  std::copy(b.data.begin(), b.data.end(), bias.begin());
+  w.kernel = kernel.data();
+  w.bias = bias.data();
+  return w;
+}
+
+PreparedWeights::PreparedWeights(const Model &model) {
+  storage_.reserve(2 * kLayerCount + 2);
+  auto add = [&](int layer_index) {
+    storage_.emplace_back();
+    auto &k = storage_.back();
+    storage_.emplace_back();
+    auto &b = storage_.back();
+    return pack(model, layer_index, k, b);
+  };
+  for (int block = 0; block < kMosaicConvBlocks; ++block)
+    for (int p = 0; p < 4; ++p)
+      mconv_[std::size_t(block * 4 + p)] = add(mosaic_conv_layer(block, p >> 1, p & 1));
+  for (int i : {kIntShrink, kIntMap1, kIntMap2, kIntMap3, kIntMap4, kIntExpand, kAngReduce, kAngConv1, kAngConv2})
+    conv_[std::size_t(i)] = add(i);
+
+  // The two 5x5 heads as one conv with two output channels (u, v).
+  const ConvWeights u = add(kAngHeadU);
+  const ConvWeights v = add(kAngHeadV);
+  heads_ = u;
+  heads_.cout = 2;
+  storage_.emplace_back(std::size_t(u.kh) * u.kw * u.cin * u.co_stride, 0.0f);
+  float *k = storage_.back().data();
+  for (std::size_t i = 0; i < std::size_t(u.kh) * u.kw * u.cin; ++i) {
+    k[i * u.co_stride + 0] = u.kernel[i * u.co_stride];
+    k[i * u.co_stride + 1] = v.kernel[i * v.co_stride];
+  }
+  storage_.emplace_back(std::size_t(u.co_stride), 0.0f);
+  float *bias = storage_.back().data();
+  bias[0] = u.bias[0];
+  bias[1] = v.bias[0];
+  heads_.kernel = k;
+  heads_.bias = bias;
+
+  // Keras stores the transposed-conv kernel as [5][5][1][64]: already [ky][kx][ci].
+  const LayerSpec &d = layer(kIntDeconv);
+  deconv_kernel_ = model.find(kernel_name(d))->data;
+  deconv_bias_ = model.find(bias_name(d))->data[0];
+}
+
+// ---------------------------------------------------------------------------------
+// Scratch
+
+int tensor_channels(TileTensor t) {
+  switch (t) {
+  case kMosaicIn: return 1;
+  case kBlock0: return kFeatureChannels;
+  case kCube: return kCubeChannels;
+  case kInt1: case kInt2: case kInt3: case kInt4: case kInt5: return 12;
+  case kInt6: return kCubeChannels;
+  case kAng1: case kAng2: return 12;
+  case kAng3: case kAngUp: return 8;
+  case kUV: return 2;
+  case kIntensity: return 1;
+  case kDolpCells: return 1;
+  case kTileTensorCount: break;
+  }
+  return 0;
+}
+
+int tensor_pixel_stride(TileTensor t) {
+  const int c = tensor_channels(t);
+  return c <= 2 ? c : round_up_channels(c);
+}
+
+namespace {
+std::size_t tensor_floats(TileTensor t, const TilePlan &plan) {
+  std::size_t n = std::size_t(plan.x.window[t].size()) * plan.y.window[t].size() * tensor_pixel_stride(t);
+  if (t == kDolpCells) // plus the horizontally interpolated rows
+    n += std::size_t(plan.y.window[t].size()) * plan.x.window[kIntensity].size();
+  return n;
+}
+} // namespace
+
+void TileScratch::reserve(const TilePlan &largest) {
+  for (int t = 0; t < kTileTensorCount; ++t)
+    if (t != kMosaicIn) // a view of the frame, not a buffer
+      buffer(TileTensor(t), tensor_floats(TileTensor(t), largest));
+  const std::size_t w = std::size_t(largest.x.window[kAngUp].size());
+  const std::size_t h = std::size_t(largest.y.window[kAngUp].size());
+  tables_int_[0].reserve(w);
+  tables_int_[1].reserve(w);
+  tables_int_[2].reserve(h);
+  tables_int_[3].reserve(h);
+  tables_float_[0].reserve(w);
+  tables_float_[1].reserve(h);
+}
+
+float *TileScratch::buffer(TileTensor t, std::size_t floats) {
+  ImageF &b = buffers_[std::size_t(t)];
+  if (std::size_t(b.width()) < floats)
+    b.resize(int(floats), 1);
+  return b.data();
+}
+
+std::size_t TileScratch::bytes() const {
+  std::size_t n = 0;
+  for (const ImageF &b : buffers_)
+    n += b.bytes();
+  for (const auto &v : tables_int_)
+    n += v.capacity() * sizeof(int);
+  for (const auto &v : tables_float_)
+    n += v.capacity() * sizeof(float);
+  return n;
+}
+
+// ---------------------------------------------------------------------------------
+// One tile
+
+namespace {
+
+struct TileTensors {
+  const TilePlan &plan;
+  TileScratch &scratch;
+  std::array<TensorView, kTileTensorCount> views{};
+
+  TileTensors(const TilePlan &p, TileScratch &s) : plan(p), scratch(s) {
+    for (int i = 0; i < kTileTensorCount; ++i) {
+      const auto t = TileTensor(i);
+      if (t == kMosaicIn)
+        continue;
+      TensorView &v = views[std::size_t(i)];
+      v.width = plan.x.window[t].size();
+      v.height = plan.y.window[t].size();
+      v.channels = tensor_channels(t);
+      v.pixel_stride = tensor_pixel_stride(t);
+      v.row_stride = std::ptrdiff_t(v.width) * v.pixel_stride;
+      v.data = scratch.buffer(t, tensor_floats(t, plan));
+    }
+  }
+  TensorView &operator[](TileTensor t) { return views[std::size_t(t)]; }
+
+  // The part of tensor t starting at image position (x, y) of its own resolution.
+  TensorView sub(TileTensor t, int x, int y, int width, int height) {
+    TensorView v = views[std::size_t(t)];
+    v.data = v.at(x - plan.x.window[t].begin, y - plan.y.window[t].begin);
+    v.width = width;
+    v.height = height;
+    return v;
+  }
+  TensorView computed(TileTensor t) {
+    const Span &x = plan.x.computed[t];
+    const Span &y = plan.y.computed[t];
+    return sub(t, x.begin, y.begin, x.size(), y.size());
+  }
+
+  // Zeros in the window outside the computed part: Keras' 'same' zero padding.
+  void zero_outside_image(TileTensor t) {
+    const TensorView &v = views[std::size_t(t)];
+    const Span wx = plan.x.window[t], wy = plan.y.window[t];
+    const Span cx = plan.x.computed[t], cy = plan.y.computed[t];
+    const std::size_t pixel_bytes = std::size_t(v.pixel_stride) * sizeof(float);
+    for (int y = wy.begin; y < wy.end; ++y) {
+      float *row = v.at(0, y - wy.begin);
+      if (y < cy.begin || y >= cy.end) {
+        std::memset(row, 0, std::size_t(v.width) * pixel_bytes);
+        continue;
+      }
+      std::memset(row, 0, std::size_t(cx.begin - wx.begin) * pixel_bytes);
+      std::memset(row + std::ptrdiff_t(cx.end - wx.begin) * v.pixel_stride, 0,
+                  std::size_t(wx.end - cx.end) * pixel_bytes);
+    }
+  }
+};
+
+// conv from `in` into the computed part of `out`, reading the window around it.
+void run_conv(const Kernels &k, TileTensors &t, TileTensor in, TileTensor out, const ConvWeights &w, bool relu) {
+  const int pad = (w.kh - 1) / 2;
+  const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
+  Conv2dArgs a;
+  a.out = t.computed(out);
+  a.in = t.sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
+  a.weights = &w;
+  a.relu = relu;
+  k.conv2d(a);
+  t.zero_outside_image(out);
+}
+
+void copy_pixel(float *dst, const float *src, int floats) { std::memcpy(dst, src, std::size_t(floats) * sizeof(float)); }
+
+// Mosaiced-conv border rule on a full-resolution HWC tensor (block 0): the last image
+// column repeats the column two back (kernel rows only), then the last image row repeats
+// the row two back (whole window, so the corner gets out(H-3, W-3)).
+void border_rule_full(TileTensors &t, TileTensor tensor) {
+  const TensorView &v = t[tensor];
+  const AxisPlan &px = t.plan.x, &py = t.plan.y;
+  if (px.at_end) {
+    const int last = px.window[tensor].size() - 1;
+    for (int y = 0; y < py.computed[tensor].size(); ++y)
+      copy_pixel(v.at(last, y), v.at(last - 2, y), v.channels);
+  }
+  if (py.at_end) {
+    const int last = py.window[tensor].size() - 1;
+    std::memcpy(v.at(0, last), v.at(0, last - 2), std::size_t(v.row_stride) * sizeof(float));
+  }
+}
+
+// The same rule on the parity cube (block 1): full-res column W-1 is cell column M-1 of
+// the column-parity-1 blocks (k = 2, 3), row H-1 is cell row N-1 of the row-parity-1
+// blocks (k = 1, 3). Stacking order k: (row 0, col 0), (row 1, col 0), (row 0, col 1),
+// (row 1, col 1), i.e. t[::2, ::2], t[1::2, ::2], t[::2, 1::2], t[1::2, 1::2].
+void border_rule_cube(TileTensors &t) {
+  const TensorView &v = t[kCube];
+  const AxisPlan &px = t.plan.x, &py = t.plan.y;
+  constexpr int F = kFeatureChannels;
+  if (px.at_end) {
+    const int last = v.width - 1;
+    for (int i = 0; i < v.height; ++i) {
+      copy_pixel(v.at(last, i) + 2 * F, v.at(last - 1, i) + 2 * F, F); // row parity 0
+      if (!(py.at_end && i == v.height - 1)) // row parity 1 of the last cell row: row rule below
+        copy_pixel(v.at(last, i) + 3 * F, v.at(last - 1, i) + 3 * F, F);
+    }
+  }
+  if (py.at_end) {
+    const int last = v.height - 1;
+    for (int j = 0; j < v.width; ++j) {
+      copy_pixel(v.at(j, last) + 1 * F, v.at(j, last - 1) + 1 * F, F);
+      copy_pixel(v.at(j, last) + 3 * F, v.at(j, last - 1) + 3 * F, F);
+    }
+  }
+}
+
+// Bilinear x2 taps (TF half-pixel centres) for image positions [begin, end), as indices
+// into a cell window starting at `window_begin`; cells are clamped to [0, cells).
+void bilinear_taps(Span out, int cells, int window_begin, std::vector<int> &i0, std::vector<int> &i1,
+                   std::vector<float> &f) {
+  i0.clear();
+  i1.clear();
+  f.clear();
+  for (int o = out.begin; o < out.end; ++o) {
+    const float in = (float(o) + 0.5f) * 0.5f - 0.5f;
+    const float fl = std::floor(in);
+    const int lower = std::max(int(fl), 0);
+    const int upper = std::min(int(fl) + 1, cells - 1);
+    i0.push_back(lower - window_begin);
+    i1.push_back(upper - window_begin);
+    f.push_back(in - fl);
+  }
+}
+
+// OpenCV INTER_CUBIC weights (Keys, a = -0.75) for x2 with half-pixel centres: output
+// 2m samples m - 1/4 (taps m-2..m+1), output 2m+1 samples m + 1/4 (taps m-1..m+2).
+constexpr float kCubicEven[4] = {-0.03515625f, 0.26171875f, 0.87890625f, -0.10546875f};
+constexpr float kCubicOdd[4] = {-0.10546875f, 0.87890625f, 0.26171875f, -0.03515625f};
+
+struct CubicTaps {
+  int index[4];
+  const float *weight;
+};
+CubicTaps cubic_taps(int o, int cells, int window_begin) {
+  const int m = o >> 1;
+  const int first = (o & 1) ? m - 1 : m - 2;
+  CubicTaps t{};
+  for (int k = 0; k < 4; ++k)
+    t.index[k] = std::clamp(first + k, 0, cells - 1) - window_begin;
+  t.weight = (o & 1) ? kCubicOdd : kCubicEven;
+  return t;
+}
+
+void compute_dolp(const Model &model, const ImageF &mosaic, TileTensors &t, float *dolp_out, int out_stride) {
+  const AxisPlan &px = t.plan.x, &py = t.plan.y;
+  const Span cx = px.window[kDolpCells], cy = py.window[kDolpCells];
+  const Span ox = px.window[kIntensity], oy = py.window[kIntensity];
+  const int cells_x = mosaic.width() / 2, cells_y = mosaic.height() / 2;
+  float *q = t[kDolpCells].data;
+  float *rows = q + std::size_t(cx.size()) * cy.size();
+
+  int pos[4][2]; // (x, y) in the 2x2 cell of the filters 0, 45, 90, 135
+  for (int a = 0; a < 4; ++a)
+    model.mosaic_layout.position_of(FilterAngle(a), pos[a][0], pos[a][1]);
+  for (int j = cy.begin; j < cy.end; ++j)
+    for (int i = cx.begin; i < cx.end; ++i) {
+      auto I = [&](int a) { return mosaic.at(2 * i + pos[a][0], 2 * j + pos[a][1]); };
+      const float i0 = I(0), i45 = I(1), i90 = I(2), i135 = I(3);
+      const float s0 = 0.5f * (i0 + i45 + i90 + i135);
+      const float s1 = i0 - i90, s2 = i45 - i135;
+      q[std::size_t(j - cy.begin) * cx.size() + (i - cx.begin)] = s0 > 0.0f ? std::sqrt(s1 * s1 + s2 * s2) / s0 : 0.0f;
+    }
+  // Horizontal pass first, then vertical, as OpenCV's separable resize.
+  for (int j = 0; j < cy.size(); ++j) {
+    const float *src = q + std::size_t(j) * cx.size();
+    float *dst = rows + std::size_t(j) * ox.size();
+    for (int o = ox.begin; o < ox.end; ++o) {
+      const CubicTaps tap = cubic_taps(o, cells_x, cx.begin);
+      float s = 0.0f;
+      for (int k = 0; k < 4; ++k)
+        s += tap.weight[k] * src[tap.index[k]];
+      dst[o - ox.begin] = s;
+    }
+  }
+  for (int o = oy.begin; o < oy.end; ++o) {
+    const CubicTaps tap = cubic_taps(o, cells_y, cy.begin);
+    float *dst = dolp_out + std::size_t(o - oy.begin) * out_stride;
+    for (int x = 0; x < ox.size(); ++x) {
+      float s = 0.0f;
+      for (int k = 0; k < 4; ++k)
+        s += tap.weight[k] * rows[std::size_t(tap.index[k]) * ox.size() + x];
+      dst[x] = std::clamp(s, 0.0f, 1.0f);
+    }
+  }
+}
+
+} // namespace
+
+void run_tile(const TileContext &context, const ImageF &mosaic, const std::array<Span, 2> &tile,
+              TileScratch &scratch, const TileOutputs &outputs) {
+  const Kernels &k = *context.kernels;
+  const PreparedWeights &w = *context.weights;
+  const TilePlan plan{plan_axis(tile[0], mosaic.width()), plan_axis(tile[1], mosaic.height())};
+  TileTensors t(plan, scratch);
+  const AxisPlan &px = plan.x, &py = plan.y;
+
+  // Mosaiced-conv block 0: full-resolution HWC output.
+  {
+    MosaicConvArgs a;
+    ConstTensorView in;
+    in.data = mosaic.row(py.window[kMosaicIn].begin) + px.window[kMosaicIn].begin;
+    in.width = px.window[kMosaicIn].size();
+    in.height = py.window[kMosaicIn].size();
+    in.channels = in.pixel_stride = 1;
+    in.row_stride = mosaic.width();
+    a.in = in;
+    a.width = px.computed[kBlock0].size();
+    a.height = py.computed[kBlock0].size();
+    const TensorView &out = t[kBlock0];
+    for (int p = 0; p < 4; ++p) {
+      a.weights[p] = &w.mosaic(0, p);
+      a.out_parity[p] = out.at(p & 1, p >> 1);
+    }
+    a.out_cell_row_stride = 2 * out.row_stride;
+    a.out_cell_pixel_stride = 2 * out.pixel_stride;
+    k.mosaic_conv(a);
+    border_rule_full(t, kBlock0);
+  }
+  // Mosaiced-conv block 1, parity stacking fused into the store.
+  {
+    MosaicConvArgs a;
+    a.in = t[kBlock0];
+    a.width = px.at_end ? px.window[kBlock0].size() - 1 : 2 * px.window[kCube].size();
+    a.height = py.at_end ? py.window[kBlock0].size() - 1 : 2 * py.window[kCube].size();
+    const TensorView &cube = t[kCube];
+    for (int p = 0; p < 4; ++p) {
+      const int r = p >> 1, c = p & 1;
+      a.weights[p] = &w.mosaic(1, p);
+      a.out_parity[p] = cube.data + (r + 2 * c) * kFeatureChannels; // stacking order, see border_rule_cube
+    }
+    a.out_cell_row_stride = cube.row_stride;
+    a.out_cell_pixel_stride = cube.pixel_stride;
+    k.mosaic_conv(a);
+    border_rule_cube(t);
+  }
+  // Intensity branch.
+  run_conv(k, t, kCube, kInt1, w.conv(kIntShrink), true);
+  run_conv(k, t, kInt1, kInt2, w.conv(kIntMap1), true);
+  run_conv(k, t, kInt2, kInt3, w.conv(kIntMap2), true);
+  run_conv(k, t, kInt3, kInt4, w.conv(kIntMap3), true);
+  run_conv(k, t, kInt4, kInt5, w.conv(kIntMap4), true);
+  run_conv(k, t, kInt5, kInt6, w.conv(kIntExpand), true);
+  {
+    TransposedConvArgs a;
+    a.in = t[kInt6];
+    a.out = t[kIntensity];
+    a.kernel = w.deconv_kernel();
+    a.bias = w.deconv_bias();
+    k.transposed_conv(a);
+  }
+  // Angle branch.
+  run_conv(k, t, kCube, kAng1, w.conv(kAngReduce), true);
+  run_conv(k, t, kAng1, kAng2, w.conv(kAngConv1), true);
+  run_conv(k, t, kAng2, kAng3, w.conv(kAngConv2), true);
+  {
+    UpsampleArgs a;
+    a.in = t[kAng3];
+    a.out = t.computed(kAngUp);
+    auto &x0 = scratch.table_int(0), &x1 = scratch.table_int(1), &y0 = scratch.table_int(2),
+         &y1 = scratch.table_int(3);
+    auto &fx = scratch.table_float(0), &fy = scratch.table_float(1);
+    bilinear_taps(px.computed[kAngUp], mosaic.width() / 2, px.window[kAng3].begin, x0, x1, fx);
+    bilinear_taps(py.computed[kAngUp], mosaic.height() / 2, py.window[kAng3].begin, y0, y1, fy);
+    a.x0 = x0.data();
+    a.x1 = x1.data();
+    a.fx = fx.data();
+    a.y0 = y0.data();
+    a.y1 = y1.data();
+    a.fy = fy.data();
+    k.upsample_bilinear(a);
+    t.zero_outside_image(kAngUp);
+  }
+  run_conv(k, t, kAngUp, kUV, w.heads(), false);
+
+  // DoLP into the tile-local scratch of the output size (reusing block 0's buffer,
+  // which is no longer needed), then the per-pixel finish into the frame planes.
+  const Span ox = px.window[kIntensity], oy = py.window[kIntensity];
+  float *dolp = t[kBlock0].data;
+  compute_dolp(*context.model, mosaic, t, dolp, ox.size());
+
+  const Model &m = *context.model;
+  const float to_s0 = m.intensity_to_s0();
+  const float sign = float(m.aolp_sign);
+  constexpr float kHalfPi = 1.57079632679489661923f;
+  constexpr float kPi = 3.14159265358979323846f;
+  const TensorView &intensity = t[kIntensity];
+  const TensorView &uv = t[kUV];
+  for (int y = oy.begin; y < oy.end; ++y) {
+    const int fy = y - outputs.offset_y;
+    if (fy < 0 || fy >= outputs.height)
+      continue;
+    for (int x = ox.begin; x < ox.end; ++x) {
+      const int fx = x - outputs.offset_x;
+      if (fx < 0 || fx >= outputs.width)
+        continue;
+      const int lx = x - ox.begin, ly = y - oy.begin;
+      const float raw_i = *intensity.at(lx, ly);
+      const float *h = uv.at(lx, ly);
+      // Keras l2-normalisation of (u, v) (epsilon 1e-12 on the squared norm).
+      const float inv = 1.0f / std::sqrt(std::max(h[0] * h[0] + h[1] * h[1], 1e-12f));
+      const float u = h[0] * inv, v = h[1] * inv;
+      float aolp = sign * 0.5f * std::atan2(v, u);
+      if (aolp >= kHalfPi)
+        aolp -= kPi;
+      else if (aolp < -kHalfPi)
+        aolp += kPi;
+      const float d = dolp[std::size_t(ly) * ox.size() + lx];
+      const float s0 = std::max(raw_i * to_s0, 0.0f);
+      const std::size_t i = std::size_t(fy) * outputs.width + fx;
+      // cos(2 AoLP) = u, sin(2 AoLP) = sign * v for the unit vector (u, v).
+      if (outputs.s0) outputs.s0[i] = s0;
+      if (outputs.s1) outputs.s1[i] = s0 * d * u;
+      if (outputs.s2) outputs.s2[i] = s0 * d * sign * v;
+      if (outputs.aolp) outputs.aolp[i] = aolp;
+      if (outputs.dolp) outputs.dolp[i] = d;
+      if (outputs.raw_intensity) outputs.raw_intensity[i] = raw_i;
+      if (outputs.raw_u) outputs.raw_u[i] = u;
+      if (outputs.raw_v) outputs.raw_v[i] = v;
+    }
+  }
+}
+
+} // namespace polar::pfadn
