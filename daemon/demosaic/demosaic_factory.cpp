@@ -1,16 +1,38 @@
 #include "demosaic/demosaic_factory.h"
 
+#include <filesystem>
+
+#include "demosaic/pfadn/pfadn_demosaicer.h"
+
 namespace polar {
 
 std::string demosaic_method_list() {
-  std::string out;
+  std::string out = "pfadn";
   for (const auto &m : classical_methods())
-    out += (out.empty() ? "" : ", ") + m;
+    out += ", " + m;
   return out;
 }
 
+std::string default_model_path() { return std::string(POLAR_DEFAULT_MODEL_DIR) + "/pfadn-default.pfadn"; }
+
 Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings) {
-  return make_classical_demosaicer(settings.method);
+  if (settings.method != "pfadn")
+    return make_classical_demosaicer(settings.method);
+  std::string path = settings.model_path;
+  if (path.empty()) {
+    path = default_model_path();
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec))
+      return Status::error("method pfadn needs a model file: no model given and the default model '" + path +
+                           "' is not installed (import one with `polarctl model import-keras IN.h5 -o OUT`)");
+  }
+  pfadn::EngineOptions options;
+  options.threads = settings.threads;
+  options.tile_width = options.tile_height = settings.tile_size;
+  auto pfadn = make_pfadn_demosaicer(path, options);
+  if (!pfadn.ok())
+    return pfadn.status();
+  return std::unique_ptr<Demosaicer>(std::move(*pfadn));
 }
 
 } // namespace polar

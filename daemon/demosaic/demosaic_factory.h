@@ -17,6 +17,8 @@ struct DemosaicSettings {
 
 // "pfadn, bilinear, bicubic, superpixel, ..." for help texts and error messages.
 std::string demosaic_method_list();
+// Where the model shipped with polard lives (used when [demosaic] model is empty).
+std::string default_model_path();
 Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings);
 
 } // namespace polar

@@ -123,3 +123,47 @@ TEST_F(PolarctlDemosaic, HelpListsOptions) {
 
 } // namespace
 } // namespace polar
+
+namespace polar {
+namespace {
+
+// The golden conformance of the authors' network, end to end through the CLI: import the
+// published weights, demosaic the golden mosaic, compare with the golden raw intensity
+// (the model file says how raw intensity maps to S0).
+TEST(PolarctlPfadn, ImportedAuthorsModelReproducesGoldenIntensity) {
+  const fs::path shared = POLAR_SHARED_DIR;
+  const fs::path h5 = shared / "models/PFADN_camera_model_14_11.h5";
+  const fs::path golden = shared / "golden";
+  if (!fs::exists(h5) || !fs::exists(golden / "crop100x150.png"))
+    GTEST_SKIP() << "shared data absent (" << h5 << ", " << golden << "): conformance needs ../shared";
+  const fs::path dir = fs::temp_directory_path() / ("polarctl-pfadn-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string model = (dir / "camera.pfadn").string();
+  auto import = run_command({binary("client/polarctl"), "model", "import-keras", h5.string(), "-o", model});
+  ASSERT_EQ(import.exit_code, 0) << import.out;
+  auto info = run_command({binary("client/polarctl"), "model", "info", model});
+  ASSERT_EQ(info.exit_code, 0) << info.out;
+
+  auto r = run_command({binary("client/polarctl"), "demosaic", "--input", (golden / "crop100x150.png").string(),
+                        "--method", "pfadn", "--model", model, "--output-dir", (dir / "out").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  auto ours = read_float_tiff((dir / "out/intensity.tiff").string());
+  auto theirs = read_float_tiff((golden / "crop100x150.PFADN_camera_model_14_11.intensity.tiff").string());
+  ASSERT_TRUE(ours.ok() && theirs.ok());
+  ASSERT_EQ(ours->size(), theirs->size());
+  // This model's raw intensity means S0 (model info says so), so the files compare 1:1
+  // wherever S0 is not clamped at 0.
+  float max_diff = 0, lo = 1e9f, hi = -1e9f;
+  for (std::size_t i = 0; i < ours->size(); ++i) {
+    const float t = theirs->data()[i];
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+    if (t > 0)
+      max_diff = std::max(max_diff, std::abs(ours->data()[i] - t));
+  }
+  EXPECT_LE(max_diff, 1e-4f * (hi - lo));
+  fs::remove_all(dir);
+}
+
+} // namespace
+} // namespace polar
