@@ -1,0 +1,96 @@
+#pragma once
+// One Aravis ArvGvFakeCamera serving our IMX250MZR-like GenICam description, whose fill
+// callback renders the synthetic scene (through FramePipeline) and injects the faults the
+// options ask for (packet loss, a stall, a frame-id jump).
+//
+// Threads: ArvGvFakeCamera runs one thread that answers GVCP, paces frames and calls the
+// fill callback; everything the callback touches (registers, the loss ratio property,
+// fault state) is touched from that thread only, after start-up.
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "capture_settings.h"
+#include "core/status.h"
+#include "fake_camera_options.h"
+#include "frame_pipeline.h"
+#include "scene/scene.h"
+
+typedef struct _ArvGvFakeCamera ArvGvFakeCamera;
+typedef struct _ArvFakeCamera ArvFakeCamera;
+typedef struct _ArvBuffer ArvBuffer;
+
+namespace polar::fake_camera {
+
+struct FakeCameraStats {
+  std::uint64_t frames_produced = 0; // fill callbacks (frame indices used up)
+  std::uint64_t frames_sent = 0;     // of those, not suppressed by a stall (packet loss aside)
+  std::uint64_t frames_failed = 0;   // settings the renderer refused (zero image sent)
+  std::uint64_t last_index = 0;
+  double last_render_ms = 0.0;
+};
+
+// Error unless `name` is the name or IPv4 address of an interface here (ArvGvFakeCamera
+// itself only logs that at debug level); the message lists the interfaces present.
+Status check_interface(const std::string &name);
+
+class FakeCamera {
+public:
+  // Starts serving. `genicam_xml` is the description clients download. Errors: the GVCP
+  // port could not be bound (another camera serves that address), the XML was refused.
+  static Result<std::unique_ptr<FakeCamera>> start(const FakeCameraOptions &options, const scene::Scene &scene,
+                                                   const std::string &genicam_xml);
+  ~FakeCamera(); // stops serving; returns within a frame render
+  FakeCamera(const FakeCamera &) = delete;
+  FakeCamera &operator=(const FakeCamera &) = delete;
+
+  std::string device_id() const { return "Aravis-Fake-" + options_.serial; }
+  std::string address() const; // IPv4 address of the served interface
+  FakeCameraStats stats() const;
+
+private:
+  FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene);
+  static void fill_pattern_callback(ArvBuffer *buffer, void *self, unsigned exposure_us, unsigned gain,
+                                    unsigned pixel_format);
+  void fill(ArvBuffer *buffer);
+  void initialise_registers();
+  CaptureSettings read_settings() const;
+  std::uint32_t read_register(std::uint32_t address) const;
+  void write_register(std::uint32_t address, std::uint32_t value);
+  void write_string(std::uint32_t address, std::uint32_t length, const std::string &text);
+  void apply_lost_ratio(double ratio);
+  std::uint64_t index_after(std::uint64_t produced, std::uint64_t next_index) const;
+
+  const FakeCameraOptions options_;
+  const scene::Scene &scene_;
+  FramePipeline pipeline_;
+  ArvGvFakeCamera *gv_camera_ = nullptr;
+  ArvFakeCamera *camera_ = nullptr; // owned by gv_camera_
+
+  // Camera-thread state.
+  std::vector<std::uint8_t> frame_bytes_;
+  std::uint64_t next_index_ = 0;
+  bool jumped_ = false;
+  bool stall_started_ = false;
+  std::chrono::steady_clock::time_point stall_end_;
+  double applied_lost_ratio_ = 0.0;
+  double streaming_seconds_ = 0.0;
+  std::chrono::steady_clock::time_point last_fill_;
+  std::string last_error_;
+
+  // Guards the loss-ratio property against the destructor (see ~FakeCamera).
+  std::mutex property_mutex_;
+  bool stopping_ = false;
+
+  // Read by stats() from other threads.
+  std::atomic<std::uint64_t> frames_produced_{0};
+  std::atomic<std::uint64_t> frames_sent_{0};
+  std::atomic<std::uint64_t> frames_failed_{0};
+  std::atomic<std::uint64_t> last_index_{0};
+};
+
+} // namespace polar::fake_camera

@@ -1,0 +1,100 @@
+// polar-fake-camera: serves one fake GigE Vision polarization camera until SIGTERM/SIGINT.
+#include <csignal>
+#include <cstdio>
+#include <glib-unix.h>
+#include <glib.h>
+#include <string>
+#include <vector>
+
+#include "fake_camera.h"
+#include "fake_camera_options.h"
+#include "genicam_xml.h"
+#include "scene/scene.h"
+
+namespace {
+
+using polar::fake_camera::FakeCamera;
+
+constexpr int kExitBadOptions = 2;
+constexpr int kExitCannotServe = 3;
+
+gboolean quit_on_signal(gpointer loop) {
+  g_main_loop_quit(static_cast<GMainLoop *>(loop));
+  return G_SOURCE_REMOVE;
+}
+
+struct StatsPrinter {
+  FakeCamera *camera;
+  double interval_s;
+  std::uint64_t last_produced = 0;
+  std::uint64_t last_sent = 0;
+};
+
+gboolean print_stats(gpointer data) {
+  auto *p = static_cast<StatsPrinter *>(data);
+  const auto s = p->camera->stats();
+  if (s.frames_produced == p->last_produced)
+    return G_SOURCE_CONTINUE; // idle: nothing to report
+  std::printf("polar-fake-camera: %.1f fps produced, %.1f fps sent, last index %llu, render %.1f ms, %llu failed\n",
+              double(s.frames_produced - p->last_produced) / p->interval_s,
+              double(s.frames_sent - p->last_sent) / p->interval_s, static_cast<unsigned long long>(s.last_index),
+              s.last_render_ms, static_cast<unsigned long long>(s.frames_failed));
+  std::fflush(stdout);
+  p->last_produced = s.frames_produced;
+  p->last_sent = s.frames_sent;
+  return G_SOURCE_CONTINUE;
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  auto options = polar::fake_camera::parse_fake_camera_options(args);
+  if (!options) {
+    std::fprintf(stderr, "polar-fake-camera: %s\nRun 'polar-fake-camera --help' for the options.\n",
+                 options.message().c_str());
+    return kExitBadOptions;
+  }
+  if (options->help) {
+    std::fputs(polar::fake_camera::fake_camera_usage().c_str(), stdout);
+    return 0;
+  }
+
+  if (polar::Status st = polar::fake_camera::check_interface(options->interface_name); !st) {
+    std::fprintf(stderr, "polar-fake-camera: %s\n", st.message().c_str());
+    return kExitBadOptions;
+  }
+
+  auto scene = polar::scene::make_scene({.name = options->scene, .seed = options->seed});
+  if (!scene) {
+    std::fprintf(stderr, "polar-fake-camera: %s\n", scene.message().c_str());
+    return kExitBadOptions;
+  }
+
+  auto camera = FakeCamera::start(*options, **scene, std::string(polar::fake_camera::kGenicamXml));
+  if (!camera) {
+    std::fprintf(stderr, "polar-fake-camera: %s\n", camera.message().c_str());
+    return kExitCannotServe;
+  }
+
+  GMainLoop *loop = g_main_loop_new(nullptr, FALSE);
+  g_unix_signal_add(SIGTERM, quit_on_signal, loop);
+  g_unix_signal_add(SIGINT, quit_on_signal, loop);
+  StatsPrinter printer{camera->get(), options->stats_interval_s};
+  if (options->stats_interval_s > 0)
+    g_timeout_add(guint(options->stats_interval_s * 1000), print_stats, &printer);
+
+  std::printf("polar-fake-camera: serving %s on %s (interface %s, scene %s, seed %llu)\n",
+              (*camera)->device_id().c_str(), (*camera)->address().c_str(), options->interface_name.c_str(),
+              options->scene.c_str(), static_cast<unsigned long long>(options->seed));
+  std::fflush(stdout);
+
+  g_main_loop_run(loop);
+
+  const auto stats = (*camera)->stats();
+  camera->reset();
+  g_main_loop_unref(loop);
+  std::printf("polar-fake-camera: stopped after %llu frames\n",
+              static_cast<unsigned long long>(stats.frames_produced));
+  return 0;
+}

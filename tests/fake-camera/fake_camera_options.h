@@ -1,0 +1,43 @@
+#pragma once
+// Command line of polar-fake-camera (contract: ARCHITECTURE.md section 2, plus fault
+// injection and tuning options).
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace polar::fake_camera {
+
+struct FakeCameraOptions {
+  std::string serial;
+  std::string interface_name = "lo";
+  std::string scene = "spheres";
+  std::uint64_t seed = 0;
+  double fps = 10.0;
+  int width = 2448;
+  int height = 2048;
+  int offset_x = 0;
+  int offset_y = 0;
+  std::string pixel_format = "Mono8";
+  double lost_ratio = 0.0;
+  bool noise = false;
+  // Fault injection: after `stall_after` frames, send nothing for `stall_seconds`.
+  std::optional<std::uint64_t> stall_after;
+  double stall_seconds = 5.0;
+  // Fault injection: after `frame_id_jump_after` frames, skip `frame_id_jump_size` ids once.
+  std::optional<std::uint64_t> frame_id_jump_after;
+  std::uint32_t frame_id_jump_size = 1000;
+  int render_threads = 0; // 0: automatic
+  double stats_interval_s = 0.0; // 0: no periodic statistics line
+  bool help = false;
+};
+
+// Parses argv (without the program name). Errors name the option, the bad value and what
+// is accepted.
+Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::string> &args);
+
+std::string fake_camera_usage();
+
+} // namespace polar::fake_camera
