@@ -33,3 +33,13 @@ add_subdirectory(scene)
 add_subdirectory(client)
 add_subdirectory(tests)
 add_subdirectory(bench)
+
+# Installation: binaries, the systemd unit (ExecStart pointing at the installed polard),
+# the udev rule example and the config example.
+include(GNUInstallDirs)
+install(TARGETS polard polarctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(POLARD_BINARY ${CMAKE_INSTALL_FULL_BINDIR}/polard)
+configure_file(systemd/polard@.service ${PROJECT_BINARY_DIR}/systemd/polard@.service @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/systemd/polard@.service DESTINATION lib/systemd/system)
+install(FILES systemd/90-polard-usb3vision.rules DESTINATION ${CMAKE_INSTALL_DATADIR}/polard)
+install(FILES config/polard.conf.example README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

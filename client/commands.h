@@ -10,5 +10,7 @@ using Args = std::span<const std::string_view>;
 
 int demosaic_command(Args args); // offline demosaic of a raw mosaic file
 int model_command(Args args);    // model import-keras | info
+int status_command(Args args);   // state of a running polard
+int snapshot_command(Args args); // the next full frame to files
 
 } // namespace polarctl

@@ -15,6 +15,8 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
+    {"status", polarctl::status_command, "state of a running polard (camera, rates, drops, latency)"},
+    {"snapshot", polarctl::snapshot_command, "save the next full frame: raw, planes, previews, metadata"},
     {"demosaic", polarctl::demosaic_command, "demosaic a raw mosaic file offline (planes + previews)"},
     {"model", polarctl::model_command, "PFADN model files: import-keras, info"},
 };

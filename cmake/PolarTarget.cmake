@@ -17,5 +17,11 @@ function(polar_add_gtest source)
     POLAR_SHARED_DIR="${POLAR_SHARED_DIR}"
     POLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     POLAR_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABEL}" DISCOVERY_TIMEOUT 60)
+  # Only one fake camera can serve GigE Vision control on 127.0.0.1 at a time, so tests
+  # that start one (all integration tests may) never run concurrently.
+  if(ARG_LABEL STREQUAL "integration")
+    gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABEL}" RESOURCE_LOCK gvcp_loopback DISCOVERY_TIMEOUT 60)
+  else()
+    gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABEL}" DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()

@@ -6,7 +6,8 @@ file(GLOB_RECURSE POLAR_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/camera/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/publish/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/config/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cpp)
 # Each SIMD tier is compiled from its own sources with its own flags (never -march=native);
 # the dispatch table picks one at run time.
 list(FILTER POLAR_CORE_SOURCES EXCLUDE REGEX "/kernels/(avx2|avx512)/")

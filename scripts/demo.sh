@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The main job on the embedded default. Until the daemon lands this runs the OFFLINE
-# pipeline: render a synthetic polarization scene with known ground truth, demosaic it
-# with every method, print each method's accuracy and write planes + preview pictures.
+# The main job on the embedded default: a fake IMX250MZR camera on loopback, polard
+# streaming it (Aravis -> demosaic -> ZeroMQ), live status, a snapshot with preview
+# pictures, then a clean stop. Ctrl-C stops it at any time.
 #   scripts/demo.sh [--duration SECONDS] [--output-dir DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,19 +20,50 @@ done
 
 scripts/bootstrap.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
-cmake --build build -j"$(nproc)" --target polar-synth polarctl
+cmake --build build -j"$(nproc)" --target polard polarctl polar-fake-camera polar-synth
 
-echo
-echo "== offline demo: the live path (fake camera -> polard -> subscribers) arrives with the daemon"
 mkdir -p "$out"
-build/scene/polar-synth --scene spheres --seed 7 --frame 0 --width 1224 --height 1024 --noise \
-  --output-dir "$out/scene"
-for method in superpixel bilinear bicubic; do
-  build/client/polarctl demosaic --input "$out/scene/mosaic.png" --method "$method" \
-    --output-dir "$out/$method" --truth-dir "$out/scene"
+config=config/demo.conf
+serial=$(sed -n 's/^serial *= *//p' "$config" | head -n1)
+control=$(awk '/^\[control\]/{c=1} c && /^endpoint/{print $3; exit}' "$config")
+pids=()
+cleanup() {
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null || true; done
+}
+trap cleanup EXIT
+trap 'echo; echo "demo: stopping"; exit 0' INT TERM
+
+echo "== fake camera $serial on 127.0.0.1 (scene: spheres, 2448x2048 Mono12p)"
+build/tests/polar-fake-camera --serial "$serial" --fps 5 --pixel-format Mono12p >"$out/fake-camera.log" 2>&1 &
+pids+=($!)
+for _ in $(seq 50); do grep -q "serving" "$out/fake-camera.log" && break; sleep 0.2; done
+grep -q "serving" "$out/fake-camera.log" || { cat "$out/fake-camera.log"; exit 1; }
+
+echo "== polard --config $config (log: $out/polard.log)"
+build/daemon/polard --config "$config" >"$out/polard.log" 2>&1 &
+pids=("$!" "${pids[@]}")
+for _ in $(seq 100); do
+  build/client/polarctl status --endpoint "$control" --timeout 500 2>/dev/null | grep -q "STREAMING" && break
+  sleep 0.3
 done
+
+echo "== live status"
+build/client/polarctl status --endpoint "$control"
 echo
-echo "planes (32-bit float TIFF) and previews (PNG) are in $out/<method>/:"
-echo "  intensity.png, aolp.png (hue = angle), dolp.png (viridis), composite.png (hue = AoLP, saturation = DoLP)"
-(( duration > 0 )) && echo "(--duration $duration: the offline demo finishes on its own)"
+echo "== snapshot -> $out/snapshot"
+build/client/polarctl snapshot --endpoint "$control" -o "$out/snapshot"
+ls "$out/snapshot"
+echo "   previews: intensity.png, aolp.png (hue = angle), dolp.png (viridis), composite.png (hue = AoLP, saturation = DoLP)"
+
+end=$((SECONDS + duration))
+if (( duration == 0 )); then
+  echo; echo "== streaming; status every 5 s, Ctrl-C to stop"
+fi
+while (( duration == 0 || SECONDS < end )); do
+  sleep $(( duration == 0 ? 5 : (end - SECONDS < 5 ? (end - SECONDS > 0 ? end - SECONDS : 1) : 5) ))
+  (( duration > 0 && SECONDS >= end )) && break
+  build/client/polarctl status --endpoint "$control" | sed -n '2,5p'
+done
+echo "== stopping"
 exit 0

@@ -299,7 +299,7 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   if (!valid_endpoint(c.control.endpoint))
     r.fail("control", "endpoint", c.control.endpoint, "a ZeroMQ endpoint such as tcp://127.0.0.1:5556");
   for (const auto &e : pub.endpoints)
-    if (e == c.control.endpoint)
+    if (e == c.control.endpoint && e.find('*') == std::string::npos) // two wildcards bind two ports
       r.fail("control", "endpoint", e, "an endpoint different from [publish] endpoint");
   r.integer("control", "max_request_bytes", c.control.max_request_bytes, 256, 1 << 20);
 
@@ -333,6 +333,55 @@ Result<std::string> config_path_for_serial(const std::string &serial, const std:
     return Status::error("serial '" + serial +
                          "' is not valid: expected 1-64 characters of letters, digits, '-', '_' or '.'");
   return dir + "/" + serial + ".conf";
+}
+
+std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
+  std::vector<ConfigEntry> out;
+  auto add = [&](const char *section, const char *key, const std::string &value) {
+    out.push_back({section, key, value});
+  };
+  auto num = [](double v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  auto flag = [](bool b) { return std::string(b ? "true" : "false"); };
+  const auto &cam = c.camera;
+  add("camera", "serial", cam.serial);
+  if (cam.pixel_format) add("camera", "pixel_format", *cam.pixel_format);
+  if (cam.exposure_us) add("camera", "exposure_us", num(*cam.exposure_us));
+  if (cam.gain_db) add("camera", "gain_db", num(*cam.gain_db));
+  if (cam.frame_rate) add("camera", "frame_rate", num(*cam.frame_rate));
+  if (cam.width) add("camera", "width", std::to_string(*cam.width));
+  if (cam.height) add("camera", "height", std::to_string(*cam.height));
+  if (cam.offset_x) add("camera", "offset_x", std::to_string(*cam.offset_x));
+  if (cam.offset_y) add("camera", "offset_y", std::to_string(*cam.offset_y));
+  if (cam.reverse_x) add("camera", "reverse_x", flag(*cam.reverse_x));
+  if (cam.reverse_y) add("camera", "reverse_y", flag(*cam.reverse_y));
+  add("camera", "packet_size", std::to_string(cam.packet_size));
+  add("camera", "buffers", std::to_string(cam.buffers));
+  add("camera", "lost_after_s", num(cam.lost_after_s));
+  add("camera", "reconnect_max_backoff_s", num(cam.reconnect_max_backoff_s));
+  const auto &d = c.demosaic;
+  add("demosaic", "method", d.method);
+  add("demosaic", "model", d.model);
+  add("demosaic", "threads", std::to_string(d.threads));
+  add("demosaic", "tile", std::to_string(d.tile));
+  add("demosaic", "queue_depth", std::to_string(d.queue_depth));
+  add("demosaic", "drop_policy", d.drop_policy == DropPolicy::DropOldest ? "oldest" : "newest");
+  const auto &p = c.publish;
+  add("publish", "endpoint", join(p.endpoints));
+  add("publish", "planes", join(p.planes));
+  add("publish", "dtype", p.dtype == PlaneDtype::F32 ? "f32" : p.dtype == PlaneDtype::U16 ? "u16" : "u8");
+  add("publish", "send_hwm", std::to_string(p.send_hwm));
+  add("publish", "preview_downscale", std::to_string(p.preview_downscale));
+  add("control", "endpoint", c.control.endpoint);
+  add("control", "max_request_bytes", std::to_string(c.control.max_request_bytes));
+  add("log", "level", c.log_level);
+  std::stable_sort(out.begin(), out.end(), [](const ConfigEntry &a, const ConfigEntry &b) {
+    return a.section != b.section ? a.section < b.section : a.key < b.key;
+  });
+  return out;
 }
 
 } // namespace polar

@@ -66,6 +66,14 @@ Result<DaemonConfig> load_daemon_config(const std::string &path);
 // /etc/polard/<serial>.conf, or <dir>/<serial>.conf; the serial is validated (no path tricks).
 Result<std::string> config_path_for_serial(const std::string &serial, const std::string &dir = "/etc/polard");
 
+struct ConfigEntry {
+  std::string section, key, value;
+  friend bool operator==(const ConfigEntry &, const ConfigEntry &) = default;
+};
+// Every effective key (defaults included), sorted by section then key; unset optional
+// camera settings are left out. Used for status and to tell what a reload changes.
+std::vector<ConfigEntry> config_entries(const DaemonConfig &config);
+
 // The accepted plane names, in wire order.
 const std::vector<std::string> &known_plane_names();
 

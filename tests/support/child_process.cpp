@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <stdexcept>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,6 +22,8 @@ pid_t spawn(const std::vector<std::string> &argv, int &out_fd) {
   if (pid < 0)
     throw std::runtime_error("fork failed");
   if (pid == 0) {
+    // A test that crashes must not leave a fake camera holding the GigE Vision port.
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     ::dup2(fds[1], STDOUT_FILENO);
     ::dup2(fds[1], STDERR_FILENO);
     std::vector<char *> args;

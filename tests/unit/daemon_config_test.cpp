@@ -133,3 +133,39 @@ TEST(DaemonConfig, ShippedConfigsParse) {
 
 } // namespace
 } // namespace polar
+
+namespace polar {
+namespace {
+
+TEST(DaemonConfig, EntriesListEffectiveKeysSorted) {
+  auto c = parse_daemon_config("[camera]\nserial=A\ngain_db=2.5\n[publish]\nplanes=aolp,dolp\n", "t.conf");
+  ASSERT_TRUE(c.ok());
+  const auto entries = config_entries(*c);
+  auto find = [&](const std::string &section, const std::string &key) -> std::string {
+    for (const auto &e : entries)
+      if (e.section == section && e.key == key)
+        return e.value;
+    return "<absent>";
+  };
+  EXPECT_EQ(find("camera", "gain_db"), "2.5");
+  EXPECT_EQ(find("camera", "exposure_us"), "<absent>");
+  EXPECT_EQ(find("publish", "planes"), "aolp, dolp");
+  EXPECT_EQ(find("demosaic", "drop_policy"), "oldest");
+  EXPECT_TRUE(std::is_sorted(entries.begin(), entries.end(), [](const auto &a, const auto &b) {
+    return a.section != b.section ? a.section < b.section : a.key < b.key;
+  }));
+  // Every entry's key is accepted by the parser: a round trip gives the same entries.
+  std::string text;
+  std::string section;
+  for (const auto &e : entries) {
+    if (e.section != section)
+      text += "[" + (section = e.section) + "]\n";
+    text += e.key + "=" + e.value + "\n";
+  }
+  auto again = parse_daemon_config(text, "roundtrip.conf");
+  ASSERT_TRUE(again.ok()) << again.message() << "\n" << text;
+  EXPECT_EQ(config_entries(*again), entries);
+}
+
+} // namespace
+} // namespace polar

@@ -1,0 +1,61 @@
+#include "control_client.h"
+
+#include <zmq_addon.hpp>
+
+#include "config/daemon_config.h"
+
+namespace polarctl {
+
+polar::Result<ControlReply> exchange(const std::string &endpoint, const polar::v1::Request &request,
+                                     std::chrono::milliseconds timeout) {
+  try {
+    zmq::context_t context(1);
+    zmq::socket_t socket(context, zmq::socket_type::dealer);
+    socket.set(zmq::sockopt::linger, 0);
+    socket.set(zmq::sockopt::rcvtimeo, int(timeout.count()));
+    socket.set(zmq::sockopt::sndtimeo, int(timeout.count()));
+    socket.connect(endpoint);
+    std::string bytes;
+    request.SerializeToString(&bytes);
+    std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(bytes)};
+    if (!zmq::send_multipart(socket, parts))
+      return polar::Status::error("could not send to " + endpoint);
+    std::vector<zmq::message_t> reply;
+    if (!zmq::recv_multipart(socket, std::back_inserter(reply)))
+      return polar::Status::error("no answer from polard at " + endpoint + " within " +
+                                  std::to_string(timeout.count()) +
+                                  " ms: is it running (systemctl status polard@SERIAL) and is the endpoint right?");
+    if (reply.size() < 2 || reply[0].size() != 0)
+      return polar::Status::error("malformed reply from " + endpoint);
+    ControlReply out;
+    if (!out.reply.ParseFromArray(reply[1].data(), int(reply[1].size())))
+      return polar::Status::error("reply from " + endpoint + " is not a polar.v1.Reply");
+    for (std::size_t i = 2; i < reply.size(); ++i)
+      out.planes.push_back(std::move(reply[i]));
+    return out;
+  } catch (const zmq::error_t &e) {
+    return polar::Status::error("control endpoint '" + endpoint + "': " + e.what());
+  }
+}
+
+polar::Result<std::string> resolve_endpoint(const std::string &endpoint, const std::string &serial,
+                                            const std::string &config_dir) {
+  if (!endpoint.empty() && !serial.empty())
+    return polar::Status::error("give either --endpoint or --serial, not both");
+  if (!endpoint.empty())
+    return endpoint;
+  if (serial.empty())
+    return polar::Status::error("say which daemon: --endpoint tcp://HOST:PORT or --serial SERIAL");
+  auto path = polar::config_path_for_serial(serial, config_dir);
+  if (!path.ok())
+    return path.status();
+  auto config = polar::load_daemon_config(*path);
+  if (!config.ok())
+    return polar::Status::error("--serial " + serial + ": " + config.message());
+  if (config->control.endpoint.find('*') != std::string::npos)
+    return polar::Status::error(*path + ": [control] endpoint '" + config->control.endpoint +
+                                "' is a wildcard; use --endpoint with the port polard logged");
+  return config->control.endpoint;
+}
+
+} // namespace polarctl

@@ -1,0 +1,217 @@
+// polarctl status and snapshot: the commands that talk to a running polard.
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <google/protobuf/util/json_util.h>
+#include <iomanip>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "commands.h"
+#include "control_client.h"
+#include "core/mosaic_io.h"
+#include "option_parser.h"
+#include "preview_images.h"
+
+namespace polarctl {
+namespace {
+
+void add_target_options(OptionParser &p) {
+  p.add_value("endpoint", "URL", "control endpoint of polard, e.g. tcp://127.0.0.1:5556");
+  p.add_value("serial", "S", "camera serial: the endpoint is read from DIR/S.conf");
+  p.add_value("config-dir", "DIR", "directory of polard's config files", "/etc/polard");
+  p.add_value("timeout", "MS", "how long to wait for polard's answer", "5000");
+}
+
+// Parses the common options; returns the endpoint or prints the problem (exit code in `status`).
+std::optional<std::string> target(const OptionParser &p, std::chrono::milliseconds &timeout, int &status) {
+  std::string error;
+  const auto ms = p.integer("timeout", 1, 600000, error);
+  if (!error.empty()) {
+    std::cerr << "polarctl: " << error << "\n";
+    status = 2;
+    return std::nullopt;
+  }
+  timeout = std::chrono::milliseconds(ms.value_or(5000));
+  auto endpoint = resolve_endpoint(p.value("endpoint").value_or(""), p.value("serial").value_or(""),
+                                   *p.value("config-dir"));
+  if (!endpoint.ok()) {
+    std::cerr << "polarctl: " << endpoint.message() << "\n";
+    status = 2;
+    return std::nullopt;
+  }
+  return *endpoint;
+}
+
+int report_error(const polar::v1::Reply &reply) {
+  std::cerr << "polarctl: polard refused: " << polar::v1::ErrorCode_Name(reply.error().code()) << ": "
+            << reply.error().message() << "\n";
+  return 1;
+}
+
+std::string json_of(const google::protobuf::Message &m) {
+  std::string out;
+  google::protobuf::util::JsonPrintOptions o;
+  o.add_whitespace = true;
+  o.preserve_proto_field_names = true;
+  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
+  return out;
+}
+
+std::string ms(std::uint64_t ns) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << double(ns) / 1e6 << " ms";
+  return s.str();
+}
+
+} // namespace
+
+int status_command(Args args) {
+  OptionParser p("polarctl status (--endpoint URL | --serial S) [--json]",
+                 "Shows the state of a running polard: camera, rates, drops, latency, demosaic.");
+  add_target_options(p);
+  p.add_flag("json", "print the full StatusReply as JSON");
+  if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
+    return p.finish(o);
+  std::chrono::milliseconds timeout{};
+  int status = 0;
+  auto endpoint = target(p, timeout, status);
+  if (!endpoint)
+    return status;
+  polar::v1::Request request;
+  request.set_request_id(1);
+  request.set_client("polarctl");
+  request.mutable_status();
+  auto reply = exchange(*endpoint, request, timeout);
+  if (!reply.ok()) {
+    std::cerr << "polarctl: " << reply.message() << "\n";
+    return 1;
+  }
+  if (reply->reply.has_error())
+    return report_error(reply->reply);
+  const auto &s = reply->reply.status();
+  if (p.has("json")) {
+    std::cout << json_of(s);
+    return 0;
+  }
+  const auto &d = s.drops();
+  std::cout << std::fixed << std::setprecision(1)                                                         //
+            << "camera      " << s.camera().serial() << "  " << s.camera().vendor() << " " << s.camera().model()
+            << "\n"
+            << "state       " << polar::v1::CameraState_Name(s.state()).substr(13)
+            << (s.last_error().empty() ? "" : "  (last error: " + s.last_error() + ")") << "\n"
+            << "frames      " << s.frames_received() << " received, " << s.frames_published() << " published, "
+            << s.reconnects() << " reconnects\n"
+            << "rates       " << s.fps_in() << " fps in, " << s.fps_out() << " fps out\n"
+            << "drops       incomplete " << d.incomplete_buffers() << ", timeouts " << d.buffer_timeouts()
+            << ", underruns " << d.buffer_underruns() << ", queue full " << d.queue_full() << ", processing "
+            << d.processing_errors() << ", publish " << d.publish_errors() << "\n"
+            << "latency     p50 " << ms(s.latency().p50_ns()) << ", p90 " << ms(s.latency().p90_ns()) << ", p99 "
+            << ms(s.latency().p99_ns()) << " (" << s.latency().samples() << " frames)\n"
+            << "queue       " << s.queue_depth() << " / " << s.queue_capacity() << "\n"
+            << "demosaic    " << s.demosaic().method()
+            << (s.demosaic().model_name().empty() ? "" : " (" + s.demosaic().model_name() + ")") << ", "
+            << s.demosaic().kernel_tier() << " kernels, " << s.demosaic().threads() << " threads\n";
+  if (s.has_camera_temperature_c())
+    std::cout << "temperature " << s.camera_temperature_c() << " °C\n";
+  std::cout << "uptime      " << s.uptime_s() << " s, polard " << s.daemon_version() << "\n";
+  for (const auto &t : s.topics())
+    std::cout << "topic       " << t << " on " << s.config().publish_endpoint() << "\n";
+  return 0;
+}
+
+int snapshot_command(Args args) {
+  OptionParser p("polarctl snapshot (--endpoint URL | --serial S) -o DIR",
+                 "Saves the next full frame: raw.png (16-bit sensor codes), intensity/aolp/dolp/s1/s2.tiff\n"
+                 "(32-bit float, units of proto/README.md), previews and metadata.json.");
+  add_target_options(p);
+  p.add_value("output-dir", "DIR", "where the files go (created if missing); -o DIR works too");
+  std::vector<std::string_view> rewritten;
+  for (auto a : args)
+    rewritten.push_back(a == "-o" ? std::string_view("--output-dir") : a);
+  if (auto o = p.parse(Args(rewritten)); o != OptionParser::Outcome::Ok)
+    return p.finish(o);
+  if (!p.has("output-dir")) {
+    std::cerr << "polarctl snapshot: -o DIR is required\n";
+    return 2;
+  }
+  std::chrono::milliseconds timeout{};
+  int status = 0;
+  auto endpoint = target(p, timeout, status);
+  if (!endpoint)
+    return status;
+  polar::v1::Request request;
+  request.set_request_id(1);
+  request.set_client("polarctl");
+  request.mutable_snapshot()->set_timeout_ms(std::uint32_t(std::min<long>(timeout.count(), 30000)));
+  auto reply = exchange(*endpoint, request, timeout + std::chrono::seconds(1));
+  if (!reply.ok()) {
+    std::cerr << "polarctl: " << reply.message() << "\n";
+    return 1;
+  }
+  if (reply->reply.has_error())
+    return report_error(reply->reply);
+  const auto &header = reply->reply.snapshot().header();
+  if (std::size_t(header.planes_size()) != reply->planes.size()) {
+    std::cerr << "polarctl: snapshot header describes " << header.planes_size() << " planes but "
+              << reply->planes.size() << " arrived\n";
+    return 1;
+  }
+  const std::string dir = *p.value("output-dir");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    std::cerr << "polarctl: cannot create '" << dir << "': " << ec.message() << "\n";
+    return 1;
+  }
+  polar::PolarPlanes planes;
+  for (int i = 0; i < header.planes_size(); ++i) {
+    const auto &d = header.planes(i);
+    const auto &part = reply->planes[std::size_t(i)];
+    const int w = int(d.width()), h = int(d.height());
+    const std::size_t bytes_per = d.dtype() == polar::v1::PLANE_DTYPE_F32 ? 4 : d.dtype() == polar::v1::PLANE_DTYPE_U16 ? 2 : 1;
+    if (part.size() != std::size_t(w) * std::size_t(h) * bytes_per) {
+      std::cerr << "polarctl: plane " << i << " has " << part.size() << " bytes, its descriptor says " << w << "x"
+                << h << "\n";
+      return 1;
+    }
+    if (d.kind() == polar::v1::PLANE_KIND_RAW && d.dtype() == polar::v1::PLANE_DTYPE_U16) {
+      cv::Mat raw(h, w, CV_16UC1, const_cast<void *>(part.data()));
+      if (!cv::imwrite(dir + "/raw.png", raw)) {
+        std::cerr << "polarctl: could not write " << dir << "/raw.png\n";
+        return 1;
+      }
+      continue;
+    }
+    if (d.dtype() != polar::v1::PLANE_DTYPE_F32)
+      continue;
+    polar::ImageF plane(w, h);
+    std::memcpy(plane.data(), part.data(), part.size());
+    const char *name = nullptr;
+    switch (d.kind()) {
+    case polar::v1::PLANE_KIND_INTENSITY: name = "intensity"; planes.s0 = plane; break;
+    case polar::v1::PLANE_KIND_AOLP: name = "aolp"; planes.aolp = plane; break;
+    case polar::v1::PLANE_KIND_DOLP: name = "dolp"; planes.dolp = plane; break;
+    case polar::v1::PLANE_KIND_S1: name = "s1"; planes.s1 = plane; break;
+    case polar::v1::PLANE_KIND_S2: name = "s2"; planes.s2 = plane; break;
+    default: break;
+    }
+    if (name)
+      if (auto s = polar::write_float_tiff(dir + "/" + name + ".tiff", plane); !s.ok()) {
+        std::cerr << "polarctl: " << s.message() << "\n";
+        return 1;
+      }
+  }
+  if (!planes.s0.empty() && !planes.aolp.empty() && !planes.dolp.empty())
+    if (auto s = write_previews(dir, planes); !s.ok()) {
+      std::cerr << "polarctl: " << s.message() << "\n";
+      return 1;
+    }
+  std::ofstream(dir + "/metadata.json") << json_of(header);
+  std::cout << "snapshot of frame " << header.frame_id() << " (" << header.roi().width() << "x"
+            << header.roi().height() << " " << header.pixel_format() << ") -> " << dir << "\n";
+  return 0;
+}
+
+} // namespace polarctl

@@ -1,0 +1,107 @@
+// polard: one polarization camera, from its config file to published Stokes products.
+//   polard --config FILE
+//   polard --serial S [--config-dir DIR]      (DIR/S.conf, default /etc/polard)
+#include <cstring>
+#include <iostream>
+#include <string>
+#include <string_view>
+
+#include "config/daemon_config.h"
+#include "core/log.h"
+#include "service/daemon.h"
+
+namespace {
+
+constexpr const char *kUsage =
+    "usage: polard --config FILE [--check-config] [--log-level LEVEL]\n"
+    "       polard --serial SERIAL [--config-dir DIR] [--check-config] [--log-level LEVEL]\n"
+    "\n"
+    "Streams one polarization camera: demosaics its frames and publishes intensity, AoLP\n"
+    "and DoLP over ZeroMQ; answers polarctl on the control socket.\n"
+    "\n"
+    "  --config FILE      run the camera configured in FILE (GLib key-file; see polard.conf.example)\n"
+    "  --serial SERIAL    run the camera configured in DIR/SERIAL.conf\n"
+    "  --config-dir DIR   directory of per-serial config files (default /etc/polard)\n"
+    "  --check-config     validate the config and exit (0 = valid)\n"
+    "  --log-level LEVEL  debug | info | warning | error (overrides [log] level)\n"
+    "  --version          print the version\n";
+
+int usage_error(const std::string &message) {
+  std::cerr << "polard: " << message << "\n" << kUsage;
+  return 2;
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  std::string config_file, serial, config_dir = "/etc/polard", log_level;
+  bool check_only = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    auto value = [&](std::string &out) {
+      if (i + 1 >= argc)
+        return false;
+      out = argv[++i];
+      return true;
+    };
+    if (arg == "--help" || arg == "-h") {
+      std::cout << kUsage;
+      return 0;
+    } else if (arg == "--version") {
+      std::cout << "polard " << POLAR_VERSION << "\n";
+      return 0;
+    } else if (arg == "--check-config") {
+      check_only = true;
+    } else if (arg == "--config") {
+      if (!value(config_file))
+        return usage_error("--config needs a FILE");
+    } else if (arg == "--serial") {
+      if (!value(serial))
+        return usage_error("--serial needs a SERIAL");
+    } else if (arg == "--config-dir") {
+      if (!value(config_dir))
+        return usage_error("--config-dir needs a DIR");
+    } else if (arg == "--log-level") {
+      if (!value(log_level))
+        return usage_error("--log-level needs a LEVEL");
+    } else {
+      return usage_error("unknown argument '" + std::string(arg) + "'");
+    }
+  }
+  if (config_file.empty() == serial.empty())
+    return usage_error("give exactly one of --config FILE or --serial SERIAL");
+  if (!serial.empty()) {
+    auto path = polar::config_path_for_serial(serial, config_dir);
+    if (!path.ok())
+      return usage_error(path.message());
+    config_file = *path;
+  }
+
+  auto config = polar::load_daemon_config(config_file);
+  if (!config.ok()) {
+    std::cerr << "polard: " << config.message() << "\n";
+    return 1;
+  }
+  if (!serial.empty() && config->camera.serial != serial) {
+    std::cerr << "polard: " << config_file << ": [camera] serial = '" << config->camera.serial
+              << "' does not match --serial " << serial << "\n";
+    return 1;
+  }
+  if (check_only) {
+    std::cout << config_file << ": valid\n";
+    return 0;
+  }
+  const std::string level_name = log_level.empty() ? config->log_level : log_level;
+  const auto level = polar::parse_log_level(level_name);
+  if (!level)
+    return usage_error("--log-level '" + level_name + "' is not one of debug, info, warning, error");
+  polar::set_log_level(*level);
+
+  polar::Daemon::block_signals();
+  auto daemon = polar::Daemon::create(std::move(*config));
+  if (!daemon.ok()) {
+    polar::log_error("polard", daemon.message());
+    return 1;
+  }
+  return (*daemon)->run();
+}

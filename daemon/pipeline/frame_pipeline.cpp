@@ -1,0 +1,312 @@
+#include "pipeline/frame_pipeline.h"
+
+#include <string>
+
+#include "core/log.h"
+#include "core/pixel_format.h"
+#include "demosaic/demosaic_factory.h"
+#include "demosaic/pfadn/pfadn_demosaicer.h"
+#include "kernels/cpu_tier.h"
+
+namespace polar {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr auto kPollInterval = std::chrono::milliseconds(200);
+
+std::int64_t now_ticks() { return Clock::now().time_since_epoch().count(); }
+std::uint64_t now_ns() {
+  return std::uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count());
+}
+
+v1::FilterAngle wire_angle(FilterAngle a) { return v1::FilterAngle(int(a) + 1); }
+
+} // namespace
+
+// Frames come back here when their last owner (the pipeline, a snapshot, or ZeroMQ still
+// sending a zero-copy plane) lets go; up to `keep` are kept for reuse, the rest freed.
+struct FramePipeline::Recycler {
+  std::mutex mutex;
+  std::vector<std::unique_ptr<PipelineFrame>> free;
+  std::size_t keep = 0;
+};
+
+FramePipeline::FramePipeline(const DaemonConfig &config, camera::CameraSupervisor &camera,
+                             publish::FramePublisher &publisher)
+    : config_(config), camera_(camera), publisher_(publisher),
+      max_in_flight_(std::max(2, (config.demosaic.threads > 0 ? config.demosaic.threads
+                                                             : ThreadPool::default_thread_count()) +
+                                     1)),
+      done_(std::size_t(max_in_flight_), OverflowPolicy::DropNewest), recycler_(std::make_shared<Recycler>()) {
+  recycler_->keep = std::size_t(max_in_flight_) + 2;
+}
+
+Result<std::unique_ptr<FramePipeline>> FramePipeline::create(const DaemonConfig &config,
+                                                             camera::CameraSupervisor &camera,
+                                                             publish::FramePublisher &publisher) {
+  std::unique_ptr<FramePipeline> p(new FramePipeline(config, camera, publisher));
+  const auto &d = config.demosaic;
+  p->pool_ = std::make_shared<ThreadPool>(d.threads);
+  p->demosaic_info_.set_method(d.method);
+  p->demosaic_info_.set_threads(std::uint32_t(p->pool_->size()));
+  p->demosaic_info_.set_kernel_tier(std::string(kernels::tier_name(kernels::active_tier())));
+  if (d.method == "pfadn") {
+    pfadn::EngineOptions options;
+    options.tile_width = options.tile_height = d.tile;
+    options.pool = p->pool_;
+    const std::string path = d.model.empty() ? default_model_path() : d.model;
+    auto made = make_pfadn_demosaicer(path, options);
+    if (!made.ok())
+      return Status::error("[demosaic] model: " + made.message());
+    p->engine_ = &(*made)->engine();
+    p->demosaic_info_.set_model_name(p->engine_->model().name);
+    p->demosaic_info_.set_kernel_tier(p->engine_->kernels().name);
+    p->pfadn_ = std::move(*made);
+  } else {
+    for (int i = 0; i < p->pool_->size(); ++i) {
+      auto made = make_classical_demosaicer(d.method);
+      if (!made.ok())
+        return Status::error("[demosaic] method: " + made.message());
+      p->classical_.push_back(std::move(*made));
+    }
+  }
+  return p;
+}
+
+FramePipeline::~FramePipeline() { stop(); }
+
+void FramePipeline::start() {
+  stopping_ = false;
+  intake_heartbeat_ = publisher_heartbeat_ = now_ticks();
+  intake_ = std::thread([this] { intake_loop(); });
+  publisher_thread_ = std::thread([this] { publisher_loop(); });
+}
+
+void FramePipeline::stop() {
+  stopping_ = true;
+  slot_free_.notify_all();
+  if (intake_.joinable())
+    intake_.join();
+  if (publisher_thread_.joinable())
+    publisher_thread_.join();
+  // Frames still in the pool (none once the publisher drained) finish before the pool goes.
+  pool_->wait_idle();
+  std::lock_guard lock(snapshot_mutex_);
+  for (auto &s : snapshots_)
+    s(publish::ControlError{v1::ERROR_CODE_UNAVAILABLE, "polard is shutting down", ""});
+  snapshots_.clear();
+}
+
+std::shared_ptr<PipelineFrame> FramePipeline::acquire_frame() {
+  std::unique_ptr<PipelineFrame> frame;
+  {
+    std::lock_guard lock(recycler_->mutex);
+    if (!recycler_->free.empty()) {
+      frame = std::move(recycler_->free.back());
+      recycler_->free.pop_back();
+    }
+  }
+  if (!frame)
+    frame = std::make_unique<PipelineFrame>();
+  std::weak_ptr<Recycler> weak = recycler_;
+  return std::shared_ptr<PipelineFrame>(frame.release(), [weak](PipelineFrame *f) {
+    if (auto r = weak.lock()) {
+      std::lock_guard lock(r->mutex);
+      if (r->free.size() < r->keep) {
+        r->free.emplace_back(f);
+        return;
+      }
+    }
+    delete f;
+  });
+}
+
+void FramePipeline::intake_loop() {
+  std::shared_ptr<PipelineFrame> frame;
+  while (!stopping_) {
+    intake_heartbeat_ = now_ticks();
+    {
+      std::unique_lock lock(slots_mutex_);
+      if (!slot_free_.wait_for(lock, kPollInterval, [&] { return in_flight_ < max_in_flight_ || stopping_; }) ||
+          stopping_)
+        continue;
+    }
+    if (!frame)
+      frame = acquire_frame();
+    if (!camera_.next_frame(frame->raw, kPollInterval))
+      continue;
+    frame->arrival = Clock::now();
+    {
+      std::lock_guard lock(slots_mutex_);
+      ++in_flight_;
+    }
+    ++frames_in_;
+    rate_in_.tick(now_ns());
+    const auto &g = frame->raw.geometry;
+    frame->result = g.format ? decode_mosaic(*g.format, frame->raw.data, g.width, g.height, frame->mosaic)
+                             : Status::error("frame without a pixel format");
+    process(std::move(frame));
+    frame.reset();
+  }
+}
+
+void FramePipeline::process(std::shared_ptr<PipelineFrame> frame) {
+  auto deliver = [this, frame] { done_.push(frame); };
+  if (!frame->result.ok()) {
+    pool_->submit(0, {}, deliver); // keeps frame order behind the frames still in the pool
+    return;
+  }
+  const MosaicPhase phase = frame->raw.geometry.phase;
+  if (engine_) {
+    frame->result = engine_->submit(frame->mosaic, phase, frame->planes, nullptr, deliver);
+    if (!frame->result.ok())
+      pool_->submit(0, {}, deliver);
+    return;
+  }
+  pool_->submit(
+      1,
+      [this, frame, phase](int worker, std::size_t) {
+        frame->result = classical_[std::size_t(worker)]->demosaic(frame->mosaic, phase, frame->planes);
+      },
+      deliver);
+}
+
+void FramePipeline::release_slot() {
+  {
+    std::lock_guard lock(slots_mutex_);
+    --in_flight_;
+  }
+  slot_free_.notify_one();
+}
+
+void FramePipeline::publisher_loop() {
+  for (;;) {
+    publisher_heartbeat_ = now_ticks();
+    auto frame = done_.pop(kPollInterval);
+    if (!frame) {
+      std::lock_guard lock(slots_mutex_);
+      if (stopping_ && in_flight_ == 0)
+        return;
+      continue;
+    }
+    publish(*frame);
+    frame->reset();
+    release_slot();
+  }
+}
+
+v1::FrameHeader FramePipeline::header_for(const PipelineFrame &frame) const {
+  const auto &raw = frame.raw;
+  const auto &g = raw.geometry;
+  const camera::CameraStatus cam = camera_.status();
+  v1::FrameHeader h;
+  if (cam.info) {
+    h.set_camera_vendor(cam.info->vendor);
+    h.set_camera_model(cam.info->model);
+  }
+  h.set_frame_id(raw.frame_id);
+  h.set_timestamp_ns(raw.timestamp_ns);
+  h.set_host_timestamp_ns(raw.host_timestamp_ns);
+  h.set_exposure_us(raw.exposure_us);
+  h.set_gain_db(raw.gain_db);
+  auto *roi = h.mutable_roi();
+  roi->set_offset_x(std::uint32_t(g.offset_x));
+  roi->set_offset_y(std::uint32_t(g.offset_y));
+  roi->set_width(std::uint32_t(g.width));
+  roi->set_height(std::uint32_t(g.height));
+  roi->set_reverse_x(g.reverse_x);
+  roi->set_reverse_y(g.reverse_y);
+  auto *phase = h.mutable_mosaic_phase();
+  phase->set_dx(g.phase.dx);
+  phase->set_dy(g.phase.dy);
+  phase->set_top_left(wire_angle(g.phase.filter_at(0, 0)));
+  if (g.format) {
+    h.set_pixel_format(std::string(g.format->name));
+    h.set_pixel_bits(std::uint32_t(g.format->bits));
+  }
+  *h.mutable_demosaic() = demosaic_info_;
+  auto *drops = h.mutable_drops();
+  drops->set_incomplete_buffers(cam.counters.frames_incomplete);
+  drops->set_buffer_timeouts(cam.counters.frames_timeout);
+  drops->set_buffer_underruns(cam.counters.stream_underruns);
+  drops->set_buffer_errors(cam.counters.frames_mismatch + cam.counters.frames_other);
+  drops->set_queue_full(cam.counters.frames_dropped);
+  drops->set_processing_errors(processing_errors_.load());
+  return h;
+}
+
+void FramePipeline::publish(const std::shared_ptr<PipelineFrame> &frame) {
+  if (!frame->result.ok()) {
+    const auto n = ++processing_errors_;
+    if (n == 1 || n % 100 == 0)
+      log_warning("pipeline", "frame " + std::to_string(frame->raw.frame_id) + " not published (" +
+                                  std::to_string(n) + " so far): " + frame->result.message());
+    return;
+  }
+  publish::PublishedFrame out;
+  out.header = header_for(*frame);
+  out.source.planes = std::shared_ptr<const PolarPlanes>(frame, &frame->planes);
+  out.source.raw = std::shared_ptr<const ImageF>(frame, &frame->mosaic);
+  out.source.pixel_bits = frame->raw.geometry.format->bits;
+  out.arrival = frame->arrival;
+  if (auto s = publisher_.publish(out); !s.ok()) {
+    const auto n = ++publish_errors_;
+    if (n == 1 || n % 100 == 0)
+      log_warning("publish", "frame " + std::to_string(frame->raw.frame_id) + " not published (" +
+                                 std::to_string(n) + " so far): " + s.message());
+  } else {
+    ++frames_out_;
+    rate_out_.tick(now_ns());
+    latency_.add(std::uint64_t(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - frame->arrival).count()));
+  }
+
+  std::vector<publish::Completion<publish::SnapshotFrame>> waiting;
+  {
+    std::lock_guard lock(snapshot_mutex_);
+    waiting.swap(snapshots_);
+  }
+  for (auto &done : waiting) {
+    if (done.expired())
+      continue;
+    publish::SnapshotFrame snap;
+    snap.header = out.header;
+    snap.source = out.source;
+    done(std::move(snap));
+    ++snapshots_served_;
+  }
+}
+
+void FramePipeline::request_snapshot(publish::Completion<publish::SnapshotFrame> done) {
+  std::lock_guard lock(snapshot_mutex_);
+  // The control server bounds pending snapshots; expired ones are dropped here.
+  std::erase_if(snapshots_, [](const auto &s) { return s.expired(); });
+  snapshots_.push_back(std::move(done));
+}
+
+PipelineStatus FramePipeline::status() const {
+  PipelineStatus s;
+  s.frames_in = frames_in_;
+  s.frames_out = frames_out_;
+  s.processing_errors = processing_errors_;
+  s.publish_errors = publish_errors_;
+  s.snapshots_served = snapshots_served_;
+  const auto now = now_ns();
+  s.fps_in = rate_in_.rate(now);
+  s.fps_out = rate_out_.rate(now);
+  {
+    std::lock_guard lock(slots_mutex_);
+    s.in_flight = in_flight_;
+  }
+  s.max_in_flight = max_in_flight_;
+  s.latency = latency_.summary();
+  s.demosaic = demosaic_info_;
+  return s;
+}
+
+bool FramePipeline::healthy(Clock::duration max_silence) const {
+  const auto now = now_ticks();
+  return now - intake_heartbeat_.load() < max_silence.count() && now - publisher_heartbeat_.load() < max_silence.count();
+}
+
+} // namespace polar

@@ -1,0 +1,719 @@
+#include "publish/control_server.h"
+
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <exception>
+#include <mutex>
+#include <optional>
+#include <unordered_map>
+#include <utility>
+
+#include "core/log.h"
+
+namespace polar::publish {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Envelope hops plus the Request: more parts than this cannot be a well-formed request.
+constexpr std::size_t kMaxRequestParts = 16;
+constexpr std::size_t kMaxFeatureNames = 64;
+constexpr std::size_t kMaxFeatureNameBytes = 256;
+constexpr std::size_t kMaxStringValueBytes = 4096;
+// Requests read per loop iteration before completions and deadlines get their turn.
+constexpr int kRequestsPerIteration = 64;
+
+const std::vector<v1::PlaneKind> kDefaultSnapshotPlanes = {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY,
+                                                          v1::PLANE_KIND_AOLP, v1::PLANE_KIND_DOLP,
+                                                          v1::PLANE_KIND_S1,  v1::PLANE_KIND_S2};
+
+ControlError error(v1::ErrorCode code, std::string message, std::string field = {}) {
+  return ControlError{code, std::move(message), std::move(field)};
+}
+
+// GenICam feature names are identifiers; anything else cannot name a feature.
+bool is_feature_name(const std::string &name) {
+  if (name.empty() || name.size() > kMaxFeatureNameBytes)
+    return false;
+  auto alpha = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; };
+  auto digit = [](char c) { return c >= '0' && c <= '9'; };
+  if (!alpha(name[0]))
+    return false;
+  return std::all_of(name.begin(), name.end(), [&](char c) { return alpha(c) || digit(c); });
+}
+
+std::optional<ControlError> check_feature_name(const std::string &name, const std::string &field) {
+  if (name.empty())
+    return error(v1::ERROR_CODE_BAD_REQUEST, field + " is empty; accepted: a GenICam feature name such as ExposureTime",
+                 field);
+  if (name.size() > kMaxFeatureNameBytes)
+    return error(v1::ERROR_CODE_BAD_REQUEST,
+                 field + " is " + std::to_string(name.size()) + " bytes long; accepted: at most " +
+                     std::to_string(kMaxFeatureNameBytes),
+                 field);
+  if (!is_feature_name(name))
+    return error(v1::ERROR_CODE_BAD_REQUEST,
+                 field + " '" + name + "' is not a feature name; accepted: letters, digits and '_', not starting "
+                                       "with a digit (e.g. ExposureTime)",
+                 field);
+  return std::nullopt;
+}
+
+std::optional<ControlError> check_get_feature(const v1::GetFeatureRequest &r) {
+  if (r.names_size() == 0)
+    return error(v1::ERROR_CODE_BAD_REQUEST, "get_feature.names is empty; accepted: 1 to 64 feature names",
+                 "get_feature.names");
+  if (std::size_t(r.names_size()) > kMaxFeatureNames)
+    return error(v1::ERROR_CODE_BAD_REQUEST,
+                 "get_feature.names has " + std::to_string(r.names_size()) + " names; accepted: 1 to 64",
+                 "get_feature.names");
+  for (int i = 0; i < r.names_size(); ++i)
+    if (auto e = check_feature_name(r.names(i), "get_feature.names[" + std::to_string(i) + "]"))
+      return e;
+  return std::nullopt;
+}
+
+std::optional<ControlError> check_set_feature(const v1::SetFeatureRequest &r) {
+  if (auto e = check_feature_name(r.name(), "set_feature.name"))
+    return e;
+  const v1::FeatureValue &v = r.value();
+  switch (v.value_case()) {
+  case v1::FeatureValue::VALUE_NOT_SET:
+    return error(v1::ERROR_CODE_BAD_REQUEST,
+                 "set_feature.value is not set; accepted: one of int_value, float_value, bool_value, string_value",
+                 "set_feature.value");
+  case v1::FeatureValue::kStringValue:
+    if (v.string_value().size() > kMaxStringValueBytes)
+      return error(v1::ERROR_CODE_BAD_REQUEST,
+                   "set_feature.value.string_value is " + std::to_string(v.string_value().size()) +
+                       " bytes long; accepted: at most " + std::to_string(kMaxStringValueBytes),
+                   "set_feature.value.string_value");
+    break;
+  case v1::FeatureValue::kFloatValue:
+    if (!std::isfinite(v.float_value()))
+      return error(v1::ERROR_CODE_INVALID_VALUE,
+                   "set_feature.value.float_value is not a finite number; accepted: a finite value in the "
+                   "feature's bounds",
+                   "set_feature.value.float_value");
+    break;
+  default: break;
+  }
+  return std::nullopt;
+}
+
+std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &r, const ControlServerOptions &options) {
+  const auto max_ms = std::uint64_t(options.max_snapshot_timeout.count());
+  if (r.timeout_ms() > max_ms)
+    return error(v1::ERROR_CODE_BAD_REQUEST,
+                 "snapshot.timeout_ms=" + std::to_string(r.timeout_ms()) + " is too long; accepted: 0 (default " +
+                     std::to_string(options.default_snapshot_timeout.count()) + ") to " + std::to_string(max_ms),
+                 "snapshot.timeout_ms");
+  std::vector<int> seen;
+  for (int i = 0; i < r.planes_size(); ++i) {
+    const int kind = r.planes(i);
+    const std::string field = "snapshot.planes[" + std::to_string(i) + "]";
+    if (plane_kind_name(v1::PlaneKind(kind)).empty())
+      return error(v1::ERROR_CODE_BAD_REQUEST,
+                   field + "=" + std::to_string(kind) + " is not a plane kind this daemon produces; accepted: "
+                                                         "RAW, INTENSITY, AOLP, DOLP, S1, S2",
+                   field);
+    if (std::find(seen.begin(), seen.end(), kind) != seen.end())
+      return error(v1::ERROR_CODE_BAD_REQUEST,
+                   field + ": plane " + v1::PlaneKind_Name(v1::PlaneKind(kind)) + " listed twice; each at most once",
+                   field);
+    seen.push_back(kind);
+  }
+  return std::nullopt;
+}
+
+// One part, or nothing when none is waiting. Retries a signal's interruption, which must not
+// split a multipart message into two.
+bool receive_part(zmq::socket_t &socket, zmq::message_t &part) {
+  for (;;) {
+    try {
+      return socket.recv(part, zmq::recv_flags::dontwait).has_value();
+    } catch (const zmq::error_t &e) {
+      if (e.num() != EINTR)
+        throw;
+    }
+  }
+}
+
+// An eventfd: completions on other threads write it, the server thread polls it.
+class EventFd {
+public:
+  EventFd() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {}
+  ~EventFd() {
+    if (fd_ >= 0)
+      ::close(fd_);
+  }
+  EventFd(const EventFd &) = delete;
+  EventFd &operator=(const EventFd &) = delete;
+
+  bool valid() const { return fd_ >= 0; }
+  int fd() const { return fd_; }
+  void signal() const {
+    const std::uint64_t one = 1;
+    // Only fails when the counter is saturated, and then the poller is awake anyway.
+    [[maybe_unused]] ssize_t n = ::write(fd_, &one, sizeof one);
+  }
+  void drain() const {
+    std::uint64_t value = 0;
+    [[maybe_unused]] ssize_t n = ::read(fd_, &value, sizeof value);
+  }
+
+private:
+  int fd_;
+};
+
+} // namespace
+
+namespace detail {
+
+// One answered request on its way from any thread to the server thread.
+struct Outcome {
+  std::uint64_t token = 0;
+  v1::Reply reply; // result set; request_id is filled in by the server
+  std::vector<EncodedPlane> planes;
+};
+
+class ReplyMailbox {
+public:
+  bool valid() const { return event_.valid(); }
+  int fd() const { return event_.fd(); }
+  bool closed() const { return closed_.load(std::memory_order_acquire); }
+
+  void post(Outcome outcome) {
+    {
+      std::lock_guard lock(mutex_);
+      if (closed())
+        return;
+      queue_.push_back(std::move(outcome));
+    }
+    event_.signal();
+  }
+  std::deque<Outcome> take() {
+    event_.drain();
+    std::lock_guard lock(mutex_);
+    return std::exchange(queue_, {});
+  }
+  // After close, posts are dropped: nothing is left to send them.
+  void close() {
+    {
+      std::lock_guard lock(mutex_);
+      closed_.store(true, std::memory_order_release);
+      queue_.clear();
+    }
+    event_.signal();
+  }
+
+private:
+  EventFd event_;
+  std::mutex mutex_;
+  std::deque<Outcome> queue_;
+  std::atomic<bool> closed_{false};
+};
+
+} // namespace detail
+
+// ------------------------------------------------------------------------- Completion
+
+namespace {
+
+void fill_result(detail::Outcome &o, v1::GetFeatureReply r, const std::vector<v1::PlaneKind> &) {
+  *o.reply.mutable_get_feature() = std::move(r);
+}
+void fill_result(detail::Outcome &o, v1::SetFeatureReply r, const std::vector<v1::PlaneKind> &) {
+  *o.reply.mutable_set_feature() = std::move(r);
+}
+void fill_result(detail::Outcome &o, v1::ReloadConfigReply r, const std::vector<v1::PlaneKind> &) {
+  *o.reply.mutable_reload_config() = std::move(r);
+}
+// Runs on the completing thread, so quantising RAW never holds up the server thread.
+void fill_result(detail::Outcome &o, SnapshotFrame frame, const std::vector<v1::PlaneKind> &kinds) {
+  std::vector<EncodedPlane> planes;
+  for (auto kind : kinds) {
+    auto plane = encode_plane(frame.source, kind, kind == v1::PLANE_KIND_RAW ? PlaneDtype::U16 : PlaneDtype::F32);
+    if (!plane) {
+      auto *e = o.reply.mutable_error();
+      e->set_code(v1::ERROR_CODE_INTERNAL);
+      e->set_message("snapshot: " + plane.message());
+      return;
+    }
+    planes.push_back(std::move(plane).value());
+  }
+  v1::FrameHeader *header = o.reply.mutable_snapshot()->mutable_header();
+  *header = std::move(frame.header);
+  header->set_decimation(1);
+  header->clear_planes();
+  for (const auto &p : planes)
+    *header->add_planes() = p.descriptor;
+  o.planes = std::move(planes);
+}
+
+void fill_error(detail::Outcome &o, const ControlError &e) {
+  auto *err = o.reply.mutable_error();
+  err->set_code(e.code == v1::ERROR_CODE_UNSPECIFIED ? v1::ERROR_CODE_INTERNAL : e.code);
+  err->set_message(e.message);
+  err->set_field(e.field);
+}
+
+} // namespace
+
+template <typename T>
+Completion<T>::Completion(std::shared_ptr<detail::ReplyMailbox> mailbox, std::uint64_t token,
+                          Clock::time_point deadline, std::vector<v1::PlaneKind> snapshot_planes)
+    : mailbox_(std::move(mailbox)), token_(token), deadline_(deadline), snapshot_planes_(std::move(snapshot_planes)) {}
+
+template <typename T>
+Completion<T>::Completion(Completion &&other) noexcept
+    : mailbox_(std::move(other.mailbox_)), token_(other.token_), deadline_(other.deadline_),
+      snapshot_planes_(std::move(other.snapshot_planes_)) {}
+
+template <typename T> Completion<T> &Completion<T>::operator=(Completion &&other) noexcept {
+  if (this != &other) {
+    if (mailbox_) // answer the request this one stood for before taking over another
+      (*this)(ControlError{v1::ERROR_CODE_INTERNAL, "the daemon dropped the request without answering", {}});
+    mailbox_ = std::move(other.mailbox_);
+    token_ = other.token_;
+    deadline_ = other.deadline_;
+    snapshot_planes_ = std::move(other.snapshot_planes_);
+  }
+  return *this;
+}
+
+template <typename T> Completion<T>::~Completion() {
+  if (mailbox_)
+    (*this)(ControlError{v1::ERROR_CODE_INTERNAL, "the daemon dropped the request without answering", {}});
+}
+
+template <typename T> void Completion<T>::operator()(ControlResult<T> result) {
+  std::shared_ptr<detail::ReplyMailbox> mailbox = std::move(mailbox_);
+  mailbox_.reset();
+  if (!mailbox || mailbox->closed())
+    return;
+  detail::Outcome outcome;
+  outcome.token = token_;
+  try {
+    if (auto *e = std::get_if<ControlError>(&result))
+      fill_error(outcome, *e);
+    else
+      fill_result(outcome, std::get<T>(std::move(result)), snapshot_planes_);
+  } catch (const std::exception &e) { // e.g. bad_alloc while quantising a huge RAW plane
+    outcome = detail::Outcome{};
+    outcome.token = token_;
+    fill_error(outcome, ControlError{v1::ERROR_CODE_INTERNAL, std::string("cannot build the reply: ") + e.what(), {}});
+  }
+  mailbox->post(std::move(outcome));
+}
+
+template <typename T> bool Completion<T>::expired() const {
+  return !mailbox_ || mailbox_->closed() || Clock::now() >= deadline_;
+}
+
+template class Completion<v1::GetFeatureReply>;
+template class Completion<v1::SetFeatureReply>;
+template class Completion<v1::ReloadConfigReply>;
+template class Completion<SnapshotFrame>;
+
+// ---------------------------------------------------------------------- the server
+
+struct ControlServer::Impl {
+  struct Pending {
+    std::vector<zmq::message_t> envelope;
+    std::uint64_t request_id = 0;
+    Clock::time_point deadline;
+    bool snapshot = false;
+  };
+
+  Impl(zmq::context_t &context, ControlHandler &h, ControlServerOptions o, std::size_t max_bytes)
+      : socket(context, zmq::socket_type::router), handler(h), options(o), max_request_bytes(max_bytes),
+        mailbox(std::make_shared<detail::ReplyMailbox>()) {}
+
+  zmq::socket_t socket;
+  ControlHandler &handler;
+  ControlServerOptions options;
+  std::size_t max_request_bytes;
+  std::shared_ptr<detail::ReplyMailbox> mailbox;
+  std::atomic<bool> stop{false};
+
+  std::atomic<std::uint64_t> n_requests{0}, n_errors{0}, n_bad{0}, n_busy{0}, n_timeouts{0}, n_snapshots{0};
+
+  // Server thread only.
+  std::uint64_t next_token = 1;
+  std::unordered_map<std::uint64_t, Pending> pending;
+  int pending_snapshots = 0;
+  int pending_other = 0;
+
+  void run();
+  bool read_request();
+  void handle(std::vector<zmq::message_t> &parts, bool too_many_parts);
+  void dispatch(std::vector<zmq::message_t> envelope, const v1::Request &request);
+  template <typename T, typename Call>
+  void start_async(std::vector<zmq::message_t> envelope, std::uint64_t request_id, bool snapshot,
+                   Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call);
+  void deliver_outcomes();
+  void expire(Clock::time_point now);
+  void forget(std::unordered_map<std::uint64_t, Pending>::iterator it);
+  void send_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id, const ControlError &e);
+  void send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
+                  const std::vector<EncodedPlane> &planes = {});
+  std::chrono::milliseconds wait_time(Clock::time_point now) const;
+};
+
+Result<std::unique_ptr<ControlServer>> ControlServer::start(zmq::context_t &context, const ControlConfig &config,
+                                                            ControlHandler &handler, ControlServerOptions options) {
+  if (config.max_request_bytes < 1)
+    return Status::error("[control] max_request_bytes=" + std::to_string(config.max_request_bytes) +
+                         " is not accepted; accepted: a positive number of bytes (default 65536)");
+  if (options.max_pending_snapshots < 1 || options.max_pending_requests < 1 || options.reply_hwm < 1 ||
+      options.poll_interval.count() < 1 || options.request_timeout.count() < 1 ||
+      options.default_snapshot_timeout.count() < 1 || options.max_snapshot_timeout < options.default_snapshot_timeout)
+    return Status::error("control server options: limits, timeouts and poll interval must be positive");
+
+  auto impl = std::make_unique<Impl>(context, handler, options, std::size_t(config.max_request_bytes));
+  if (!impl->mailbox->valid())
+    return Status::error(std::string("control server: cannot create an eventfd: ") + std::strerror(errno));
+  std::string endpoint;
+  try {
+    impl->socket.set(zmq::sockopt::linger, 0);
+    // libzmq disconnects a peer that sends a larger part (tcp/ipc; inproc is checked below).
+    impl->socket.set(zmq::sockopt::maxmsgsize, std::int64_t(config.max_request_bytes));
+    impl->socket.set(zmq::sockopt::sndhwm, options.reply_hwm);
+    impl->socket.set(zmq::sockopt::rcvhwm, 64);
+  } catch (const zmq::error_t &e) {
+    return Status::error(std::string("control server: cannot configure the ROUTER socket: ") + e.what());
+  }
+  try {
+    impl->socket.bind(config.endpoint);
+    endpoint = impl->socket.get(zmq::sockopt::last_endpoint);
+  } catch (const zmq::error_t &e) {
+    return Status::error("[control] endpoint=" + config.endpoint + ": cannot bind: " + e.what() +
+                         "; accepted: a ZeroMQ endpoint such as tcp://127.0.0.1:5556 or tcp://127.0.0.1:*");
+  }
+  std::unique_ptr<ControlServer> server(new ControlServer(std::move(impl)));
+  server->endpoint_ = std::move(endpoint);
+  // The socket moves to the server thread here; starting a thread is the memory barrier
+  // ZeroMQ asks for when a socket changes threads.
+  server->thread_ = std::thread([raw = server->impl_.get()] { raw->run(); });
+  return server;
+}
+
+ControlServer::ControlServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+ControlServer::~ControlServer() {
+  impl_->stop.store(true, std::memory_order_release);
+  impl_->mailbox->close(); // wakes the poller; later completions do nothing
+  if (thread_.joinable())
+    thread_.join();
+}
+
+ControlServerCounters ControlServer::counters() const {
+  ControlServerCounters c;
+  c.requests = impl_->n_requests.load(std::memory_order_relaxed);
+  c.errors = impl_->n_errors.load(std::memory_order_relaxed);
+  c.bad_requests = impl_->n_bad.load(std::memory_order_relaxed);
+  c.busy = impl_->n_busy.load(std::memory_order_relaxed);
+  c.timeouts = impl_->n_timeouts.load(std::memory_order_relaxed);
+  c.snapshots = impl_->n_snapshots.load(std::memory_order_relaxed);
+  return c;
+}
+
+std::chrono::milliseconds ControlServer::Impl::wait_time(Clock::time_point now) const {
+  auto wait = options.poll_interval;
+  for (const auto &[token, p] : pending) {
+    const auto left = std::chrono::ceil<std::chrono::milliseconds>(p.deadline - now);
+    wait = std::min(wait, std::max(left, std::chrono::milliseconds(0)));
+  }
+  return wait;
+}
+
+void ControlServer::Impl::run() {
+  while (!stop.load(std::memory_order_acquire)) {
+    std::array<zmq::pollitem_t, 2> items = {{{socket.handle(), 0, ZMQ_POLLIN, 0},
+                                              {nullptr, mailbox->fd(), ZMQ_POLLIN, 0}}};
+    try {
+      zmq::poll(items, wait_time(Clock::now()));
+    } catch (const zmq::error_t &e) {
+      if (e.num() == EINTR)
+        continue;
+      break; // ETERM: the context is going away
+    }
+    if (stop.load(std::memory_order_acquire))
+      break;
+    try {
+      if (items[0].revents & ZMQ_POLLIN)
+        for (int i = 0; i < kRequestsPerIteration && read_request(); ++i) {
+        }
+      deliver_outcomes();
+      expire(Clock::now());
+    } catch (const zmq::error_t &e) {
+      if (e.num() == ETERM)
+        break;
+      // Anything else concerned one message; the loop goes on with the next.
+      log_warning("control", std::string("socket error: ") + e.what());
+    } catch (const std::exception &e) { // e.g. bad_alloc: drop that message, keep serving
+      log_warning("control", std::string("request dropped: ") + e.what());
+    } catch (...) {
+      log_warning("control", "request dropped: unknown exception");
+    }
+  }
+}
+
+// Reads one whole multipart message (parts beyond kMaxRequestParts are read and dropped).
+bool ControlServer::Impl::read_request() {
+  std::vector<zmq::message_t> parts;
+  zmq::message_t part;
+  if (!receive_part(socket, part))
+    return false;
+  bool more = part.more();
+  parts.push_back(std::move(part));
+  bool too_many = false;
+  while (more) {
+    zmq::message_t next;
+    // The rest of a multipart message is delivered atomically with its first part.
+    if (!receive_part(socket, next))
+      break;
+    more = next.more();
+    if (parts.size() < kMaxRequestParts)
+      parts.push_back(std::move(next));
+    else
+      too_many = true;
+  }
+  n_requests.fetch_add(1, std::memory_order_relaxed);
+  handle(parts, too_many);
+  return true;
+}
+
+void ControlServer::Impl::handle(std::vector<zmq::message_t> &parts, bool too_many_parts) {
+  // parts[0] is the routing id ROUTER put in front. The envelope runs up to and including
+  // the first empty part; without one (a DEALER that sends just [Request]) it is the id.
+  std::size_t body = 1;
+  for (std::size_t i = 1; i < parts.size(); ++i)
+    if (parts[i].size() == 0) {
+      body = i + 1;
+      break;
+    }
+  std::vector<zmq::message_t> envelope;
+  for (std::size_t i = 0; i < body; ++i)
+    envelope.push_back(std::move(parts[i]));
+  const std::size_t n_body = parts.size() - body;
+
+  if (too_many_parts)
+    return send_error(std::move(envelope), 0,
+                      error(v1::ERROR_CODE_BAD_REQUEST,
+                            "request message has more than " + std::to_string(kMaxRequestParts) +
+                                " parts; accepted: [empty][Request] (or [Request])"));
+  if (n_body != 1)
+    return send_error(std::move(envelope), 0,
+                      error(v1::ERROR_CODE_BAD_REQUEST,
+                            "expected exactly 1 Request part after the envelope, got " + std::to_string(n_body) +
+                                "; accepted: [empty][Request] (or [Request])"));
+  const zmq::message_t &bytes = parts[body];
+  if (bytes.size() > max_request_bytes)
+    return send_error(std::move(envelope), 0,
+                      error(v1::ERROR_CODE_BAD_REQUEST,
+                            "request part of " + std::to_string(bytes.size()) + " bytes is over the limit of " +
+                                std::to_string(max_request_bytes)));
+  if (bytes.size() == 0)
+    return send_error(std::move(envelope), 0,
+                      error(v1::ERROR_CODE_BAD_REQUEST, "the Request part is empty; accepted: a polar.v1.Request"));
+  v1::Request request;
+  if (!request.ParseFromArray(bytes.data(), int(bytes.size())))
+    return send_error(std::move(envelope), 0,
+                      error(v1::ERROR_CODE_BAD_REQUEST,
+                            "the Request part (" + std::to_string(bytes.size()) +
+                                " bytes) is not a polar.v1.Request (protobuf parse failed)"));
+  dispatch(std::move(envelope), request);
+}
+
+void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v1::Request &request) {
+  const std::uint64_t id = request.request_id();
+  const auto now = Clock::now();
+  switch (request.body_case()) {
+  case v1::Request::kStatus: {
+    v1::Reply reply;
+    reply.set_request_id(id);
+    try {
+      *reply.mutable_status() = handler.status();
+    } catch (const std::exception &e) {
+      return send_error(std::move(envelope), id,
+                        error(v1::ERROR_CODE_INTERNAL, std::string("status failed: ") + e.what()));
+    } catch (...) {
+      return send_error(std::move(envelope), id, error(v1::ERROR_CODE_INTERNAL, "status failed"));
+    }
+    return send_reply(std::move(envelope), reply);
+  }
+  case v1::Request::kSnapshot: {
+    if (auto e = check_snapshot(request.snapshot(), options))
+      return send_error(std::move(envelope), id, *e);
+    if (pending_snapshots >= options.max_pending_snapshots)
+      return send_error(std::move(envelope), id,
+                        error(v1::ERROR_CODE_BUSY, std::to_string(pending_snapshots) +
+                                                       " snapshots are pending, the limit is " +
+                                                       std::to_string(options.max_pending_snapshots) + "; retry later"));
+    const auto &r = request.snapshot();
+    const auto timeout =
+        r.timeout_ms() == 0 ? options.default_snapshot_timeout : std::chrono::milliseconds(r.timeout_ms());
+    std::vector<v1::PlaneKind> planes;
+    for (int k : r.planes())
+      planes.push_back(v1::PlaneKind(k));
+    if (planes.empty())
+      planes = kDefaultSnapshotPlanes;
+    return start_async<SnapshotFrame>(std::move(envelope), id, true, now + timeout, std::move(planes),
+                                      [this](Completion<SnapshotFrame> c) { handler.snapshot(std::move(c)); });
+  }
+  case v1::Request::kGetFeature:
+    if (auto e = check_get_feature(request.get_feature()))
+      return send_error(std::move(envelope), id, *e);
+    return start_async<v1::GetFeatureReply>(
+        std::move(envelope), id, false, now + options.request_timeout, {},
+        [&](Completion<v1::GetFeatureReply> c) { handler.get_features(request.get_feature(), std::move(c)); });
+  case v1::Request::kSetFeature:
+    if (auto e = check_set_feature(request.set_feature()))
+      return send_error(std::move(envelope), id, *e);
+    return start_async<v1::SetFeatureReply>(
+        std::move(envelope), id, false, now + options.request_timeout, {},
+        [&](Completion<v1::SetFeatureReply> c) { handler.set_feature(request.set_feature(), std::move(c)); });
+  case v1::Request::kReloadConfig:
+    return start_async<v1::ReloadConfigReply>(
+        std::move(envelope), id, false, now + options.request_timeout, {},
+        [&](Completion<v1::ReloadConfigReply> c) { handler.reload_config(request.reload_config(), std::move(c)); });
+  case v1::Request::BODY_NOT_SET:
+  default:
+    return send_error(std::move(envelope), id,
+                      error(v1::ERROR_CODE_UNSUPPORTED,
+                            "request body is not set or is a request kind this daemon does not know; accepted: "
+                            "status, snapshot, get_feature, set_feature, reload_config",
+                            "body"));
+  }
+}
+
+template <typename T, typename Call>
+void ControlServer::Impl::start_async(std::vector<zmq::message_t> envelope, std::uint64_t request_id, bool snapshot,
+                                      Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call) {
+  if (!snapshot && pending_other >= options.max_pending_requests)
+    return send_error(std::move(envelope), request_id,
+                      error(v1::ERROR_CODE_BUSY, std::to_string(pending_other) +
+                                                     " requests are pending, the limit is " +
+                                                     std::to_string(options.max_pending_requests) + "; retry later"));
+  const std::uint64_t token = next_token++;
+  // Registered before the handler runs: it may answer from inside the call.
+  pending.emplace(token, Pending{std::move(envelope), request_id, deadline, snapshot});
+  ++(snapshot ? pending_snapshots : pending_other);
+  std::string failure;
+  try {
+    call(Completion<T>(mailbox, token, deadline, std::move(planes)));
+  } catch (const std::exception &e) {
+    failure = e.what();
+  } catch (...) {
+    failure = "unknown exception";
+  }
+  if (!failure.empty()) {
+    // The completion, destroyed while unwinding, posted INTERNAL too; that one finds the
+    // request gone and is ignored.
+    auto it = pending.find(token);
+    if (it != pending.end()) {
+      auto env = std::move(it->second.envelope);
+      forget(it);
+      log_warning("control", "request " + std::to_string(request_id) + ": handler failed: " + failure);
+      send_error(std::move(env), request_id, error(v1::ERROR_CODE_INTERNAL, "the daemon failed: " + failure));
+    }
+  }
+}
+
+void ControlServer::Impl::forget(std::unordered_map<std::uint64_t, Pending>::iterator it) {
+  --(it->second.snapshot ? pending_snapshots : pending_other);
+  pending.erase(it);
+}
+
+void ControlServer::Impl::deliver_outcomes() {
+  for (detail::Outcome &o : mailbox->take()) {
+    auto it = pending.find(o.token);
+    if (it == pending.end())
+      continue; // answered TIMEOUT already
+    auto envelope = std::move(it->second.envelope);
+    o.reply.set_request_id(it->second.request_id);
+    forget(it);
+    if (o.reply.has_error()) {
+      n_errors.fetch_add(1, std::memory_order_relaxed);
+      if (o.reply.error().code() == v1::ERROR_CODE_TIMEOUT)
+        n_timeouts.fetch_add(1, std::memory_order_relaxed);
+    }
+    if (o.reply.has_snapshot()) {
+      const std::uint64_t n = n_snapshots.fetch_add(1, std::memory_order_relaxed) + 1;
+      o.reply.mutable_snapshot()->mutable_header()->set_sequence(n);
+    }
+    send_reply(std::move(envelope), o.reply, o.planes);
+  }
+}
+
+void ControlServer::Impl::expire(Clock::time_point now) {
+  for (auto it = pending.begin(); it != pending.end();) {
+    if (it->second.deadline > now) {
+      ++it;
+      continue;
+    }
+    auto next = std::next(it);
+    auto envelope = std::move(it->second.envelope);
+    const std::uint64_t id = it->second.request_id;
+    const bool snapshot = it->second.snapshot;
+    forget(it);
+    send_error(std::move(envelope), id,
+               error(v1::ERROR_CODE_TIMEOUT, snapshot ? "no complete frame arrived before snapshot.timeout_ms"
+                                                      : "the daemon did not answer in time"));
+    it = next;
+  }
+}
+
+void ControlServer::Impl::send_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id,
+                                     const ControlError &e) {
+  n_errors.fetch_add(1, std::memory_order_relaxed);
+  if (e.code == v1::ERROR_CODE_BAD_REQUEST)
+    n_bad.fetch_add(1, std::memory_order_relaxed);
+  else if (e.code == v1::ERROR_CODE_BUSY)
+    n_busy.fetch_add(1, std::memory_order_relaxed);
+  else if (e.code == v1::ERROR_CODE_TIMEOUT)
+    n_timeouts.fetch_add(1, std::memory_order_relaxed);
+  // Clients cause these at will: debug level only, so a noisy client cannot flood the log.
+  log_debug("control", "request " + std::to_string(request_id) + ": " + v1::ErrorCode_Name(e.code) + ": " + e.message);
+  v1::Reply reply;
+  reply.set_request_id(request_id);
+  auto *err = reply.mutable_error();
+  err->set_code(e.code);
+  err->set_message(e.message);
+  err->set_field(e.field);
+  send_reply(std::move(envelope), reply);
+}
+
+void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
+                                     const std::vector<EncodedPlane> &planes) {
+  std::string bytes;
+  if (!reply.SerializeToString(&bytes))
+    return;
+  // ROUTER never blocks: a vanished client's reply, or one beyond reply_hwm for a client
+  // that does not read, is dropped by ZeroMQ.
+  const auto more = zmq::send_flags::sndmore | zmq::send_flags::dontwait;
+  try {
+    for (auto &part : envelope)
+      socket.send(part, more);
+    zmq::message_t reply_part(bytes.data(), bytes.size());
+    socket.send(reply_part, planes.empty() ? zmq::send_flags::dontwait : more);
+    for (std::size_t i = 0; i < planes.size(); ++i) {
+      zmq::message_t part = zero_copy_message(planes[i]);
+      socket.send(part, i + 1 < planes.size() ? more : zmq::send_flags::dontwait);
+    }
+  } catch (const zmq::error_t &e) {
+    if (e.num() == ETERM)
+      throw;
+  }
+}
+
+} // namespace polar::publish

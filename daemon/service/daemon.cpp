@@ -1,0 +1,358 @@
+#include "service/daemon.h"
+
+#include <csignal>
+#include <ctime>
+#include <pthread.h>
+
+#include "core/log.h"
+
+namespace polar {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+v1::CameraState wire_state(camera::CameraState s) { return v1::CameraState(int(s) + 1); }
+
+std::uint64_t realtime_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return std::uint64_t(ts.tv_sec) * 1'000'000'000ull + std::uint64_t(ts.tv_nsec);
+}
+
+v1::FeatureValue to_wire(const camera::FeatureValue &v) {
+  v1::FeatureValue out;
+  std::visit(
+      [&](const auto &x) {
+        using T = std::decay_t<decltype(x)>;
+        if constexpr (std::is_same_v<T, std::int64_t>)
+          out.set_int_value(x);
+        else if constexpr (std::is_same_v<T, double>)
+          out.set_float_value(x);
+        else if constexpr (std::is_same_v<T, bool>)
+          out.set_bool_value(x);
+        else
+          out.set_string_value(x);
+      },
+      v);
+  return out;
+}
+
+camera::FeatureValue from_wire(const v1::FeatureValue &v) {
+  switch (v.value_case()) {
+  case v1::FeatureValue::kIntValue: return std::int64_t(v.int_value());
+  case v1::FeatureValue::kFloatValue: return v.float_value();
+  case v1::FeatureValue::kBoolValue: return v.bool_value();
+  default: return v.string_value();
+  }
+}
+
+publish::ControlError to_control_error(const camera::FeatureError &e) {
+  v1::ErrorCode code = v1::ERROR_CODE_INTERNAL;
+  switch (e.code) {
+  case camera::FeatureErrorCode::UnknownFeature: code = v1::ERROR_CODE_UNKNOWN_FEATURE; break;
+  case camera::FeatureErrorCode::InvalidValue: code = v1::ERROR_CODE_INVALID_VALUE; break;
+  case camera::FeatureErrorCode::Busy: code = v1::ERROR_CODE_BUSY; break;
+  case camera::FeatureErrorCode::CameraError: code = v1::ERROR_CODE_UNAVAILABLE; break;
+  }
+  return {code, e.message, e.feature};
+}
+
+v1::Feature wire_feature(const std::string &name, const camera::FeatureValue &value) {
+  v1::Feature f;
+  f.set_name(name);
+  *f.mutable_value() = to_wire(value);
+  if (const auto *spec = camera::find_allowed_feature(name)) {
+    f.set_unit(std::string(spec->unit));
+    f.set_writable(true);
+  }
+  return f;
+}
+
+} // namespace
+
+Daemon::Daemon(DaemonConfig config) : config_(std::move(config)), started_(Clock::now()) {}
+
+Daemon::~Daemon() {
+  control_.reset(); // no more handler calls
+  if (pipeline_)
+    pipeline_->stop();
+  if (camera_)
+    camera_->stop();
+}
+
+void Daemon::block_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+}
+
+Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config) {
+  std::unique_ptr<Daemon> d(new Daemon(std::move(config)));
+  const DaemonConfig &c = d->config_;
+  auto publisher = publish::FramePublisher::create(d->context_, c.publish, c.camera.serial);
+  if (!publisher.ok())
+    return Status::error("[publish] " + publisher.message());
+  d->publisher_ = std::move(*publisher);
+
+  camera::SupervisorOptions options;
+  options.queue_capacity = c.demosaic.queue_depth;
+  options.drop_policy = c.demosaic.drop_policy;
+  d->camera_ = std::make_unique<camera::CameraSupervisor>(c.camera, options);
+
+  auto pipeline = FramePipeline::create(c, *d->camera_, *d->publisher_);
+  if (!pipeline.ok())
+    return pipeline.status();
+  d->pipeline_ = std::move(*pipeline);
+
+  auto control = publish::ControlServer::start(d->context_, c.control, *d);
+  if (!control.ok())
+    return Status::error("[control] " + control.message());
+  d->control_ = std::move(*control);
+  return d;
+}
+
+const std::string &Daemon::publish_endpoint() const { return publisher_->endpoints().front(); }
+const std::string &Daemon::control_endpoint() const { return control_->endpoint(); }
+
+std::string Daemon::status_line() const {
+  const auto cam = camera_->status();
+  const auto pipe = pipeline_->status();
+  char fps[64];
+  std::snprintf(fps, sizeof fps, "%.1f fps in, %.1f fps out", pipe.fps_in, pipe.fps_out);
+  std::string line = std::string(camera::camera_state_name(cam.state)) + ", " + fps;
+  if (cam.state != camera::CameraState::Streaming && !cam.last_error.empty())
+    line += " (" + cam.last_error + ")";
+  return line;
+}
+
+int Daemon::run() {
+  pipeline_->start();
+  camera_->start();
+  const DaemonConfig c = [&] {
+    std::lock_guard lock(config_mutex_);
+    return config_;
+  }();
+  log_info("polard", "serving camera " + c.camera.serial + ": publishing on " + publish_endpoint() +
+                         ", control on " + control_endpoint() + ", demosaic " + c.demosaic.method + " (" +
+                         pipeline_->status().demosaic.kernel_tier() + " kernels, " +
+                         std::to_string(pipeline_->status().demosaic.threads()) + " threads)");
+  systemd_.ready(status_line());
+
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  const auto watchdog = systemd_.watchdog_interval();
+  auto last_ping = Clock::now() - std::chrono::hours(1);
+  for (;;) {
+    timespec wait{0, 250'000'000};
+    const int sig = sigtimedwait(&set, nullptr, &wait);
+    if (sig == SIGTERM || sig == SIGINT) {
+      log_info("polard", std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", stopping");
+      break;
+    }
+    if (sig == SIGHUP) {
+      std::string error;
+      auto r = reload(false, error);
+      if (!error.empty())
+        log_error("polard", "reload failed, keeping the current config: " + error);
+      else
+        log_info("polard", "config reloaded (" + std::to_string(r.changed_keys_size()) + " keys changed)");
+    }
+    systemd_.status(status_line());
+    // The watchdog is fed only while the pipeline threads are alive and looping; a camera
+    // that is away is not a reason for systemd to restart us (the supervisor reconnects).
+    if (watchdog && pipeline_->healthy() && Clock::now() - last_ping > *watchdog / 2) {
+      systemd_.watchdog();
+      last_ping = Clock::now();
+    }
+  }
+  systemd_.stopping();
+  control_.reset();
+  pipeline_->stop();
+  camera_->stop();
+  log_info("polard", "stopped");
+  return 0;
+}
+
+v1::ConfigSummary Daemon::config_summary(const DaemonConfig &c) const {
+  v1::ConfigSummary s;
+  s.set_path(c.source);
+  s.set_publish_endpoint(publish_endpoint());
+  s.set_control_endpoint(control_endpoint());
+  for (auto kind : publisher_->planes())
+    s.add_planes(kind);
+  s.set_dtype(publish::wire_dtype(c.publish.dtype));
+  s.set_demosaic_method(c.demosaic.method);
+  s.set_model(c.demosaic.method == "pfadn" ? c.demosaic.model : "");
+  s.set_threads(pipeline_->status().demosaic.threads());
+  for (const auto &e : config_entries(c)) {
+    auto *entry = s.add_entries();
+    entry->set_section(e.section);
+    entry->set_key(e.key);
+    entry->set_value(e.value);
+  }
+  return s;
+}
+
+v1::StatusReply Daemon::status() {
+  const auto cam = camera_->status();
+  const auto pipe = pipeline_->status();
+  v1::StatusReply r;
+  r.set_state(wire_state(cam.state));
+  r.set_state_since_ns(realtime_ns() - std::uint64_t(cam.state_seconds * 1e9));
+  r.set_last_error(cam.last_error);
+  r.set_reconnects(cam.counters.reconnects);
+  r.set_uptime_s(std::chrono::duration<double>(Clock::now() - started_).count());
+  r.set_daemon_version(POLAR_VERSION);
+  auto *info = r.mutable_camera();
+  if (cam.info) {
+    info->set_serial(cam.info->serial);
+    info->set_vendor(cam.info->vendor);
+    info->set_model(cam.info->model);
+    info->set_firmware_version(cam.info->firmware_version);
+    info->set_device_id(cam.info->device_id);
+    info->set_address(cam.info->address);
+    info->set_sensor_width(std::uint32_t(cam.info->sensor_width));
+    info->set_sensor_height(std::uint32_t(cam.info->sensor_height));
+  } else {
+    std::lock_guard lock(config_mutex_);
+    info->set_serial(config_.camera.serial);
+  }
+  if (cam.temperature_c)
+    r.set_camera_temperature_c(*cam.temperature_c);
+  r.set_fps_in(pipe.fps_in);
+  r.set_fps_out(pipe.fps_out);
+  r.set_frames_received(cam.counters.frames_good);
+  r.set_frames_published(publisher_->counters().messages);
+  auto *drops = r.mutable_drops();
+  drops->set_incomplete_buffers(cam.counters.frames_incomplete);
+  drops->set_buffer_timeouts(cam.counters.frames_timeout);
+  drops->set_buffer_underruns(cam.counters.stream_underruns);
+  drops->set_buffer_errors(cam.counters.frames_mismatch + cam.counters.frames_other);
+  drops->set_queue_full(cam.counters.frames_dropped);
+  drops->set_processing_errors(pipe.processing_errors);
+  drops->set_publish_errors(publisher_->counters().publish_errors);
+  auto *lat = r.mutable_latency();
+  lat->set_p50_ns(pipe.latency.p50);
+  lat->set_p90_ns(pipe.latency.p90);
+  lat->set_p99_ns(pipe.latency.p99);
+  lat->set_max_ns(pipe.latency.max);
+  lat->set_samples(std::uint32_t(pipe.latency.samples));
+  r.set_queue_depth(std::uint32_t(camera_->queue().size()));
+  r.set_queue_capacity(std::uint32_t(camera_->queue().capacity()));
+  *r.mutable_demosaic() = pipe.demosaic;
+  {
+    std::lock_guard lock(config_mutex_);
+    *r.mutable_config() = config_summary(config_);
+  }
+  for (const auto &t : publisher_->topics())
+    r.add_topics(t);
+  return r;
+}
+
+void Daemon::get_features(const v1::GetFeatureRequest &request, publish::Completion<v1::GetFeatureReply> done) {
+  std::vector<std::string> names(request.names().begin(), request.names().end());
+  auto shared = std::make_shared<publish::Completion<v1::GetFeatureReply>>(std::move(done));
+  camera_->get_features(std::move(names), [shared](camera::FeatureResult<camera::NamedFeatureValues> result) {
+    if (camera::is_error(result))
+      return (*shared)(to_control_error(camera::error_of(result)));
+    v1::GetFeatureReply reply;
+    for (const auto &[name, value] : camera::value_of(result))
+      *reply.add_features() = wire_feature(name, value);
+    (*shared)(std::move(reply));
+  });
+}
+
+void Daemon::set_feature(const v1::SetFeatureRequest &request, publish::Completion<v1::SetFeatureReply> done) {
+  auto shared = std::make_shared<publish::Completion<v1::SetFeatureReply>>(std::move(done));
+  const std::string name = request.name();
+  camera_->set_feature(name, from_wire(request.value()), [shared, name](camera::FeatureResult<camera::FeatureValue> r) {
+    if (camera::is_error(r))
+      return (*shared)(to_control_error(camera::error_of(r)));
+    v1::SetFeatureReply reply;
+    *reply.mutable_feature() = wire_feature(name, camera::value_of(r));
+    log_info("control", "set " + name + " = " + camera::feature_value_text(camera::value_of(r)));
+    (*shared)(std::move(reply));
+  });
+}
+
+v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
+  std::string source;
+  {
+    std::lock_guard lock(config_mutex_);
+    source = config_.source;
+  }
+  v1::ReloadConfigReply reply;
+  auto fresh = load_daemon_config(source);
+  if (!fresh.ok()) {
+    error = fresh.message();
+    return reply;
+  }
+  std::lock_guard lock(config_mutex_);
+  const auto before = config_entries(config_);
+  const auto after = config_entries(*fresh);
+  bool camera_changed = false, needs_restart = false;
+  auto value_of = [](const std::vector<ConfigEntry> &entries, const ConfigEntry &key) -> const std::string * {
+    for (const auto &e : entries)
+      if (e.section == key.section && e.key == key.key)
+        return &e.value;
+    return nullptr;
+  };
+  std::vector<ConfigEntry> keys = before;
+  for (const auto &e : after)
+    if (!value_of(before, e))
+      keys.push_back(e);
+  for (const auto &k : keys) {
+    const std::string *a = value_of(before, k), *b = value_of(after, k);
+    if (a && b && *a == *b)
+      continue;
+    reply.add_changed_keys(k.section + "." + k.key);
+    if (k.section == "camera" && k.key != "serial")
+      camera_changed = true;
+    else if (k.section != "log")
+      needs_restart = true;
+  }
+  if (needs_restart)
+    reply.add_warnings("changes outside [camera] and [log] (and [camera] serial) take effect at the next start "
+                       "of polard (systemctl restart polard@" + config_.camera.serial + ")");
+  *reply.mutable_config() = config_summary(*fresh);
+  if (dry_run)
+    return reply;
+  if (auto level = parse_log_level(fresh->log_level))
+    set_log_level(*level);
+  if (camera_changed) {
+    CameraConfig cam = fresh->camera;
+    cam.serial = config_.camera.serial;
+    camera_->reconfigure(cam);
+    reply.set_stream_restarted(true);
+    config_.camera = cam;
+  }
+  config_.log_level = fresh->log_level;
+  reply.set_applied(true);
+  return reply;
+}
+
+void Daemon::reload_config(const v1::ReloadConfigRequest &request, publish::Completion<v1::ReloadConfigReply> done) {
+  std::string error;
+  auto reply = reload(request.dry_run(), error);
+  if (!error.empty())
+    return done(publish::ControlError{v1::ERROR_CODE_INVALID_VALUE, error, "config"});
+  done(std::move(reply));
+}
+
+void Daemon::snapshot(publish::Completion<publish::SnapshotFrame> done) {
+  if (camera_->state() != camera::CameraState::Streaming)
+    return done(publish::ControlError{v1::ERROR_CODE_UNAVAILABLE,
+                                      std::string("no frames: the camera is ") +
+                                          std::string(camera::camera_state_name(camera_->state())),
+                                      ""});
+  pipeline_->request_snapshot(std::move(done));
+}
+
+} // namespace polar

@@ -1,0 +1,65 @@
+#pragma once
+// polard for one camera: binds the publish and control sockets, runs the camera
+// supervisor and the frame pipeline, answers the control socket, and talks to systemd.
+//
+// Threads: the caller's thread runs run() — signals (SIGTERM/SIGINT stop, SIGHUP reload),
+// sd_notify STATUS= and WATCHDOG=1 (only while the pipeline threads check in); the camera
+// supervisor, pipeline and control server have their own (see their headers).
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <zmq.hpp>
+
+#include "camera/camera_supervisor.h"
+#include "config/daemon_config.h"
+#include "pipeline/frame_pipeline.h"
+#include "publish/control_server.h"
+#include "publish/frame_publisher.h"
+#include "service/systemd_notifier.h"
+
+namespace polar {
+
+class Daemon final : public publish::ControlHandler {
+public:
+  // Validates everything that can fail before the camera is touched: sockets bind, the
+  // model loads. Errors name the config key.
+  static Result<std::unique_ptr<Daemon>> create(DaemonConfig config);
+  ~Daemon() override;
+
+  // Blocks SIGTERM/SIGINT/SIGHUP in the calling thread; call before create() so every
+  // thread inherits the mask and run() receives them.
+  static void block_signals();
+  // Starts the camera and the pipeline, tells systemd READY=1, and loops until SIGTERM or
+  // SIGINT; returns the process exit status.
+  int run();
+
+  const std::string &publish_endpoint() const;
+  const std::string &control_endpoint() const;
+
+  // ControlHandler (control server thread).
+  v1::StatusReply status() override;
+  void get_features(const v1::GetFeatureRequest &request, publish::Completion<v1::GetFeatureReply> done) override;
+  void set_feature(const v1::SetFeatureRequest &request, publish::Completion<v1::SetFeatureReply> done) override;
+  void reload_config(const v1::ReloadConfigRequest &request,
+                     publish::Completion<v1::ReloadConfigReply> done) override;
+  void snapshot(publish::Completion<publish::SnapshotFrame> done) override;
+
+private:
+  explicit Daemon(DaemonConfig config);
+  std::string status_line() const;
+  v1::ConfigSummary config_summary(const DaemonConfig &config) const;
+  v1::ReloadConfigReply reload(bool dry_run, std::string &error);
+
+  mutable std::mutex config_mutex_;
+  DaemonConfig config_;
+  const std::chrono::steady_clock::time_point started_;
+  zmq::context_t context_{1};
+  std::unique_ptr<publish::FramePublisher> publisher_;
+  std::unique_ptr<camera::CameraSupervisor> camera_;
+  std::unique_ptr<FramePipeline> pipeline_;
+  std::unique_ptr<publish::ControlServer> control_;
+  SystemdNotifier systemd_;
+};
+
+} // namespace polar

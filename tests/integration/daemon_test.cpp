@@ -1,0 +1,352 @@
+// polard as it runs in the field, with real processes: polar-fake-camera on loopback,
+// polard talking to it through Aravis, and ZeroMQ subscribers/control clients here.
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <regex>
+#include <thread>
+#include <unistd.h>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "child_process.h"
+#include "core/quality_metrics.h"
+#include "polar/v1/control.pb.h"
+#include "polar/v1/frame.pb.h"
+#include "scene/render.h"
+#include "scene/scene.h"
+#include "../fake-camera/frame_index.h"
+
+namespace polar {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using test::binary;
+using test::ChildProcess;
+
+std::string unique_serial(const std::string &tag) { return "PT" + tag + std::to_string(::getpid() % 100000); }
+
+struct Endpoints {
+  std::string publish, control;
+};
+
+class DaemonTest : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("polard-test-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    daemon_.reset();
+    camera_.reset();
+    fs::remove_all(dir_);
+  }
+
+  void start_camera(const std::string &serial, std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv = {binary("tests/polar-fake-camera"), "--serial", serial, "--fps", "10",
+                                     "--width", "320", "--height", "256", "--pixel-format", "Mono12p"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    // Exit status 3: another fake camera still holds 127.0.0.1:3956 (one per address); retry.
+    for (int attempt = 0; attempt < 40; ++attempt) {
+      camera_ = std::make_unique<ChildProcess>(argv);
+      if (camera_->wait_for_output("polar-fake-camera: serving", 20s))
+        return;
+      if (camera_->stop(SIGKILL, 2s) != 3)
+        break;
+      std::this_thread::sleep_for(250ms);
+    }
+    FAIL() << "fake camera did not start:\n" << camera_->output();
+  }
+
+  std::string write_config(const std::string &serial, const std::string &extra = "") {
+    const fs::path path = dir_ / (serial + ".conf");
+    std::ofstream(path) << "[camera]\nserial = " << serial
+                        << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
+                           "[demosaic]\nmethod = bilinear\nthreads = 2\n"
+                           "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = intensity,aolp,dolp,raw\n"
+                           "[control]\nendpoint = tcp://127.0.0.1:*\n"
+                        << extra;
+    return path.string();
+  }
+
+  Endpoints start_daemon(const std::string &config) {
+    daemon_ = std::make_unique<ChildProcess>(std::vector<std::string>{binary("daemon/polard"), "--config", config});
+    EXPECT_TRUE(daemon_->wait_for_output("control on", 30s)) << daemon_->output();
+    std::smatch m;
+    const std::string out = daemon_->output();
+    static const std::regex re("publishing on (\\S+), control on (\\S+),");
+    if (!std::regex_search(out, m, re)) {
+      ADD_FAILURE() << "no endpoints in polard's output:\n" << out;
+      return {};
+    }
+    return {m[1], m[2]};
+  }
+
+  v1::Reply control(const std::string &endpoint, const v1::Request &request) {
+    zmq::socket_t dealer(context_, zmq::socket_type::dealer);
+    dealer.set(zmq::sockopt::linger, 0);
+    dealer.set(zmq::sockopt::rcvtimeo, 10000);
+    dealer.connect(endpoint);
+    std::string bytes;
+    request.SerializeToString(&bytes);
+    std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(bytes)};
+    EXPECT_TRUE(zmq::send_multipart(dealer, parts));
+    std::vector<zmq::message_t> reply;
+    v1::Reply r;
+    if (!zmq::recv_multipart(dealer, std::back_inserter(reply)) || reply.empty()) {
+      ADD_FAILURE() << "no control reply";
+      return r;
+    }
+    EXPECT_TRUE(r.ParseFromArray(reply.back().data(), int(reply.back().size())));
+    return r;
+  }
+
+  v1::StatusReply status(const std::string &endpoint) {
+    v1::Request req;
+    req.set_request_id(1);
+    req.mutable_status();
+    return control(endpoint, req).status();
+  }
+
+  fs::path dir_;
+  zmq::context_t context_{1};
+  std::unique_ptr<ChildProcess> camera_, daemon_;
+};
+
+struct Received {
+  v1::FrameHeader header;
+  std::vector<zmq::message_t> parts;
+};
+
+std::optional<Received> receive(zmq::socket_t &sub) {
+  Received r;
+  if (!zmq::recv_multipart(sub, std::back_inserter(r.parts)) || r.parts.size() < 2)
+    return std::nullopt;
+  if (!r.header.ParseFromArray(r.parts[1].data(), int(r.parts[1].size())))
+    return std::nullopt;
+  return r;
+}
+
+ImageF plane(const Received &r, int index) {
+  const auto &d = r.header.planes(index);
+  ImageF out(int(d.width()), int(d.height()));
+  const auto &part = r.parts[std::size_t(2 + index)];
+  if (d.dtype() == v1::PLANE_DTYPE_F32 && part.size() == out.bytes())
+    std::memcpy(out.data(), part.data(), part.size());
+  return out;
+}
+
+TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
+  const std::string serial = unique_serial("A");
+  start_camera(serial);
+  const Endpoints ep = start_daemon(write_config(serial));
+  ASSERT_FALSE(ep.publish.empty());
+
+  zmq::socket_t sub(context_, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::rcvtimeo, 15000);
+  sub.set(zmq::sockopt::subscribe, serial + "/polar");
+  sub.connect(ep.publish);
+
+  auto scene = scene::make_scene({.name = "spheres", .seed = 0});
+  ASSERT_TRUE(scene.ok()) << scene.message();
+  std::uint64_t last_sequence = 0;
+  for (int n = 0; n < 6; ++n) {
+    auto r = receive(sub);
+    ASSERT_TRUE(r.has_value()) << "no frame; polard said:\n" << daemon_->output();
+    const auto &h = r->header;
+    EXPECT_EQ(std::string(static_cast<const char *>(r->parts[0].data()), r->parts[0].size()), serial + "/polar");
+    EXPECT_EQ(h.camera_serial(), serial);
+    if (last_sequence) {
+      EXPECT_EQ(h.sequence(), last_sequence + 1) << "gap in sequence numbers";
+    }
+    last_sequence = h.sequence();
+    EXPECT_EQ(h.pixel_format(), "Mono12p");
+    EXPECT_EQ(h.roi().width(), 320u);
+    EXPECT_EQ(h.demosaic().method(), "bilinear");
+    EXPECT_GT(h.host_timestamp_ns(), 0u);
+    ASSERT_EQ(h.planes_size(), 4);
+    ASSERT_EQ(r->parts.size(), 6u);
+    EXPECT_EQ(h.planes(0).kind(), v1::PLANE_KIND_INTENSITY);
+    EXPECT_EQ(h.planes(1).kind(), v1::PLANE_KIND_AOLP);
+    EXPECT_EQ(h.planes(2).kind(), v1::PLANE_KIND_DOLP);
+    EXPECT_EQ(h.planes(3).kind(), v1::PLANE_KIND_RAW);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_EQ(r->parts[std::size_t(2 + i)].size(), std::size_t(320 * 256 * 4));
+
+    // The frame id tells which scene frame the fake camera rendered: recompute the truth.
+    const auto index = fake_camera::first_index_for_frame_id(h.frame_id());
+    ASSERT_TRUE(index.has_value());
+    scene::Truth truth;
+    const scene::SensorRegion region{int(h.roi().offset_x()), int(h.roi().offset_y()), 320, 256};
+    ASSERT_TRUE(scene::render_truth(**scene, *index, region, truth).ok());
+    QualityOptions o;
+    o.border = 6;
+    auto q = measure_quality(plane(*r, 0), plane(*r, 1), plane(*r, 2), truth.s0, truth.aolp, truth.dolp, o);
+    ASSERT_TRUE(q.ok()) << q.message();
+    // Bilinear on this scene reaches ~33 dB / ~4° (tests/unit/demosaic_accuracy_test.cpp);
+    // a wrong phase, frame index or plane order is far outside these.
+    EXPECT_GT(q->s0_psnr_db, 28.0) << "frame id " << h.frame_id();
+    EXPECT_LT(q->aolp_mae_deg_masked, 8.0) << "frame id " << h.frame_id();
+  }
+
+  const auto s = status(ep.control);
+  EXPECT_EQ(s.state(), v1::CAMERA_STATE_STREAMING);
+  EXPECT_EQ(s.camera().serial(), serial);
+  EXPECT_GT(s.frames_published(), 0u);
+  EXPECT_FALSE(s.demosaic().kernel_tier().empty());
+
+  auto code = daemon_->stop(SIGTERM, 5s);
+  ASSERT_TRUE(code.has_value()) << "polard did not stop within 5 s of SIGTERM";
+  EXPECT_EQ(*code, 0) << daemon_->output();
+}
+
+int count_entries(const fs::path &dir) {
+  int n = 0;
+  std::error_code ec;
+  for (auto it = fs::directory_iterator(dir, ec); it != fs::directory_iterator(); it.increment(ec))
+    ++n;
+  return n;
+}
+
+int thread_count(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("Threads:", 0) == 0)
+      return std::stoi(line.substr(8));
+  return -1;
+}
+
+TEST_F(DaemonTest, ResumesAfterTheCameraIsKilledWithoutLeaking) {
+  const std::string serial = unique_serial("K");
+  start_camera(serial);
+  const Endpoints ep = start_daemon(write_config(serial));
+  ASSERT_FALSE(ep.publish.empty());
+  zmq::socket_t sub(context_, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::rcvtimeo, 15000);
+  sub.set(zmq::sockopt::subscribe, serial + "/polar");
+  sub.connect(ep.publish);
+  ASSERT_TRUE(receive(sub).has_value()) << daemon_->output();
+
+  const fs::path fds = "/proc/" + std::to_string(daemon_->pid()) + "/fd";
+  int fds_before = -1, threads_before = -1;
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    ::kill(camera_->pid(), SIGKILL);
+    camera_.reset();
+    // Lost: status says so once no frame came for lost_after_s.
+    bool lost = false;
+    for (int i = 0; i < 100 && !lost; ++i) {
+      std::this_thread::sleep_for(100ms);
+      const auto st = status(ep.control).state();
+      lost = st == v1::CAMERA_STATE_LOST || st == v1::CAMERA_STATE_REOPENING;
+    }
+    EXPECT_TRUE(lost) << daemon_->output();
+    start_camera(serial);
+    const auto restarted = std::chrono::steady_clock::now();
+    // Drain what was queued before the loss, then wait for a frame of the new camera.
+    sub.set(zmq::sockopt::rcvtimeo, 200);
+    while (receive(sub)) {
+    }
+    sub.set(zmq::sockopt::rcvtimeo, 15000);
+    auto r = receive(sub);
+    ASSERT_TRUE(r.has_value()) << "no frame after the camera came back:\n" << daemon_->output();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - restarted).count();
+    EXPECT_LT(seconds, 5.0) << "publishing resumed only after " << seconds << " s";
+    EXPECT_TRUE(daemon_->running());
+    std::this_thread::sleep_for(500ms); // let torn-down sessions finish releasing
+    if (round == 0) {
+      fds_before = count_entries(fds);
+      threads_before = thread_count(daemon_->pid());
+    } else {
+      EXPECT_LE(count_entries(fds), fds_before + 2) << "file descriptors grow with reconnects";
+      EXPECT_LE(thread_count(daemon_->pid()), threads_before + 1) << "threads grow with reconnects";
+    }
+  }
+  EXPECT_GE(status(ep.control).reconnects(), 3u);
+  EXPECT_TRUE(daemon_->stop(SIGTERM, 5s).has_value());
+}
+
+TEST_F(DaemonTest, BadConfigsFailWithClearErrors) {
+  struct Case {
+    std::string text, expected;
+  } cases[] = {
+      {"[camera]\nserial = X\nbogus = 1\n", "unknown key 'bogus' in [camera]"},
+      {"[camera]\nserial = X\n[publish]\ndtype = f64\n", "dtype = 'f64'"},
+      {"[camera]\nserial = X\n[demosaic]\nmethod = pfadn\nmodel = /nonexistent.pfadn\n", "/nonexistent.pfadn"},
+      {"[camera]\nserial = X\n[publish]\nendpoint = tcp://256.0.0.1:1\n[control]\nendpoint = tcp://127.0.0.1:*\n",
+       "[publish]"},
+  };
+  for (const auto &c : cases) {
+    const fs::path path = dir_ / "bad.conf";
+    std::ofstream(path) << c.text;
+    auto r = test::run_command({binary("daemon/polard"), "--config", path.string()}, 30s);
+    EXPECT_EQ(r.exit_code, 1) << r.out;
+    EXPECT_NE(r.out.find(c.expected), std::string::npos) << "expected '" << c.expected << "' in:\n" << r.out;
+  }
+  auto usage = test::run_command({binary("daemon/polard"), "--frobnicate"});
+  EXPECT_EQ(usage.exit_code, 2);
+  auto check = test::run_command({binary("daemon/polard"), "--check-config", "--config",
+                                  std::string(POLAR_SOURCE_DIR) + "/config/demo.conf"});
+  EXPECT_EQ(check.exit_code, 0) << check.out;
+}
+
+TEST_F(DaemonTest, MalformedControlRequestsGetErrorsAndTheDaemonKeepsRunning) {
+  const std::string serial = unique_serial("M");
+  start_camera(serial);
+  const Endpoints ep = start_daemon(write_config(serial));
+  ASSERT_FALSE(ep.control.empty());
+  zmq::socket_t dealer(context_, zmq::socket_type::dealer);
+  dealer.set(zmq::sockopt::linger, 0);
+  dealer.set(zmq::sockopt::rcvtimeo, 5000);
+  dealer.connect(ep.control);
+  for (const std::string &garbage : {std::string("\xff\xfe garbage"), std::string(), std::string(1000, '\x0a')}) {
+    std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(garbage)};
+    ASSERT_TRUE(zmq::send_multipart(dealer, parts));
+    std::vector<zmq::message_t> reply;
+    ASSERT_TRUE(zmq::recv_multipart(dealer, std::back_inserter(reply)));
+    v1::Reply r;
+    ASSERT_TRUE(r.ParseFromArray(reply.back().data(), int(reply.back().size())));
+    EXPECT_TRUE(r.has_error());
+  }
+  v1::Request bad_feature;
+  bad_feature.mutable_set_feature()->set_name("SelfDestruct");
+  bad_feature.mutable_set_feature()->mutable_value()->set_int_value(1);
+  EXPECT_EQ(control(ep.control, bad_feature).error().code(), v1::ERROR_CODE_UNKNOWN_FEATURE);
+  v1::Request bad_value;
+  bad_value.mutable_set_feature()->set_name("ExposureTime");
+  bad_value.mutable_set_feature()->mutable_value()->set_float_value(-5.0);
+  EXPECT_EQ(control(ep.control, bad_value).error().code(), v1::ERROR_CODE_INVALID_VALUE);
+  v1::Request good;
+  good.mutable_set_feature()->set_name("ExposureTime");
+  good.mutable_set_feature()->mutable_value()->set_float_value(5000.0);
+  const auto set = control(ep.control, good);
+  EXPECT_FALSE(set.has_error()) << set.error().message();
+  EXPECT_TRUE(daemon_->running());
+  EXPECT_EQ(status(ep.control).state(), v1::CAMERA_STATE_STREAMING);
+
+  v1::Request snap;
+  snap.mutable_snapshot();
+  zmq::socket_t s(context_, zmq::socket_type::dealer);
+  s.set(zmq::sockopt::rcvtimeo, 10000);
+  s.set(zmq::sockopt::linger, 0);
+  s.connect(ep.control);
+  std::string bytes;
+  snap.SerializeToString(&bytes);
+  std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(bytes)};
+  ASSERT_TRUE(zmq::send_multipart(s, parts));
+  std::vector<zmq::message_t> reply;
+  ASSERT_TRUE(zmq::recv_multipart(s, std::back_inserter(reply)));
+  ASSERT_GE(reply.size(), 2u);
+  v1::Reply r;
+  ASSERT_TRUE(r.ParseFromArray(reply[1].data(), int(reply[1].size())));
+  ASSERT_TRUE(r.has_snapshot()) << r.DebugString();
+  EXPECT_GE(r.snapshot().header().planes_size(), 6) << "raw mosaic + all planes";
+  EXPECT_EQ(reply.size(), std::size_t(2 + r.snapshot().header().planes_size()));
+}
+
+} // namespace
+} // namespace polar
