@@ -1,0 +1,74 @@
+"""The PFADN loss (paper, section "Loss Function"):
+
+    L   = gamma * L_I + (1 - gamma) * L_A,                 gamma = 0.5
+    L_I = (1 - beta) * |I - I^| + beta * (1 - SSIM(I, I^)), beta  = 0.84
+    L_A = || A - A^ ||_2^2,   A = (cos 2 Phi, sin 2 Phi)
+
+|.| and SSIM are means over the pixels; L_A sums the two components per pixel and averages
+over the pixels. I is the network's raw intensity and A its normalised angle vector, and
+the targets are expressed in the model's own units (intensity meaning, input scale, AoLP
+sign: see targets()). SSIM is the Gaussian-window SSIM of Wang et al. (11x11, sigma 1.5,
+K1 = 0.01, K2 = 0.03) over the 'valid' window positions, with the dynamic range L = 2 x
+the intensity of a full-scale S0 (S0 reaches 2 of full scale).
+
+One addition: where the true DoLP is below `dolp_floor` the angle is undefined (the
+target is arbitrary), so those pixels do not enter L_A.
+"""
+import math
+
+import torch
+import torch.nn.functional as F
+
+GAMMA = 0.5
+BETA = 0.84
+
+
+def _gaussian_1d(size=11, sigma=1.5, device=None):
+    x = torch.arange(size, dtype=torch.float32, device=device) - (size - 1) / 2
+    g = torch.exp(-x * x / (2 * sigma * sigma))
+    return g / g.sum()
+
+
+def ssim(a, b, data_range, size=11, sigma=1.5, k1=0.01, k2=0.03):
+    """Mean SSIM of two (B, 1, H, W) tensors. The Gaussian window is applied as two 1-D
+    passes to the five moment maps at once (the same sums as the 2-D window, much faster)."""
+    g = _gaussian_1d(size, sigma, a.device)
+    maps = torch.cat((a, b, a * a, b * b, a * b), dim=1)
+    maps = F.conv2d(maps, g.view(1, 1, 1, size).repeat(5, 1, 1, 1), groups=5)
+    maps = F.conv2d(maps, g.view(1, 1, size, 1).repeat(5, 1, 1, 1), groups=5)
+    mu_a, mu_b, m_aa, m_bb, m_ab = maps.split(1, dim=1)
+    c1 = (k1 * data_range) ** 2
+    c2 = (k2 * data_range) ** 2
+    saa = m_aa - mu_a * mu_a
+    sbb = m_bb - mu_b * mu_b
+    sab = m_ab - mu_a * mu_b
+    s = ((2 * mu_a * mu_b + c1) * (2 * sab + c2)) / ((mu_a * mu_a + mu_b * mu_b + c1) * (saa + sbb + c2))
+    return s.mean()
+
+
+def targets(model, s0, aolp):
+    """Raw-output targets of a model (model_file.ModelFile) from physical truth: intensity
+    = S0 / intensity_to_s0, angle vector = (cos 2 AoLP, aolp_sign * sin 2 AoLP)."""
+    intensity = s0 / model.intensity_to_s0()
+    u = torch.cos(2 * aolp)
+    v = torch.sin(2 * aolp) * float(model.aolp_sign)
+    return intensity, torch.cat((u, v), dim=1)
+
+
+def pfadn_loss(intensity, uv, target_intensity, target_uv, dolp=None, intensity_full_scale=2.0,
+               gamma=GAMMA, beta=BETA, dolp_floor=0.01):
+    """Returns (total, L_I, L_A) as tensors."""
+    l1 = (intensity - target_intensity).abs().mean()
+    l_i = (1 - beta) * l1 + beta * (1 - ssim(intensity, target_intensity, intensity_full_scale))
+    per_pixel = ((uv - target_uv) ** 2).sum(dim=1, keepdim=True)
+    if dolp is not None:
+        mask = (dolp >= dolp_floor).float()
+        l_a = (per_pixel * mask).sum() / torch.clamp(mask.sum(), min=1.0)
+    else:
+        l_a = per_pixel.mean()
+    return gamma * l_i + (1 - gamma) * l_a, l_i, l_a
+
+
+def psnr(a, b, peak=2.0):
+    mse = float(((a - b) ** 2).mean())
+    return math.inf if mse == 0 else 10 * math.log10(peak * peak / mse)

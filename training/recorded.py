@@ -1,0 +1,172 @@
+"""Recorded training data for fine-tuning a model to one camera.
+
+Layout: a directory with one sub-directory per recorded frame, each holding
+  mosaic.png | mosaic.tiff   the raw mosaic: 8/16-bit PNG or TIFF, or 32-bit float TIFF
+                             (normalised), as `polarctl demosaic --input` reads it
+  truth_s0.tiff              S0 = I0 + I90 in normalised units (32-bit float)
+  truth_aolp.tiff            AoLP in radians, [-pi/2, pi/2)
+  truth_dolp.tiff            optional: DoLP; where < 0.01 the angle is not trained
+  meta.json                  optional: {"bits": 12, "phase": "90-45/135-0" or "dx,dy"}
+which is the layout polar-synth writes and `polarctl demosaic --truth-dir` reads. Without
+meta.json a 16-bit file is taken as full 16-bit scale and the phase as the sensor's own
+(90-45/135-0). Frames are split into training and validation by a hash of the directory
+name (val_fraction of them for validation, at least one of each when there are two or more).
+"""
+import hashlib
+import json
+import os
+from collections import OrderedDict
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .synthetic import SENSOR_CELL
+
+
+class RecordedDataError(Exception):
+    pass
+
+
+def parse_phase(text):
+    """'dx,dy' or a top-left cell such as '90-45/135-0' -> (dx, dy)."""
+    text = str(text).strip()
+    if "," in text:
+        dx, dy = (int(t) for t in text.split(","))
+        if dx not in (0, 1) or dy not in (0, 1):
+            raise RecordedDataError("phase '%s': dx, dy must be 0 or 1" % text)
+        return dx, dy
+    try:
+        rows = [[int(a) for a in r.split("-")] for r in text.split("/")]
+        angles = [rows[0][0], rows[0][1], rows[1][0], rows[1][1]]
+    except (ValueError, IndexError):
+        raise RecordedDataError("phase '%s' is neither 'dx,dy' nor a cell such as 90-45/135-0" % text)
+    for dy in (0, 1):
+        for dx in (0, 1):
+            if [SENSOR_CELL[((x + dx) & 1, (y + dy) & 1)] for x, y in ((0, 0), (1, 0), (0, 1), (1, 1))] == angles:
+                return dx, dy
+    raise RecordedDataError("phase '%s' is not an IMX250MZR cell" % text)
+
+
+def read_mosaic(path, bits=0):
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if img is None or img.ndim != 2:
+        raise RecordedDataError("%s is not a single-channel image" % path)
+    if img.dtype == np.uint8:
+        return img.astype(np.float32) / 255.0
+    if img.dtype == np.uint16:
+        full = float((1 << bits) - 1) if bits else 65535.0
+        if img.max() > full:
+            raise RecordedDataError("%s has values above its declared %d bits" % (path, bits))
+        return img.astype(np.float32) / full
+    if img.dtype == np.float32:
+        return img
+    raise RecordedDataError("%s has unsupported pixel type %s" % (path, img.dtype))
+
+
+def _read_float(path):
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if img is None or img.dtype != np.float32 or img.ndim != 2:
+        raise RecordedDataError("%s is missing or not a 32-bit float single-channel TIFF" % path)
+    return img
+
+
+class RecordedFrame:
+    def __init__(self, directory):
+        self.dir = Path(directory)
+        self.name = self.dir.name
+        meta = {}
+        if (self.dir / "meta.json").is_file():
+            meta = json.loads((self.dir / "meta.json").read_text())
+        self.bits = int(meta.get("bits", 0))
+        self.phase = parse_phase(meta.get("phase", "0,0"))
+        for candidate in ("mosaic.png", "mosaic.tiff", "mosaic.tif"):
+            if (self.dir / candidate).is_file():
+                self.mosaic_path = self.dir / candidate
+                break
+        else:
+            raise RecordedDataError("%s has no mosaic.png or mosaic.tiff" % self.dir)
+
+    def load(self):
+        m = read_mosaic(self.mosaic_path, self.bits)
+        s0 = _read_float(self.dir / "truth_s0.tiff")
+        aolp = _read_float(self.dir / "truth_aolp.tiff")
+        dolp = _read_float(self.dir / "truth_dolp.tiff") if (self.dir / "truth_dolp.tiff").is_file() else None
+        for name, plane in (("truth_s0", s0), ("truth_aolp", aolp), ("truth_dolp", dolp)):
+            if plane is not None and plane.shape != m.shape:
+                raise RecordedDataError("%s: %s is %s, the mosaic is %s" % (self.dir, name, plane.shape, m.shape))
+        if dolp is None:
+            dolp = np.ones_like(s0)
+        return m, s0, aolp, dolp
+
+
+def _is_validation(name, fraction):
+    return int(hashlib.sha1(name.encode()).hexdigest()[:8], 16) % 1000 < fraction * 1000
+
+
+class RecordedDataset:
+    def __init__(self, root, split="train", val_fraction=0.25, cache_frames=4):
+        root = Path(root)
+        if not root.is_dir():
+            raise RecordedDataError("recorded data directory %s does not exist" % root)
+        frames = [RecordedFrame(d) for d in sorted(root.iterdir()) if (d / "truth_s0.tiff").is_file()]
+        if not frames:
+            raise RecordedDataError("%s holds no frame directories with truth_s0.tiff" % root)
+        val = [f for f in frames if _is_validation(f.name, val_fraction)]
+        train = [f for f in frames if not _is_validation(f.name, val_fraction)]
+        if len(frames) >= 2 and not val:
+            val, train = train[-1:], train[:-1]
+        if len(frames) >= 2 and not train:
+            train, val = val[:1], val[1:]
+        self.frames = {"train": train, "val": val, "all": frames}[split] or frames
+        self.root = root
+        self._cache = OrderedDict()
+        self._cache_size = cache_frames
+
+    def __len__(self):
+        return len(self.frames)
+
+    def frame(self, i):
+        f = self.frames[i]
+        if f.name not in self._cache:
+            self._cache[f.name] = f.load()
+            if len(self._cache) > self._cache_size:
+                self._cache.popitem(last=False)
+        self._cache.move_to_end(f.name)
+        return f, self._cache[f.name]
+
+    def batch(self, rng, count, tile, model_phase):
+        """`count` random tile x tile crops in the model's phase: dict of (count, 1, tile, tile)."""
+        fi = int(rng.integers(len(self.frames)))
+        f, (m, s0, aolp, dolp) = self.frame(fi)
+        h, w = m.shape
+        if h < tile + 2 or w < tile + 2:
+            raise RecordedDataError("%s is %dx%d, smaller than a %d tile (+2)" % (f.dir, w, h, tile))
+        out = {k: [] for k in ("mosaic", "s0", "aolp", "dolp")}
+        for _ in range(count):
+            # crop origin parity that puts the frame into the model's phase
+            px = (f.phase[0] ^ model_phase[0]) & 1
+            py = (f.phase[1] ^ model_phase[1]) & 1
+            x0 = 2 * int(rng.integers(0, (w - tile - px) // 2 + 1)) + px
+            y0 = 2 * int(rng.integers(0, (h - tile - py) // 2 + 1)) + py
+            for k, plane in zip(out, (m, s0, aolp, dolp)):
+                out[k].append(plane[y0:y0 + tile, x0:x0 + tile])
+        return {k: np.stack(v)[:, None].astype(np.float32) for k, v in out.items()}
+
+    def whole_frames(self, model_phase):
+        """Every frame cropped to the model's phase and even size: [(name, m, s0, aolp, dolp)]."""
+        out = []
+        for i in range(len(self.frames)):
+            f, (m, s0, aolp, dolp) = self.frame(i)
+            px = (f.phase[0] ^ model_phase[0]) & 1
+            py = (f.phase[1] ^ model_phase[1]) & 1
+            h = (m.shape[0] - py) // 2 * 2
+            w = (m.shape[1] - px) // 2 * 2
+            sl = (slice(py, py + h), slice(px, px + w))
+            out.append((f.name, m[sl], s0[sl], aolp[sl], dolp[sl]))
+        return out
+
+
+def describe(root):
+    frames = [d for d in sorted(Path(root).iterdir()) if (d / "truth_s0.tiff").is_file()]
+    return "recorded frames from %s (%d frames)" % (os.path.abspath(root), len(frames))

@@ -1,0 +1,176 @@
+"""Training, resuming, fine-tuning and export, on tiny procedural runs (seconds)."""
+import json
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from training import loss, model_file, pfadn_torch, recorded, synthetic, trainer
+
+torch.set_num_threads(1)
+REPO = Path(__file__).resolve().parents[2]
+
+
+def tiny_recipe(**kw):
+    base = dict(steps=4, batch=2, tile=32, checkpoint_every=2, validate_every=0, log_every=1, photos=False, seed=3)
+    base.update(kw)
+    return trainer.Recipe(**base)
+
+
+class Schedule(unittest.TestCase):
+    def test_lr_constant_then_geometric_to_final(self):
+        r = trainer.Recipe(steps=300, lr=1e-3, lr_final=1e-4, decay_fraction=1 / 3)
+        self.assertEqual(trainer.learning_rate(r, 0), 1e-3)
+        self.assertEqual(trainer.learning_rate(r, 199), 1e-3)
+        self.assertAlmostEqual(trainer.learning_rate(r, 299), 1e-4, places=12)
+        mid = trainer.learning_rate(r, 200 + 99 // 2)
+        self.assertTrue(1e-4 < mid < 1e-3)
+        lrs = [trainer.learning_rate(r, s) for s in range(200, 300)]
+        self.assertTrue(all(a >= b for a, b in zip(lrs, lrs[1:])))
+
+
+class Learning(unittest.TestCase):
+    def test_loss_falls_when_overfitting_a_batch(self):
+        torch.manual_seed(0)
+        net = pfadn_torch.PFADN()
+        opt = torch.optim.Adam(net.parameters(), lr=2e-3)
+        b = synthetic.make_batch("train", 0, 0, 2, (32, 32), photos=[])
+        meta = model_file.ModelFile()
+        x = torch.from_numpy(b["mosaic"])
+        ti, tuv = loss.targets(meta, torch.from_numpy(b["s0"]), torch.from_numpy(b["aolp"]))
+        dolp = torch.from_numpy(b["dolp"])
+        first = None
+        for _ in range(100):
+            i, uv = net(x)
+            total, _, _ = loss.pfadn_loss(i, uv, ti, tuv, dolp)
+            first = float(total) if first is None else first
+            opt.zero_grad()
+            total.backward()
+            opt.step()
+        self.assertLess(float(total), 0.6 * first)
+
+
+class Runs(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = Path(self.tmp.name)
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_resume_equals_an_uninterrupted_run(self):
+        trainer.train(self.dir / "a", tiny_recipe(steps=4), quiet=True)
+        trainer.train(self.dir / "b", tiny_recipe(steps=4), quiet=True, max_minutes=0)  # stops after step 1
+        ck = trainer.load_checkpoint(self.dir / "b" / "checkpoint.pt")
+        self.assertEqual(ck["step"], 1)
+        result = trainer.train(self.dir / "b", None, resume=True, quiet=True)
+        self.assertEqual(result["step"], 4)
+        a = trainer.load_checkpoint(self.dir / "a" / "checkpoint.pt")["network"]
+        b = trainer.load_checkpoint(self.dir / "b" / "checkpoint.pt")["network"]
+        for k in a:
+            self.assertTrue(torch.allclose(a[k], b[k], atol=1e-6), k)
+        with self.assertRaises(FileExistsError):
+            trainer.train(self.dir / "a", tiny_recipe(), quiet=True)
+
+    def test_export_carries_provenance_and_conventions(self):
+        trainer.train(self.dir / "run", tiny_recipe(steps=2, validate_every=2, validation_tiles=1), quiet=True)
+        m = model_file.load_model_file(self.dir / "run" / "model.pfadn")
+        self.assertEqual((m.aolp_sign, m.intensity_meaning, m.input_scale, m.mosaic_phase), (1, "s0", 1.0, (0, 0)))
+        self.assertEqual(m.provenance.date, model_file.today())
+        self.assertIn("random initialisation", m.provenance.source)
+        self.assertIn("synthetic", m.provenance.training_data)
+        self.assertIn("2 of 2 steps", m.provenance.notes)
+        self.assertIn("validation", m.provenance.notes)
+        self.assertIn("PyTorch", m.provenance.tool)
+        log = [json.loads(l) for l in (self.dir / "run" / "log.jsonl").read_text().splitlines()]
+        self.assertTrue(any("val_s0_psnr_db" in l for l in log))
+        # the exported weights are the checkpoint's
+        net = pfadn_torch.PFADN()
+        net.load_state_dict(trainer.load_checkpoint(self.dir / "run" / "checkpoint.pt")["network"])
+        exported = pfadn_torch.export_tensors(net)
+        for k, v in exported.items():
+            np.testing.assert_array_equal(m.tensors[k], v)
+
+    def test_finetune_on_recorded_frames_keeps_the_models_conventions(self):
+        data = self.dir / "recorded"
+        # frames recorded in another phase than the model's, 12-bit PNG
+        subprocess.run([sys.executable, "-m", "training", "make-recorded", str(data), "--count", "3", "--width", "80",
+                        "--height", "64", "--phase-dx", "1", "--no-photos"],
+                       check=True, cwd=REPO, capture_output=True)
+        init = model_file.ModelFile(name="init", tensors=pfadn_torch.export_tensors(pfadn_torch.random_network(2)),
+                                    aolp_sign=-1, intensity_meaning="half_s0",
+                                    provenance=model_file.Provenance(source="unit-test weights"))
+        model_file.save_model_file(init, self.dir / "init.pfadn")
+        r = tiny_recipe(steps=3, init=str(self.dir / "init.pfadn"), recorded=str(data), camera_serial="SN-0042",
+                        validate_every=3, lr=1e-4)
+        result = trainer.train(self.dir / "ft", r, quiet=True)
+        self.assertTrue(result["validation"])
+        m = model_file.load_model_file(self.dir / "ft" / "model.pfadn")
+        self.assertEqual((m.aolp_sign, m.intensity_meaning), (-1, "half_s0"))
+        self.assertEqual(m.provenance.camera_serial, "SN-0042")
+        self.assertIn("init.pfadn", m.provenance.source)
+        self.assertIn("recorded frames", m.provenance.training_data)
+        self.assertFalse(np.array_equal(m.tensors["int.map1.kernel"], init.tensors["int.map1.kernel"]))
+
+    def test_recorded_crops_are_in_the_models_phase(self):
+        data = self.dir / "rec"
+        for phase in ((1, 0), (0, 1), (1, 1)):
+            d = data / ("p%d%d" % phase)
+            d.mkdir(parents=True)
+            f = lambda v: np.full((20, 24), v, np.float32)
+            s0, aolp, dolp = f(1.2), f(0.4), f(0.7)
+            m = synthetic.mosaic_from_stokes(s0, aolp, dolp, phase)
+            import cv2
+            cv2.imwrite(str(d / "mosaic.tiff"), m)
+            for k, v in (("s0", s0), ("aolp", aolp), ("dolp", dolp)):
+                cv2.imwrite(str(d / ("truth_%s.tiff" % k)), v)
+            (d / "meta.json").write_text(json.dumps({"phase": "%d,%d" % phase}))
+        ds = recorded.RecordedDataset(data, split="all")
+        rng = np.random.default_rng(0)
+        expected = synthetic.mosaic_from_stokes(np.full((8, 8), 1.2, np.float32), np.full((8, 8), 0.4, np.float32),
+                                                np.full((8, 8), 0.7, np.float32), (0, 0))
+        for _ in range(6):
+            b = ds.batch(rng, 2, 8, (0, 0))
+            np.testing.assert_allclose(b["mosaic"][0, 0], expected, atol=1e-6)
+        self.assertEqual(recorded.parse_phase("90-45/135-0"), (0, 0))
+        self.assertEqual(recorded.parse_phase("45-90/0-135"), (1, 0))
+        with self.assertRaises(recorded.RecordedDataError):
+            recorded.parse_phase("0-45/90-135")
+
+
+class Cli(unittest.TestCase):
+    def test_random_model_and_info(self):
+        with tempfile.TemporaryDirectory() as d:
+            out = Path(d) / "r.pfadn"
+            subprocess.run([sys.executable, "-m", "training", "random-model", "-o", str(out), "--seed", "4"],
+                           check=True, cwd=REPO, capture_output=True)
+            info = subprocess.run([sys.executable, "-m", "training", "info", str(out)], check=True, cwd=REPO,
+                                  capture_output=True, text=True).stdout
+            self.assertIn("pfadn-random-4", info)
+            self.assertIn("16287 parameters", info)
+
+
+
+
+class Acceptance(unittest.TestCase):
+    def test_issue_bar_for_the_default_model(self):
+        from training import evaluate
+        row = lambda psnr, aolp: {"s0_psnr_db": (psnr, 0), "aolp_mae_deg_masked": (aolp, 0)}
+        rows = [("Bilinear", row(30.0, 2.0)), ("Bicubic", row(31.0, 3.0)), ("PFADN default model (x)", row(32.1, 1.1))]
+        gain, ratio, ok = evaluate.acceptance(rows)
+        self.assertAlmostEqual(gain, 1.1)
+        self.assertAlmostEqual(ratio, 0.55)
+        self.assertTrue(ok)
+        rows[2] = ("PFADN default model (x)", row(31.5, 1.1))
+        self.assertFalse(evaluate.acceptance(rows)[2])
+        rows[2] = ("PFADN default model (x)", row(33.0, 1.3))
+        self.assertFalse(evaluate.acceptance(rows)[2])
+        self.assertIsNone(evaluate.acceptance(rows[:2]))
+
+
+if __name__ == "__main__":
+    unittest.main()
