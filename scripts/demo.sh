@@ -34,8 +34,8 @@ cleanup() {
 trap cleanup EXIT
 trap 'echo; echo "demo: stopping"; exit 0' INT TERM
 
-echo "== fake camera $serial on 127.0.0.1 (scene: spheres, 2448x2048 Mono12p)"
-build/tests/polar-fake-camera --serial "$serial" --fps 5 --pixel-format Mono12p >"$out/fake-camera.log" 2>&1 &
+echo "== fake camera $serial on 127.0.0.1 (scene: spheres, 1224x1024 Mono12p, 5 fps)"
+build/tests/polar-fake-camera --serial "$serial" --fps 5 --width 1224 --height 1024 --pixel-format Mono12p >"$out/fake-camera.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 50); do grep -q "serving" "$out/fake-camera.log" && break; sleep 0.2; done
 grep -q "serving" "$out/fake-camera.log" || { cat "$out/fake-camera.log"; exit 1; }
@@ -43,7 +43,7 @@ grep -q "serving" "$out/fake-camera.log" || { cat "$out/fake-camera.log"; exit 1
 echo "== polard --config $config (log: $out/polard.log)"
 build/daemon/polard --config "$config" >"$out/polard.log" 2>&1 &
 pids=("$!" "${pids[@]}")
-for _ in $(seq 100); do
+for _ in $(seq 150); do
   build/client/polarctl status --endpoint "$control" --timeout 500 2>/dev/null | grep -q "STREAMING" && break
   sleep 0.3
 done
@@ -52,7 +52,7 @@ echo "== live status"
 build/client/polarctl status --endpoint "$control"
 echo
 echo "== snapshot -> $out/snapshot"
-build/client/polarctl snapshot --endpoint "$control" -o "$out/snapshot"
+build/client/polarctl snapshot --endpoint "$control" --timeout 15000 -o "$out/snapshot"
 ls "$out/snapshot"
 echo "   previews: intensity.png, aolp.png (hue = angle), dolp.png (viridis), composite.png (hue = AoLP, saturation = DoLP)"
 
