@@ -1,9 +1,12 @@
 # Our own targets build with warnings as errors; generated code (protobuf) does not.
 # GCC 12 reports -Wrestrict false positives inside std::string at -O3 (GCC bug 105651),
-# so that one warning is off.
+# so that one warning is off. Under the sanitizers GCC's -Wmaybe-uninitialized reports
+# false positives in libstdc++ headers (its manual says so for -fsanitize=address), so
+# sanitizer builds keep it as a warning; the normal build still fails on it.
 function(polar_strict target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Werror
-    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+    $<$<AND:$<CXX_COMPILER_ID:GNU>,$<BOOL:${POLAR_SANITIZE}>>:-Wno-error=maybe-uninitialized>)
 endfunction()
 
 # One gtest executable per *_test.cpp, its tests registered individually with ctest.

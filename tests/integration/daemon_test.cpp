@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
-#include <regex>
+#include <optional>
 #include <thread>
 #include <unistd.h>
 #include <zmq.hpp>
@@ -26,6 +26,16 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using test::binary;
 using test::ChildProcess;
+
+// The token after `label` in polard's start-up line, up to a comma or whitespace.
+std::optional<std::string> word_after(const std::string &text, const std::string &label) {
+  const auto at = text.find(label);
+  if (at == std::string::npos) return std::nullopt;
+  const auto begin = at + label.size();
+  const auto end = text.find_first_of(", \t\r\n", begin);
+  if (end == begin) return std::nullopt;
+  return text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+}
 
 std::string unique_serial(const std::string &tag) { return "PT" + tag + std::to_string(::getpid() % 100000); }
 
@@ -76,14 +86,14 @@ protected:
   Endpoints start_daemon(const std::string &config) {
     daemon_ = std::make_unique<ChildProcess>(std::vector<std::string>{binary("daemon/polard"), "--config", config});
     EXPECT_TRUE(daemon_->wait_for_output("control on", 30s)) << daemon_->output();
-    std::smatch m;
     const std::string out = daemon_->output();
-    static const std::regex re("publishing on (\\S+), control on (\\S+),");
-    if (!std::regex_search(out, m, re)) {
+    const auto publish = word_after(out, "publishing on ");
+    const auto control = word_after(out, "control on ");
+    if (!publish || !control) {
       ADD_FAILURE() << "no endpoints in polard's output:\n" << out;
       return {};
     }
-    return {m[1], m[2]};
+    return {*publish, *control};
   }
 
   v1::Reply control(const std::string &endpoint, const v1::Request &request) {

@@ -3,7 +3,6 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
-#include <regex>
 #include <sstream>
 #include <unistd.h>
 
@@ -21,8 +20,10 @@ TEST(SystemdUnit, VerifiesWithSystemdAnalyze) {
   ASSERT_TRUE(in) << "systemd/polard@.service missing";
   std::stringstream text;
   text << in.rdbuf();
-  const std::string unit = std::regex_replace(text.str(), std::regex("@POLARD_BINARY@"),
-                                              test::binary("daemon/polard"));
+  std::string unit = text.str();
+  const std::string placeholder = "@POLARD_BINARY@";
+  for (auto at = unit.find(placeholder); at != std::string::npos; at = unit.find(placeholder, at))
+    unit.replace(at, placeholder.size(), test::binary("daemon/polard"));
   EXPECT_NE(unit.find("Type=notify"), std::string::npos);
   EXPECT_NE(unit.find("WatchdogSec="), std::string::npos);
   EXPECT_NE(unit.find("CAP_NET_RAW"), std::string::npos);
