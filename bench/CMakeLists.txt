@@ -6,4 +6,9 @@ foreach(b ${POLAR_BENCHES})
   add_executable(${exe} ${b})
   polar_strict(${exe})
   target_link_libraries(${exe} PRIVATE polar_core polar_scene)
+  target_compile_definitions(${exe} PRIVATE POLAR_SHARED_DIR="${POLAR_SHARED_DIR}"
+                                            POLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# The PFADN bench runs the same network through OpenCV DNN for a side-by-side ratio.
+target_link_libraries(polar-pfadn-bench PRIVATE opencv_dnn)
+target_compile_definitions(polar-pfadn-bench PRIVATE POLAR_BENCH_OPENCV_DNN=1)

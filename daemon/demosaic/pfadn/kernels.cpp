@@ -1,10 +1,9 @@
 #include "demosaic/pfadn/kernels.h"
 
-#include "demosaic/pfadn/reference_engine.h"
+#include "kernels/pfadn_layers.h"
 
 namespace polar::pfadn {
 
-// The optimised tiers plug in here, chosen by kernels::active_tier() (kernels/cpu_tier.h).
-const Kernels &default_kernels() { return reference_kernels(); }
+const Kernels &default_kernels() { return kernels::pfadn_layers_active(); }
 
 } // namespace polar::pfadn

@@ -144,7 +144,7 @@ struct Kernels {
 };
 
 // The table the engine uses unless told otherwise: the best tier this CPU supports
-// (kernels/cpu_tier.h), currently the scalar reference.
+// (kernels/cpu_tier.h, kernels/pfadn_layers.h); POLAR_KERNEL_TIER lowers it.
 const Kernels &default_kernels();
 
 } // namespace polar::pfadn

@@ -1,0 +1,93 @@
+// The avx512 tier of kernels/pfadn_layers.h: the shared kernels over 16-float AVX-512
+// vectors, and 8-float ones (AVX-512VL: 32 ymm registers) for layers with 8 channels.
+#include <algorithm>
+#include <cstddef>
+
+#include "demosaic/pfadn/reference_engine.h"
+#include "kernels/pfadn_layers.h"
+
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
+#include <immintrin.h>
+
+namespace polar::kernels::avx512 {
+namespace {
+
+struct S16 {
+  static constexpr int W = 16;
+  // Accumulators + weights + one broadcast stay within 32 zmm registers.
+  static constexpr int kConvPixels1 = 16, kConvPixels2 = 10;
+  static constexpr int kMosaicPixels1 = 14, kMosaicPixels2 = 8;
+  using V = __m512;
+  using Mask = __mmask16;
+
+  static Mask mask_first(int n) { return n >= 16 ? Mask(0xffff) : Mask((1u << n) - 1u); }
+  static V zero() { return _mm512_setzero_ps(); }
+  static V set1(float v) { return _mm512_set1_ps(v); }
+  static V load(const float *p) { return _mm512_loadu_ps(p); }
+  static V load(const float *p, Mask m) { return _mm512_maskz_loadu_ps(m, p); }
+  static void store(float *p, V v) { _mm512_storeu_ps(p, v); }
+  static void store(float *p, V v, Mask m) { _mm512_mask_storeu_ps(p, m, v); }
+  static V fma(V a, V b, V c) { return _mm512_fmadd_ps(a, b, c); }
+  static V add(V a, V b) { return _mm512_add_ps(a, b); }
+  static V sub(V a, V b) { return _mm512_sub_ps(a, b); }
+  // GCC 12's _mm512_max_ps and _mm512_reduce_add_ps pass an _mm512_undefined_ps() that
+  // -Wuninitialized flags (GCC bug 105593); the masked forms with a defined source don't.
+  static V max0(V a) { return _mm512_mask_max_ps(_mm512_setzero_ps(), Mask(0xffff), a, _mm512_setzero_ps()); }
+  static float hsum(V a) {
+    const __m256 high = _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 1);
+    const __m256 low = _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 0);
+    const __m256 s8 = _mm256_add_ps(low, high);
+    __m128 s = _mm_add_ps(_mm256_castps256_ps128(s8), _mm256_extractf128_ps(s8, 1));
+    s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_add_ss(s, _mm_movehdup_ps(s));
+    return _mm_cvtss_f32(s);
+  }
+};
+
+struct S8 {
+  static constexpr int W = 8;
+  static constexpr int kConvPixels1 = 16, kConvPixels2 = 10;
+  static constexpr int kMosaicPixels1 = 14, kMosaicPixels2 = 8;
+  static constexpr int kNarrowPixels = 6;
+  using V = __m256;
+  using Mask = __mmask8;
+
+  static Mask mask_first(int n) { return n >= 8 ? Mask(0xff) : Mask((1u << n) - 1u); }
+  static V zero() { return _mm256_setzero_ps(); }
+  static V set1(float v) { return _mm256_set1_ps(v); }
+  static V load(const float *p) { return _mm256_loadu_ps(p); }
+  static V load(const float *p, Mask m) { return _mm256_maskz_loadu_ps(m, p); }
+  static void store(float *p, V v) { _mm256_storeu_ps(p, v); }
+  static void store(float *p, V v, Mask m) { _mm256_mask_storeu_ps(p, m, v); }
+  static V fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
+  static V add(V a, V b) { return _mm256_add_ps(a, b); }
+  static V sub(V a, V b) { return _mm256_sub_ps(a, b); }
+  static V max0(V a) { return _mm256_max_ps(a, _mm256_setzero_ps()); }
+  static float hsum(V a) {
+    __m128 s = _mm_add_ps(_mm256_castps256_ps128(a), _mm256_extractf128_ps(a, 1));
+    s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_add_ss(s, _mm_movehdup_ps(s));
+    return _mm_cvtss_f32(s);
+  }
+};
+using SW = S16;
+using SN = S8;
+
+} // namespace
+#include "kernels/pfadn_layers_simd.inc"
+} // namespace polar::kernels::avx512
+#endif
+
+namespace polar::kernels {
+
+const pfadn::Kernels *pfadn_layers_avx512() {
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
+  static constexpr pfadn::Kernels table{"avx512", &avx512::conv2d, &avx512::mosaic_conv,
+                                        &avx512::transposed_conv, &avx512::upsample_bilinear};
+  return &table;
+#else
+  return nullptr; // this compiler/target did not build the tier
+#endif
+}
+
+} // namespace polar::kernels

@@ -1,0 +1,381 @@
+// The PFADN layer kernels of demosaic/pfadn/kernels.h, written once over a small vector
+// abstraction and included by kernels/{generic,avx2,avx512}/pfadn_layers.cpp inside
+// the tier's namespace. The including file defines, before the #include, two vector
+// types with the same static interface (W lanes, V, Mask, mask_first(n), zero, set1,
+// load, masked load (zeros in masked lanes), store, masked store, fma, add, sub, max0,
+// hsum, and the register-block sizes below):
+//   SW  the tier's widest vector (16 floats on AVX-512),
+//   SN  the vector for narrow channel counts (8 floats; the generic tier's 4).
+// Shapes the vector paths do not cover go to the scalar reference kernels.
+//
+// How the work maps onto registers (XNNPACK-style direct convolution):
+//  - conv2d, cout > 4: vectorised over output channels; a block of P output pixels of a
+//    row keeps P x NVC accumulators in registers, each weight vector loaded once per
+//    (tap, input channel) and used P times against broadcast inputs. Bias, ReLU and the
+//    zeroing of padding channels are fused into the single store.
+//  - conv2d, cout <= 4 (the 5x5 u,v heads): vectorised over input channels with weights
+//    repacked per call on the stack (a few hundred floats), reduced horizontally once
+//    per output pixel and channel.
+//  - mosaic_conv: like conv2d, with the even/odd-column weights of the row's parity
+//    held side by side; the parity-stacked store is the output addressing (fused).
+//  - transposed_conv: per output pixel the 4, 6 or 9 taps of its parity, vectorised over
+//    the 64 input channels, one horizontal sum.
+//  - upsample_bilinear: per output pixel, SN::W channels per vector.
+// Everything has internal linkage: an inline function emitted here with AVX-512 flags
+// must never be picked by the linker for another tier.
+
+namespace {
+
+using pfadn::Conv2dArgs;
+using pfadn::ConvWeights;
+using pfadn::MosaicConvArgs;
+using pfadn::TransposedConvArgs;
+using pfadn::UpsampleArgs;
+
+// Stores the NVC accumulators of one pixel at `out` (bias already in), applying ReLU and
+// writing exactly `count` channels (the rest of the last vector masked off).
+template <class S, int NVC>
+inline void store_channels(float *out, const typename S::V (&acc)[NVC], bool relu, int count) {
+#pragma GCC unroll 8
+  for (int j = 0; j < NVC; ++j) {
+    const typename S::V v = relu ? S::max0(acc[j]) : acc[j];
+    const int left = count - j * S::W;
+    if (left >= S::W)
+      S::store(out + j * S::W, v);
+    else if (left > 0)
+      S::store(out + j * S::W, v, S::mask_first(left));
+  }
+}
+
+// ---- conv2d, vectorised over output channels ------------------------------------------
+
+// P output pixels starting at (x0, y), output-channel vectors [cv0, cv0 + NVC).
+template <class S, int NVC, int P>
+inline void conv_block(const Conv2dArgs &a, int x0, int y, int cv0, int store_count) {
+  using V = typename S::V;
+  const ConvWeights &w = *a.weights;
+  const int ps = a.in.pixel_stride;
+  V acc[P][NVC];
+#pragma GCC unroll 8
+  for (int j = 0; j < NVC; ++j) {
+    const V b = S::load(w.bias + (cv0 + j) * S::W);
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p)
+      acc[p][j] = b;
+  }
+  for (int ky = 0; ky < w.kh; ++ky)
+    for (int kx = 0; kx < w.kw; ++kx) {
+      const float *in = a.in.at(x0 + kx, y + ky);
+      const float *k = w.kernel + std::ptrdiff_t(ky * w.kw + kx) * w.cin * w.co_stride + cv0 * S::W;
+      for (int ci = 0; ci < w.cin; ++ci, k += w.co_stride) {
+        V wv[NVC];
+#pragma GCC unroll 8
+        for (int j = 0; j < NVC; ++j)
+          wv[j] = S::load(k + j * S::W);
+#pragma GCC unroll 16
+        for (int p = 0; p < P; ++p) {
+          const V v = S::set1(in[p * ps + ci]);
+#pragma GCC unroll 8
+          for (int j = 0; j < NVC; ++j)
+            acc[p][j] = S::fma(v, wv[j], acc[p][j]);
+        }
+      }
+    }
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+    store_channels<S, NVC>(a.out.at(x0 + p, y) + cv0 * S::W, acc[p], a.relu, store_count);
+}
+
+template <class S, int NVC>
+void conv_rows(const Conv2dArgs &a, int cv0) {
+  constexpr int P = NVC == 1 ? S::kConvPixels1 : S::kConvPixels2;
+  // Channels this chunk stores: real ones plus the zero padding up to the pixel stride
+  // (padded weights and bias are zero, so padding lanes compute to exactly 0).
+  const int store_count = std::min(NVC * S::W, a.out.pixel_stride - cv0 * S::W);
+  for (int y = 0; y < a.out.height; ++y) {
+    int x = 0;
+    for (; x + P <= a.out.width; x += P)
+      conv_block<S, NVC, P>(a, x, y, cv0, store_count);
+    for (; x < a.out.width; ++x)
+      conv_block<S, NVC, 1>(a, x, y, cv0, store_count);
+  }
+}
+
+template <class S>
+bool conv_wide(const Conv2dArgs &a) {
+  const ConvWeights &w = *a.weights;
+  if (w.co_stride % S::W != 0 || a.out.pixel_stride != w.co_stride)
+    return false;
+  const int vectors = w.co_stride / S::W;
+  int cv = 0;
+  for (; cv + 2 <= vectors; cv += 2)
+    conv_rows<S, 2>(a, cv);
+  if (cv < vectors)
+    conv_rows<S, 1>(a, cv);
+  return true;
+}
+
+// ---- conv2d, vectorised over input channels (few outputs) -----------------------------
+
+constexpr int kNarrowMaxTaps = 49;     // up to 7x7
+constexpr int kNarrowMaxInChannels = 64;
+constexpr int kNarrowMaxInVectors = kNarrowMaxInChannels / SN::W;
+
+// CO output channels (cout <= CO; the surplus ones compute zeros and are not stored).
+template <int CO, int P>
+inline void narrow_block(const Conv2dArgs &a, const float *packed, int in_vectors, int x0, int y) {
+  using V = typename SN::V;
+  const ConvWeights &w = *a.weights;
+  const int ps = a.in.pixel_stride;
+  const int tail = w.cin - (in_vectors - 1) * SN::W;
+  const typename SN::Mask tail_mask = SN::mask_first(tail);
+  V acc[P][CO];
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+#pragma GCC unroll 4
+    for (int c = 0; c < CO; ++c)
+      acc[p][c] = SN::zero();
+  const float *k = packed;
+  for (int ky = 0; ky < w.kh; ++ky)
+    for (int kx = 0; kx < w.kw; ++kx) {
+      const float *in = a.in.at(x0 + kx, y + ky);
+      for (int cv = 0; cv < in_vectors; ++cv, k += CO * SN::W) {
+        V wv[CO];
+#pragma GCC unroll 4
+        for (int c = 0; c < CO; ++c)
+          wv[c] = SN::load(k + c * SN::W);
+        const bool last = cv + 1 == in_vectors;
+#pragma GCC unroll 16
+        for (int p = 0; p < P; ++p) {
+          const float *src = in + p * ps + cv * SN::W;
+          const V v = last && tail < SN::W ? SN::load(src, tail_mask) : SN::load(src);
+#pragma GCC unroll 4
+          for (int c = 0; c < CO; ++c)
+            acc[p][c] = SN::fma(v, wv[c], acc[p][c]);
+        }
+      }
+    }
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p) {
+    float *out = a.out.at(x0 + p, y);
+    for (int c = 0; c < w.cout; ++c) {
+      const float r = SN::hsum(acc[p][c]) + w.bias[c];
+      out[c] = a.relu && r < 0.0f ? 0.0f : r;
+    }
+    for (int c = w.cout; c < a.out.pixel_stride; ++c)
+      out[c] = 0.0f;
+  }
+}
+
+template <int CO>
+void narrow_rows(const Conv2dArgs &a) {
+  const ConvWeights &w = *a.weights;
+  const int in_vectors = (w.cin + SN::W - 1) / SN::W;
+  // packed[tap][in vector][co][SN::W lanes], zeros past cin.
+  alignas(64) float packed[kNarrowMaxTaps * kNarrowMaxInVectors * CO * SN::W];
+  float *dst = packed;
+  for (int tap = 0; tap < w.kh * w.kw; ++tap)
+    for (int cv = 0; cv < in_vectors; ++cv)
+      for (int c = 0; c < CO; ++c)
+        for (int lane = 0; lane < SN::W; ++lane, ++dst) {
+          const int ci = cv * SN::W + lane;
+          *dst = c < w.cout && ci < w.cin ? w.kernel[std::ptrdiff_t(tap * w.cin + ci) * w.co_stride + c] : 0.0f;
+        }
+  constexpr int P = SN::kNarrowPixels;
+  for (int y = 0; y < a.out.height; ++y) {
+    int x = 0;
+    for (; x + P <= a.out.width; x += P)
+      narrow_block<CO, P>(a, packed, in_vectors, x, y);
+    for (; x < a.out.width; ++x)
+      narrow_block<CO, 1>(a, packed, in_vectors, x, y);
+  }
+}
+
+bool conv_narrow(const Conv2dArgs &a) {
+  const ConvWeights &w = *a.weights;
+  if (w.cout > 4 || w.kh * w.kw > kNarrowMaxTaps || w.cin > kNarrowMaxInChannels ||
+      a.out.pixel_stride < w.cout)
+    return false;
+  if (w.cout <= 2)
+    narrow_rows<2>(a);
+  else
+    narrow_rows<4>(a);
+  return true;
+}
+
+void conv2d(const Conv2dArgs &a) {
+  if (conv_narrow(a) || conv_wide<SW>(a) || conv_wide<SN>(a))
+    return;
+  pfadn::reference::conv2d(a);
+}
+
+// ---- mosaiced convolution --------------------------------------------------------------
+
+// P pixels (P even, or 1) starting at even x0 on row y: pixel p has column parity p & 1.
+template <class S, int NVC, int P>
+inline void mosaic_block(const MosaicConvArgs &a, const ConvWeights &even, const ConvWeights &odd, int x0,
+                         int y, int cv0) {
+  using V = typename S::V;
+  const int ps = a.in.pixel_stride;
+  const int co_stride = even.co_stride;
+  V acc[P][NVC];
+#pragma GCC unroll 8
+  for (int j = 0; j < NVC; ++j) {
+    const V be = S::load(even.bias + (cv0 + j) * S::W);
+    const V bo = S::load(odd.bias + (cv0 + j) * S::W);
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p)
+      acc[p][j] = p & 1 ? bo : be;
+  }
+  for (int dy = 0; dy < 2; ++dy)
+    for (int dx = 0; dx < 2; ++dx) {
+      const float *in = a.in.at(x0 + dx, y + dy);
+      const std::ptrdiff_t tap = std::ptrdiff_t(dy * 2 + dx) * even.cin * co_stride + cv0 * S::W;
+      const float *ke = even.kernel + tap;
+      const float *ko = odd.kernel + tap;
+      for (int ci = 0; ci < even.cin; ++ci, ke += co_stride, ko += co_stride) {
+        V we[NVC], wo[NVC];
+#pragma GCC unroll 8
+        for (int j = 0; j < NVC; ++j) {
+          we[j] = S::load(ke + j * S::W);
+          wo[j] = S::load(ko + j * S::W);
+        }
+#pragma GCC unroll 16
+        for (int p = 0; p < P; ++p) {
+          const V v = S::set1(in[p * ps + ci]);
+#pragma GCC unroll 8
+          for (int j = 0; j < NVC; ++j)
+            acc[p][j] = S::fma(v, p & 1 ? wo[j] : we[j], acc[p][j]);
+        }
+      }
+    }
+  const std::ptrdiff_t row = std::ptrdiff_t(y >> 1) * a.out_cell_row_stride;
+  const int parity_row = 2 * (y & 1);
+  const int store_count = even.cout - cv0 * S::W;
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p) {
+    const int x = x0 + p;
+    float *out = a.out_parity[parity_row + (x & 1)] + row + std::ptrdiff_t(x >> 1) * a.out_cell_pixel_stride;
+    store_channels<S, NVC>(out + cv0 * S::W, acc[p], true, store_count);
+  }
+}
+
+template <class S, int NVC>
+void mosaic_rows(const MosaicConvArgs &a, int cv0) {
+  constexpr int P = NVC == 1 ? S::kMosaicPixels1 : S::kMosaicPixels2;
+  static_assert(P % 2 == 0, "pixel blocks start on even columns");
+  for (int y = 0; y < a.height; ++y) {
+    const ConvWeights &even = *a.weights[2 * (y & 1)];
+    const ConvWeights &odd = *a.weights[2 * (y & 1) + 1];
+    int x = 0;
+    for (; x + P <= a.width; x += P)
+      mosaic_block<S, NVC, P>(a, even, odd, x, y, cv0);
+    for (; x + 2 <= a.width; x += 2)
+      mosaic_block<S, NVC, 2>(a, even, odd, x, y, cv0);
+    if (x < a.width)
+      mosaic_block<S, NVC, 1>(a, even, odd, x, y, cv0);
+  }
+}
+
+template <class S>
+bool mosaic_vectorised(const MosaicConvArgs &a) {
+  const ConvWeights &w0 = *a.weights[0];
+  if (w0.co_stride % S::W != 0)
+    return false;
+  for (const ConvWeights *w : a.weights)
+    if (w->cin != w0.cin || w->cout != w0.cout || w->co_stride != w0.co_stride || w->kh != 2 || w->kw != 2)
+      return false;
+  const int vectors = (w0.cout + S::W - 1) / S::W;
+  int cv = 0;
+  for (; cv + 2 <= vectors; cv += 2)
+    mosaic_rows<S, 2>(a, cv);
+  if (cv < vectors)
+    mosaic_rows<S, 1>(a, cv);
+  return true;
+}
+
+void mosaic_conv(const MosaicConvArgs &a) {
+  if (mosaic_vectorised<SW>(a) || mosaic_vectorised<SN>(a))
+    return;
+  pfadn::reference::mosaic_conv(a);
+}
+
+// ---- transposed convolution ------------------------------------------------------------
+
+void transposed_conv(const TransposedConvArgs &a) {
+  using V = typename SW::V;
+  const int cin = a.in.channels;
+  const int vectors = (cin + SW::W - 1) / SW::W;
+  const int tail = cin - (vectors - 1) * SW::W;
+  const typename SW::Mask tail_mask = SW::mask_first(tail);
+  for (int y = 0; y < a.out.height; ++y) {
+    // Taps with ky = y + 3 - 2 ty in [0, 5) (kernels.h).
+    const int ty0 = y / 2, ty1 = (y + 3) / 2;
+    float *out = a.out.at(0, y);
+    for (int x = 0; x < a.out.width; ++x) {
+      const int tx0 = x / 2, tx1 = (x + 3) / 2;
+      V acc0 = SW::zero(), acc1 = SW::zero();
+      for (int ty = ty0; ty <= ty1; ++ty) {
+        const int ky = y + 3 - 2 * ty;
+        for (int tx = tx0; tx <= tx1; ++tx) {
+          const int kx = x + 3 - 2 * tx;
+          const float *in = a.in.at(tx, ty);
+          const float *k = a.kernel + std::ptrdiff_t(ky * 5 + kx) * cin;
+          int cv = 0;
+          for (; cv + 2 <= vectors - 1; cv += 2) {
+            acc0 = SW::fma(SW::load(in + cv * SW::W), SW::load(k + cv * SW::W), acc0);
+            acc1 = SW::fma(SW::load(in + (cv + 1) * SW::W), SW::load(k + (cv + 1) * SW::W), acc1);
+          }
+          for (; cv < vectors - 1; ++cv)
+            acc0 = SW::fma(SW::load(in + cv * SW::W), SW::load(k + cv * SW::W), acc0);
+          const float *in_tail = in + cv * SW::W, *k_tail = k + cv * SW::W;
+          if (tail == SW::W)
+            acc1 = SW::fma(SW::load(in_tail), SW::load(k_tail), acc1);
+          else
+            acc1 = SW::fma(SW::load(in_tail, tail_mask), SW::load(k_tail, tail_mask), acc1);
+        }
+      }
+      out[x * a.out.pixel_stride] = SW::hsum(SW::add(acc0, acc1)) + a.bias;
+    }
+  }
+}
+
+// ---- bilinear upsampling ---------------------------------------------------------------
+
+void upsample_bilinear(const UpsampleArgs &a) {
+  using V = typename SN::V;
+  const int channels = a.in.channels;
+  const int vectors = (channels + SN::W - 1) / SN::W;
+  const int out_vectors = a.out.pixel_stride / SN::W;
+  if (a.out.pixel_stride % SN::W != 0 || out_vectors < vectors) {
+    pfadn::reference::upsample_bilinear(a);
+    return;
+  }
+  const int tail = channels - (vectors - 1) * SN::W;
+  const typename SN::Mask tail_mask = SN::mask_first(tail);
+  for (int y = 0; y < a.out.height; ++y) {
+    const V fy = SN::set1(a.fy[y]);
+    for (int x = 0; x < a.out.width; ++x) {
+      const V fx = SN::set1(a.fx[x]);
+      const float *tl = a.in.at(a.x0[x], a.y0[y]);
+      const float *tr = a.in.at(a.x1[x], a.y0[y]);
+      const float *bl = a.in.at(a.x0[x], a.y1[y]);
+      const float *br = a.in.at(a.x1[x], a.y1[y]);
+      float *out = a.out.at(x, y);
+      for (int cv = 0; cv < vectors; ++cv) {
+        const int o = cv * SN::W;
+        const bool partial = cv + 1 == vectors && tail < SN::W;
+        auto load = [&](const float *p) { return partial ? SN::load(p + o, tail_mask) : SN::load(p + o); };
+        const V t = load(tl), b = load(bl);
+        // lerp(a, b, f) = a + (b - a) * f, in the reference's order of operations.
+        const V top = SN::fma(SN::sub(load(tr), t), fx, t);
+        const V bottom = SN::fma(SN::sub(load(br), b), fx, b);
+        SN::store(out + o, SN::fma(SN::sub(bottom, top), fy, top)); // masked lanes are 0
+      }
+      for (int cv = vectors; cv < out_vectors; ++cv)
+        SN::store(out + cv * SN::W, SN::zero());
+    }
+  }
+}
+
+} // namespace
