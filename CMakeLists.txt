@@ -33,6 +33,7 @@ add_subdirectory(scene)
 add_subdirectory(client)
 add_subdirectory(tests)
 add_subdirectory(bench)
+add_subdirectory(training)
 
 # Installation: binaries, the systemd unit (ExecStart pointing at the installed polard),
 # the udev rule example and the config example.
