@@ -8,6 +8,7 @@
 
 #include "config/daemon_config.h"
 #include "core/log.h"
+#include "publish/protobuf_log.h"
 #include "service/daemon.h"
 
 namespace {
@@ -34,6 +35,7 @@ int usage_error(const std::string &message) {
 } // namespace
 
 int main(int argc, char **argv) {
+  polar::publish::route_protobuf_log();
   std::string config_file, serial, config_dir = "/etc/polard", log_level;
   bool check_only = false;
   for (int i = 1; i < argc; ++i) {
