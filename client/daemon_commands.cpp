@@ -145,7 +145,11 @@ int snapshot_command(Args args) {
   request.set_request_id(1);
   request.set_client("polarctl");
   request.mutable_snapshot()->set_timeout_ms(std::uint32_t(std::min<long>(timeout.count(), 30000)));
-  auto reply = exchange(*endpoint, request, timeout + std::chrono::seconds(1));
+  // polard answers by the deadline (the frame, or TIMEOUT), but a full-frame snapshot
+  // is ~100 MB of planes: on a loaded machine serialising and moving it takes seconds,
+  // so the wait for the reply is longer than the snapshot's own timeout.
+  constexpr auto kTransferMargin = std::chrono::seconds(15);
+  auto reply = exchange(*endpoint, request, timeout + kTransferMargin);
   if (!reply.ok()) {
     std::cerr << "polarctl: " << reply.message() << "\n";
     return 1;

@@ -4,6 +4,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <gtest/gtest.h>
 #include <optional>
 #include <thread>
@@ -150,6 +151,26 @@ ImageF plane(const Received &r, int index) {
   return out;
 }
 
+// The frame id tells which scene frame the fake camera rendered: recompute the truth
+// and hold the published planes to bilinear's accuracy on this scene (~33 dB / ~4°,
+// tests/unit/demosaic_accuracy_test.cpp); a wrong phase, frame index, plane order or a
+// frame with missing packets is far outside these bounds.
+void expect_accurate_frame(const Received &r, const scene::Scene &scene) {
+  const auto &h = r.header;
+  const auto index = fake_camera::first_index_for_frame_id(h.frame_id());
+  ASSERT_TRUE(index.has_value());
+  scene::Truth truth;
+  const scene::SensorRegion region{int(h.roi().offset_x()), int(h.roi().offset_y()), int(h.roi().width()),
+                                   int(h.roi().height())};
+  ASSERT_TRUE(scene::render_truth(scene, *index, region, truth).ok());
+  QualityOptions o;
+  o.border = 6;
+  auto q = measure_quality(plane(r, 0), plane(r, 1), plane(r, 2), truth.s0, truth.aolp, truth.dolp, o);
+  ASSERT_TRUE(q.ok()) << q.message();
+  EXPECT_GT(q->s0_psnr_db, 28.0) << "frame id " << h.frame_id();
+  EXPECT_LT(q->aolp_mae_deg_masked, 8.0) << "frame id " << h.frame_id();
+}
+
 TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
   const std::string serial = unique_serial("A");
   start_camera(serial);
@@ -187,20 +208,7 @@ TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
     for (int i = 0; i < 3; ++i)
       EXPECT_EQ(r->parts[std::size_t(2 + i)].size(), std::size_t(320 * 256 * 4));
 
-    // The frame id tells which scene frame the fake camera rendered: recompute the truth.
-    const auto index = fake_camera::first_index_for_frame_id(h.frame_id());
-    ASSERT_TRUE(index.has_value());
-    scene::Truth truth;
-    const scene::SensorRegion region{int(h.roi().offset_x()), int(h.roi().offset_y()), 320, 256};
-    ASSERT_TRUE(scene::render_truth(**scene, *index, region, truth).ok());
-    QualityOptions o;
-    o.border = 6;
-    auto q = measure_quality(plane(*r, 0), plane(*r, 1), plane(*r, 2), truth.s0, truth.aolp, truth.dolp, o);
-    ASSERT_TRUE(q.ok()) << q.message();
-    // Bilinear on this scene reaches ~33 dB / ~4° (tests/unit/demosaic_accuracy_test.cpp);
-    // a wrong phase, frame index or plane order is far outside these.
-    EXPECT_GT(q->s0_psnr_db, 28.0) << "frame id " << h.frame_id();
-    EXPECT_LT(q->aolp_mae_deg_masked, 8.0) << "frame id " << h.frame_id();
+    expect_accurate_frame(*r, **scene);
   }
 
   const auto s = status(ep.control);
@@ -212,6 +220,97 @@ TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
   auto code = daemon_->stop(SIGTERM, 5s);
   ASSERT_TRUE(code.has_value()) << "polard did not stop within 5 s of SIGTERM";
   EXPECT_EQ(*code, 0) << daemon_->output();
+}
+
+TEST_F(DaemonTest, WithOnePercentPacketLossNoBrokenFrameIsPublishedAndLossesAreCounted) {
+  const std::string serial = unique_serial("L");
+  start_camera(serial, {"--lost-ratio", "0.01", "--fps", "20"});
+  const Endpoints ep = start_daemon(write_config(serial));
+  ASSERT_FALSE(ep.publish.empty());
+  zmq::socket_t sub(context_, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::rcvtimeo, 15000);
+  sub.set(zmq::sockopt::subscribe, serial + "/polar");
+  sub.connect(ep.publish);
+
+  auto scene = scene::make_scene({.name = "spheres", .seed = 0});
+  ASSERT_TRUE(scene.ok()) << scene.message();
+  std::uint64_t last_sequence = 0;
+  for (int n = 0; n < 12; ++n) {
+    auto r = receive(sub);
+    ASSERT_TRUE(r.has_value()) << "no frame; polard said:\n" << daemon_->output();
+    if (last_sequence) {
+      EXPECT_EQ(r->header.sequence(), last_sequence + 1) << "gap in published sequence numbers";
+    }
+    last_sequence = r->header.sequence();
+    expect_accurate_frame(*r, **scene);
+  }
+  // 320x256 Mono12p is ~90 packets a frame: at 1% most frames lose one. Aravis asks for
+  // resends; what it cannot recover is counted, and never published.
+  const auto s = status(ep.control);
+  const auto &d = s.drops();
+  const std::uint64_t failed = d.incomplete_buffers() + d.buffer_timeouts() + d.frame_id_gaps();
+  EXPECT_GT(failed, 0u) << "the fake camera dropped packets, yet polard counted no failed buffer";
+  EXPECT_GE(s.frames_received(), 12u);
+  std::cout << "packet loss 1%: received " << s.frames_received() << ", published " << s.frames_published()
+            << ", incomplete " << d.incomplete_buffers() << ", timeouts " << d.buffer_timeouts() << ", id gaps "
+            << d.frame_id_gaps() << "\n";
+  EXPECT_LE(s.frames_published(), s.frames_received());
+}
+
+long resident_kib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmRSS:", 0) == 0)
+      return std::stol(line.substr(6));
+  return -1;
+}
+
+TEST_F(DaemonTest, ASubscriberThatStopsReadingNeitherGrowsMemoryNorSlowsOthers) {
+  const std::string serial = unique_serial("S");
+  constexpr int kFps = 20;
+  start_camera(serial, {"--fps", std::to_string(kFps)});
+  const Endpoints ep = start_daemon(write_config(serial));
+  ASSERT_FALSE(ep.publish.empty());
+
+  // The stalled subscriber reads nothing: its receive queue and the TCP buffers fill,
+  // then polard's send queue for it (send_hwm) does, and polard drops for it alone.
+  zmq::socket_t stalled(context_, zmq::socket_type::sub);
+  stalled.set(zmq::sockopt::rcvhwm, 1);
+  stalled.set(zmq::sockopt::rcvbuf, 64 * 1024);
+  stalled.set(zmq::sockopt::subscribe, serial + "/polar");
+  stalled.connect(ep.publish);
+  zmq::socket_t reader(context_, zmq::socket_type::sub);
+  reader.set(zmq::sockopt::rcvtimeo, 15000);
+  reader.set(zmq::sockopt::subscribe, serial + "/polar");
+  reader.connect(ep.publish);
+
+  ASSERT_TRUE(receive(reader).has_value()) << daemon_->output();
+  // Let the stalled subscriber's buffers fill, then measure.
+  for (int i = 0; i < 2 * kFps; ++i)
+    ASSERT_TRUE(receive(reader).has_value()) << daemon_->output();
+  const long rss_before = resident_kib(daemon_->pid());
+  const auto start = std::chrono::steady_clock::now();
+  int received = 0;
+  std::uint64_t first_sequence = 0, last_sequence = 0;
+  while (std::chrono::steady_clock::now() - start < 6s) {
+    auto r = receive(reader);
+    ASSERT_TRUE(r.has_value()) << "the reading subscriber stopped getting frames:\n" << daemon_->output();
+    if (!first_sequence)
+      first_sequence = r->header.sequence();
+    last_sequence = r->header.sequence();
+    ++received;
+  }
+  const long rss_after = resident_kib(daemon_->pid());
+  std::cout << "stalled subscriber: reader got " << received << " frames in 6 s (camera " << kFps
+            << " fps), sequences " << first_sequence << ".." << last_sequence << "; polard RSS " << rss_before
+            << " -> " << rss_after << " KiB\n";
+  // Every published frame reached the reader: no gaps, whatever the other one does.
+  EXPECT_EQ(last_sequence - first_sequence + 1, std::uint64_t(received));
+  // Full rate, with a wide margin for a loaded machine (the camera's own pacing, not
+  // polard, is what varies there).
+  EXPECT_GT(received, 6 * kFps / 2);
+  // ~1.3 MB messages at 20 fps: an unbounded queue would grow ~150 MB in 6 s.
+  EXPECT_LT(rss_after - rss_before, 32 * 1024) << "polard's memory grew while a subscriber was stalled";
 }
 
 int count_entries(const fs::path &dir) {
