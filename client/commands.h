@@ -12,5 +12,9 @@ int demosaic_command(Args args); // offline demosaic of a raw mosaic file
 int model_command(Args args);    // model import-keras | info
 int status_command(Args args);   // state of a running polard
 int snapshot_command(Args args); // the next full frame to files
+int monitor_command(Args args);  // one status line per second until Ctrl-C
+int get_command(Args args);      // read camera features
+int set_command(Args args);      // set one camera feature
+int record_command(Args args);   // N raw mosaics from the stream to a directory
 
 } // namespace polarctl

@@ -3,6 +3,7 @@
 #include <zmq_addon.hpp>
 
 #include "config/daemon_config.h"
+#include "endpoint_probe.h"
 
 namespace polarctl {
 
@@ -22,9 +23,7 @@ polar::Result<ControlReply> exchange(const std::string &endpoint, const polar::v
       return polar::Status::error("could not send to " + endpoint);
     std::vector<zmq::message_t> reply;
     if (!zmq::recv_multipart(socket, std::back_inserter(reply)))
-      return polar::Status::error("no answer from polard at " + endpoint + " within " +
-                                  std::to_string(timeout.count()) +
-                                  " ms: is it running (systemctl status polard@SERIAL) and is the endpoint right?");
+      return polar::Status::error(no_answer_message(endpoint, long(timeout.count())));
     if (reply.size() < 2 || reply[0].size() != 0)
       return polar::Status::error("malformed reply from " + endpoint);
     ControlReply out;

@@ -3,61 +3,20 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <google/protobuf/util/json_util.h>
 #include <iomanip>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "commands.h"
 #include "control_client.h"
+#include "daemon_target.h"
+#include "json_text.h"
 #include "core/mosaic_io.h"
 #include "option_parser.h"
 #include "preview_images.h"
 
 namespace polarctl {
 namespace {
-
-void add_target_options(OptionParser &p) {
-  p.add_value("endpoint", "URL", "control endpoint of polard, e.g. tcp://127.0.0.1:5556");
-  p.add_value("serial", "S", "camera serial: the endpoint is read from DIR/S.conf");
-  p.add_value("config-dir", "DIR", "directory of polard's config files", "/etc/polard");
-  p.add_value("timeout", "MS", "how long to wait for polard's answer", "5000");
-}
-
-// Parses the common options; returns the endpoint or prints the problem (exit code in `status`).
-std::optional<std::string> target(const OptionParser &p, std::chrono::milliseconds &timeout, int &status) {
-  std::string error;
-  const auto ms = p.integer("timeout", 1, 600000, error);
-  if (!error.empty()) {
-    std::cerr << "polarctl: " << error << "\n";
-    status = 2;
-    return std::nullopt;
-  }
-  timeout = std::chrono::milliseconds(ms.value_or(5000));
-  auto endpoint = resolve_endpoint(p.value("endpoint").value_or(""), p.value("serial").value_or(""),
-                                   *p.value("config-dir"));
-  if (!endpoint.ok()) {
-    std::cerr << "polarctl: " << endpoint.message() << "\n";
-    status = 2;
-    return std::nullopt;
-  }
-  return *endpoint;
-}
-
-int report_error(const polar::v1::Reply &reply) {
-  std::cerr << "polarctl: polard refused: " << polar::v1::ErrorCode_Name(reply.error().code()) << ": "
-            << reply.error().message() << "\n";
-  return 1;
-}
-
-std::string json_of(const google::protobuf::Message &m) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions o;
-  o.add_whitespace = true;
-  o.preserve_proto_field_names = true;
-  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
-  return out;
-}
 
 std::string ms(std::uint64_t ns) {
   std::ostringstream s;
@@ -74,22 +33,18 @@ int status_command(Args args) {
   p.add_flag("json", "print the full StatusReply as JSON");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
-  std::chrono::milliseconds timeout{};
-  int status = 0;
-  auto endpoint = target(p, timeout, status);
-  if (!endpoint)
-    return status;
-  polar::v1::Request request;
-  request.set_request_id(1);
-  request.set_client("polarctl");
+  auto target = parse_target(p, "status");
+  if (!target)
+    return 2;
+  auto request = new_request("status");
   request.mutable_status();
-  auto reply = exchange(*endpoint, request, timeout);
+  auto reply = exchange(target->control_endpoint, request, target->timeout);
   if (!reply.ok()) {
     std::cerr << "polarctl: " << reply.message() << "\n";
     return 1;
   }
   if (reply->reply.has_error())
-    return report_error(reply->reply);
+    return report_refusal(reply->reply, "status");
   const auto &s = reply->reply.status();
   if (p.has("json")) {
     std::cout << json_of(s);
@@ -126,36 +81,31 @@ int snapshot_command(Args args) {
                  "Saves the next full frame: raw.png (16-bit sensor codes), intensity/aolp/dolp/s1/s2.tiff\n"
                  "(32-bit float, units of proto/README.md), previews and metadata.json.");
   add_target_options(p);
-  p.add_value("output-dir", "DIR", "where the files go (created if missing); -o DIR works too");
-  std::vector<std::string_view> rewritten;
-  for (auto a : args)
-    rewritten.push_back(a == "-o" ? std::string_view("--output-dir") : a);
-  if (auto o = p.parse(Args(rewritten)); o != OptionParser::Outcome::Ok)
+  p.add_value("output-dir", "DIR", "where the files go (created if missing)");
+  p.add_alias("-o", "output-dir");
+  if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
   if (!p.has("output-dir")) {
-    std::cerr << "polarctl snapshot: -o DIR is required\n";
+    std::cerr << "polarctl snapshot: -o DIR is required\nusage: polarctl snapshot (--endpoint URL | --serial S) -o DIR\n";
     return 2;
   }
-  std::chrono::milliseconds timeout{};
-  int status = 0;
-  auto endpoint = target(p, timeout, status);
-  if (!endpoint)
-    return status;
-  polar::v1::Request request;
-  request.set_request_id(1);
-  request.set_client("polarctl");
+  auto target = parse_target(p, "snapshot");
+  if (!target)
+    return 2;
+  const auto timeout = target->timeout;
+  auto request = new_request("snapshot");
   request.mutable_snapshot()->set_timeout_ms(std::uint32_t(std::min<long>(timeout.count(), 30000)));
   // polard answers by the deadline (the frame, or TIMEOUT), but a full-frame snapshot
   // is ~100 MB of planes: on a loaded machine serialising and moving it takes seconds,
   // so the wait for the reply is longer than the snapshot's own timeout.
   constexpr auto kTransferMargin = std::chrono::seconds(15);
-  auto reply = exchange(*endpoint, request, timeout + kTransferMargin);
+  auto reply = exchange(target->control_endpoint, request, timeout + kTransferMargin);
   if (!reply.ok()) {
     std::cerr << "polarctl: " << reply.message() << "\n";
     return 1;
   }
   if (reply->reply.has_error())
-    return report_error(reply->reply);
+    return report_refusal(reply->reply, "snapshot");
   const auto &header = reply->reply.snapshot().header();
   if (std::size_t(header.planes_size()) != reply->planes.size()) {
     std::cerr << "polarctl: snapshot header describes " << header.planes_size() << " planes but "

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 
@@ -16,6 +17,10 @@ void OptionParser::add_flag(std::string name, std::string help) {
   specs_.push_back({std::move(name), {}, std::move(help), false, {}});
 }
 
+void OptionParser::add_alias(std::string short_name, std::string name) {
+  aliases_.insert_or_assign(std::move(short_name), std::move(name));
+}
+
 const OptionParser::Spec *OptionParser::find(std::string_view name) const {
   for (const auto &s : specs_)
     if (s.name == name)
@@ -28,6 +33,11 @@ OptionParser::Outcome OptionParser::parse(Args args) {
     std::string_view arg = args[i];
     if (arg == "--help" || arg == "-h")
       return Outcome::Help;
+    std::string expanded;
+    if (auto alias = aliases_.find(arg); alias != aliases_.end()) {
+      expanded = "--" + alias->second;
+      arg = expanded;
+    }
     if (!arg.starts_with("--") || arg == "--") {
       positional_.emplace_back(arg);
       continue;
@@ -77,6 +87,9 @@ std::string OptionParser::help() const {
   std::string out = "usage: " + usage_ + "\n\n" + description_ + "\n\noptions:\n";
   for (const auto &s : specs_) {
     std::string left = "  --" + s.name + (s.takes_value ? " " + s.metavar : "");
+    for (const auto &[short_name, long_name] : aliases_)
+      if (long_name == s.name)
+        left = "  " + short_name + ", " + left.substr(2);
     if (left.size() < 28)
       left.resize(28, ' ');
     else
@@ -122,8 +135,9 @@ std::optional<double> OptionParser::real(const std::string &name, double min, do
   char *end = nullptr;
   const double v = std::strtod(text->c_str(), &end);
   if (text->empty() || *end || errno || !std::isfinite(v) || v < min || v > max) {
-    error = "--" + name + " '" + *text + "' is not a number in [" + std::to_string(min) + ", " +
-            std::to_string(max) + "]";
+    char range[64];
+    std::snprintf(range, sizeof range, "[%g, %g]", min, max);
+    error = "--" + name + " '" + *text + "' is not a number in " + range;
     return std::nullopt;
   }
   return v;

@@ -21,6 +21,8 @@ public:
   void add_value(std::string name, std::string metavar, std::string help, std::optional<std::string> fallback = {});
   // A boolean flag ("--json").
   void add_flag(std::string name, std::string help);
+  // A short spelling of a declared flag ("-o" for "output-dir"), shown in the help.
+  void add_alias(std::string short_name, std::string name);
 
   enum class Outcome { Ok, Help, UsageError };
   // On UsageError, error() holds the message; positional arguments are collected in order.
@@ -48,6 +50,7 @@ private:
 
   std::string usage_, description_;
   std::vector<Spec> specs_;
+  std::map<std::string, std::string, std::less<>> aliases_; // "-o" -> "output-dir"
   std::map<std::string, std::string> values_;
   std::vector<std::string> positional_;
   std::string error_;

@@ -1,5 +1,5 @@
-// polarctl: the client side of polard (offline demosaic and model tools today; status,
-// snapshot and camera control talk to a running daemon).
+// polarctl: the client side of polard: status, snapshot, monitor, get/set, record talk to
+// a running daemon; demosaic and model work offline.
 #include <iostream>
 #include <string_view>
 #include <vector>
@@ -17,6 +17,10 @@ struct Command {
 constexpr Command kCommands[] = {
     {"status", polarctl::status_command, "state of a running polard (camera, rates, drops, latency)"},
     {"snapshot", polarctl::snapshot_command, "save the next full frame: raw, planes, previews, metadata"},
+    {"monitor", polarctl::monitor_command, "one line per second: fps, drops, latency, queue (until Ctrl-C)"},
+    {"get", polarctl::get_command, "read camera features (ExposureTime, Gain, ...)"},
+    {"set", polarctl::set_command, "set one camera feature on the running camera"},
+    {"record", polarctl::record_command, "record N raw mosaics + metadata from the stream to a directory"},
     {"demosaic", polarctl::demosaic_command, "demosaic a raw mosaic file offline (planes + previews)"},
     {"model", polarctl::model_command, "PFADN model files: import-keras, info"},
 };

@@ -1,0 +1,47 @@
+#include "daemon_target.h"
+
+#include <iostream>
+
+#include "control_client.h"
+
+namespace polarctl {
+
+void add_target_options(OptionParser &p) {
+  p.add_value("endpoint", "URL", "control endpoint of polard, e.g. tcp://127.0.0.1:5556");
+  p.add_value("serial", "S", "camera serial: the endpoint is read from DIR/S.conf");
+  p.add_value("config-dir", "DIR", "directory of polard's config files", "/etc/polard");
+  p.add_value("timeout", "MS", "how long to wait for each answer of polard", "5000");
+}
+
+std::optional<DaemonTarget> parse_target(const OptionParser &p, std::string_view command) {
+  std::string error;
+  const auto ms = p.integer("timeout", 1, 600000, error);
+  if (!error.empty()) {
+    std::cerr << "polarctl " << command << ": " << error << "\n";
+    return std::nullopt;
+  }
+  auto endpoint = resolve_endpoint(p.value("endpoint").value_or(""), p.value("serial").value_or(""),
+                                   p.value("config-dir").value_or("/etc/polard"));
+  if (!endpoint.ok()) {
+    std::cerr << "polarctl " << command << ": " << endpoint.message() << "\n";
+    return std::nullopt;
+  }
+  return DaemonTarget{*endpoint, std::chrono::milliseconds(ms.value_or(5000))};
+}
+
+polar::v1::Request new_request(std::string_view command) {
+  static std::uint64_t next_id = 1;
+  polar::v1::Request request;
+  request.set_request_id(next_id++);
+  request.set_client("polarctl " + std::string(command));
+  return request;
+}
+
+int report_refusal(const polar::v1::Reply &reply, std::string_view command) {
+  std::cerr << "polarctl " << command << ": polard refused: "
+            << polar::v1::ErrorCode_Name(reply.error().code()).substr(sizeof("ERROR_CODE_") - 1) << ": "
+            << reply.error().message() << "\n";
+  return 1;
+}
+
+} // namespace polarctl

@@ -1,0 +1,114 @@
+// polarctl get / set: camera (GenICam) features through polard's control socket. Which
+// features may be touched is the daemon's decision (its allow-list); its refusal, which
+// names what is accepted, is shown as it is.
+#include <iostream>
+
+#include "commands.h"
+#include "control_client.h"
+#include "daemon_target.h"
+#include "feature_value.h"
+#include "json_text.h"
+
+namespace polarctl {
+namespace {
+
+constexpr std::size_t kMaxNames = 64; // GetFeatureRequest limit (proto/README.md §4)
+
+// Sends the request; prints transport problems and refusals. nullopt: exit with `status`.
+std::optional<polar::v1::Reply> ask(const DaemonTarget &target, const polar::v1::Request &request,
+                                    std::string_view command, int &status) {
+  auto reply = exchange(target.control_endpoint, request, target.timeout);
+  if (!reply.ok()) {
+    std::cerr << "polarctl " << command << ": " << reply.message() << "\n";
+    status = 1;
+    return std::nullopt;
+  }
+  if (reply->reply.has_error()) {
+    status = report_refusal(reply->reply, command);
+    return std::nullopt;
+  }
+  return std::move(reply->reply);
+}
+
+} // namespace
+
+int get_command(Args args) {
+  OptionParser p("polarctl get (--endpoint URL | --serial S) [--json] NAME...",
+                 "Reads camera features by GenICam name (e.g. ExposureTime, Gain, PixelFormat): value,\n"
+                 "unit, whether writable, bounds and enumeration entries. polard decides which names\n"
+                 "are allowed; an unknown name fails the whole request and polard says which.");
+  add_target_options(p);
+  p.add_flag("json", "print the GetFeatureReply as JSON");
+  if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
+    return p.finish(o);
+  const auto &names = p.positional();
+  if (names.empty() || names.size() > kMaxNames) {
+    std::cerr << "polarctl get: give 1 to " << kMaxNames << " feature NAMEs (got " << names.size()
+              << ")\nusage: polarctl get (--endpoint URL | --serial S) [--json] NAME...\n";
+    return 2;
+  }
+  auto target = parse_target(p, "get");
+  if (!target)
+    return 2;
+  auto request = new_request("get");
+  for (const auto &n : names)
+    request.mutable_get_feature()->add_names(n);
+  int status = 0;
+  auto reply = ask(*target, request, "get", status);
+  if (!reply)
+    return status;
+  if (p.has("json")) {
+    std::cout << json_of(reply->get_feature());
+    return 0;
+  }
+  for (const auto &f : reply->get_feature().features())
+    std::cout << feature_line(f) << "\n";
+  return 0;
+}
+
+int set_command(Args args) {
+  OptionParser p("polarctl set (--endpoint URL | --serial S) [--type T] [--json] NAME VALUE",
+                 "Sets one camera feature on the running camera and prints it as read back (devices\n"
+                 "round to their increment). Not persisted: a reload or reconnect re-applies the config.\n"
+                 "VALUE is typed as the proto documents: true/false -> bool, a whole number -> int\n"
+                 "(also accepted for float features), another number -> float, else a string\n"
+                 "(enumeration entries such as Mono12p); --type forces one.");
+  add_target_options(p);
+  p.add_value("type", "T", std::string("type of VALUE: ") + kValueTypeNames, "auto");
+  p.add_flag("json", "print the SetFeatureReply as JSON");
+  if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
+    return p.finish(o);
+  if (p.positional().size() != 2) {
+    std::cerr << "polarctl set: give exactly NAME and VALUE (got " << p.positional().size()
+              << " arguments)\nusage: polarctl set (--endpoint URL | --serial S) [--type T] NAME VALUE\n";
+    return 2;
+  }
+  const auto type = parse_value_type(*p.value("type"));
+  if (!type) {
+    std::cerr << "polarctl set: --type '" << *p.value("type") << "' is not one of " << kValueTypeNames << "\n";
+    return 2;
+  }
+  std::string error;
+  auto value = parse_feature_value(p.positional()[1], *type, error);
+  if (!value) {
+    std::cerr << "polarctl set: " << error << "\n";
+    return 2;
+  }
+  auto target = parse_target(p, "set");
+  if (!target)
+    return 2;
+  auto request = new_request("set");
+  request.mutable_set_feature()->set_name(p.positional()[0]);
+  *request.mutable_set_feature()->mutable_value() = *value;
+  int status = 0;
+  auto reply = ask(*target, request, "set", status);
+  if (!reply)
+    return status;
+  if (p.has("json"))
+    std::cout << json_of(reply->set_feature());
+  else
+    std::cout << feature_line(reply->set_feature().feature()) << "\n";
+  return 0;
+}
+
+} // namespace polarctl

@@ -1,0 +1,233 @@
+// polarctl record: N raw mosaics from polard's published stream to a directory, in the
+// recorded-frame layout of training/recorded.py, with an index and gap report.
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "commands.h"
+#include "control_client.h"
+#include "daemon_target.h"
+#include "frame_subscriber.h"
+#include "recorded_frame.h"
+#include "sequence_gaps.h"
+#include "stop_signal.h"
+
+namespace polarctl {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Frames queued in the SUB socket while one is written; more would hold 100 MB each
+// at full resolution. A slower disk shows up as reported gaps, never as a stall.
+constexpr int kReceiveHwm = 4;
+
+struct IndexEntry {
+  std::string name;
+  polar::v1::FrameHeader header;
+};
+
+// "tcp://HOST:PORT" -> "HOST", empty if not tcp.
+std::string tcp_host(const std::string &endpoint) {
+  if (!endpoint.starts_with("tcp://"))
+    return {};
+  const std::string rest = endpoint.substr(6);
+  const auto colon = rest.rfind(':');
+  return colon == std::string::npos ? std::string() : rest.substr(0, colon);
+}
+
+// A publish endpoint bound to every interface (0.0.0.0, *, ::) is reached at the host
+// we already reach the control socket on.
+std::string reachable_publish_endpoint(const std::string &publish, const std::string &control) {
+  const std::string host = tcp_host(publish);
+  if (host != "0.0.0.0" && host != "*" && host != "[::]" && host != "::")
+    return publish;
+  const std::string control_host = tcp_host(control);
+  if (control_host.empty())
+    return publish;
+  return "tcp://" + control_host + publish.substr(6 + host.size());
+}
+
+std::string plane_names(const google::protobuf::RepeatedField<int> &planes) {
+  std::string out;
+  for (const int k : planes) {
+    std::string name = polar::v1::PlaneKind_Name(polar::v1::PlaneKind(k));
+    if (name.starts_with("PLANE_KIND_"))
+      name = name.substr(11);
+    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    out += (out.empty() ? "" : ", ") + name;
+  }
+  return out.empty() ? std::string("none") : out;
+}
+
+std::string config_value(const polar::v1::ConfigSummary &c, const std::string &section, const std::string &key) {
+  for (const auto &e : c.entries())
+    if (e.section() == section && e.key() == key)
+      return e.value();
+  return {};
+}
+
+bool write_index(const std::string &dir, const std::string &serial, const std::string &topic,
+                 const std::string &endpoint, const std::vector<IndexEntry> &frames,
+                 const std::vector<SequenceEvent> &events, std::uint64_t lost, bool complete) {
+  std::ofstream out(dir + "/index.json");
+  out << "{\n  \"camera_serial\": " << json_string(serial) << ",\n  \"topic\": " << json_string(topic)
+      << ",\n  \"publish_endpoint\": " << json_string(endpoint) << ",\n  \"complete\": " << (complete ? "true" : "false")
+      << ",\n  \"lost\": " << lost << ",\n  \"frames\": [";
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto &h = frames[i].header;
+    out << (i ? ",\n" : "\n") << "    {\"dir\": " << json_string(frames[i].name) << ", \"sequence\": " << h.sequence()
+        << ", \"frame_id\": " << h.frame_id() << ", \"timestamp_ns\": " << h.timestamp_ns()
+        << ", \"host_timestamp_ns\": " << h.host_timestamp_ns() << ", \"publisher_start_ns\": " << h.publisher_start_ns()
+        << "}";
+  }
+  out << "\n  ],\n  \"gaps\": [";
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    const auto &e = events[i];
+    const char *kind = e.kind == SequenceEvent::Kind::Lost        ? "lost"
+                       : e.kind == SequenceEvent::Kind::Restarted ? "restarted"
+                                                                  : "backwards";
+    out << (i ? ",\n" : "\n") << "    {\"kind\": \"" << kind << "\", \"after_sequence\": " << e.after_sequence
+        << ", \"sequence\": " << e.sequence << ", \"missing\": " << e.missing << "}";
+  }
+  out << "\n  ]\n}\n";
+  out.close();
+  return bool(out);
+}
+
+} // namespace
+
+int record_command(Args args) {
+  OptionParser p("polarctl record (--endpoint URL | --serial S) -o DIR --frames N",
+                 "Records N raw mosaics from polard's stream <serial>/polar (its [publish] planes must\n"
+                 "include raw) into DIR, in the recorded-frame layout the training pipeline reads\n"
+                 "(docs/training.md): DIR/frame000001/mosaic.png (16-bit sensor codes) and meta.json\n"
+                 "({\"bits\", \"phase\": \"dx,dy\", \"header\": the FrameHeader}), ..., plus DIR/index.json\n"
+                 "(frames, sequence gaps). To fine-tune, add truth_s0.tiff and truth_aolp.tiff to each\n"
+                 "frame directory. Lost messages (sequence gaps) are reported, not fatal.\n"
+                 "--timeout is also the longest wait for each frame.");
+  add_target_options(p);
+  p.add_value("output-dir", "DIR", "an empty or new directory for the recording");
+  p.add_alias("-o", "output-dir");
+  p.add_value("frames", "N", "number of frames to record, 1 to 1000000");
+  p.add_value("publish-endpoint", "URL", "subscribe here instead of the endpoint polard reports in its status");
+  if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
+    return p.finish(o);
+  const char *usage = "usage: polarctl record (--endpoint URL | --serial S) -o DIR --frames N\n";
+  if (!p.positional().empty()) {
+    std::cerr << "polarctl record: unexpected argument '" << p.positional().front() << "'\n" << usage;
+    return 2;
+  }
+  if (!p.has("output-dir") || !p.has("frames")) {
+    std::cerr << "polarctl record: " << (p.has("output-dir") ? "--frames N" : "-o DIR") << " is required\n" << usage;
+    return 2;
+  }
+  std::string error;
+  const long frames = p.integer("frames", 1, 1000000, error).value_or(0);
+  if (!error.empty()) {
+    std::cerr << "polarctl record: " << error << "\n";
+    return 2;
+  }
+  auto target = parse_target(p, "record");
+  if (!target)
+    return 2;
+  const std::string dir = *p.value("output-dir");
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
+    std::cerr << "polarctl record: -o '" << dir << "' is not empty; give a new or empty directory\n";
+    return 1;
+  }
+  fs::create_directories(dir, ec);
+  if (ec) {
+    std::cerr << "polarctl record: cannot create '" << dir << "': " << ec.message() << "\n";
+    return 1;
+  }
+
+  // The status says where polard publishes (as bound), for which camera, and which planes.
+  auto request = new_request("record");
+  request.mutable_status();
+  auto reply = exchange(target->control_endpoint, request, target->timeout);
+  if (!reply.ok()) {
+    std::cerr << "polarctl record: " << reply.message() << "\n";
+    return 1;
+  }
+  if (reply->reply.has_error())
+    return report_refusal(reply->reply, "record");
+  const auto &status = reply->reply.status();
+  std::string serial = status.camera().serial();
+  if (serial.empty())
+    serial = config_value(status.config(), "camera", "serial");
+  const auto &planes = status.config().planes();
+  if (std::find(planes.begin(), planes.end(), polar::v1::PLANE_KIND_RAW) == planes.end()) {
+    std::cerr << "polarctl record: polard's stream " << serial << "/polar has no raw plane (it publishes "
+              << plane_names(planes) << "); add raw to [publish] planes= in "
+              << (status.config().path().empty() ? std::string("its config file") : status.config().path())
+              << " and restart polard\n";
+    return 1;
+  }
+  const std::string endpoint =
+      p.value("publish-endpoint")
+          .value_or(reachable_publish_endpoint(status.config().publish_endpoint(), target->control_endpoint));
+  const std::string topic = serial + "/polar";
+  auto subscriber = FrameSubscriber::open(endpoint, topic, kReceiveHwm);
+  if (!subscriber.ok()) {
+    std::cerr << "polarctl record: " << subscriber.message() << "\n";
+    return 1;
+  }
+
+  const StopSignal stop;
+  SequenceTracker tracker;
+  std::vector<IndexEntry> index;
+  std::vector<SequenceEvent> events;
+  int result = 0;
+  while (index.size() < std::size_t(frames)) {
+    auto frame = (*subscriber)->next(target->timeout);
+    if (stop.requested()) {
+      std::cerr << "polarctl record: stopped by a signal after " << index.size() << " of " << frames << " frames\n";
+      result = 1;
+      break;
+    }
+    if (!frame.ok()) {
+      std::cerr << "polarctl record: " << frame.message() << "\n";
+      result = 1;
+      break;
+    }
+    const auto &h = frame->header;
+    int raw_at = -1;
+    for (int i = 0; i < h.planes_size() && raw_at < 0; ++i)
+      if (h.planes(i).kind() == polar::v1::PLANE_KIND_RAW)
+        raw_at = i;
+    if (raw_at < 0) {
+      std::cerr << "polarctl record: the messages on " << topic << " carry no raw plane; add raw to [publish] planes= "
+                << "in polard's config and restart it\n";
+      result = 1;
+      break;
+    }
+    if (auto event = tracker.check(h)) {
+      std::cout << event->text() << std::endl;
+      events.push_back(*event);
+    }
+    auto codes = raw_codes(h, h.planes(raw_at), frame->planes[std::size_t(raw_at)]);
+    const std::string name = recorded_frame_name(index.size() + 1);
+    polar::Status written = codes.ok() ? write_recorded_frame(dir, name, topic, h, *codes) : codes.status();
+    if (!written.ok()) {
+      std::cerr << "polarctl record: " << written.message() << "\n";
+      result = 1;
+      break;
+    }
+    index.push_back({name, h});
+  }
+  if (!write_index(dir, serial, topic, endpoint, index, events, tracker.lost(), result == 0)) {
+    std::cerr << "polarctl record: could not write '" << dir << "/index.json'\n";
+    return 1;
+  }
+  std::cout << "recorded " << index.size() << " frame(s) of " << topic << " to " << dir;
+  if (!index.empty())
+    std::cout << " (sequence " << index.front().header.sequence() << ".." << index.back().header.sequence() << ")";
+  const auto gaps = std::count_if(events.begin(), events.end(),
+                                  [](const SequenceEvent &e) { return e.kind == SequenceEvent::Kind::Lost; });
+  std::cout << "; " << tracker.lost() << " message(s) lost in " << gaps << " gap(s)\n";
+  return result;
+}
+
+} // namespace polarctl

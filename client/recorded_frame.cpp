@@ -1,0 +1,108 @@
+#include "recorded_frame.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "frame_subscriber.h"
+#include "json_text.h"
+
+namespace polarctl {
+namespace {
+
+template <typename T> double stored_at(const std::uint8_t *data, std::size_t i) {
+  T v;
+  std::memcpy(&v, data + i * sizeof(T), sizeof(T)); // parts have no alignment guarantee
+  return double(v);
+}
+
+} // namespace
+
+std::string recorded_frame_name(std::uint64_t index) {
+  char name[32];
+  std::snprintf(name, sizeof name, "frame%06llu", static_cast<unsigned long long>(index));
+  return name;
+}
+
+polar::Result<RawCodes> raw_codes(const polar::v1::FrameHeader &header, const polar::v1::PlaneDescriptor &d,
+                                  const zmq::message_t &part) {
+  const std::size_t size = dtype_size(d.dtype());
+  const std::size_t n = std::size_t(d.width()) * d.height();
+  if (size == 0 || part.size() != n * size || n == 0)
+    return polar::Status::error("raw plane: " + std::to_string(part.size()) + " bytes do not fit its descriptor (" +
+                                std::to_string(d.width()) + "x" + std::to_string(d.height()) + ", dtype " +
+                                std::to_string(int(d.dtype())) + ")");
+  if (d.scale() == 0)
+    return polar::Status::error("raw plane: descriptor has scale 0 (malformed)");
+  RawCodes out;
+  out.width = int(d.width());
+  out.height = int(d.height());
+  out.bits = d.dtype() == polar::v1::PLANE_DTYPE_U8 ? 8 : int(header.pixel_bits());
+  if (out.bits < 1 || out.bits > 16)
+    return polar::Status::error("raw plane: header pixel_bits " + std::to_string(header.pixel_bits()) +
+                                " is outside 1..16");
+  const double full = double((1u << out.bits) - 1u);
+  const auto *data = static_cast<const std::uint8_t *>(part.data());
+  out.codes.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    double stored = 0;
+    switch (d.dtype()) {
+    case polar::v1::PLANE_DTYPE_F32: stored = stored_at<float>(data, i); break;
+    case polar::v1::PLANE_DTYPE_U16: stored = stored_at<std::uint16_t>(data, i); break;
+    default: stored = stored_at<std::uint8_t>(data, i); break;
+    }
+    const double code = std::round((stored * d.scale() + d.offset()) * full);
+    out.codes[i] = std::uint16_t(std::clamp(std::isfinite(code) ? code : 0.0, 0.0, full));
+  }
+  return out;
+}
+
+std::string json_string(const std::string &text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\u%04x", unsigned(static_cast<unsigned char>(c)));
+      out += esc;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+polar::Status write_recorded_frame(const std::string &dir, const std::string &name, const std::string &topic,
+                                   const polar::v1::FrameHeader &header, const RawCodes &raw) {
+  const std::string frame_dir = dir + "/" + name;
+  std::error_code ec;
+  std::filesystem::create_directories(frame_dir, ec);
+  if (ec)
+    return polar::Status::error("cannot create '" + frame_dir + "': " + ec.message());
+  const cv::Mat mosaic(raw.height, raw.width, CV_16UC1, const_cast<std::uint16_t *>(raw.codes.data()));
+  try {
+    // Fast compression: recording must keep up with the stream; PNG stays lossless.
+    if (!cv::imwrite(frame_dir + "/mosaic.png", mosaic, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+      return polar::Status::error("could not write '" + frame_dir + "/mosaic.png'");
+  } catch (const cv::Exception &e) {
+    return polar::Status::error("could not write '" + frame_dir + "/mosaic.png': " + e.what());
+  }
+  // training/recorded.py reads "bits" and "phase" ("dx,dy", FrameHeader.mosaic_phase's
+  // convention); the full header rides along for offline reprocessing.
+  std::ofstream meta(frame_dir + "/meta.json");
+  meta << "{\n  \"bits\": " << raw.bits << ",\n  \"phase\": \"" << header.mosaic_phase().dx() << ","
+       << header.mosaic_phase().dy() << "\",\n  \"topic\": " << json_string(topic)
+       << ",\n  \"header\": " << json_of(header, true) << "\n}\n";
+  meta.close();
+  if (!meta)
+    return polar::Status::error("could not write '" + frame_dir + "/meta.json'");
+  return {};
+}
+
+} // namespace polarctl

@@ -1,0 +1,37 @@
+#pragma once
+// One recorded frame on disk, in the recorded-frame layout that training/recorded.py reads
+// (docs/training.md, "Fine-tuning on recorded data"):
+//   DIR/frameNNNNNN/mosaic.png   the raw mosaic as 16-bit sensor codes
+//   DIR/frameNNNNNN/meta.json    {"bits": pixel bits, "phase": "dx,dy", "topic": ..., "header": FrameHeader}
+// Ground truth (truth_s0.tiff, truth_aolp.tiff, ...) is not something a camera delivers;
+// it is added to these directories by whoever has it before fine-tuning.
+#include <cstdint>
+#include <string>
+#include <vector>
+#include <zmq.hpp>
+
+#include "core/status.h"
+#include "polar/v1/frame.pb.h"
+
+namespace polarctl {
+
+// "frame000001" for index 1.
+std::string recorded_frame_name(std::uint64_t index);
+
+// Sensor codes of a RAW plane part: round(physical * (2^bits - 1)) with bits = the
+// header's pixel_bits (8 for a U8 plane), so a U16 plane's codes come out unchanged.
+struct RawCodes {
+  int width = 0, height = 0, bits = 0;
+  std::vector<std::uint16_t> codes;
+};
+polar::Result<RawCodes> raw_codes(const polar::v1::FrameHeader &header, const polar::v1::PlaneDescriptor &raw,
+                                  const zmq::message_t &part);
+
+// Writes DIR/<name>/mosaic.png and meta.json (the directory is created).
+polar::Status write_recorded_frame(const std::string &dir, const std::string &name, const std::string &topic,
+                                   const polar::v1::FrameHeader &header, const RawCodes &raw);
+
+// JSON string literal of `text` (quotes included).
+std::string json_string(const std::string &text);
+
+} // namespace polarctl
