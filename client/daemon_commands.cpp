@@ -33,7 +33,7 @@ int status_command(Args args) {
   p.add_flag("json", "print the full StatusReply as JSON");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
-  auto target = parse_target(p, "status");
+  auto target = parse_target(p);
   if (!target)
     return 2;
   auto request = new_request("status");
@@ -86,10 +86,9 @@ int snapshot_command(Args args) {
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
   if (!p.has("output-dir")) {
-    std::cerr << "polarctl snapshot: -o DIR is required\nusage: polarctl snapshot (--endpoint URL | --serial S) -o DIR\n";
-    return 2;
+    return p.usage_error("-o DIR is required");
   }
-  auto target = parse_target(p, "snapshot");
+  auto target = parse_target(p);
   if (!target)
     return 2;
   const auto timeout = target->timeout;

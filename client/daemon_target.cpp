@@ -13,17 +13,17 @@ void add_target_options(OptionParser &p) {
   p.add_value("timeout", "MS", "how long to wait for each answer of polard", "5000");
 }
 
-std::optional<DaemonTarget> parse_target(const OptionParser &p, std::string_view command) {
+std::optional<DaemonTarget> parse_target(const OptionParser &p) {
   std::string error;
   const auto ms = p.integer("timeout", 1, 600000, error);
   if (!error.empty()) {
-    std::cerr << "polarctl " << command << ": " << error << "\n";
+    p.usage_error(error);
     return std::nullopt;
   }
   auto endpoint = resolve_endpoint(p.value("endpoint").value_or(""), p.value("serial").value_or(""),
                                    p.value("config-dir").value_or("/etc/polard"));
   if (!endpoint.ok()) {
-    std::cerr << "polarctl " << command << ": " << endpoint.message() << "\n";
+    p.usage_error(endpoint.message());
     return std::nullopt;
   }
   return DaemonTarget{*endpoint, std::chrono::milliseconds(ms.value_or(5000))};

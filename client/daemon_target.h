@@ -21,8 +21,8 @@ struct DaemonTarget {
 void add_target_options(OptionParser &parser);
 
 // The target named by the parsed options. On a problem it prints a message naming the
-// flag and returns nullopt; the caller exits 2 (usage error).
-std::optional<DaemonTarget> parse_target(const OptionParser &parser, std::string_view command);
+// flag, and the usage, and returns nullopt; the caller exits 2 (usage error).
+std::optional<DaemonTarget> parse_target(const OptionParser &parser);
 
 // A request stamped with an id and this client's name, for the daemon's log.
 polar::v1::Request new_request(std::string_view command);

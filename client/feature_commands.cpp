@@ -42,12 +42,10 @@ int get_command(Args args) {
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
   const auto &names = p.positional();
-  if (names.empty() || names.size() > kMaxNames) {
-    std::cerr << "polarctl get: give 1 to " << kMaxNames << " feature NAMEs (got " << names.size()
-              << ")\nusage: polarctl get (--endpoint URL | --serial S) [--json] NAME...\n";
-    return 2;
-  }
-  auto target = parse_target(p, "get");
+  if (names.empty() || names.size() > kMaxNames)
+    return p.usage_error("give 1 to " + std::to_string(kMaxNames) + " feature NAMEs (got " +
+                         std::to_string(names.size()) + ")");
+  auto target = parse_target(p);
   if (!target)
     return 2;
   auto request = new_request("get");
@@ -78,23 +76,16 @@ int set_command(Args args) {
   p.add_flag("json", "print the SetFeatureReply as JSON");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
-  if (p.positional().size() != 2) {
-    std::cerr << "polarctl set: give exactly NAME and VALUE (got " << p.positional().size()
-              << " arguments)\nusage: polarctl set (--endpoint URL | --serial S) [--type T] NAME VALUE\n";
-    return 2;
-  }
+  if (p.positional().size() != 2)
+    return p.usage_error("give exactly NAME and VALUE (got " + std::to_string(p.positional().size()) + " arguments)");
   const auto type = parse_value_type(*p.value("type"));
-  if (!type) {
-    std::cerr << "polarctl set: --type '" << *p.value("type") << "' is not one of " << kValueTypeNames << "\n";
-    return 2;
-  }
+  if (!type)
+    return p.usage_error("--type '" + *p.value("type") + "' is not one of " + kValueTypeNames);
   std::string error;
   auto value = parse_feature_value(p.positional()[1], *type, error);
-  if (!value) {
-    std::cerr << "polarctl set: " << error << "\n";
-    return 2;
-  }
-  auto target = parse_target(p, "set");
+  if (!value)
+    return p.usage_error(error);
+  auto target = parse_target(p);
   if (!target)
     return 2;
   auto request = new_request("set");

@@ -21,18 +21,14 @@ int monitor_command(Args args) {
   p.add_value("count", "N", "stop after N lines; 0 = until Ctrl-C", "0");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
-  if (!p.positional().empty()) {
-    std::cerr << "polarctl monitor: unexpected argument '" << p.positional().front() << "'\n";
-    return 2;
-  }
+  if (!p.positional().empty())
+    return p.usage_error("unexpected argument '" + p.positional().front() + "'");
   std::string error;
   const double interval = p.real("interval", 0.1, 3600.0, error).value_or(1.0);
   const long count = error.empty() ? p.integer("count", 0, 1000000000, error).value_or(0) : 0;
-  if (!error.empty()) {
-    std::cerr << "polarctl monitor: " << error << "\n";
-    return 2;
-  }
-  auto target = parse_target(p, "monitor");
+  if (!error.empty())
+    return p.usage_error(error);
+  auto target = parse_target(p);
   if (!target)
     return 2;
 

@@ -108,7 +108,11 @@ int OptionParser::finish(Outcome outcome) const {
     std::cout << help();
     return 0;
   }
-  std::cerr << "polarctl: " << error_ << "\nusage: " << usage_ << "\n(run with --help for all options)\n";
+  return usage_error(error_);
+}
+
+int OptionParser::usage_error(const std::string &message) const {
+  std::cerr << "polarctl: " << message << "\nusage: " << usage_ << "\n(run with --help for all options)\n";
   return 2;
 }
 

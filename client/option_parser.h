@@ -36,6 +36,8 @@ public:
 
   // Prints help to stdout (Help → 0) or the error and a hint to stderr (UsageError → 2).
   int finish(Outcome outcome) const;
+  // A usage error found after parsing: prints `message`, the usage line and a hint; returns 2.
+  int usage_error(const std::string &message) const;
   // Converts a value to a number; an error message names the flag and the accepted range.
   std::optional<long> integer(const std::string &name, long min, long max, std::string &error) const;
   std::optional<double> real(const std::string &name, double min, double max, std::string &error) const;

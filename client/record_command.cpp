@@ -113,33 +113,21 @@ int record_command(Args args) {
   p.add_value("publish-endpoint", "URL", "subscribe here instead of the endpoint polard reports in its status");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
-  const char *usage = "usage: polarctl record (--endpoint URL | --serial S) -o DIR --frames N\n";
-  if (!p.positional().empty()) {
-    std::cerr << "polarctl record: unexpected argument '" << p.positional().front() << "'\n" << usage;
-    return 2;
-  }
-  if (!p.has("output-dir") || !p.has("frames")) {
-    std::cerr << "polarctl record: " << (p.has("output-dir") ? "--frames N" : "-o DIR") << " is required\n" << usage;
-    return 2;
-  }
+  if (!p.positional().empty())
+    return p.usage_error("unexpected argument '" + p.positional().front() + "'");
+  if (!p.has("output-dir") || !p.has("frames"))
+    return p.usage_error(std::string(p.has("output-dir") ? "--frames N" : "-o DIR") + " is required");
   std::string error;
   const long frames = p.integer("frames", 1, 1000000, error).value_or(0);
-  if (!error.empty()) {
-    std::cerr << "polarctl record: " << error << "\n";
-    return 2;
-  }
-  auto target = parse_target(p, "record");
+  if (!error.empty())
+    return p.usage_error(error);
+  auto target = parse_target(p);
   if (!target)
     return 2;
   const std::string dir = *p.value("output-dir");
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
     std::cerr << "polarctl record: -o '" << dir << "' is not empty; give a new or empty directory\n";
-    return 1;
-  }
-  fs::create_directories(dir, ec);
-  if (ec) {
-    std::cerr << "polarctl record: cannot create '" << dir << "': " << ec.message() << "\n";
     return 1;
   }
 
@@ -169,6 +157,11 @@ int record_command(Args args) {
       p.value("publish-endpoint")
           .value_or(reachable_publish_endpoint(status.config().publish_endpoint(), target->control_endpoint));
   const std::string topic = serial + "/polar";
+  fs::create_directories(dir, ec);
+  if (ec) {
+    std::cerr << "polarctl record: cannot create '" << dir << "': " << ec.message() << "\n";
+    return 1;
+  }
   auto subscriber = FrameSubscriber::open(endpoint, topic, kReceiveHwm);
   if (!subscriber.ok()) {
     std::cerr << "polarctl record: " << subscriber.message() << "\n";

@@ -1,0 +1,355 @@
+// polarctl's daemon commands (monitor, get, set, record, and their argument handling)
+// against a real polard serving polar-fake-camera on loopback, as a user runs them.
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <optional>
+#include <sstream>
+#include <sys/socket.h>
+#include <thread>
+#include <unistd.h>
+
+#include "../fake-camera/capture_settings.h"
+#include "../fake-camera/frame_index.h"
+#include "child_process.h"
+#include "core/mosaic_io.h"
+#include "core/pixel_format.h"
+#include "polar/v1/control.pb.h"
+#include "polar/v1/frame.pb.h"
+#include "scene/render.h"
+#include "scene/scene.h"
+
+namespace polar {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using test::binary;
+using test::ChildProcess;
+using test::CommandResult;
+
+std::optional<std::string> word_after(const std::string &text, const std::string &label) {
+  const auto at = text.find(label);
+  if (at == std::string::npos) return std::nullopt;
+  const auto begin = at + label.size();
+  const auto end = text.find_first_of(", \t\r\n", begin);
+  if (end == begin) return std::nullopt;
+  return text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+}
+
+std::string unique_serial(const std::string &tag) { return "PC" + tag + std::to_string(::getpid() % 100000); }
+
+std::string read_text(const fs::path &path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int count_lines_with(const std::string &text, const std::string &needle) {
+  int n = 0;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    n += line.find(needle) != std::string::npos;
+  return n;
+}
+
+CommandResult polarctl(std::vector<std::string> args) {
+  args.insert(args.begin(), binary("client/polarctl"));
+  return test::run_command(args, 60s);
+}
+
+// A loopback TCP port nothing listens on (bound, then closed again).
+int closed_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr *>(&a), sizeof a) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr *>(&a), &len) == 0)
+    port = ntohs(a.sin_port);
+  ::close(fd);
+  return port;
+}
+
+class PolarctlDaemonTest : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("polarctl-test-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    daemon_.reset();
+    camera_.reset();
+    fs::remove_all(dir_);
+  }
+
+  void start_camera(const std::string &serial) {
+    const std::vector<std::string> argv = {binary("tests/polar-fake-camera"), "--serial", serial, "--fps", "10",
+                                           "--width", "320", "--height", "256", "--pixel-format", "Mono12p"};
+    // Exit status 3: another fake camera still holds 127.0.0.1:3956 (one per address); retry.
+    for (int attempt = 0; attempt < 40; ++attempt) {
+      camera_ = std::make_unique<ChildProcess>(argv);
+      if (camera_->wait_for_output("polar-fake-camera: serving", 20s))
+        return;
+      if (camera_->stop(SIGKILL, 2s) != 3)
+        break;
+      std::this_thread::sleep_for(250ms);
+    }
+    FAIL() << "fake camera did not start:\n" << camera_->output();
+  }
+
+  // Starts polard for `serial` publishing `planes`; returns its control endpoint ("" on failure).
+  std::string start_daemon(const std::string &serial, const std::string &planes) {
+    const fs::path config = dir_ / (serial + ".conf");
+    std::ofstream(config) << "[camera]\nserial = " << serial
+                          << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
+                             "[demosaic]\nmethod = bilinear\nthreads = 2\n"
+                             "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = "
+                          << planes << "\n[control]\nendpoint = tcp://127.0.0.1:*\n";
+    daemon_ = std::make_unique<ChildProcess>(
+        std::vector<std::string>{binary("daemon/polard"), "--config", config.string()});
+    EXPECT_TRUE(daemon_->wait_for_output("control on", 30s)) << daemon_->output();
+    const auto control = word_after(daemon_->output(), "control on ");
+    if (!control) {
+      ADD_FAILURE() << "no control endpoint in polard's output:\n" << daemon_->output();
+      return {};
+    }
+    // Wait for frames to flow, so every command sees a streaming camera.
+    EXPECT_TRUE(daemon_->wait_for_output("streaming", 30s)) << daemon_->output();
+    return *control;
+  }
+
+  fs::path dir_;
+  std::unique_ptr<ChildProcess> camera_, daemon_;
+};
+
+TEST_F(PolarctlDaemonTest, MonitorGetAndSetTalkToTheDaemon) {
+  const std::string serial = unique_serial("F");
+  ASSERT_NO_FATAL_FAILURE(start_camera(serial));
+  const std::string control = start_daemon(serial, "intensity,aolp,dolp");
+  ASSERT_FALSE(control.empty());
+
+  auto monitor = polarctl({"monitor", "--endpoint", control, "--count", "2"});
+  EXPECT_EQ(monitor.exit_code, 0) << monitor.out;
+  EXPECT_EQ(count_lines_with(monitor.out, " fps in "), 2) << monitor.out;
+  for (const char *field : {"STREAMING", "drops incomplete=", "queue_full=", "latency p50 ", " p99 ", "queue "})
+    EXPECT_NE(monitor.out.find(field), std::string::npos) << field << " missing in:\n" << monitor.out;
+
+  // --serial: the endpoint comes from DIR/SERIAL.conf through polard's config loader.
+  const fs::path client_dir = dir_ / "client-config";
+  fs::create_directories(client_dir);
+  std::ofstream(client_dir / (serial + ".conf")) << "[camera]\nserial = " << serial << "\n[control]\nendpoint = "
+                                                  << control << "\n";
+  auto by_serial = polarctl({"monitor", "--serial", serial, "--config-dir", client_dir.string(), "--count", "1"});
+  EXPECT_EQ(by_serial.exit_code, 0) << by_serial.out;
+  EXPECT_EQ(count_lines_with(by_serial.out, " fps in "), 1) << by_serial.out;
+
+  // Until Ctrl-C: SIGINT ends it cleanly with status 0.
+  {
+    ChildProcess running({binary("client/polarctl"), "monitor", "--endpoint", control, "--interval", "0.2"});
+    EXPECT_TRUE(running.wait_for_output("STREAMING", 30s)) << running.output();
+    EXPECT_EQ(running.stop(SIGINT, 10s), std::optional<int>(0)) << running.output();
+  }
+
+  auto get = polarctl({"get", "--endpoint", control, "ExposureTime", "PixelFormat"});
+  EXPECT_EQ(get.exit_code, 0) << get.out;
+  EXPECT_NE(get.out.find("ExposureTime = 10000 us"), std::string::npos) << get.out;
+  EXPECT_NE(get.out.find("PixelFormat = Mono12p"), std::string::npos) << get.out;
+
+  auto set = polarctl({"set", "--endpoint", control, "ExposureTime", "5000"});
+  EXPECT_EQ(set.exit_code, 0) << set.out;
+  EXPECT_NE(set.out.find("ExposureTime = 5000 us"), std::string::npos) << set.out;
+
+  auto json = polarctl({"get", "--endpoint", control, "--json", "ExposureTime"});
+  ASSERT_EQ(json.exit_code, 0) << json.out;
+  v1::GetFeatureReply features;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json.out, &features).ok()) << json.out;
+  ASSERT_EQ(features.features_size(), 1);
+  EXPECT_EQ(features.features(0).name(), "ExposureTime");
+  EXPECT_DOUBLE_EQ(features.features(0).value().float_value(), 5000.0) << "set did not take effect";
+  EXPECT_EQ(features.features(0).unit(), "us");
+
+  // Refusals: exit 1 with polard's own message, which names what is accepted.
+  auto bad_value = polarctl({"set", "--endpoint", control, "ExposureTime", "-5"});
+  EXPECT_EQ(bad_value.exit_code, 1) << bad_value.out;
+  EXPECT_NE(bad_value.out.find("INVALID_VALUE"), std::string::npos) << bad_value.out;
+  EXPECT_NE(bad_value.out.find("accepted"), std::string::npos) << bad_value.out;
+  auto wrong_type = polarctl({"set", "--endpoint", control, "ExposureTime", "fast"});
+  EXPECT_EQ(wrong_type.exit_code, 1) << wrong_type.out;
+  EXPECT_NE(wrong_type.out.find("is a string"), std::string::npos) << wrong_type.out;
+  auto unknown = polarctl({"set", "--endpoint", control, "SelfDestruct", "1"});
+  EXPECT_EQ(unknown.exit_code, 1) << unknown.out;
+  EXPECT_NE(unknown.out.find("UNKNOWN_FEATURE"), std::string::npos) << unknown.out;
+  EXPECT_NE(unknown.out.find("SelfDestruct"), std::string::npos) << unknown.out;
+  auto unknown_get = polarctl({"get", "--endpoint", control, "ExposureTime", "Bogus"});
+  EXPECT_EQ(unknown_get.exit_code, 1) << unknown_get.out;
+  EXPECT_NE(unknown_get.out.find("Bogus"), std::string::npos) << unknown_get.out;
+
+  // This stream has no raw plane: record says so and fails before writing anything.
+  const fs::path out = dir_ / "no-raw";
+  auto record = polarctl({"record", "--endpoint", control, "-o", out.string(), "--frames", "1"});
+  EXPECT_EQ(record.exit_code, 1) << record.out;
+  EXPECT_NE(record.out.find("no raw plane"), std::string::npos) << record.out;
+  EXPECT_NE(record.out.find("planes="), std::string::npos) << record.out;
+  EXPECT_FALSE(fs::exists(out)) << "record wrote files for a stream it cannot record";
+  EXPECT_TRUE(daemon_->running()) << daemon_->output();
+}
+
+// meta.json's "header" member: the FrameHeader as protobuf JSON, on its own line.
+std::optional<v1::FrameHeader> header_of(const std::string &meta) {
+  const std::string key = "\"header\": ";
+  const auto at = meta.find(key);
+  if (at == std::string::npos)
+    return std::nullopt;
+  const auto end = meta.find('\n', at);
+  v1::FrameHeader h;
+  if (!google::protobuf::util::JsonStringToMessage(meta.substr(at + key.size(), end - at - key.size()), &h).ok())
+    return std::nullopt;
+  return h;
+}
+
+// Sensor codes of a 12-bit mosaic in [0,1].
+std::vector<int> codes12(const ImageF &m) {
+  std::vector<int> out(m.size());
+  for (std::size_t i = 0; i < m.size(); ++i)
+    out[i] = int(std::lround(m.data()[i] * 4095.0f));
+  return out;
+}
+
+TEST_F(PolarctlDaemonTest, RecordWritesTheCamerasRawMosaicsInTheTrainingLayout) {
+  const std::string serial = unique_serial("R");
+  ASSERT_NO_FATAL_FAILURE(start_camera(serial));
+  const std::string control = start_daemon(serial, "intensity,aolp,dolp,raw");
+  ASSERT_FALSE(control.empty());
+
+  const fs::path out = dir_ / "recording";
+  auto record = polarctl({"record", "--endpoint", control, "-o", out.string(), "--frames", "3"});
+  ASSERT_EQ(record.exit_code, 0) << record.out << "\npolard:\n" << daemon_->output();
+  EXPECT_NE(record.out.find("recorded 3 frame(s) of " + serial + "/polar"), std::string::npos) << record.out;
+
+  const std::string index = read_text(out / "index.json");
+  EXPECT_NE(index.find("\"camera_serial\": \"" + serial + "\""), std::string::npos) << index;
+  EXPECT_NE(index.find("\"complete\": true"), std::string::npos) << index;
+
+  auto scene = scene::make_scene({.name = "spheres", .seed = 0});
+  ASSERT_TRUE(scene.ok()) << scene.message();
+  const auto format = find_pixel_format("Mono12p");
+  ASSERT_TRUE(format.ok());
+  std::uint64_t last_sequence = 0;
+  for (const char *name : {"frame000001", "frame000002", "frame000003"}) {
+    SCOPED_TRACE(name);
+    const fs::path frame = out / name;
+    EXPECT_NE(index.find(std::string("\"dir\": \"") + name + "\""), std::string::npos) << index;
+    const std::string meta = read_text(frame / "meta.json");
+    // What training/recorded.py reads: the significant bits and the phase as "dx,dy".
+    EXPECT_NE(meta.find("\"bits\": 12,"), std::string::npos) << meta;
+    EXPECT_NE(meta.find("\"phase\": \"0,0\""), std::string::npos) << meta;
+    const auto header = header_of(meta);
+    ASSERT_TRUE(header.has_value()) << meta;
+    EXPECT_EQ(header->camera_serial(), serial);
+    EXPECT_GT(header->sequence(), last_sequence);
+    last_sequence = header->sequence();
+
+    auto recorded = read_mosaic_file((frame / "mosaic.png").string(), {.bits = 12});
+    ASSERT_TRUE(recorded.ok()) << recorded.message();
+    ASSERT_EQ(recorded->width(), 320);
+    ASSERT_EQ(recorded->height(), 256);
+
+    // The fake camera's frame, recomputed bit for bit from its frame id and settings.
+    const auto scene_index = fake_camera::first_index_for_frame_id(header->frame_id());
+    ASSERT_TRUE(scene_index.has_value()) << header->frame_id();
+    fake_camera::CaptureSettings settings;
+    settings.region = scene::SensorRegion{int(header->roi().offset_x()), int(header->roi().offset_y()),
+                                          int(header->roi().width()), int(header->roi().height())};
+    settings.pixel_format = *fake_camera::pixel_format_code("Mono12p");
+    settings.exposure_us = std::uint32_t(std::lround(header->exposure_us()));
+    ImageF rendered, expected;
+    ASSERT_TRUE(scene::render_frame(**scene, *scene_index, settings.region, settings.exposure(), rendered).ok());
+    std::vector<std::uint8_t> bytes;
+    encode_mosaic(**format, rendered, bytes);
+    ASSERT_TRUE(decode_mosaic(**format, bytes, 320, 256, expected).ok());
+    const auto got = codes12(*recorded), want = codes12(expected);
+    std::size_t mismatches = 0, first = 0;
+    for (std::size_t i = 0; i < want.size(); ++i)
+      if (got[i] != want[i] && mismatches++ == 0)
+        first = i;
+    EXPECT_EQ(mismatches, 0u) << "first at x=" << first % 320 << " y=" << first / 320 << ": recorded " << got[first]
+                              << ", the camera sent " << want[first] << " (frame id " << header->frame_id() << ")";
+  }
+  EXPECT_FALSE(fs::exists(out / "frame000004"));
+
+  // An existing recording is never mixed with a new one.
+  auto again = polarctl({"record", "--endpoint", control, "-o", out.string(), "--frames", "1"});
+  EXPECT_EQ(again.exit_code, 1) << again.out;
+  EXPECT_NE(again.out.find("not empty"), std::string::npos) << again.out;
+}
+
+TEST(PolarctlArgumentsTest, BadArgumentsAreUsageErrorsThatSayWhatIsWrong) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string expected;
+  } cases[] = {
+      {{"monitor"}, "--endpoint tcp://HOST:PORT or --serial SERIAL"},
+      {{"monitor", "--endpoint", "tcp://127.0.0.1:1", "--count", "-1"}, "--count '-1'"},
+      {{"monitor", "--endpoint", "tcp://127.0.0.1:1", "--interval", "0"}, "--interval '0'"},
+      {{"monitor", "--endpoint", "tcp://127.0.0.1:1", "--bogus"}, "unknown option --bogus"},
+      {{"monitor", "--endpoint", "tcp://127.0.0.1:1", "--serial", "X"}, "not both"},
+      {{"get", "--endpoint", "tcp://127.0.0.1:1"}, "feature NAME"},
+      {{"get", "--endpoint"}, "--endpoint needs a value"},
+      {{"set", "--endpoint", "tcp://127.0.0.1:1", "ExposureTime"}, "NAME and VALUE"},
+      {{"set", "--endpoint", "tcp://127.0.0.1:1", "--type", "complex", "Gain", "1"}, "--type 'complex'"},
+      {{"set", "--endpoint", "tcp://127.0.0.1:1", "--type", "int", "Gain", "1.5"}, "VALUE '1.5'"},
+      {{"record", "--endpoint", "tcp://127.0.0.1:1", "--frames", "3"}, "-o DIR is required"},
+      {{"record", "--endpoint", "tcp://127.0.0.1:1", "-o", "/tmp/x"}, "--frames N is required"},
+      {{"record", "--endpoint", "tcp://127.0.0.1:1", "-o", "/tmp/x", "--frames", "0"}, "--frames '0'"},
+      {{"status", "--timeout", "soon", "--endpoint", "tcp://127.0.0.1:1"}, "--timeout 'soon'"},
+      {{"status", "--serial", "NOPE", "--config-dir", "/nonexistent-polard-dir"}, "/nonexistent-polard-dir"},
+      {{"frobnicate"}, "unknown command"},
+  };
+  for (const auto &c : cases) {
+    auto r = polarctl(c.args);
+    std::string line;
+    for (const auto &a : c.args)
+      line += " " + a;
+    EXPECT_EQ(r.exit_code, 2) << "polarctl" << line << ":\n" << r.out;
+    EXPECT_NE(r.out.find(c.expected), std::string::npos) << "polarctl" << line << ": expected '" << c.expected
+                                                          << "' in:\n" << r.out;
+    EXPECT_NE(r.out.find("usage"), std::string::npos) << "polarctl" << line << ": no usage hint in:\n" << r.out;
+  }
+  for (const char *command : {"status", "snapshot", "monitor", "get", "set", "record"}) {
+    auto r = polarctl({command, "--help"});
+    EXPECT_EQ(r.exit_code, 0) << command << ":\n" << r.out;
+    EXPECT_NE(r.out.find(std::string("usage: polarctl ") + command), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--endpoint URL"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--serial S"), std::string::npos) << r.out;
+  }
+}
+
+TEST(PolarctlArgumentsTest, ADaemonThatIsNotRunningIsNamedAsSuch) {
+  const std::string endpoint = "tcp://127.0.0.1:" + std::to_string(closed_port());
+  for (std::vector<std::string> args : {std::vector<std::string>{"monitor", "--count", "1"},
+                                        std::vector<std::string>{"get", "ExposureTime"},
+                                        std::vector<std::string>{"set", "ExposureTime", "5000"},
+                                        std::vector<std::string>{"record", "-o", "/tmp/polarctl-unused", "--frames", "1"},
+                                        std::vector<std::string>{"status"}}) {
+    args.insert(args.end(), {"--endpoint", endpoint, "--timeout", "300"});
+    auto r = polarctl(args);
+    EXPECT_EQ(r.exit_code, 1) << args.front() << ":\n" << r.out;
+    EXPECT_NE(r.out.find("polard is not running at " + endpoint), std::string::npos) << args.front() << ":\n" << r.out;
+  }
+  std::error_code ec;
+  fs::remove_all("/tmp/polarctl-unused", ec);
+}
+
+} // namespace
+} // namespace polar
