@@ -1,0 +1,232 @@
+#!/usr/bin/python3
+"""polar_subscriber and polar_viewer against a real polard serving polar-fake-camera.
+
+Run by CTest (client/CMakeLists.txt) as /usr/bin/python3 with POLAR_BUILD_DIR set; also
+by hand: POLAR_BUILD_DIR=build /usr/bin/python3 client/python/tests/test_polar_subscriber.py
+Exit status 0 passed, 1 failed, 77 (CTest's skip code) when nothing could run here (a
+module or a built binary missing: the reason is printed)."""
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+PYTHON_DIR = HERE.parent
+REPO = HERE.parents[2]
+BUILD = Path(os.environ.get("POLAR_BUILD_DIR", REPO / "build"))
+SKIP = 77
+MODULES = ("zmq", "google.protobuf", "numpy", "cv2")
+BINARIES = ("tests/polar-fake-camera", "daemon/polard", "client/polarctl")
+
+sys.path.insert(0, str(PYTHON_DIR))
+
+
+def missing_prerequisites():
+    for m in MODULES:
+        try:
+            if importlib.util.find_spec(m) is None:
+                return "Python module %r not importable by %s" % (m, sys.executable)
+        except ModuleNotFoundError:
+            return "Python module %r not importable by %s" % (m, sys.executable)
+    for b in BINARIES:
+        if not (BUILD / b).is_file():
+            return "%s is not built (POLAR_BUILD_DIR=%s)" % (b, BUILD)
+    return None
+
+
+class Process:
+    """A child process whose output is collected in a file; killed on close."""
+
+    def __init__(self, argv, log):
+        self.log = log
+        with open(log, "wb") as out:  # the child keeps its own descriptor
+            self.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT)
+
+    def output(self):
+        return Path(self.log).read_text(errors="replace")
+
+    def wait_for(self, needle, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            if needle in self.output():
+                return True
+            if self.proc.poll() is not None:
+                return needle in self.output()
+            time.sleep(0.05)
+        return False
+
+    def close(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+
+
+class DaemonFixture(unittest.TestCase):
+    planes = "intensity,aolp,dolp,raw"
+    dtype = "u16"
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="polar-subscriber-test-")
+        cls.serial = "PY%d" % (os.getpid() % 100000)
+        cls.processes = []
+        try:
+            cls.start_camera()
+            cls.start_daemon()
+        except Exception:
+            cls.tearDownClass()
+            raise
+
+    @classmethod
+    def tearDownClass(cls):
+        for p in reversed(cls.processes):
+            p.close()
+        cls.tmp.cleanup()
+
+    @classmethod
+    def start_camera(cls):
+        argv = [str(BUILD / "tests/polar-fake-camera"), "--serial", cls.serial, "--fps", "10",
+                "--width", "320", "--height", "256", "--pixel-format", "Mono12p"]
+        for attempt in range(40):
+            cam = Process(argv, os.path.join(cls.tmp.name, "camera-%d.log" % attempt))
+            if cam.wait_for("polar-fake-camera: serving", 20):
+                cls.processes.append(cam)
+                return
+            cam.close()
+            # Exit status 3: another fake camera still holds 127.0.0.1:3956; retry.
+            if cam.proc.returncode != 3:
+                raise RuntimeError("fake camera did not start:\n" + cam.output())
+            time.sleep(0.25)
+        raise RuntimeError("fake camera did not start: 127.0.0.1:3956 stayed busy")
+
+    @classmethod
+    def start_daemon(cls):
+        config = Path(cls.tmp.name) / (cls.serial + ".conf")
+        config.write_text("[camera]\nserial = %s\nlost_after_s = 1\n[demosaic]\nmethod = bilinear\nthreads = 2\n"
+                          "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = %s\ndtype = %s\n"
+                          "[control]\nendpoint = tcp://127.0.0.1:*\n" % (cls.serial, cls.planes, cls.dtype))
+        daemon = Process([str(BUILD / "daemon/polard"), "--config", str(config)],
+                         os.path.join(cls.tmp.name, "polard.log"))
+        cls.processes.append(daemon)
+        if not daemon.wait_for("streaming", 30):
+            raise RuntimeError("polard did not start streaming:\n" + daemon.output())
+        m = re.search(r"publishing on (\S+), control on (\S+),", daemon.output())
+        if not m:
+            raise RuntimeError("no endpoints in polard's output:\n" + daemon.output())
+        cls.publish, cls.control = m.group(1), m.group(2)
+        cls.daemon = daemon
+
+
+class SubscriberTest(DaemonFixture):
+    def test_frames_arrive_as_arrays_in_physical_units(self):
+        import numpy as np
+        import polar_subscriber
+        with polar_subscriber.Subscriber(self.publish, self.serial, timeout=15) as sub:
+            last = None
+            for n, (header, planes) in enumerate(sub):
+                self.assertEqual(header.camera_serial, self.serial)
+                self.assertEqual(sorted(planes), ["aolp", "dolp", "intensity", "raw"])
+                for name, values in planes.items():
+                    self.assertEqual(values.shape, (256, 320), name)
+                    self.assertEqual(values.dtype, np.float32, name)
+                # u16 on the wire: the descriptors' scale/offset give the units of proto/README.md.
+                self.assertGreaterEqual(planes["intensity"].min(), 0.0)
+                self.assertLessEqual(planes["intensity"].max(), 2.0)
+                self.assertGreaterEqual(planes["aolp"].min(), -np.pi / 2 - 1e-6)
+                self.assertLess(planes["aolp"].max(), np.pi / 2)
+                self.assertGreater(planes["dolp"].max(), 0.1, "the spheres scene is polarized")
+                codes = planes["raw"] * float((1 << header.pixel_bits) - 1)
+                self.assertLess(float(np.abs(codes - np.rint(codes)).max()), 1e-2, "raw is not sensor codes")
+                if last is not None:
+                    if header.sequence == last + 1:
+                        self.assertIsNone(sub.last_gap)
+                    else:  # a loaded machine may lose messages; then they must be reported
+                        self.assertIsNotNone(sub.last_gap)
+                        self.assertEqual(sub.last_gap.missing, header.sequence - last - 1)
+                last = header.sequence
+                if n == 3:
+                    break
+            self.assertEqual(sub.malformed, 0)
+
+    def test_discovery_through_the_control_socket(self):
+        import polar_subscriber
+        endpoint, serial, planes = polar_subscriber.discover(self.control)
+        self.assertEqual((endpoint, serial), (self.publish, self.serial))
+        self.assertEqual(planes, ["intensity", "aolp", "dolp", "raw"])
+        with polar_subscriber.Subscriber.from_control(self.control, timeout=15) as sub:
+            header, planes = sub.receive()
+            self.assertEqual(header.camera_serial, self.serial)
+
+    def test_a_silent_endpoint_times_out_with_a_message(self):
+        import polar_subscriber
+        with polar_subscriber.Subscriber(self.publish, "NOSUCHCAMERA", timeout=0.5) as sub:
+            with self.assertRaisesRegex(TimeoutError, "NOSUCHCAMERA/polar"):
+                sub.receive()
+
+    def test_viewer_writes_the_composite(self):
+        import cv2
+        import numpy as np
+        out = Path(self.tmp.name) / "view.png"
+        r = subprocess.run([sys.executable, str(PYTHON_DIR / "polar_viewer.py"), "--control", self.control,
+                            "--frames", "2", "--no-window", "--output", str(out)],
+                           capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("2 frame(s) shown", r.stdout)
+        image = cv2.imread(str(out), cv2.IMREAD_COLOR)
+        self.assertIsNotNone(image, "view.png does not decode")
+        self.assertEqual(image.shape, (256, 320, 3))
+        hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+        self.assertGreater(int(hsv[..., 1].max()), 25, "no saturation: DoLP did not reach the picture")
+        self.assertGreater(len(np.unique(hsv[..., 0][hsv[..., 1] > 25])), 4, "AoLP hue does not vary")
+        # The same picture as polarctl snapshot's composite.png (the scene is still and noiseless).
+        snap = Path(self.tmp.name) / "snapshot"
+        r = subprocess.run([str(BUILD / "client/polarctl"), "snapshot", "--endpoint", self.control, "-o", str(snap)],
+                           capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        reference = cv2.imread(str(snap / "composite.png"), cv2.IMREAD_COLOR)
+        diff = np.abs(image.astype(int) - reference.astype(int))
+        self.assertLessEqual(int(np.percentile(diff, 99)), 3, "composite differs from polarctl's")
+
+    def test_viewer_usage_errors(self):
+        r = subprocess.run([sys.executable, str(PYTHON_DIR / "polar_viewer.py"), "--endpoint", self.publish],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--serial", r.stderr)
+
+
+class GapDetectorTest(unittest.TestCase):
+    def test_gaps_restarts_and_first_message(self):
+        import polar_subscriber
+        pb, _ = polar_subscriber.load_protos()
+        d = polar_subscriber.GapDetector()
+
+        def h(start, seq):
+            return pb.FrameHeader(publisher_start_ns=start, sequence=seq)
+
+        self.assertIsNone(d.check("S/polar", h(1, 7)))  # first after subscribing: not a gap
+        self.assertIsNone(d.check("S/polar", h(1, 8)))
+        gap = d.check("S/polar", h(1, 11))
+        self.assertEqual((gap.kind, gap.after_sequence, gap.sequence, gap.missing), ("lost", 8, 11, 2))
+        self.assertEqual(d.check("S/polar", h(2, 1)).kind, "restarted")
+        self.assertIsNone(d.check("S/polar", h(2, 2)))
+        self.assertEqual(d.lost, 2)
+
+
+def main():
+    why = missing_prerequisites()
+    if why:
+        print("skipped: " + why)
+        return SKIP
+    result = unittest.main(module=__name__, exit=False, verbosity=2).result
+    if not result.wasSuccessful():
+        return 1
+    return SKIP if result.testsRun and len(result.skipped) == result.testsRun else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
