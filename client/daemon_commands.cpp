@@ -33,6 +33,8 @@ int status_command(Args args) {
   p.add_flag("json", "print the full StatusReply as JSON");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
+  if (!p.positional().empty())
+    return p.usage_error("unexpected argument '" + p.positional().front() + "'");
   auto target = parse_target(p);
   if (!target)
     return 2;
@@ -85,6 +87,8 @@ int snapshot_command(Args args) {
   p.add_alias("-o", "output-dir");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
+  if (!p.positional().empty())
+    return p.usage_error("unexpected argument '" + p.positional().front() + "'");
   if (!p.has("output-dir")) {
     return p.usage_error("-o DIR is required");
   }
