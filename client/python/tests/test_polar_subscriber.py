@@ -199,6 +199,35 @@ class SubscriberTest(DaemonFixture):
         self.assertIn("--serial", r.stderr)
 
 
+    def test_polarctl_record_output_is_what_training_reads(self):
+        # docs/training.md: `polarctl record` frames, with ground truth added, are fine-tuning data.
+        import cv2
+        import numpy as np
+        try:
+            sys.path.insert(0, str(REPO))
+            from training import recorded
+        except ImportError as e:
+            self.skipTest("training.recorded not importable: %s" % e)
+        out = Path(self.tmp.name) / "recording"
+        r = subprocess.run([str(BUILD / "client/polarctl"), "record", "--endpoint", self.control, "-o", str(out),
+                            "--frames", "2"], capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        for d in sorted(out.iterdir()):
+            if d.is_dir():
+                f = recorded.RecordedFrame(d)
+                self.assertEqual((f.bits, f.phase, f.mosaic_path.name), (12, (0, 0), "mosaic.png"))
+                m = recorded.read_mosaic(f.mosaic_path, f.bits)
+                self.assertEqual(m.shape, (256, 320))
+                codes = m * 4095.0
+                self.assertLess(float(np.abs(codes - np.rint(codes)).max()), 1e-3)
+                for name in ("truth_s0.tiff", "truth_aolp.tiff"):
+                    self.assertTrue(cv2.imwrite(str(d / name), np.zeros_like(m)))
+        ds = recorded.RecordedDataset(out, split="all")
+        self.assertEqual(len(ds), 2)
+        batch = ds.batch(np.random.default_rng(0), 2, 32, (0, 0))
+        self.assertEqual(batch["mosaic"].shape, (2, 1, 32, 32))
+
+
 class GapDetectorTest(unittest.TestCase):
     def test_gaps_restarts_and_first_message(self):
         import polar_subscriber
