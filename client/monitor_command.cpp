@@ -1,4 +1,5 @@
 // polarctl monitor: one status line per interval until Ctrl-C (or --count lines).
+#include <algorithm>
 #include <iostream>
 #include <optional>
 

@@ -349,6 +349,21 @@ TEST(PolarctlArgumentsTest, ADaemonThatIsNotRunningIsNamedAsSuch) {
   }
   std::error_code ec;
   fs::remove_all("/tmp/polarctl-unused", ec);
+
+  // Something listens but never answers (a hung daemon): named differently.
+  const int listener = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(::bind(listener, reinterpret_cast<sockaddr *>(&a), sizeof a), 0);
+  ASSERT_EQ(::listen(listener, 16), 0);
+  ASSERT_EQ(::getsockname(listener, reinterpret_cast<sockaddr *>(&a), &len), 0);
+  const std::string silent = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  auto r = polarctl({"get", "ExposureTime", "--endpoint", silent, "--timeout", "300"});
+  ::close(listener);
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("polard at " + silent + " did not answer within 300 ms"), std::string::npos) << r.out;
 }
 
 } // namespace
