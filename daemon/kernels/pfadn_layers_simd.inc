@@ -47,6 +47,24 @@ inline void store_channels(float *out, const typename S::V (&acc)[NVC], bool rel
   }
 }
 
+// Runs `wide(x)` over a row of `width` pixels in P-pixel blocks, the last block shifted
+// back to end at the row's end: it recomputes a few pixels bit for bit (same operations
+// in the same order), so no pixel takes the latency-bound one-at-a-time path unless
+// the whole row is narrower than a block.
+template <int P, class Wide, class One>
+inline void cover_row(int width, Wide &&wide, One &&one) {
+  if (width < P) {
+    for (int x = 0; x < width; ++x)
+      one(x);
+    return;
+  }
+  int x = 0;
+  for (; x + P <= width; x += P)
+    wide(x);
+  if (x < width)
+    wide(width - P);
+}
+
 // ---- conv2d, vectorised over output channels ------------------------------------------
 
 // P output pixels starting at (x0, y), output-channel vectors [cv0, cv0 + NVC).
@@ -92,13 +110,10 @@ void conv_rows(const Conv2dArgs &a, int cv0) {
   // Channels this chunk stores: real ones plus the zero padding up to the pixel stride
   // (padded weights and bias are zero, so padding lanes compute to exactly 0).
   const int store_count = std::min(NVC * S::W, a.out.pixel_stride - cv0 * S::W);
-  for (int y = 0; y < a.out.height; ++y) {
-    int x = 0;
-    for (; x + P <= a.out.width; x += P)
-      conv_block<S, NVC, P>(a, x, y, cv0, store_count);
-    for (; x < a.out.width; ++x)
-      conv_block<S, NVC, 1>(a, x, y, cv0, store_count);
-  }
+  for (int y = 0; y < a.out.height; ++y)
+    cover_row<P>(
+        a.out.width, [&](int x) { conv_block<S, NVC, P>(a, x, y, cv0, store_count); },
+        [&](int x) { conv_block<S, NVC, 1>(a, x, y, cv0, store_count); });
 }
 
 template <class S>
@@ -182,13 +197,10 @@ void narrow_rows(const Conv2dArgs &a) {
           *dst = c < w.cout && ci < w.cin ? w.kernel[std::ptrdiff_t(tap * w.cin + ci) * w.co_stride + c] : 0.0f;
         }
   constexpr int P = SN::kNarrowPixels;
-  for (int y = 0; y < a.out.height; ++y) {
-    int x = 0;
-    for (; x + P <= a.out.width; x += P)
-      narrow_block<CO, P>(a, packed, in_vectors, x, y);
-    for (; x < a.out.width; ++x)
-      narrow_block<CO, 1>(a, packed, in_vectors, x, y);
-  }
+  for (int y = 0; y < a.out.height; ++y)
+    cover_row<P>(
+        a.out.width, [&](int x) { narrow_block<CO, P>(a, packed, in_vectors, x, y); },
+        [&](int x) { narrow_block<CO, 1>(a, packed, in_vectors, x, y); });
 }
 
 bool conv_narrow(const Conv2dArgs &a) {
@@ -267,13 +279,25 @@ void mosaic_rows(const MosaicConvArgs &a, int cv0) {
   for (int y = 0; y < a.height; ++y) {
     const ConvWeights &even = *a.weights[2 * (y & 1)];
     const ConvWeights &odd = *a.weights[2 * (y & 1) + 1];
+    if (a.width < P) {
+      int x = 0;
+      for (; x + 2 <= a.width; x += 2)
+        mosaic_block<S, NVC, 2>(a, even, odd, x, y, cv0);
+      if (x < a.width)
+        mosaic_block<S, NVC, 1>(a, even, odd, x, y, cv0);
+      continue;
+    }
     int x = 0;
     for (; x + P <= a.width; x += P)
       mosaic_block<S, NVC, P>(a, even, odd, x, y, cv0);
-    for (; x + 2 <= a.width; x += 2)
-      mosaic_block<S, NVC, 2>(a, even, odd, x, y, cv0);
-    if (x < a.width)
-      mosaic_block<S, NVC, 1>(a, even, odd, x, y, cv0);
+    if (x < a.width) {
+      // Blocks start on even columns (parity), so the shifted last block may end one
+      // short of an odd width; that last pixel is on an even column.
+      const int last = (a.width - P) & ~1;
+      mosaic_block<S, NVC, P>(a, even, odd, last, y, cv0);
+      if (last + P < a.width)
+        mosaic_block<S, NVC, 1>(a, even, odd, a.width - 1, y, cv0);
+    }
   }
 }
 
@@ -302,7 +326,52 @@ void mosaic_conv(const MosaicConvArgs &a) {
 
 // ---- transposed convolution ------------------------------------------------------------
 
+// The common case, cin = NV whole vectors, two output columns at a time: columns 2i and
+// 2i + 1 read the same input cells i, i + 1 (and 2i + 1 also i + 2), so each input vector
+// is loaded once for both; several accumulators per column keep the FMA chains short.
+template <int NV>
+void transposed_pairs(const TransposedConvArgs &a) {
+  using V = typename SW::V;
+  constexpr int A = NV < 4 ? NV : 4;
+  const int cin = a.in.channels;
+  for (int y = 0; y < a.out.height; ++y) {
+    const int ty0 = y / 2, ty1 = (y + 3) / 2;
+    float *out = a.out.at(0, y);
+    for (int i = 0; 2 * i < a.out.width; ++i) {
+      V even[A], odd[A];
+#pragma GCC unroll 4
+      for (int j = 0; j < A; ++j)
+        even[j] = odd[j] = SW::zero();
+      for (int ty = ty0; ty <= ty1; ++ty) {
+        const int ky = y + 3 - 2 * ty;
+        const float *in0 = a.in.at(i, ty), *in1 = a.in.at(i + 1, ty), *in2 = a.in.at(i + 2, ty);
+        const float *k = a.kernel + std::ptrdiff_t(ky * 5) * cin; // + kx * cin
+#pragma GCC unroll 16
+        for (int cv = 0; cv < NV; ++cv) {
+          const int o = cv * SW::W;
+          const V v0 = SW::load(in0 + o), v1 = SW::load(in1 + o), v2 = SW::load(in2 + o);
+          // Column 2i: cells i, i+1 with kx = 3, 1; column 2i+1: cells i, i+1, i+2 with kx = 4, 2, 0.
+          even[cv % A] = SW::fma(v0, SW::load(k + 3 * cin + o), even[cv % A]);
+          even[cv % A] = SW::fma(v1, SW::load(k + 1 * cin + o), even[cv % A]);
+          odd[cv % A] = SW::fma(v0, SW::load(k + 4 * cin + o), odd[cv % A]);
+          odd[cv % A] = SW::fma(v1, SW::load(k + 2 * cin + o), odd[cv % A]);
+          odd[cv % A] = SW::fma(v2, SW::load(k + o), odd[cv % A]);
+        }
+      }
+#pragma GCC unroll 4
+      for (int j = 1; j < A; ++j) {
+        even[0] = SW::add(even[0], even[j]);
+        odd[0] = SW::add(odd[0], odd[j]);
+      }
+      out[std::ptrdiff_t(2 * i) * a.out.pixel_stride] = SW::hsum(even[0]) + a.bias;
+      out[std::ptrdiff_t(2 * i + 1) * a.out.pixel_stride] = SW::hsum(odd[0]) + a.bias;
+    }
+  }
+}
+
 void transposed_conv(const TransposedConvArgs &a) {
+  if (a.in.channels == 64 && a.out.width % 2 == 0)
+    return transposed_pairs<64 / SW::W>(a);
   using V = typename SW::V;
   const int cin = a.in.channels;
   const int vectors = (cin + SW::W - 1) / SW::W;
