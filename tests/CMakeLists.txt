@@ -1,7 +1,7 @@
 # Unit tests: one executable per tests/unit/*_test.cpp (label "unit", also run under
 # ASan+UBSan by scripts/test.sh). Integration tests start real processes (label "integration").
 # Helpers shared by tests (child processes, temporary directories).
-add_library(polar_test_support STATIC support/child_process.cpp)
+add_library(polar_test_support STATIC support/child_process.cpp support/live_daemon.cpp)
 polar_strict(polar_test_support)
 target_include_directories(polar_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(polar_test_support PRIVATE POLAR_BINARY_DIR="${PROJECT_BINARY_DIR}")

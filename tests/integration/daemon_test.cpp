@@ -13,6 +13,7 @@
 #include <zmq_addon.hpp>
 
 #include "child_process.h"
+#include "live_daemon.h"
 #include "core/quality_metrics.h"
 #include "polar/v1/control.pb.h"
 #include "polar/v1/frame.pb.h"
@@ -28,21 +29,9 @@ using namespace std::chrono_literals;
 using test::binary;
 using test::ChildProcess;
 
-// The token after `label` in polard's start-up line, up to a comma or whitespace.
-std::optional<std::string> word_after(const std::string &text, const std::string &label) {
-  const auto at = text.find(label);
-  if (at == std::string::npos) return std::nullopt;
-  const auto begin = at + label.size();
-  const auto end = text.find_first_of(", \t\r\n", begin);
-  if (end == begin) return std::nullopt;
-  return text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
-}
+std::string unique_serial(const std::string &tag) { return test::unique_serial("PT", tag); }
 
-std::string unique_serial(const std::string &tag) { return "PT" + tag + std::to_string(::getpid() % 100000); }
-
-struct Endpoints {
-  std::string publish, control;
-};
+using Endpoints = test::DaemonEndpoints;
 
 class DaemonTest : public ::testing::Test {
 protected:
@@ -58,19 +47,9 @@ protected:
   }
 
   void start_camera(const std::string &serial, std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv = {binary("tests/polar-fake-camera"), "--serial", serial, "--fps", "10",
-                                     "--width", "320", "--height", "256", "--pixel-format", "Mono12p"};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    // Exit status 3: another fake camera still holds 127.0.0.1:3956 (one per address); retry.
-    for (int attempt = 0; attempt < 40; ++attempt) {
-      camera_ = std::make_unique<ChildProcess>(argv);
-      if (camera_->wait_for_output("polar-fake-camera: serving", 20s))
-        return;
-      if (camera_->stop(SIGKILL, 2s) != 3)
-        break;
-      std::this_thread::sleep_for(250ms);
-    }
-    FAIL() << "fake camera did not start:\n" << camera_->output();
+    std::string error;
+    camera_ = test::start_fake_camera(serial, extra, error);
+    ASSERT_TRUE(camera_) << error;
   }
 
   std::string write_config(const std::string &serial, const std::string &extra = "") {
@@ -85,16 +64,11 @@ protected:
   }
 
   Endpoints start_daemon(const std::string &config) {
-    daemon_ = std::make_unique<ChildProcess>(std::vector<std::string>{binary("daemon/polard"), "--config", config});
-    EXPECT_TRUE(daemon_->wait_for_output("control on", 30s)) << daemon_->output();
-    const std::string out = daemon_->output();
-    const auto publish = word_after(out, "publishing on ");
-    const auto control = word_after(out, "control on ");
-    if (!publish || !control) {
-      ADD_FAILURE() << "no endpoints in polard's output:\n" << out;
-      return {};
-    }
-    return {*publish, *control};
+    Endpoints endpoints;
+    std::string error;
+    daemon_ = test::start_polard(config, endpoints, error);
+    EXPECT_TRUE(daemon_) << error;
+    return endpoints;
   }
 
   v1::Reply control(const std::string &endpoint, const v1::Request &request) {

@@ -17,6 +17,7 @@
 #include "../fake-camera/capture_settings.h"
 #include "../fake-camera/frame_index.h"
 #include "child_process.h"
+#include "live_daemon.h"
 #include "core/mosaic_io.h"
 #include "core/pixel_format.h"
 #include "polar/v1/control.pb.h"
@@ -33,16 +34,7 @@ using test::binary;
 using test::ChildProcess;
 using test::CommandResult;
 
-std::optional<std::string> word_after(const std::string &text, const std::string &label) {
-  const auto at = text.find(label);
-  if (at == std::string::npos) return std::nullopt;
-  const auto begin = at + label.size();
-  const auto end = text.find_first_of(", \t\r\n", begin);
-  if (end == begin) return std::nullopt;
-  return text.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
-}
-
-std::string unique_serial(const std::string &tag) { return "PC" + tag + std::to_string(::getpid() % 100000); }
+std::string unique_serial(const std::string &tag) { return test::unique_serial("PC", tag); }
 
 std::string read_text(const fs::path &path) {
   std::ifstream in(path);
@@ -94,18 +86,9 @@ protected:
   }
 
   void start_camera(const std::string &serial) {
-    const std::vector<std::string> argv = {binary("tests/polar-fake-camera"), "--serial", serial, "--fps", "10",
-                                           "--width", "320", "--height", "256", "--pixel-format", "Mono12p"};
-    // Exit status 3: another fake camera still holds 127.0.0.1:3956 (one per address); retry.
-    for (int attempt = 0; attempt < 40; ++attempt) {
-      camera_ = std::make_unique<ChildProcess>(argv);
-      if (camera_->wait_for_output("polar-fake-camera: serving", 20s))
-        return;
-      if (camera_->stop(SIGKILL, 2s) != 3)
-        break;
-      std::this_thread::sleep_for(250ms);
-    }
-    FAIL() << "fake camera did not start:\n" << camera_->output();
+    std::string error;
+    camera_ = test::start_fake_camera(serial, {}, error);
+    ASSERT_TRUE(camera_) << error;
   }
 
   // Starts polard for `serial` publishing `planes`; returns its control endpoint ("" on failure).
@@ -116,17 +99,16 @@ protected:
                              "[demosaic]\nmethod = bilinear\nthreads = 2\n"
                              "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = "
                           << planes << "\n[control]\nendpoint = tcp://127.0.0.1:*\n";
-    daemon_ = std::make_unique<ChildProcess>(
-        std::vector<std::string>{binary("daemon/polard"), "--config", config.string()});
-    EXPECT_TRUE(daemon_->wait_for_output("control on", 30s)) << daemon_->output();
-    const auto control = word_after(daemon_->output(), "control on ");
-    if (!control) {
-      ADD_FAILURE() << "no control endpoint in polard's output:\n" << daemon_->output();
+    test::DaemonEndpoints endpoints;
+    std::string error;
+    daemon_ = test::start_polard(config.string(), endpoints, error);
+    if (!daemon_) {
+      ADD_FAILURE() << error;
       return {};
     }
     // Wait for frames to flow, so every command sees a streaming camera.
     EXPECT_TRUE(daemon_->wait_for_output("streaming", 30s)) << daemon_->output();
-    return *control;
+    return endpoints.control;
   }
 
   fs::path dir_;
