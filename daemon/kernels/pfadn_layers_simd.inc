@@ -203,8 +203,78 @@ void narrow_rows(const Conv2dArgs &a) {
         [&](int x) { narrow_block<CO, 1>(a, packed, in_vectors, x, y); });
 }
 
+// The u,v heads on a tier whose wide vector holds two narrow ones (AVX-512: 16 = 2 x 8):
+// with exactly SN::W input channels per pixel, one wide load holds two neighbouring
+// pixels, so each FMA serves two output pixels; the halves are reduced separately.
+// P pixel pairs per block, 2 output channels.
+template <class Wide, int P>
+inline void paired_block(const Conv2dArgs &a, const float *packed, int x0, int y) {
+  using V = typename Wide::V;
+  const ConvWeights &w = *a.weights;
+  V acc[P][2];
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+    acc[p][0] = acc[p][1] = Wide::zero();
+  const float *k = packed;
+  for (int ky = 0; ky < w.kh; ++ky)
+    for (int kx = 0; kx < w.kw; ++kx, k += 2 * Wide::W) {
+      const V w0 = Wide::load(k), w1 = Wide::load(k + Wide::W);
+      const float *in = a.in.at(x0 + kx, y + ky);
+#pragma GCC unroll 16
+      for (int p = 0; p < P; ++p) {
+        const V v = Wide::load(in + 2 * p * SN::W);
+        acc[p][0] = Wide::fma(v, w0, acc[p][0]);
+        acc[p][1] = Wide::fma(v, w1, acc[p][1]);
+      }
+    }
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+    for (int half = 0; half < 2; ++half) {
+      float *out = a.out.at(x0 + 2 * p + half, y);
+      for (int c = 0; c < w.cout; ++c) {
+        const float r = SN::hsum(Wide::half(acc[p][c], half)) + w.bias[c];
+        out[c] = a.relu && r < 0.0f ? 0.0f : r;
+      }
+      for (int c = w.cout; c < a.out.pixel_stride; ++c)
+        out[c] = 0.0f;
+    }
+}
+
+template <class Wide>
+bool conv_paired(const Conv2dArgs &a) {
+  if constexpr (Wide::W != 2 * SN::W) {
+    return false; // this tier's wide vector is its narrow one
+  } else {
+  const ConvWeights &w = *a.weights;
+  if (w.cin != SN::W || a.in.pixel_stride != SN::W || w.cout > 2 || w.kh * w.kw > kNarrowMaxTaps ||
+      a.out.pixel_stride < w.cout || a.out.width < 2)
+    return false;
+  // packed[tap][co][both halves: the same SN::W weights twice]
+  alignas(64) float packed[kNarrowMaxTaps * 2 * Wide::W];
+  float *dst = packed;
+  for (int tap = 0; tap < w.kh * w.kw; ++tap)
+    for (int c = 0; c < 2; ++c)
+      for (int lane = 0; lane < Wide::W; ++lane, ++dst)
+        *dst = c < w.cout ? w.kernel[std::ptrdiff_t(tap * w.cin + lane % SN::W) * w.co_stride + c] : 0.0f;
+  constexpr int P = Wide::kPairedPixelPairs;
+  for (int y = 0; y < a.out.height; ++y) {
+    // Pairs of pixels; an odd width ends with one pair shifted back by a pixel.
+    auto pair_block = [&](int x) { paired_block<Wide, 1>(a, packed, x, y); };
+    cover_row<2 * P>(
+        a.out.width, [&](int x) { paired_block<Wide, P>(a, packed, x, y); },
+        [&](int x) {
+          if (x % 2 == 0)
+            pair_block(std::min(x, a.out.width - 2));
+        });
+  }
+  return true;
+  }
+}
+
 bool conv_narrow(const Conv2dArgs &a) {
   const ConvWeights &w = *a.weights;
+  if (conv_paired<SW>(a))
+    return true;
   if (w.cout > 4 || w.kh * w.kw > kNarrowMaxTaps || w.cin > kNarrowMaxInChannels ||
       a.out.pixel_stride < w.cout)
     return false;

@@ -17,6 +17,7 @@ struct S16 {
   // Accumulators + weights + one broadcast stay within 32 zmm registers.
   static constexpr int kConvPixels1 = 16, kConvPixels2 = 10;
   static constexpr int kMosaicPixels1 = 14, kMosaicPixels2 = 8;
+  static constexpr int kPairedPixelPairs = 6; // the u,v heads: 12 accumulators
   using V = __m512;
   using Mask = __mmask16;
 
@@ -33,6 +34,11 @@ struct S16 {
   // GCC 12's _mm512_max_ps and _mm512_reduce_add_ps pass an _mm512_undefined_ps() that
   // -Wuninitialized flags (GCC bug 105593); the masked forms with a defined source don't.
   static V max0(V a) { return _mm512_mask_max_ps(_mm512_setzero_ps(), Mask(0xffff), a, _mm512_setzero_ps()); }
+  // Lanes [8 h, 8 h + 8) as an 8-float vector.
+  static __m256 half(V a, int h) {
+    return h ? _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 1)
+             : _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 0);
+  }
   static float hsum(V a) {
     const __m256 high = _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 1);
     const __m256 low = _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 0);
