@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 
 #include "demosaic/pfadn/network.h"
+#include "kernels/polar_math.h"
 
 namespace polar::pfadn {
 
@@ -522,41 +524,48 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
   const Model &m = *context.model;
   const float to_s0 = m.intensity_to_s0();
   const float sign = float(m.aolp_sign);
-  constexpr float kHalfPi = 1.57079632679489661923f;
-  constexpr float kPi = 3.14159265358979323846f;
   const TensorView &intensity = t[kIntensity];
   const TensorView &uv = t[kUV];
+  // AoLP = 0.5 atan2(sign v, u) through the vectorised Stokes kernel (kernels/polar_math.h:
+  // S1 = u, S2 = sign v, the same wrap into [-pi/2, pi/2)), in row chunks on the stack.
+  const kernels::PolarMathKernels &math = kernels::polar_math_active();
+  constexpr int kChunk = 256;
+  float ones[kChunk], cos2[kChunk], sin2[kChunk], aolp[kChunk], unused_dolp[kChunk];
+  std::fill(std::begin(ones), std::end(ones), 1.0f);
+  const int x_begin = std::max(ox.begin, outputs.offset_x);
+  const int x_end = std::min(ox.end, outputs.offset_x + outputs.width);
   for (int y = oy.begin; y < oy.end; ++y) {
     const int fy = y - outputs.offset_y;
     if (fy < 0 || fy >= outputs.height)
       continue;
-    for (int x = ox.begin; x < ox.end; ++x) {
-      const int fx = x - outputs.offset_x;
-      if (fx < 0 || fx >= outputs.width)
-        continue;
-      const int lx = x - ox.begin, ly = y - oy.begin;
-      const float raw_i = *intensity.at(lx, ly);
-      const float *h = uv.at(lx, ly);
-      // Keras l2-normalisation of (u, v) (epsilon 1e-12 on the squared norm).
-      const float inv = 1.0f / std::sqrt(std::max(h[0] * h[0] + h[1] * h[1], 1e-12f));
-      const float u = h[0] * inv, v = h[1] * inv;
-      float aolp = sign * 0.5f * std::atan2(v, u);
-      if (aolp >= kHalfPi)
-        aolp -= kPi;
-      else if (aolp < -kHalfPi)
-        aolp += kPi;
-      const float d = dolp[std::size_t(ly) * ox.size() + lx];
-      const float s0 = std::max(raw_i * to_s0, 0.0f);
-      const std::size_t i = std::size_t(fy) * outputs.width + fx;
-      // cos(2 AoLP) = u, sin(2 AoLP) = sign * v for the unit vector (u, v).
-      if (outputs.s0) outputs.s0[i] = s0;
-      if (outputs.s1) outputs.s1[i] = s0 * d * u;
-      if (outputs.s2) outputs.s2[i] = s0 * d * sign * v;
-      if (outputs.aolp) outputs.aolp[i] = aolp;
-      if (outputs.dolp) outputs.dolp[i] = d;
-      if (outputs.raw_intensity) outputs.raw_intensity[i] = raw_i;
-      if (outputs.raw_u) outputs.raw_u[i] = u;
-      if (outputs.raw_v) outputs.raw_v[i] = v;
+    const int ly = y - oy.begin;
+    for (int x0 = x_begin; x0 < x_end; x0 += kChunk) {
+      const int n = std::min(kChunk, x_end - x0);
+      const std::size_t row = std::size_t(fy) * outputs.width + std::size_t(x0 - outputs.offset_x);
+      for (int k = 0; k < n; ++k) {
+        const int lx = x0 + k - ox.begin;
+        const float raw_i = *intensity.at(lx, ly);
+        const float *h = uv.at(lx, ly);
+        // Keras l2-normalisation of (u, v) (epsilon 1e-12 on the squared norm).
+        const float inv = 1.0f / std::sqrt(std::max(h[0] * h[0] + h[1] * h[1], 1e-12f));
+        const float u = h[0] * inv, v = h[1] * inv;
+        cos2[k] = u; // cos(2 AoLP) = u, sin(2 AoLP) = sign * v for the unit vector (u, v)
+        sin2[k] = sign * v;
+        const float d = dolp[std::size_t(ly) * ox.size() + lx];
+        const float s0 = std::max(raw_i * to_s0, 0.0f);
+        const std::size_t i = row + std::size_t(k);
+        if (outputs.s0) outputs.s0[i] = s0;
+        if (outputs.s1) outputs.s1[i] = s0 * d * u;
+        if (outputs.s2) outputs.s2[i] = s0 * d * sign * v;
+        if (outputs.dolp) outputs.dolp[i] = d;
+        if (outputs.raw_intensity) outputs.raw_intensity[i] = raw_i;
+        if (outputs.raw_u) outputs.raw_u[i] = u;
+        if (outputs.raw_v) outputs.raw_v[i] = v;
+      }
+      if (outputs.aolp) {
+        math.stokes_to_aolp_dolp(ones, cos2, sin2, aolp, unused_dolp, std::size_t(n));
+        std::copy(aolp, aolp + n, outputs.aolp + row);
+      }
     }
   }
 }
