@@ -22,9 +22,13 @@ polar_strict(polar_core)
 target_include_directories(polar_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(polar_core PUBLIC POLAR_VERSION="${PROJECT_VERSION}"
   POLAR_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+# libzmq comes through cppzmq's own imported target (plain include directory), not
+# PkgConfig::ZMQ: libzmq.pc's "-isystem /usr/include/mit-krb5" landed in the include
+# directories on the first configure and in the compile options on every later one, so
+# the first re-configure of a build tree recompiled everything.
 target_link_libraries(polar_core PUBLIC
   polar_proto opencv_core opencv_imgproc opencv_imgcodecs Eigen3::Eigen
-  PkgConfig::ARAVIS PkgConfig::GLIB PkgConfig::GOBJECT PkgConfig::ZMQ cppzmq
+  PkgConfig::ARAVIS PkgConfig::GLIB PkgConfig::GOBJECT cppzmq
   PkgConfig::SYSTEMD hdf5::hdf5 Threads::Threads)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
