@@ -201,6 +201,8 @@ v1::FrameHeader FramePipeline::header_for(const PipelineFrame &frame) const {
   const camera::CameraStatus cam = camera_.status();
   v1::FrameHeader h;
   if (cam.info) {
+    // The publisher sets it again from the topic; snapshots carry this header as it is.
+    h.set_camera_serial(cam.info->serial);
     h.set_camera_vendor(cam.info->vendor);
     h.set_camera_model(cam.info->model);
   }

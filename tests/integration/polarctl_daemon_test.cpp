@@ -8,6 +8,7 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <sstream>
 #include <sys/socket.h>
@@ -20,6 +21,7 @@
 #include "live_daemon.h"
 #include "core/mosaic_io.h"
 #include "core/pixel_format.h"
+#include "core/quality_metrics.h"
 #include "polar/v1/control.pb.h"
 #include "polar/v1/frame.pb.h"
 #include "scene/render.h"
@@ -274,6 +276,81 @@ TEST_F(PolarctlDaemonTest, RecordWritesTheCamerasRawMosaicsInTheTrainingLayout) 
   auto again = polarctl({"record", "--endpoint", control, "-o", out.string(), "--frames", "1"});
   EXPECT_EQ(again.exit_code, 1) << again.out;
   EXPECT_NE(again.out.find("not empty"), std::string::npos) << again.out;
+}
+
+// status (table and --json) and snapshot as a user runs them: the snapshot's float TIFFs
+// hold the frame's planes (held to ground truth recomputed from its frame id), raw.png the
+// 16-bit sensor codes, the previews decode, metadata.json is the frame header.
+TEST_F(PolarctlDaemonTest, StatusAndSnapshotFilesHoldTheFrame) {
+  const std::string serial = unique_serial("N");
+  ASSERT_NO_FATAL_FAILURE(start_camera(serial));
+  const std::string control = start_daemon(serial, "intensity,aolp,dolp");
+  ASSERT_FALSE(control.empty());
+
+  auto table = polarctl({"status", "--endpoint", control});
+  ASSERT_EQ(table.exit_code, 0) << table.out;
+  for (const std::string &field : std::vector<std::string>{serial, "STREAMING", "fps in", "bilinear"})
+    EXPECT_NE(table.out.find(field), std::string::npos) << field << " missing in:\n" << table.out;
+  auto json = polarctl({"status", "--endpoint", control, "--json"});
+  ASSERT_EQ(json.exit_code, 0) << json.out;
+  v1::StatusReply status;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json.out, &status).ok()) << json.out;
+  EXPECT_EQ(status.state(), v1::CAMERA_STATE_STREAMING);
+  EXPECT_EQ(status.camera().serial(), serial);
+
+  const fs::path out = dir_ / "snap";
+  auto snap = polarctl({"snapshot", "--endpoint", control, "-o", out.string()});
+  ASSERT_EQ(snap.exit_code, 0) << snap.out << "\npolard:\n" << daemon_->output();
+  v1::FrameHeader header;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(read_text(out / "metadata.json"), &header).ok());
+  EXPECT_EQ(header.camera_serial(), serial);
+  EXPECT_NE(snap.out.find("snapshot of frame " + std::to_string(header.frame_id())), std::string::npos) << snap.out;
+
+  auto scene = scene::make_scene({.name = "spheres", .seed = 0});
+  ASSERT_TRUE(scene.ok()) << scene.message();
+  const auto index = fake_camera::first_index_for_frame_id(header.frame_id());
+  ASSERT_TRUE(index.has_value()) << header.frame_id();
+  const scene::SensorRegion region{int(header.roi().offset_x()), int(header.roi().offset_y()), 320, 256};
+  scene::Truth truth;
+  ASSERT_TRUE(scene::render_truth(**scene, *index, region, truth).ok());
+  auto s0 = read_float_tiff((out / "intensity.tiff").string());
+  auto aolp = read_float_tiff((out / "aolp.tiff").string());
+  auto dolp = read_float_tiff((out / "dolp.tiff").string());
+  for (auto *p : {&s0, &aolp, &dolp})
+    ASSERT_TRUE(p->ok()) << p->message();
+  for (const char *extra : {"s1.tiff", "s2.tiff"})
+    EXPECT_TRUE(fs::exists(out / extra)) << extra << ": a snapshot holds every plane";
+  QualityOptions o;
+  o.border = 6;
+  auto q = measure_quality(*s0, *aolp, *dolp, truth.s0, truth.aolp, truth.dolp, o);
+  ASSERT_TRUE(q.ok()) << q.message();
+  // Bilinear on this scene: ~33 dB, ~4 degrees; a wrong plane, unit or frame is far off.
+  EXPECT_GT(q->s0_psnr_db, 28.0);
+  EXPECT_LT(q->aolp_mae_deg_masked, 8.0);
+
+  // raw.png: the camera's 12-bit codes, the frame recomputed from its id and exposure.
+  auto raw = read_mosaic_file((out / "raw.png").string(), {.bits = 12});
+  ASSERT_TRUE(raw.ok()) << raw.message();
+  fake_camera::CaptureSettings settings;
+  settings.region = region;
+  settings.pixel_format = *fake_camera::pixel_format_code("Mono12p");
+  settings.exposure_us = std::uint32_t(std::lround(header.exposure_us()));
+  ImageF rendered, expected;
+  ASSERT_TRUE(scene::render_frame(**scene, *index, region, settings.exposure(), rendered).ok());
+  const auto format = find_pixel_format("Mono12p");
+  ASSERT_TRUE(format.ok());
+  std::vector<std::uint8_t> bytes;
+  encode_mosaic(**format, rendered, bytes);
+  ASSERT_TRUE(decode_mosaic(**format, bytes, 320, 256, expected).ok());
+  EXPECT_EQ(codes12(*raw), codes12(expected)) << "raw.png differs from the frame the camera sent";
+
+  for (const char *png : {"intensity.png", "aolp.png", "dolp.png", "composite.png"}) {
+    const cv::Mat m = cv::imread((out / png).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(m.empty()) << png << " does not decode";
+    EXPECT_EQ(m.cols, 320) << png;
+    EXPECT_EQ(m.rows, 256) << png;
+    EXPECT_EQ(m.depth(), CV_8U) << png;
+  }
 }
 
 TEST(PolarctlArgumentsTest, BadArgumentsAreUsageErrorsThatSayWhatIsWrong) {
