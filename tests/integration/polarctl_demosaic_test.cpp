@@ -1,6 +1,7 @@
 // polarctl demosaic as a user runs it: real processes, real files.
 #include <filesystem>
 #include <gtest/gtest.h>
+#include <iostream>
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -126,6 +127,40 @@ TEST_F(PolarctlDemosaic, HelpListsOptions) {
 
 namespace polar {
 namespace {
+
+// The model shipped in models/ is what `--method pfadn` uses without --model (the daemon
+// resolves the same default, demosaic/demosaic_factory.cpp), and it carries provenance.
+TEST_F(PolarctlDemosaic, PfadnWithoutModelUsesTheShippedDefaultModel) {
+  const fs::path model = fs::path(POLAR_SOURCE_DIR) / "models/pfadn-default.pfadn";
+  ASSERT_TRUE(fs::exists(model)) << model << " is part of the repository";
+  auto info = run_command({binary("client/polarctl"), "model", "info", model.string()});
+  ASSERT_EQ(info.exit_code, 0) << info.out;
+  EXPECT_NE(info.out.find("pfadn-polard-default"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("polard training"), std::string::npos) << info.out;
+
+  const fs::path out = dir_ / "pfadn-default";
+  auto r = run_command({binary("client/polarctl"), "demosaic", "--input", (dir_ / "scene/mosaic.png").string(),
+                        "--method", "pfadn", "--output-dir", out.string(), "--no-previews"});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  auto s0 = read_float_tiff((out / "intensity.tiff").string());
+  auto aolp = read_float_tiff((out / "aolp.tiff").string());
+  auto dolp = read_float_tiff((out / "dolp.tiff").string());
+  auto ts0 = read_float_tiff((dir_ / "scene/truth_s0.tiff").string());
+  auto taolp = read_float_tiff((dir_ / "scene/truth_aolp.tiff").string());
+  auto tdolp = read_float_tiff((dir_ / "scene/truth_dolp.tiff").string());
+  for (auto *p : {&s0, &aolp, &dolp, &ts0, &taolp, &tdolp})
+    ASSERT_TRUE(p->ok()) << p->message();
+  QualityOptions o;
+  o.border = 8;
+  auto q = measure_quality(*s0, *aolp, *dolp, *ts0, *taolp, *tdolp, o);
+  ASSERT_TRUE(q.ok()) << q.message();
+  std::cout << "default model on spheres 320x256: S0 " << q->s0_psnr_db << " dB, AoLP " << q->aolp_mae_deg_masked
+            << " deg (masked)\n";
+  // A trained network, not an untrained or mis-scaled one (those land far below: a
+  // random model gives ~10 dB and ~45 degrees); docs/accuracy.md has the real table.
+  EXPECT_GT(q->s0_psnr_db, 28.0);
+  EXPECT_LT(q->aolp_mae_deg_masked, 8.0);
+}
 
 // The golden conformance of the authors' network, end to end through the CLI: import the
 // published weights, demosaic the golden mosaic, compare with the golden raw intensity
