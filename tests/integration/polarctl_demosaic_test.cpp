@@ -16,6 +16,22 @@ namespace fs = std::filesystem;
 using test::binary;
 using test::run_command;
 
+// The accuracy of the planes polarctl wrote to `out` against the scene's truth files.
+Result<QualityReport> quality_of(const fs::path &out, const fs::path &truth_dir) {
+  auto s0 = read_float_tiff((out / "intensity.tiff").string());
+  auto aolp = read_float_tiff((out / "aolp.tiff").string());
+  auto dolp = read_float_tiff((out / "dolp.tiff").string());
+  auto ts0 = read_float_tiff((truth_dir / "truth_s0.tiff").string());
+  auto taolp = read_float_tiff((truth_dir / "truth_aolp.tiff").string());
+  auto tdolp = read_float_tiff((truth_dir / "truth_dolp.tiff").string());
+  for (auto *p : {&s0, &aolp, &dolp, &ts0, &taolp, &tdolp})
+    if (!p->ok())
+      return Status::error(p->message());
+  QualityOptions o;
+  o.border = 8;
+  return measure_quality(*s0, *aolp, *dolp, *ts0, *taolp, *tdolp, o);
+}
+
 class PolarctlDemosaic : public ::testing::Test {
 protected:
   static void SetUpTestSuite() {
@@ -39,19 +55,9 @@ TEST_F(PolarctlDemosaic, EveryClassicalMethodWritesPlanesAndPreviewsCloseToTruth
     ASSERT_EQ(r.exit_code, 0) << r.out;
     EXPECT_NE(r.out.find("demosaiced 320x256"), std::string::npos) << r.out;
 
-    auto s0 = read_float_tiff((out / "intensity.tiff").string());
-    auto aolp = read_float_tiff((out / "aolp.tiff").string());
-    auto dolp = read_float_tiff((out / "dolp.tiff").string());
-    auto ts0 = read_float_tiff((dir_ / "scene/truth_s0.tiff").string());
-    auto taolp = read_float_tiff((dir_ / "scene/truth_aolp.tiff").string());
-    auto tdolp = read_float_tiff((dir_ / "scene/truth_dolp.tiff").string());
-    for (auto *p : {&s0, &aolp, &dolp, &ts0, &taolp, &tdolp})
-      ASSERT_TRUE(p->ok()) << p->message();
     for (const char *extra : {"s0.tiff", "s1.tiff", "s2.tiff"})
       EXPECT_TRUE(fs::exists(out / extra)) << extra;
-    QualityOptions o;
-    o.border = 8;
-    auto q = measure_quality(*s0, *aolp, *dolp, *ts0, *taolp, *tdolp, o);
+    auto q = quality_of(out, dir_ / "scene");
     ASSERT_TRUE(q.ok()) << q.message();
     // Loose bounds: the per-method accuracy test holds the tight ones; this checks the
     // files carry the right planes in the right units (a swapped or mis-scaled plane fails).
@@ -142,17 +148,7 @@ TEST_F(PolarctlDemosaic, PfadnWithoutModelUsesTheShippedDefaultModel) {
   auto r = run_command({binary("client/polarctl"), "demosaic", "--input", (dir_ / "scene/mosaic.png").string(),
                         "--method", "pfadn", "--output-dir", out.string(), "--no-previews"});
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  auto s0 = read_float_tiff((out / "intensity.tiff").string());
-  auto aolp = read_float_tiff((out / "aolp.tiff").string());
-  auto dolp = read_float_tiff((out / "dolp.tiff").string());
-  auto ts0 = read_float_tiff((dir_ / "scene/truth_s0.tiff").string());
-  auto taolp = read_float_tiff((dir_ / "scene/truth_aolp.tiff").string());
-  auto tdolp = read_float_tiff((dir_ / "scene/truth_dolp.tiff").string());
-  for (auto *p : {&s0, &aolp, &dolp, &ts0, &taolp, &tdolp})
-    ASSERT_TRUE(p->ok()) << p->message();
-  QualityOptions o;
-  o.border = 8;
-  auto q = measure_quality(*s0, *aolp, *dolp, *ts0, *taolp, *tdolp, o);
+  auto q = quality_of(out, dir_ / "scene");
   ASSERT_TRUE(q.ok()) << q.message();
   std::cout << "default model on spheres 320x256: S0 " << q->s0_psnr_db << " dB, AoLP " << q->aolp_mae_deg_masked
             << " deg (masked)\n";
