@@ -27,6 +27,9 @@ include(PolarTarget)
 include(GoogleTest)
 enable_testing()
 
+# Install locations: polard finds its installed default model by them (daemon/).
+include(GNUInstallDirs)
+
 add_subdirectory(proto)
 add_subdirectory(daemon)
 add_subdirectory(scene)
@@ -37,10 +40,10 @@ add_subdirectory(training)
 
 # Installation: binaries, the systemd unit (ExecStart pointing at the installed polard),
 # the udev rule example and the config example.
-include(GNUInstallDirs)
 install(TARGETS polard polarctl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 set(POLARD_BINARY ${CMAKE_INSTALL_FULL_BINDIR}/polard)
 configure_file(systemd/polard@.service ${PROJECT_BINARY_DIR}/systemd/polard@.service @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/systemd/polard@.service DESTINATION lib/systemd/system)
 install(FILES systemd/90-polard-usb3vision.rules DESTINATION ${CMAKE_INSTALL_DATADIR}/polard)
+install(FILES models/pfadn-default.pfadn models/README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/polard/models)
 install(FILES config/polard.conf.example README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -22,6 +22,9 @@ polar_strict(polar_core)
 target_include_directories(polar_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(polar_core PUBLIC POLAR_VERSION="${PROJECT_VERSION}"
   POLAR_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+# Where `cmake --install` puts the default model (top-level CMakeLists.txt).
+set_source_files_properties(demosaic/demosaic_factory.cpp PROPERTIES
+  COMPILE_DEFINITIONS POLAR_INSTALLED_MODEL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/polard/models")
 # libzmq comes through cppzmq's own imported target (plain include directory), not
 # PkgConfig::ZMQ: libzmq.pc's "-isystem /usr/include/mit-krb5" landed in the include
 # directories on the first configure and in the compile options on every later one, so

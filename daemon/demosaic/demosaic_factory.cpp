@@ -13,7 +13,15 @@ std::string demosaic_method_list() {
   return out;
 }
 
-std::string default_model_path() { return std::string(POLAR_DEFAULT_MODEL_DIR) + "/pfadn-default.pfadn"; }
+std::string default_model_path() {
+  // An installed polard (cmake --install) uses the installed copy; a build tree, whose
+  // install prefix usually holds none, uses the source tree's models/.
+  const std::string installed = std::string(POLAR_INSTALLED_MODEL_DIR) + "/pfadn-default.pfadn";
+  std::error_code ec;
+  if (std::filesystem::exists(installed, ec))
+    return installed;
+  return std::string(POLAR_DEFAULT_MODEL_DIR) + "/pfadn-default.pfadn";
+}
 
 Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings) {
   if (settings.method != "pfadn")

@@ -17,7 +17,8 @@ struct DemosaicSettings {
 
 // "pfadn, bilinear, bicubic, superpixel, ..." for help texts and error messages.
 std::string demosaic_method_list();
-// Where the model shipped with polard lives (used when [demosaic] model is empty).
+// Where the model shipped with polard lives (used when [demosaic] model is empty): the
+// installed copy (<prefix>/share/polard/models) if there is one, else the source tree's.
 std::string default_model_path();
 Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings);
 
