@@ -80,9 +80,10 @@ def cmd_train(a):
 def cmd_resume(a):
     from . import trainer
     recipe = None
-    if a.steps:
+    if a.steps or a.threads:
         recipe = trainer.Recipe(**trainer.load_checkpoint(Path(a.out) / "checkpoint.pt")["recipe"])
-        recipe.steps = a.steps
+        recipe.steps = a.steps or recipe.steps
+        recipe.threads = a.threads or recipe.threads
     print(json.dumps(trainer.train(a.out, recipe, resume=True, max_minutes=a.max_minutes), indent=1))
 
 
@@ -205,6 +206,8 @@ def main(argv=None):
     p = sub.add_parser("resume", help="continue a run from its checkpoint")
     p.add_argument("out")
     p.add_argument("--steps", type=int, default=0, help="new total number of steps (default: the recipe's)")
+    p.add_argument("--threads", type=int, default=0,
+                   help="torch threads from now on (default: the recipe's); changes speed, not results")
     p.add_argument("--max-minutes", type=float, default=None)
     p.set_defaults(func=cmd_resume)
 

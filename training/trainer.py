@@ -204,8 +204,9 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
     if resume:
         ck = load_checkpoint(ck_path)
         r = Recipe(**ck["recipe"])
-        if recipe is not None and recipe.steps != r.steps:
+        if recipe is not None:
             r.steps = recipe.steps  # a resumed run may be extended
+            r.threads = recipe.threads  # or moved to a machine with more cores
         torch.set_num_threads(max(1, r.threads))
         net = pfadn_torch.PFADN()
         net.load_state_dict(ck["network"])
