@@ -25,6 +25,8 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_MODEL = REPO_ROOT / "models" / "pfadn-default.pfadn"
 # Paper's Table I order for the classical methods; "ic" appears when polarctl offers it.
 CLASSICAL_ORDER = ["superpixel", "bilinear", "bicubic", "ic"]
+# |g - 1| beyond which the intensity-scale section names a method (see render()).
+GAIN_TOLERANCE = 0.02
 
 
 def make_eval_set(directory, count=32, size=(256, 256), seed=0):
@@ -61,8 +63,9 @@ def make_eval_set(directory, count=32, size=(256, 256), seed=0):
 
 
 def evaluate_method(set_dir, index, method, model=None, threads=1):
-    """Per-image metrics.Quality of one method (and model) over the set."""
-    out = []
+    """Per-image metrics.Quality of one method (and model) over the set, and per image the
+    least-squares S0 gain with the S0 PSNR after it ([(gain, psnr_db)])."""
+    out, gains = [], []
     with tempfile.TemporaryDirectory(prefix="polar-eval-") as tmp:
         for img in index["images"]:
             sub = Path(set_dir) / img["dir"]
@@ -71,16 +74,20 @@ def evaluate_method(set_dir, index, method, model=None, threads=1):
             truth = {k: engine_cli.read_float_tiff(sub / ("truth_%s.tiff" % k)) for k in ("s0", "aolp", "dolp")}
             out.append(metrics.measure(planes["intensity"], planes["aolp"], planes["dolp"],
                                        truth["s0"], truth["aolp"], truth["dolp"]))
-    return out
+            g = metrics.s0_gain(planes["intensity"], truth["s0"])
+            gains.append((g, metrics.s0_psnr_db(g * planes["intensity"], truth["s0"])))
+    return out, gains
 
 
-def summarise(qs):
+def summarise(measured):
+    qs, gains = measured
     def ms(values):
         v = np.asarray(values, np.float64)
         return float(v.mean()), float(v.std())
     return {"s0_psnr_db": ms([q.s0_psnr_db for q in qs]), "s0_mae_x1e3": ms([1e3 * q.s0_mae for q in qs]),
             "aolp_mae_deg_masked": ms([q.aolp_mae_deg_masked for q in qs]),
-            "aolp_mae_deg": ms([q.aolp_mae_deg for q in qs]), "images": len(qs)}
+            "aolp_mae_deg": ms([q.aolp_mae_deg for q in qs]), "images": len(qs),
+            "s0_gain": ms([g for g, _ in gains]), "s0_psnr_db_gain_removed": ms([p for _, p in gains])}
 
 
 def import_keras_models(keras_dir, work_dir):
@@ -190,6 +197,17 @@ def render(rows, index, set_dir, provenance, command):
             lines.append("- **%s** — `%s`; source: %s; training data: %s; date %s%s." % (
                 label, m.name, p.source or "-", p.training_data or "-", p.date or "-",
                 ("; notes: " + p.notes) if p.notes else ""))
+    scaled = [(label, s) for label, s in rows if abs(s["s0_gain"][0] - 1.0) > GAIN_TOLERANCE]
+    if scaled:
+        lines += ["", "## Intensity scale", "",
+                  "The least-squares gain g that best maps a method's intensity onto the true S0 is 1 within "
+                  "%.0f%% for every method not listed here. A model whose gain is far from 1 on every image "
+                  "was trained on data of another radiometric scale (for a real camera, the ground truth's "
+                  "units); its S0 columns above measure that scale as much as its demosaicing. With the "
+                  "gain removed per image:" % (100 * GAIN_TOLERANCE), ""]
+        for label, s in scaled:
+            lines.append("- %s: g = %s; S0 PSNR with g removed %s dB." % (
+                label, _fmt(s["s0_gain"], 3), _fmt(s["s0_psnr_db_gain_removed"], 2)))
     acc = acceptance(rows)
     if acc:
         gain, ratio, ok = acc

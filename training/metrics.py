@@ -29,13 +29,30 @@ class Quality:
 def measure(s0, aolp, dolp, true_s0, true_aolp, true_dolp, border=BORDER):
     sl = (slice(border, -border or None), slice(border, -border or None))
     e = np.asarray(s0, np.float64)[sl] - np.asarray(true_s0, np.float64)[sl]
-    mse = float((e * e).mean())
     d = aolp_difference(np.asarray(aolp)[sl], np.asarray(true_aolp)[sl])
     mask = np.asarray(true_dolp)[sl] >= DOLP_MASK
     deg = 180.0 / np.pi
     return Quality(
-        s0_psnr_db=10 * np.log10(S0_PEAK ** 2 / mse) if mse > 0 else float("inf"),
+        s0_psnr_db=s0_psnr_db(s0, true_s0, border),
         s0_mae=float(np.abs(e).mean()),
         aolp_mae_deg=float(d.mean() * deg),
         aolp_mae_deg_masked=float(d[mask].mean() * deg) if mask.any() else 0.0,
         dolp_mae=float(np.abs(np.asarray(dolp, np.float64)[sl] - np.asarray(true_dolp, np.float64)[sl]).mean()))
+
+
+def s0_gain(s0, true_s0, border=BORDER):
+    """Least-squares gain g minimising |g * s0 - true_s0|^2: how far a method's intensity scale
+    is from S0 (1 for a method that keeps the convention; a model trained on data of another
+    radiometric scale gives a constant g != 1)."""
+    sl = (slice(border, -border or None), slice(border, -border or None))
+    a = np.asarray(s0, np.float64)[sl]
+    b = np.asarray(true_s0, np.float64)[sl]
+    den = float((a * a).sum())
+    return float((a * b).sum() / den) if den > 0 else float("nan")
+
+
+def s0_psnr_db(s0, true_s0, border=BORDER):
+    sl = (slice(border, -border or None), slice(border, -border or None))
+    e = np.asarray(s0, np.float64)[sl] - np.asarray(true_s0, np.float64)[sl]
+    mse = float((e * e).mean())
+    return 10 * np.log10(S0_PEAK ** 2 / mse) if mse > 0 else float("inf")
