@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "core/pixel_format.h"
+#include "demosaic/demosaicer.h"
 
 namespace polar {
 namespace {
@@ -253,7 +254,9 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   auto &dem = c.demosaic;
   r.string("demosaic", "method", dem.method);
   {
-    static const std::vector<std::string> methods = {"pfadn", "bilinear", "bicubic", "superpixel"};
+    std::vector<std::string> methods = {"pfadn"};
+    for (const auto &m : classical_methods())
+      methods.push_back(m);
     if (std::find(methods.begin(), methods.end(), dem.method) == methods.end())
       r.fail("demosaic", "method", dem.method, "one of " + join(methods));
   }

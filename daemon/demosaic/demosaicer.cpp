@@ -2,6 +2,7 @@
 
 #include "demosaic/bicubic.h"
 #include "demosaic/bilinear.h"
+#include "demosaic/intensity_correlation.h"
 #include "demosaic/superpixel.h"
 
 namespace polar {
@@ -16,7 +17,7 @@ Status check_mosaic_size(const ImageF &mosaic) {
                        "polarizer cells");
 }
 
-std::vector<std::string> classical_methods() { return {"superpixel", "bilinear", "bicubic"}; }
+std::vector<std::string> classical_methods() { return {"superpixel", "bilinear", "bicubic", "ic"}; }
 
 Result<std::unique_ptr<Demosaicer>> make_classical_demosaicer(std::string_view method) {
   std::unique_ptr<Demosaicer> d;
@@ -26,6 +27,8 @@ Result<std::unique_ptr<Demosaicer>> make_classical_demosaicer(std::string_view m
     d = std::make_unique<BilinearDemosaicer>();
   else if (method == "bicubic")
     d = std::make_unique<BicubicDemosaicer>();
+  else if (method == "ic")
+    d = std::make_unique<IntensityCorrelationDemosaicer>();
   if (d)
     return d;
   std::string list;

@@ -25,7 +25,7 @@ public:
 // Validates the common preconditions (even, non-empty); used by every method.
 Status check_mosaic_size(const ImageF &mosaic);
 
-// The classical methods by name: "superpixel", "bilinear", "bicubic" (and "ic" when built).
+// The classical methods by name: "superpixel", "bilinear", "bicubic", "ic".
 std::vector<std::string> classical_methods();
 Result<std::unique_ptr<Demosaicer>> make_classical_demosaicer(std::string_view method);
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "demosaic/demosaicer.h"
+
 namespace polar {
 namespace {
 
@@ -83,7 +85,7 @@ TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
       {"[camera]\nserial=A\npixel_format=RGB8\n", "pixel_format: "},
       {"[camera]\nserial=A\nreverse_x=maybe\n", "true or false"},
       {"[camera]\nserial=A\npacket_size=100\n", "576..65535"},
-      {"[camera]\nserial=A\n[demosaic]\nmethod=magic\n", "method = 'magic' is invalid: expected one of pfadn, bilinear"},
+      {"[camera]\nserial=A\n[demosaic]\nmethod=magic\n", "method = 'magic' is invalid: expected one of pfadn, superpixel, bilinear, bicubic, ic"},
       {"[camera]\nserial=A\n[demosaic]\ndrop_policy=random\n", "one of oldest, newest"},
       {"[camera]\nserial=A\n[demosaic]\ntile=30\n", "[32, 1024]"},
       {"[camera]\nserial=A\n[publish]\nplanes=intensity,colour\n", "planes = 'colour'"},
@@ -100,6 +102,17 @@ TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
     ASSERT_FALSE(r.ok()) << c.text;
     EXPECT_NE(r.message().find(c.expected), std::string::npos) << "expected '" << c.expected << "' in: " << r.message();
     EXPECT_EQ(r.message().rfind("bad.conf", 0), 0u) << r.message();
+  }
+}
+
+TEST(DaemonConfig, EveryDemosaicMethodIsAccepted) {
+  std::vector<std::string> methods = {"pfadn"};
+  for (const auto &m : classical_methods())
+    methods.push_back(m);
+  for (const auto &m : methods) {
+    auto c = parse_daemon_config("[camera]\nserial=A\n[demosaic]\nmethod=" + m + "\n", "t.conf");
+    ASSERT_TRUE(c.ok()) << m << ": " << c.message();
+    EXPECT_EQ(c->demosaic.method, m);
   }
 }
 

@@ -54,12 +54,12 @@ Result<QualityReport> run(const std::string &scene_name, bool noise, const std::
 TEST(DemosaicAccuracy, ClassicalMethodsOnSyntheticScenes) {
   // Bounds: measured values (the printed table; same for every phase) less 1 dB of PSNR
   // and plus ~20% of AoLP error. On these scenes bilinear has the lowest AoLP error and
-  // bicubic/bilinear the best S0, as in the paper's Table I.
+  // IC/bicubic/bilinear the best S0, as in the paper's Table I.
   const Case cases[] = {
-      {"spheres", false, {{"superpixel", {30.0, 5.0}}, {"bilinear", {32.4, 4.7}}, {"bicubic", {32.3, 5.9}}}},
-      {"ramp", false, {{"superpixel", {59.0, 0.05}}, {"bilinear", {90.0, 0.01}}, {"bicubic", {90.0, 0.01}}}},
-      {"texture", false, {{"superpixel", {26.8, 5.8}}, {"bilinear", {28.8, 5.0}}, {"bicubic", {28.9, 6.1}}}},
-      {"spheres", true, {{"superpixel", {29.9, 6.4}}, {"bilinear", {32.4, 6.8}}, {"bicubic", {32.3, 7.9}}}},
+      {"spheres", false, {{"superpixel", {30.0, 5.0}}, {"bilinear", {32.4, 4.7}}, {"bicubic", {32.3, 5.9}}, {"ic", {32.4, 5.7}}}},
+      {"ramp", false, {{"superpixel", {59.0, 0.05}}, {"bilinear", {90.0, 0.01}}, {"bicubic", {90.0, 0.01}}, {"ic", {90.0, 0.01}}}},
+      {"texture", false, {{"superpixel", {26.8, 5.8}}, {"bilinear", {28.8, 5.0}}, {"bicubic", {28.9, 6.1}}, {"ic", {29.5, 5.3}}}},
+      {"spheres", true, {{"superpixel", {29.9, 6.4}}, {"bilinear", {32.4, 6.8}}, {"bicubic", {32.3, 7.9}}, {"ic", {32.4, 7.7}}}},
   };
   std::printf("\n%-10s %-6s %-11s %6s %12s %12s %10s %12s\n", "scene", "noise", "method", "phase", "S0 PSNR dB",
               "S0 MAE", "AoLP MAE°", "AoLP MAE° all");

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <random>
 #include <string>
@@ -176,7 +177,7 @@ void expect_stokes_near(const PolarPlanes &out, int x, int y, const Stokes &want
 
 TEST(DemosaicFactory, KnowsItsMethodsAndListsThemOnError) {
   const auto methods = classical_methods();
-  for (const char *m : {"superpixel", "bilinear", "bicubic"})
+  for (const char *m : {"superpixel", "bilinear", "bicubic", "ic"})
     EXPECT_NE(std::find(methods.begin(), methods.end(), m), methods.end()) << m;
   for (const auto &m : methods) {
     auto d = make_classical_demosaicer(m);
@@ -249,7 +250,8 @@ TEST(DemosaicAnalytic, AolpWrapsAtPlusMinusNinetyDegrees) {
 }
 
 // Linear fields: interpolating a linear function at the right positions is exact, so
-// bilinear and bicubic recover S0, S1, S2 exactly away from the replicated borders.
+// bilinear, bicubic and IC (whichever direction it picks) recover S0, S1, S2 exactly away
+// from the borders (IC's second pass reads first-pass values 3 pixels away: 6).
 // A method that mislocates a channel by one pixel fails here.
 TEST(DemosaicAnalytic, LinearFieldsAreExactInTheInterior) {
   const Field ramp = [](double x, double y) {
@@ -258,7 +260,7 @@ TEST(DemosaicAnalytic, LinearFieldsAreExactInTheInterior) {
   };
   for (MosaicPhase phase : kPhases) {
     const ImageF m = render(40, 30, phase, ramp);
-    for (auto [method, border] : {std::pair{"bilinear", 1}, {"bicubic", 3}}) {
+    for (auto [method, border] : {std::pair{"bilinear", 1}, {"bicubic", 3}, {"ic", 6}}) {
       SCOPED_TRACE(std::string(method) + " " + phase.name());
       const Errors e = errors(run(method, m, phase), ramp, border);
       EXPECT_LT(e.s0, 1e-5);
@@ -280,18 +282,21 @@ TEST(DemosaicAnalytic, SuperpixelRecoversAnS0RampInTheInterior) {
   }
 }
 
-// Keys' cubic (a = -1/2) reproduces quadratics; bilinear does not.
-TEST(DemosaicAnalytic, QuadraticFieldsAreExactForBicubicOnly) {
+// Keys' cubic (a = -1/2) reproduces quadratics, also along IC's chosen directions;
+// bilinear does not.
+TEST(DemosaicAnalytic, QuadraticFieldsAreExactForTheCubicMethodsOnly) {
   const Field bowl = [](double x, double y) {
     const double q = 0.0004 * (x - 17) * (x - 17) + 0.0003 * (y - 9) * (y - 9) + 0.0002 * x * y;
     return Stokes{float(0.8 + q), float(0.2 * q - 0.05), float(0.1 - 0.3 * q)};
   };
   for (MosaicPhase phase : kPhases) {
     const ImageF m = render(36, 28, phase, bowl);
-    const Errors cubic = errors(run("bicubic", m, phase), bowl, 3);
-    EXPECT_LT(cubic.s0, 2e-5) << phase.name();
-    EXPECT_LT(cubic.s1, 2e-5) << phase.name();
-    EXPECT_LT(cubic.s2, 2e-5) << phase.name();
+    for (auto [method, border] : {std::pair{"bicubic", 3}, {"ic", 6}}) {
+      const Errors cubic = errors(run(method, m, phase), bowl, border);
+      EXPECT_LT(cubic.s0, 2e-5) << method << " " << phase.name();
+      EXPECT_LT(cubic.s1, 2e-5) << method << " " << phase.name();
+      EXPECT_LT(cubic.s2, 2e-5) << method << " " << phase.name();
+    }
     const Errors linear = errors(run("bilinear", m, phase), bowl, 3);
     EXPECT_GT(linear.s0, 1e-4) << phase.name() << ": the quadratic test field is too flat";
   }
@@ -304,15 +309,54 @@ TEST(DemosaicAnalytic, SmoothAolpFieldHasSmallError) {
     const double s0 = 1.0 + 0.3 * std::sin(0.05 * x - 0.03 * y);
     return stokes_from_polarization(float(s0), float(aolp), float(0.5 + 0.2 * std::cos(0.02 * (x + y))));
   };
-  const double max_mean_deg[] = {0.5, 0.1, 0.05}; // superpixel, bilinear, bicubic
-  const std::string methods[] = {"superpixel", "bilinear", "bicubic"};
-  for (int k = 0; k < 3; ++k)
+  const double max_mean_deg[] = {0.5, 0.1, 0.05, 0.05}; // superpixel, bilinear, bicubic, ic
+  const std::string methods[] = {"superpixel", "bilinear", "bicubic", "ic"};
+  for (int k = 0; k < 4; ++k)
     for (MosaicPhase phase : kPhases) {
       const Errors e = errors(run(methods[k], render(96, 80, phase, smooth), phase), smooth, 4);
       EXPECT_LT(e.aolp_mean * 180 / kPi, max_mean_deg[k]) << methods[k] << " " << phase.name();
       EXPECT_LT(e.aolp * 180 / kPi, 5 * max_mean_deg[k]) << methods[k] << " " << phase.name();
       EXPECT_LT(e.dolp, 0.02) << methods[k] << " " << phase.name();
     }
+}
+
+// IC's point: across a sharp intensity edge of uniformly polarized light, interpolating
+// along the edge instead of across it gives less false polarization than bicubic. At a
+// diagonal edge both passes find same-side samples (about a third of bicubic's error);
+// at an edge along the rows or columns the diagonal channel only has samples across the
+// edge, so IC is no worse than bicubic there, and no better.
+TEST(DemosaicAnalytic, IcFollowsEdgesWithLessFalsePolarizationThanBicubic) {
+  const float dolp = 0.3f, aolp = 0.5f;
+  struct Edge {
+    const char *name;
+    double nx, ny; // the edge is where nx * x + ny * y = c
+  };
+  for (const Edge edge : {Edge{"vertical", 1, 0}, {"horizontal", 0, 1}, {"falling diagonal", 1, 1},
+                          {"rising diagonal", 1, -1}}) {
+    const double c = edge.nx * 24.3 + edge.ny * 20.1; // through (24.3, 20.1)
+    const Field step = [&](double x, double y) {
+      return stokes_from_polarization(edge.nx * x + edge.ny * y < c ? 0.3f : 1.5f, aolp, dolp);
+    };
+    double false_dolp[2] = {0, 0};
+    for (MosaicPhase phase : kPhases) {
+      const ImageF m = render(48, 40, phase, step);
+      int k = 0;
+      for (const char *method : {"bicubic", "ic"}) {
+        const PolarPlanes out = run(method, m, phase);
+        for (int y = 8; y < 32; ++y)
+          for (int x = 8; x < 40; ++x)
+            false_dolp[k] += std::fabs(out.dolp.at(x, y) - dolp);
+        ++k;
+      }
+    }
+    std::printf("%-17s edge: mean |DoLP error| bicubic %.4f, ic %.4f\n", edge.name, false_dolp[0] / (4 * 24 * 32),
+                false_dolp[1] / (4 * 24 * 32));
+    EXPECT_GT(false_dolp[0], 0.01 * 4 * 24 * 32) << edge.name << ": the edge is not in the measured window";
+    if (edge.nx != 0 && edge.ny != 0)
+      EXPECT_LT(false_dolp[1], false_dolp[0] / 2.5) << edge.name;
+    else
+      EXPECT_LE(false_dolp[1], false_dolp[0] * (1 + 1e-6)) << edge.name;
+  }
 }
 
 // The phase is honoured: a mosaic demosaiced with its own phase is close; with another
