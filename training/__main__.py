@@ -80,10 +80,11 @@ def cmd_train(a):
 def cmd_resume(a):
     from . import trainer
     recipe = None
-    if a.steps or a.threads:
+    if a.steps or a.threads or a.lr_final:
         recipe = trainer.Recipe(**trainer.load_checkpoint(Path(a.out) / "checkpoint.pt")["recipe"])
         recipe.steps = a.steps or recipe.steps
         recipe.threads = a.threads or recipe.threads
+        recipe.lr_final = a.lr_final or recipe.lr_final
     print(json.dumps(trainer.train(a.out, recipe, resume=True, max_minutes=a.max_minutes), indent=1))
 
 
@@ -207,7 +208,9 @@ def main(argv=None):
     p.add_argument("out")
     p.add_argument("--steps", type=int, default=0, help="new total number of steps (default: the recipe's)")
     p.add_argument("--threads", type=int, default=0,
-                   help="torch threads from now on (default: the recipe's); changes speed, not results")
+                   help="torch threads from now on (default: the recipe's); changes speed (results only to rounding)")
+    p.add_argument("--lr-final", type=float, default=0.0,
+                   help="new final lr of the decay (default: the recipe's); best changed before the decay begins")
     p.add_argument("--max-minutes", type=float, default=None)
     p.set_defaults(func=cmd_resume)
 

@@ -207,6 +207,7 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
         if recipe is not None:
             r.steps = recipe.steps  # a resumed run may be extended
             r.threads = recipe.threads  # or moved to a machine with more cores
+            r.lr_final = recipe.lr_final
         torch.set_num_threads(max(1, r.threads))
         net = pfadn_torch.PFADN()
         net.load_state_dict(ck["network"])

@@ -76,6 +76,21 @@ class Runs(unittest.TestCase):
         with self.assertRaises(FileExistsError):
             trainer.train(self.dir / "a", tiny_recipe(), quiet=True)
 
+    def test_resume_can_extend_the_run_and_change_threads_and_final_lr(self):
+        trainer.train(self.dir / "c", tiny_recipe(steps=6, decay_fraction=0.5), quiet=True, max_minutes=0)
+        r = trainer.Recipe(**trainer.load_checkpoint(self.dir / "c" / "checkpoint.pt")["recipe"])
+        r.steps, r.threads, r.lr_final = 8, 2, 1e-6
+        result = trainer.train(self.dir / "c", r, resume=True, quiet=True)
+        self.assertEqual(result["step"], 8)
+        kept = trainer.load_checkpoint(self.dir / "c" / "checkpoint.pt")["recipe"]
+        self.assertEqual((kept["steps"], kept["threads"], kept["lr_final"]), (8, 2, 1e-6))
+        logged = [json.loads(line) for line in (self.dir / "c" / "log.jsonl").read_text().splitlines()]
+        lrs = {e["step"]: e["lr"] for e in logged if "lr" in e}
+        self.assertAlmostEqual(lrs[8], 1e-6)  # the last step runs at the new final lr
+        for step, lr in lrs.items():
+            if step > 1:
+                self.assertAlmostEqual(lr, trainer.learning_rate(r, step - 1), msg=step)
+
     def test_export_carries_provenance_and_conventions(self):
         trainer.train(self.dir / "run", tiny_recipe(steps=2, validate_every=2, validation_tiles=1), quiet=True)
         m = model_file.load_model_file(self.dir / "run" / "model.pfadn")
