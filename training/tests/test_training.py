@@ -186,6 +186,18 @@ class Acceptance(unittest.TestCase):
         self.assertFalse(evaluate.acceptance(rows)[2])
         self.assertIsNone(evaluate.acceptance(rows[:2]))
 
+    def test_s0_gain_finds_a_models_intensity_scale(self):
+        from training import metrics
+        rng = np.random.default_rng(5)
+        truth = rng.uniform(0.1, 1.8, (40, 40))
+        self.assertAlmostEqual(metrics.s0_gain(truth, truth), 1.0)
+        self.assertAlmostEqual(metrics.s0_gain(0.8 * truth, truth), 1.25)
+        noisy = 0.8 * truth + rng.normal(0, 0.01, truth.shape)
+        g = metrics.s0_gain(noisy, truth)
+        self.assertAlmostEqual(g, 1.25, places=2)
+        self.assertGreater(metrics.s0_psnr_db(g * noisy, truth), metrics.s0_psnr_db(noisy, truth) + 10)
+        self.assertEqual(metrics.s0_psnr_db(truth, truth), float("inf"))
+
 
 if __name__ == "__main__":
     unittest.main()
