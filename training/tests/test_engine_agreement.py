@@ -89,13 +89,19 @@ class EngineAgreement(unittest.TestCase):
             rows, text = evaluate.run(Path(d) / "set", out, count=2, size=(64, 64), models=[("Random", model)],
                                       include_default=False, keras_dir=None, log=lambda s: None)
             labels = [label for label, _ in rows]
-            self.assertEqual(labels[:3], ["Superpixel", "Bilinear", "Bicubic"])
+            self.assertEqual(labels[:4], ["Superpixel", "Bilinear", "Bicubic", "IC"])
             self.assertIn("Random", labels)
             self.assertIn("| Bicubic |", out.read_text())
             by = dict(rows)
             self.assertEqual(by["Bicubic"]["images"], 2)
             # a random network is far worse than bilinear on the angle
             self.assertGreater(by["Random"]["aolp_mae_deg_masked"][0], by["Bilinear"]["aolp_mae_deg_masked"][0])
+            # classical methods keep S0's scale; a random network does not, and is named for it
+            for label in labels[:4]:
+                self.assertAlmostEqual(by[label]["s0_gain"][0], 1.0, delta=evaluate.GAIN_TOLERANCE, msg=label)
+            scale_section = out.read_text().split("## Intensity scale", 1)[1].split("##", 1)[0]
+            self.assertIn("- Random: g = ", scale_section)
+            self.assertNotIn("Bicubic", scale_section)
             # the set is reused when its parameters match
             again = evaluate.make_eval_set(Path(d) / "set", 2, (64, 64))
             self.assertEqual(len(again["images"]), 2)
