@@ -702,6 +702,11 @@ void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const
   // that does not read, is dropped by ZeroMQ.
   const auto more = zmq::send_flags::sndmore | zmq::send_flags::dontwait;
   try {
+    // The pipe learns that the client has read its replies from commands (one per
+    // reply_hwm/2 replies read), which send() and recv() process only now and then; a client
+    // that asks again as soon as it has its answer could look reply_hwm replies behind and
+    // have the next one dropped (seen under load). Reading ZMQ_EVENTS processes them now.
+    (void)socket.get(zmq::sockopt::events);
     for (auto &part : envelope)
       socket.send(part, more);
     zmq::message_t reply_part(bytes.data(), bytes.size());

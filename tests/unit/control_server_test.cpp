@@ -358,7 +358,9 @@ TEST_F(ControlServerTest, RandomBytesAlwaysGetExactlyOneReply) {
       ch = char(byte(rng));
     client.send_parts({"", blob});
     auto r = client.reply();
-    ASSERT_TRUE(r.has_value()) << "blob " << i;
+    const auto c = server->counters();
+    ASSERT_TRUE(r.has_value()) << "blob " << i << " (" << blob.size() << " bytes): no reply; the server has read "
+                               << c.requests << " requests and answered " << c.errors << " with an error";
   }
   EXPECT_FALSE(client.reply(100ms).has_value()) << "one reply per request";
   expect_status_works(client, 5);
