@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "core/pixel_format.h"
-#include "demosaic/demosaicer.h"
+#include "demosaic/demosaic_factory.h"
 
 namespace polar {
 namespace {
@@ -254,9 +254,7 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   auto &dem = c.demosaic;
   r.string("demosaic", "method", dem.method);
   {
-    std::vector<std::string> methods = {"pfadn"};
-    for (const auto &m : classical_methods())
-      methods.push_back(m);
+    const std::vector<std::string> methods = demosaic_methods();
     if (std::find(methods.begin(), methods.end(), dem.method) == methods.end())
       r.fail("demosaic", "method", dem.method, "one of " + join(methods));
   }

@@ -6,10 +6,17 @@
 
 namespace polar {
 
-std::string demosaic_method_list() {
-  std::string out = "pfadn";
+std::vector<std::string> demosaic_methods() {
+  std::vector<std::string> methods = {"pfadn"};
   for (const auto &m : classical_methods())
-    out += ", " + m;
+    methods.push_back(m);
+  return methods;
+}
+
+std::string demosaic_method_list() {
+  std::string out;
+  for (const auto &m : demosaic_methods())
+    out += (out.empty() ? "" : ", ") + m;
   return out;
 }
 

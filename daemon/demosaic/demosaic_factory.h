@@ -3,6 +3,7 @@
 // or PFADN with a model file (the shipped default when none is given).
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "demosaic/demosaicer.h"
 
@@ -15,7 +16,9 @@ struct DemosaicSettings {
   int tile_size = 128;    // pfadn tile edge in pixels
 };
 
-// "pfadn, bilinear, bicubic, superpixel, ..." for help texts and error messages.
+// Every method make_demosaicer accepts: "pfadn", then the classical ones.
+std::vector<std::string> demosaic_methods();
+// The same as "pfadn, superpixel, bilinear, ..." for help texts and error messages.
 std::string demosaic_method_list();
 // Where the model shipped with polard lives (used when [demosaic] model is empty): the
 // installed copy (<prefix>/share/polard/models) if there is one, else the source tree's.

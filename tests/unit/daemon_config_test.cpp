@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "demosaic/demosaicer.h"
+#include "demosaic/demosaic_factory.h"
 
 namespace polar {
 namespace {
@@ -106,10 +106,7 @@ TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
 }
 
 TEST(DaemonConfig, EveryDemosaicMethodIsAccepted) {
-  std::vector<std::string> methods = {"pfadn"};
-  for (const auto &m : classical_methods())
-    methods.push_back(m);
-  for (const auto &m : methods) {
+  for (const auto &m : demosaic_methods()) {
     auto c = parse_daemon_config("[camera]\nserial=A\n[demosaic]\nmethod=" + m + "\n", "t.conf");
     ASSERT_TRUE(c.ok()) << m << ": " << c.message();
     EXPECT_EQ(c->demosaic.method, m);
