@@ -54,6 +54,18 @@ def _recipe_args(p, defaults):
     p.add_argument("--max-minutes", type=float, default=None,
                    help="stop (with a checkpoint) after this wall time; resume later")
     p.add_argument("--no-photos", action="store_true", help="synthetic data from procedural images only")
+    p.add_argument("--dolp-floor", type=_dolp_floor, default=defaults.dolp_floor,
+                   help="the angle loss ignores pixels whose true DoLP is below this (default %(default)g)")
+
+
+def _dolp_floor(text):
+    try:
+        v = float(text)
+    except ValueError:
+        v = -1.0
+    if not 0.0 <= v < 1.0:
+        raise argparse.ArgumentTypeError("%r: expected a DoLP in [0, 1)" % text)
+    return v
 
 
 def _recipe_from(a, **extra):
@@ -62,7 +74,7 @@ def _recipe_from(a, **extra):
                   decay_fraction=a.decay_fraction, seed=a.seed, threads=a.threads,
                   checkpoint_every=a.checkpoint_every, validate_every=a.validate_every,
                   validation_tiles=a.validation_tiles, log_every=a.log_every, name=a.name, notes=a.notes,
-                  photos=not a.no_photos, **extra)
+                  photos=not a.no_photos, dolp_floor=a.dolp_floor, **extra)
 
 
 def _check_tile(a):
@@ -80,11 +92,13 @@ def cmd_train(a):
 def cmd_resume(a):
     from . import trainer
     recipe = None
-    if a.steps or a.threads or a.lr_final:
+    if a.steps or a.threads or a.lr_final or a.dolp_floor is not None:
         recipe = trainer.Recipe(**trainer.load_checkpoint(Path(a.out) / "checkpoint.pt")["recipe"])
         recipe.steps = a.steps or recipe.steps
         recipe.threads = a.threads or recipe.threads
         recipe.lr_final = a.lr_final or recipe.lr_final
+        if a.dolp_floor is not None:
+            recipe.dolp_floor = a.dolp_floor
     print(json.dumps(trainer.train(a.out, recipe, resume=True, max_minutes=a.max_minutes), indent=1))
 
 
@@ -211,6 +225,8 @@ def main(argv=None):
                    help="torch threads from now on (default: the recipe's); changes speed (results only to rounding)")
     p.add_argument("--lr-final", type=float, default=0.0,
                    help="new final lr of the decay (default: the recipe's); best changed before the decay begins")
+    p.add_argument("--dolp-floor", type=_dolp_floor, default=None,
+                   help="new DoLP floor of the angle loss from now on (default: the recipe's)")
     p.add_argument("--max-minutes", type=float, default=None)
     p.set_defaults(func=cmd_resume)
 

@@ -11,16 +11,23 @@ sign: see targets()). SSIM is the Gaussian-window SSIM of Wang et al. (11x11, si
 K1 = 0.01, K2 = 0.03) over the 'valid' window positions, with the dynamic range L = 2 x
 the intensity of a full-scale S0 (S0 reaches 2 of full scale).
 
-One addition: where the true DoLP is below `dolp_floor` the angle is undefined (the
-target is arbitrary), so those pixels do not enter L_A.
+One addition: where the true DoLP is below `dolp_floor` the angle is not recoverable from a
+noisy mosaic (and the evaluation, like the daemon's consumers, treats it as undefined), so
+those pixels do not enter L_A. Their error is near-random, so left in they would dominate
+L_A's gradient with noise. The default is the evaluation's mask, metrics.DOLP_MASK; runs
+made before the floor was a recipe setting used LEGACY_DOLP_FLOOR.
 """
 import math
 
 import torch
 import torch.nn.functional as F
 
+from .metrics import DOLP_MASK
+
 GAMMA = 0.5
 BETA = 0.84
+DOLP_FLOOR = DOLP_MASK
+LEGACY_DOLP_FLOOR = 0.01
 
 
 def _gaussian_1d(size=11, sigma=1.5, device=None):
@@ -56,7 +63,7 @@ def targets(model, s0, aolp):
 
 
 def pfadn_loss(intensity, uv, target_intensity, target_uv, dolp=None, intensity_full_scale=2.0,
-               gamma=GAMMA, beta=BETA, dolp_floor=0.01):
+               gamma=GAMMA, beta=BETA, dolp_floor=DOLP_FLOOR):
     """Returns (total, L_I, L_A) as tensors."""
     l1 = (intensity - target_intensity).abs().mean()
     l_i = (1 - beta) * l1 + beta * (1 - ssim(intensity, target_intensity, intensity_full_scale))

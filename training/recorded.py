@@ -5,7 +5,7 @@ Layout: a directory with one sub-directory per recorded frame, each holding
                              (normalised), as `polarctl demosaic --input` reads it
   truth_s0.tiff              S0 = I0 + I90 in normalised units (32-bit float)
   truth_aolp.tiff            AoLP in radians, [-pi/2, pi/2)
-  truth_dolp.tiff            optional: DoLP; where < 0.01 the angle is not trained
+  truth_dolp.tiff            optional: DoLP; where below the DoLP floor the angle is not trained
   meta.json                  optional: {"bits": 12, "phase": "90-45/135-0" or "dx,dy"}
 which is the layout polar-synth writes and `polarctl demosaic --truth-dir` reads. Without
 meta.json a 16-bit file is taken as full 16-bit scale and the phase as the sensor's own

@@ -52,6 +52,7 @@ class Recipe:
     notes: str = ""
     gamma: float = loss_mod.GAMMA
     beta: float = loss_mod.BETA
+    dolp_floor: float = loss_mod.DOLP_FLOOR  # L_A ignores pixels whose true DoLP is below this
 
 
 def learning_rate(r, step):
@@ -84,6 +85,8 @@ def load_checkpoint(path):
     ck = torch.load(str(path), map_location="cpu")
     if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
         raise ValueError("%s is not a polard PFADN checkpoint" % path)
+    # Checkpoints from before the floor was a recipe setting were trained with the old one.
+    ck["recipe"].setdefault("dolp_floor", loss_mod.LEGACY_DOLP_FLOOR)
     return ck
 
 
@@ -116,8 +119,9 @@ def training_data_text(r):
 
 def recipe_text(r, step):
     return ("recipe: %d of %d steps, batch %d, tiles %d, Adam lr %g -> %g over the last %.0f%%, seed %d, "
-            "loss gamma %.2f beta %.2f (L1+SSIM on intensity, L2 on the doubled-angle vector)"
-            % (step, r.steps, r.batch, r.tile, r.lr, r.lr_final, 100 * r.decay_fraction, r.seed, r.gamma, r.beta))
+            "loss gamma %.2f beta %.2f (L1+SSIM on intensity, L2 on the doubled-angle vector where DoLP >= %g)"
+            % (step, r.steps, r.batch, r.tile, r.lr, r.lr_final, 100 * r.decay_fraction, r.seed, r.gamma, r.beta,
+               r.dolp_floor))
 
 
 def export_model(net, conv, path, name, source, training_data, notes="", camera_serial="", date=None):
@@ -208,6 +212,7 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
             r.steps = recipe.steps  # a resumed run may be extended
             r.threads = recipe.threads  # or moved to a machine with more cores
             r.lr_final = recipe.lr_final
+            r.dolp_floor = recipe.dolp_floor
         torch.set_num_threads(max(1, r.threads))
         net = pfadn_torch.PFADN()
         net.load_state_dict(ck["network"])
@@ -263,7 +268,7 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
         ti, tuv = loss_mod.targets(meta, s0, aolp)
         intensity, uv = net(x)
         total, l_i, l_a = loss_mod.pfadn_loss(intensity, uv, ti, tuv, dolp, 2.0 / meta.intensity_to_s0(),
-                                              gamma=r.gamma, beta=r.beta)
+                                              gamma=r.gamma, beta=r.beta, dolp_floor=r.dolp_floor)
         opt.zero_grad(set_to_none=True)
         total.backward()
         opt.step()

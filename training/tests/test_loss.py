@@ -5,7 +5,7 @@ import unittest
 import numpy as np
 import torch
 
-from training import loss, model_file
+from training import loss, metrics, model_file
 
 torch.set_num_threads(1)
 
@@ -68,6 +68,19 @@ class Loss(unittest.TestCase):
         i = torch.rand(1, 1, 16, 32)
         _, _, l_a = loss.pfadn_loss(i, puv, i, tuv, dolp)
         self.assertAlmostEqual(float(l_a), 0.0, places=6)
+
+    def test_angle_floor_defaults_to_the_evaluations_mask_and_is_a_parameter(self):
+        self.assertEqual(loss.DOLP_FLOOR, metrics.DOLP_MASK)
+        tuv = torch.cat((torch.ones(1, 1, 16, 16), torch.zeros(1, 1, 16, 16)), 1)
+        puv = -tuv  # |A - A^|^2 = 4 everywhere
+        dolp = torch.full((1, 1, 16, 16), 0.03)
+        dolp[..., 8:] = 0.5
+        i = torch.rand(1, 1, 16, 16)
+        # below the default floor: the DoLP-0.03 half is out, the other half's error is the mean
+        self.assertAlmostEqual(float(loss.pfadn_loss(i, puv, i, tuv, dolp)[2]), 4.0, places=5)
+        puv[..., 8:] = tuv[..., 8:]  # now only the DoLP-0.03 half is wrong
+        self.assertAlmostEqual(float(loss.pfadn_loss(i, puv, i, tuv, dolp)[2]), 0.0, places=6)
+        self.assertAlmostEqual(float(loss.pfadn_loss(i, puv, i, tuv, dolp, dolp_floor=0.01)[2]), 2.0, places=5)
 
     def test_targets_follow_model_conventions(self):
         s0 = torch.full((1, 1, 2, 2), 1.5)

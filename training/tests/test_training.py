@@ -91,6 +91,24 @@ class Runs(unittest.TestCase):
             if step > 1:
                 self.assertAlmostEqual(lr, trainer.learning_rate(r, step - 1), msg=step)
 
+    def test_angle_loss_floor_is_kept_changed_on_resume_and_recorded(self):
+        trainer.train(self.dir / "f", tiny_recipe(steps=4), quiet=True, max_minutes=0)
+        ck_path = self.dir / "f" / "checkpoint.pt"
+        self.assertEqual(trainer.load_checkpoint(ck_path)["recipe"]["dolp_floor"], loss.DOLP_FLOOR)
+        # a checkpoint written before the floor was a setting resumes with the floor it was trained with
+        ck = torch.load(str(ck_path))
+        del ck["recipe"]["dolp_floor"]
+        torch.save(ck, str(ck_path))
+        self.assertEqual(trainer.load_checkpoint(ck_path)["recipe"]["dolp_floor"], loss.LEGACY_DOLP_FLOOR)
+        cmd = [sys.executable, "-m", "training", "resume", str(self.dir / "f")]
+        bad = subprocess.run(cmd + ["--dolp-floor", "1.5"], cwd=REPO, capture_output=True, text=True)
+        self.assertNotEqual(bad.returncode, 0)
+        self.assertIn("--dolp-floor: '1.5': expected a DoLP in [0, 1)", bad.stderr)
+        subprocess.run(cmd + ["--dolp-floor", "0.2"], cwd=REPO, check=True, capture_output=True)
+        self.assertEqual(trainer.load_checkpoint(ck_path)["recipe"]["dolp_floor"], 0.2)
+        notes = model_file.load_model_file(self.dir / "f" / "model.pfadn").provenance.notes
+        self.assertIn("doubled-angle vector where DoLP >= 0.2", notes)
+
     def test_export_carries_provenance_and_conventions(self):
         trainer.train(self.dir / "run", tiny_recipe(steps=2, validate_every=2, validation_tiles=1), quiet=True)
         m = model_file.load_model_file(self.dir / "run" / "model.pfadn")
