@@ -12,8 +12,8 @@ K1 = 0.01, K2 = 0.03) over the 'valid' window positions, with the dynamic range 
 the intensity of a full-scale S0 (S0 reaches 2 of full scale).
 
 One addition: where the true DoLP is below `dolp_floor` the angle is not recoverable from a
-noisy mosaic (and the evaluation, like the daemon's consumers, treats it as undefined), so
-those pixels do not enter L_A. Their error is near-random, so left in they would dominate
+noisy mosaic (and the evaluation's masked AoLP MAE leaves it out), so those pixels do not
+enter L_A. Their error is near-random, so left in they would dominate
 L_A's gradient with noise. The default is the evaluation's mask, metrics.DOLP_MASK; runs
 made before the floor was a recipe setting used LEGACY_DOLP_FLOOR.
 """
