@@ -23,6 +23,7 @@ SET_VERSION = 2
 EVAL_PEAK_RANGE = (0.4, 1.0)
 REPO_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_MODEL = REPO_ROOT / "models" / "pfadn-default.pfadn"
+DEFAULT_MODEL_LABEL = "PFADN default model (models/pfadn-default.pfadn)"
 # Paper's Table I order for the classical methods; "ic" appears when polarctl offers it.
 CLASSICAL_ORDER = ["superpixel", "bilinear", "bicubic", "ic"]
 # |g - 1| beyond which the intensity-scale section names a method (see render()).
@@ -114,7 +115,7 @@ def run(set_dir, output=None, count=32, size=(256, 256), models=(), include_defa
             log("%-40s %6.1f s" % (method, time.time() - t))
     model_list = []
     if include_default and DEFAULT_MODEL.is_file():
-        model_list.append(("PFADN default model (models/pfadn-default.pfadn)", DEFAULT_MODEL))
+        model_list.append((DEFAULT_MODEL_LABEL, DEFAULT_MODEL))
     model_list += [(label, Path(path)) for label, path in models]
     with tempfile.TemporaryDirectory(prefix="polar-eval-models-") as work:
         model_list += import_keras_models(keras_dir, work)

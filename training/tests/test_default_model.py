@@ -58,7 +58,7 @@ class DefaultModel(unittest.TestCase):
 
     def test_beats_every_classical_method_and_meets_the_s0_bar(self):
         by = dict(self.rows)
-        model = by["PFADN default model (models/pfadn-default.pfadn)"]
+        model = by[evaluate.DEFAULT_MODEL_LABEL]
         for method in [label for label, _ in self.rows if not label.startswith("PFADN")]:
             for column in ("s0_psnr_db", "aolp_mae_deg_masked"):
                 better = (model[column][0] > by[method][column][0]) == (column == "s0_psnr_db")
