@@ -520,13 +520,16 @@ protected:
     std::filesystem::remove_all(dir_);
   }
   void TearDown() override {
-    if (!dir_.empty())
+    if (!dir_.empty()) {
       std::filesystem::remove_all(dir_);
+      std::filesystem::remove(dir_.string() + ".err");
+    }
   }
   // Exit status of the tool; its stderr in `err`.
   int run(const std::string &args, std::string &err) {
-    const auto err_file = std::filesystem::path(::testing::TempDir()) / "polar_synth_test.err";
-    const std::string cmd = tool_.string() + " " + args + " >/dev/null 2>" + err_file.string();
+    // One file per test process: ctest runs these tests side by side.
+    const auto err_file = dir_.string() + ".err";
+    const std::string cmd = tool_.string() + " " + args + " >/dev/null 2>" + err_file;
     const int status = std::system(cmd.c_str());
     err.clear();
     if (FILE *f = std::fopen(err_file.c_str(), "r")) {
