@@ -141,10 +141,9 @@ def acceptance(rows):
     """The issue's bar for the default model: >= bicubic + 1 dB S0 PSNR and <= 0.6 x
     bilinear's DoLP-masked AoLP MAE."""
     by = dict(rows)
-    label = next((l for l, _ in rows if l.startswith("PFADN default")), None)
-    if label is None or "Bicubic" not in by or "Bilinear" not in by:
+    if DEFAULT_MODEL_LABEL not in by or "Bicubic" not in by or "Bilinear" not in by:
         return None
-    d, bic, bil = by[label], by["Bicubic"], by["Bilinear"]
+    d, bic, bil = by[DEFAULT_MODEL_LABEL], by["Bicubic"], by["Bilinear"]
     psnr_gain = d["s0_psnr_db"][0] - bic["s0_psnr_db"][0]
     ratio = d["aolp_mae_deg_masked"][0] / max(bil["aolp_mae_deg_masked"][0], 1e-12)
     return psnr_gain, ratio, psnr_gain >= 1.0 and ratio <= 0.6

@@ -187,20 +187,19 @@ class Cli(unittest.TestCase):
             self.assertIn("16287 parameters", info)
 
 
-
-
 class Acceptance(unittest.TestCase):
     def test_issue_bar_for_the_default_model(self):
         from training import evaluate
         row = lambda psnr, aolp: {"s0_psnr_db": (psnr, 0), "aolp_mae_deg_masked": (aolp, 0)}
-        rows = [("Bilinear", row(30.0, 2.0)), ("Bicubic", row(31.0, 3.0)), ("PFADN default model (x)", row(32.1, 1.1))]
+        default = evaluate.DEFAULT_MODEL_LABEL
+        rows = [("Bilinear", row(30.0, 2.0)), ("Bicubic", row(31.0, 3.0)), (default, row(32.1, 1.1))]
         gain, ratio, ok = evaluate.acceptance(rows)
         self.assertAlmostEqual(gain, 1.1)
         self.assertAlmostEqual(ratio, 0.55)
         self.assertTrue(ok)
-        rows[2] = ("PFADN default model (x)", row(31.5, 1.1))
+        rows[2] = (default, row(31.5, 1.1))
         self.assertFalse(evaluate.acceptance(rows)[2])
-        rows[2] = ("PFADN default model (x)", row(33.0, 1.3))
+        rows[2] = (default, row(33.0, 1.3))
         self.assertFalse(evaluate.acceptance(rows)[2])
         self.assertIsNone(evaluate.acceptance(rows[:2]))
 
