@@ -212,7 +212,7 @@ def render(rows, index, set_dir, provenance, command):
     if acc:
         gain, ratio, ok = acc
         lines += ["", "## Acceptance (issue 5)", "",
-                  "Default model vs bicubic: %+.2f dB S0 PSNR (needs >= +1 dB); AoLP MAE (DoLP >= 0.05) = %.2f x "
+                  "Default model vs bicubic: %+.2f dB S0 PSNR (needs >= +1 dB); AoLP MAE (DoLP >= 0.05) = %.3f x "
                   "bilinear's (needs <= 0.6): **%s**." % (gain, ratio, "pass" if ok else "FAIL")]
     lines += ["", "Written %s (%s, %d CPU cores)." % (model_file.today(), platform.machine(), os.cpu_count() or 0), ""]
     return "\n".join(lines)
