@@ -1,10 +1,9 @@
 """The shipped default model on the held-out set of docs/accuracy.md: it beats every classical
-method on S0 PSNR and on DoLP-masked AoLP MAE and meets the S0 half of the project's bar
-(issue 5: >= bicubic + 1 dB), and the table in docs/accuracy.md is what the code measures now
-(so a change to a demosaicer or to the model that leaves the document stale fails here).
-The AoLP half of the bar (<= 0.6 x bilinear) is not met yet (docs/accuracy.md says by how
-much); when a model meets it, assert evaluate.acceptance() whole. About a minute on two
-cores: the set, four classical methods and the model over 32 images of 256x256."""
+method on S0 PSNR and on DoLP-masked AoLP MAE and meets the project's bar (issue 5: >= bicubic
++ 1 dB S0 PSNR, <= 0.6 x bilinear's DoLP-masked AoLP MAE), and the table in docs/accuracy.md is
+what the code measures now (so a change to a demosaicer or to the model that leaves the document
+stale fails here). About a minute on two cores: the set, four classical methods and the model
+over 32 images of 256x256."""
 import re
 import tempfile
 import unittest
@@ -56,7 +55,7 @@ class DefaultModel(unittest.TestCase):
     def tearDownClass(cls):
         cls.tmp.cleanup()
 
-    def test_beats_every_classical_method_and_meets_the_s0_bar(self):
+    def test_beats_every_classical_method_and_meets_the_bar(self):
         by = dict(self.rows)
         model = by[evaluate.DEFAULT_MODEL_LABEL]
         for method in [label for label, _ in self.rows if not label.startswith("PFADN")]:
@@ -64,8 +63,10 @@ class DefaultModel(unittest.TestCase):
                 better = (model[column][0] > by[method][column][0]) == (column == "s0_psnr_db")
                 self.assertTrue(better, "%s: default model %.3f, %s %.3f" % (column, model[column][0], method,
                                                                              by[method][column][0]))
-        gain = evaluate.acceptance(self.rows)[0]
+        gain, ratio, passed = evaluate.acceptance(self.rows)
         self.assertGreaterEqual(gain, 1.0, "S0 PSNR %+.2f dB over bicubic (the bar: >= +1 dB)" % gain)
+        self.assertLessEqual(ratio, 0.6, "masked AoLP MAE %.4f x bilinear's (the bar: <= 0.6)" % ratio)
+        self.assertTrue(passed)
 
     def test_docs_accuracy_md_is_what_the_code_measures(self):
         text = ACCURACY_DOC.read_text()
