@@ -93,7 +93,7 @@ void FramePipeline::stop() {
   pool_->wait_idle();
   std::lock_guard lock(snapshot_mutex_);
   for (auto &s : snapshots_)
-    s(publish::ControlError{v1::ERROR_CODE_UNAVAILABLE, "polard is shutting down", ""});
+    s(control::ControlError{v1::ERROR_CODE_UNAVAILABLE, "polard is shutting down", ""});
   snapshots_.clear();
 }
 
@@ -263,7 +263,7 @@ void FramePipeline::publish(const std::shared_ptr<PipelineFrame> &frame) {
         std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - frame->arrival).count()));
   }
 
-  std::vector<publish::Completion<publish::SnapshotFrame>> waiting;
+  std::vector<control::Completion<control::SnapshotFrame>> waiting;
   {
     std::lock_guard lock(snapshot_mutex_);
     waiting.swap(snapshots_);
@@ -271,7 +271,7 @@ void FramePipeline::publish(const std::shared_ptr<PipelineFrame> &frame) {
   for (auto &done : waiting) {
     if (done.expired())
       continue;
-    publish::SnapshotFrame snap;
+    control::SnapshotFrame snap;
     snap.header = out.header;
     snap.source = out.source;
     done(std::move(snap));
@@ -279,7 +279,7 @@ void FramePipeline::publish(const std::shared_ptr<PipelineFrame> &frame) {
   }
 }
 
-void FramePipeline::request_snapshot(publish::Completion<publish::SnapshotFrame> done) {
+void FramePipeline::request_snapshot(control::Completion<control::SnapshotFrame> done) {
   std::lock_guard lock(snapshot_mutex_);
   // The control server bounds pending snapshots; expired ones are dropped here.
   std::erase_if(snapshots_, [](const auto &s) { return s.expired(); });

@@ -29,7 +29,7 @@
 #include "pipeline/drop_queue.h"
 #include "pipeline/latency_window.h"
 #include "polar/v1/frame.pb.h"
-#include "publish/control_server.h"
+#include "control/completion.h"
 #include "publish/frame_publisher.h"
 
 namespace polar {
@@ -74,7 +74,7 @@ public:
 
   // Completes with the next frame published after this call (full resolution, F32
   // planes, raw mosaic). Thread-safe; bounded by the control server's own limit.
-  void request_snapshot(publish::Completion<publish::SnapshotFrame> done);
+  void request_snapshot(control::Completion<control::SnapshotFrame> done);
 
   PipelineStatus status() const;
   // True while the intake and publisher threads are looping (each checks in at least
@@ -110,7 +110,7 @@ private:
   std::shared_ptr<Recycler> recycler_;
 
   std::mutex snapshot_mutex_;
-  std::vector<publish::Completion<publish::SnapshotFrame>> snapshots_;
+  std::vector<control::Completion<control::SnapshotFrame>> snapshots_;
 
   std::atomic<bool> stopping_{false};
   std::atomic<std::int64_t> intake_heartbeat_{0}, publisher_heartbeat_{0};

@@ -46,7 +46,7 @@ camera::FeatureValue from_wire(const v1::FeatureValue &v) {
   }
 }
 
-publish::ControlError to_control_error(const camera::FeatureError &e) {
+control::ControlError to_control_error(const camera::FeatureError &e) {
   v1::ErrorCode code = v1::ERROR_CODE_INTERNAL;
   switch (e.code) {
   case camera::FeatureErrorCode::UnknownFeature: code = v1::ERROR_CODE_UNKNOWN_FEATURE; break;
@@ -108,7 +108,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config) {
     return pipeline.status();
   d->pipeline_ = std::move(*pipeline);
 
-  auto control = publish::ControlServer::start(d->context_, c.control, *d);
+  auto control = control::ControlServer::start(d->context_, c.control, *d);
   if (!control.ok())
     return Status::error("[control] " + control.message());
   d->control_ = std::move(*control);
@@ -256,9 +256,9 @@ v1::StatusReply Daemon::status() {
   return r;
 }
 
-void Daemon::get_features(const v1::GetFeatureRequest &request, publish::Completion<v1::GetFeatureReply> done) {
+void Daemon::get_features(const v1::GetFeatureRequest &request, control::Completion<v1::GetFeatureReply> done) {
   std::vector<std::string> names(request.names().begin(), request.names().end());
-  auto shared = std::make_shared<publish::Completion<v1::GetFeatureReply>>(std::move(done));
+  auto shared = std::make_shared<control::Completion<v1::GetFeatureReply>>(std::move(done));
   camera_->get_features(std::move(names), [shared](camera::FeatureResult<camera::NamedFeatureValues> result) {
     if (camera::is_error(result))
       return (*shared)(to_control_error(camera::error_of(result)));
@@ -269,8 +269,8 @@ void Daemon::get_features(const v1::GetFeatureRequest &request, publish::Complet
   });
 }
 
-void Daemon::set_feature(const v1::SetFeatureRequest &request, publish::Completion<v1::SetFeatureReply> done) {
-  auto shared = std::make_shared<publish::Completion<v1::SetFeatureReply>>(std::move(done));
+void Daemon::set_feature(const v1::SetFeatureRequest &request, control::Completion<v1::SetFeatureReply> done) {
+  auto shared = std::make_shared<control::Completion<v1::SetFeatureReply>>(std::move(done));
   const std::string name = request.name();
   camera_->set_feature(name, from_wire(request.value()), [shared, name](camera::FeatureResult<camera::FeatureValue> r) {
     if (camera::is_error(r))
@@ -338,17 +338,17 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
   return reply;
 }
 
-void Daemon::reload_config(const v1::ReloadConfigRequest &request, publish::Completion<v1::ReloadConfigReply> done) {
+void Daemon::reload_config(const v1::ReloadConfigRequest &request, control::Completion<v1::ReloadConfigReply> done) {
   std::string error;
   auto reply = reload(request.dry_run(), error);
   if (!error.empty())
-    return done(publish::ControlError{v1::ERROR_CODE_INVALID_VALUE, error, "config"});
+    return done(control::ControlError{v1::ERROR_CODE_INVALID_VALUE, error, "config"});
   done(std::move(reply));
 }
 
-void Daemon::snapshot(publish::Completion<publish::SnapshotFrame> done) {
+void Daemon::snapshot(control::Completion<control::SnapshotFrame> done) {
   if (camera_->state() != camera::CameraState::Streaming)
-    return done(publish::ControlError{v1::ERROR_CODE_UNAVAILABLE,
+    return done(control::ControlError{v1::ERROR_CODE_UNAVAILABLE,
                                       std::string("no frames: the camera is ") +
                                           std::string(camera::camera_state_name(camera_->state())),
                                       ""});

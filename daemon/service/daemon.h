@@ -14,13 +14,13 @@
 #include "camera/camera_supervisor.h"
 #include "config/daemon_config.h"
 #include "pipeline/frame_pipeline.h"
-#include "publish/control_server.h"
+#include "control/control_server.h"
 #include "publish/frame_publisher.h"
 #include "service/systemd_notifier.h"
 
 namespace polar {
 
-class Daemon final : public publish::ControlHandler {
+class Daemon final : public control::ControlHandler {
 public:
   // Validates everything that can fail before the camera is touched: sockets bind, the
   // model loads. Errors name the config key.
@@ -39,11 +39,11 @@ public:
 
   // ControlHandler (control server thread).
   v1::StatusReply status() override;
-  void get_features(const v1::GetFeatureRequest &request, publish::Completion<v1::GetFeatureReply> done) override;
-  void set_feature(const v1::SetFeatureRequest &request, publish::Completion<v1::SetFeatureReply> done) override;
+  void get_features(const v1::GetFeatureRequest &request, control::Completion<v1::GetFeatureReply> done) override;
+  void set_feature(const v1::SetFeatureRequest &request, control::Completion<v1::SetFeatureReply> done) override;
   void reload_config(const v1::ReloadConfigRequest &request,
-                     publish::Completion<v1::ReloadConfigReply> done) override;
-  void snapshot(publish::Completion<publish::SnapshotFrame> done) override;
+                     control::Completion<v1::ReloadConfigReply> done) override;
+  void snapshot(control::Completion<control::SnapshotFrame> done) override;
 
 private:
   explicit Daemon(DaemonConfig config);
@@ -58,7 +58,7 @@ private:
   std::unique_ptr<publish::FramePublisher> publisher_;
   std::unique_ptr<camera::CameraSupervisor> camera_;
   std::unique_ptr<FramePipeline> pipeline_;
-  std::unique_ptr<publish::ControlServer> control_;
+  std::unique_ptr<control::ControlServer> control_;
   SystemdNotifier systemd_;
 };
 

@@ -1,32 +1,27 @@
-#include "publish/control_server.h"
-
-#include <sys/eventfd.h>
-#include <unistd.h>
+#include "control/control_server.h"
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cerrno>
-#include <cmath>
 #include <cstring>
-#include <deque>
 #include <exception>
-#include <mutex>
-#include <optional>
 #include <unordered_map>
 #include <utility>
+#include <vector>
 
+#include "control/reply_mailbox.h"
+#include "control/request_checks.h"
 #include "core/log.h"
+#include "publish/plane_encoding.h"
 
-namespace polar::publish {
+namespace polar::control {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
 // Envelope hops plus the Request: more parts than this cannot be a well-formed request.
 constexpr std::size_t kMaxRequestParts = 16;
-constexpr std::size_t kMaxFeatureNames = 64;
-constexpr std::size_t kMaxFeatureNameBytes = 256;
-constexpr std::size_t kMaxStringValueBytes = 4096;
 // Requests read per loop iteration before completions and deadlines get their turn.
 constexpr int kRequestsPerIteration = 64;
 
@@ -36,101 +31,6 @@ const std::vector<v1::PlaneKind> kDefaultSnapshotPlanes = {v1::PLANE_KIND_RAW, v
 
 ControlError error(v1::ErrorCode code, std::string message, std::string field = {}) {
   return ControlError{code, std::move(message), std::move(field)};
-}
-
-// GenICam feature names are identifiers; anything else cannot name a feature.
-bool is_feature_name(const std::string &name) {
-  if (name.empty() || name.size() > kMaxFeatureNameBytes)
-    return false;
-  auto alpha = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; };
-  auto digit = [](char c) { return c >= '0' && c <= '9'; };
-  if (!alpha(name[0]))
-    return false;
-  return std::all_of(name.begin(), name.end(), [&](char c) { return alpha(c) || digit(c); });
-}
-
-std::optional<ControlError> check_feature_name(const std::string &name, const std::string &field) {
-  if (name.empty())
-    return error(v1::ERROR_CODE_BAD_REQUEST, field + " is empty; accepted: a GenICam feature name such as ExposureTime",
-                 field);
-  if (name.size() > kMaxFeatureNameBytes)
-    return error(v1::ERROR_CODE_BAD_REQUEST,
-                 field + " is " + std::to_string(name.size()) + " bytes long; accepted: at most " +
-                     std::to_string(kMaxFeatureNameBytes),
-                 field);
-  if (!is_feature_name(name))
-    return error(v1::ERROR_CODE_BAD_REQUEST,
-                 field + " '" + name + "' is not a feature name; accepted: letters, digits and '_', not starting "
-                                       "with a digit (e.g. ExposureTime)",
-                 field);
-  return std::nullopt;
-}
-
-std::optional<ControlError> check_get_feature(const v1::GetFeatureRequest &r) {
-  if (r.names_size() == 0)
-    return error(v1::ERROR_CODE_BAD_REQUEST, "get_feature.names is empty; accepted: 1 to 64 feature names",
-                 "get_feature.names");
-  if (std::size_t(r.names_size()) > kMaxFeatureNames)
-    return error(v1::ERROR_CODE_BAD_REQUEST,
-                 "get_feature.names has " + std::to_string(r.names_size()) + " names; accepted: 1 to 64",
-                 "get_feature.names");
-  for (int i = 0; i < r.names_size(); ++i)
-    if (auto e = check_feature_name(r.names(i), "get_feature.names[" + std::to_string(i) + "]"))
-      return e;
-  return std::nullopt;
-}
-
-std::optional<ControlError> check_set_feature(const v1::SetFeatureRequest &r) {
-  if (auto e = check_feature_name(r.name(), "set_feature.name"))
-    return e;
-  const v1::FeatureValue &v = r.value();
-  switch (v.value_case()) {
-  case v1::FeatureValue::VALUE_NOT_SET:
-    return error(v1::ERROR_CODE_BAD_REQUEST,
-                 "set_feature.value is not set; accepted: one of int_value, float_value, bool_value, string_value",
-                 "set_feature.value");
-  case v1::FeatureValue::kStringValue:
-    if (v.string_value().size() > kMaxStringValueBytes)
-      return error(v1::ERROR_CODE_BAD_REQUEST,
-                   "set_feature.value.string_value is " + std::to_string(v.string_value().size()) +
-                       " bytes long; accepted: at most " + std::to_string(kMaxStringValueBytes),
-                   "set_feature.value.string_value");
-    break;
-  case v1::FeatureValue::kFloatValue:
-    if (!std::isfinite(v.float_value()))
-      return error(v1::ERROR_CODE_INVALID_VALUE,
-                   "set_feature.value.float_value is not a finite number; accepted: a finite value in the "
-                   "feature's bounds",
-                   "set_feature.value.float_value");
-    break;
-  default: break;
-  }
-  return std::nullopt;
-}
-
-std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &r, const ControlServerOptions &options) {
-  const auto max_ms = std::uint64_t(options.max_snapshot_timeout.count());
-  if (r.timeout_ms() > max_ms)
-    return error(v1::ERROR_CODE_BAD_REQUEST,
-                 "snapshot.timeout_ms=" + std::to_string(r.timeout_ms()) + " is too long; accepted: 0 (default " +
-                     std::to_string(options.default_snapshot_timeout.count()) + ") to " + std::to_string(max_ms),
-                 "snapshot.timeout_ms");
-  std::vector<int> seen;
-  for (int i = 0; i < r.planes_size(); ++i) {
-    const int kind = r.planes(i);
-    const std::string field = "snapshot.planes[" + std::to_string(i) + "]";
-    if (plane_kind_name(v1::PlaneKind(kind)).empty())
-      return error(v1::ERROR_CODE_BAD_REQUEST,
-                   field + "=" + std::to_string(kind) + " is not a plane kind this daemon produces; accepted: "
-                                                         "RAW, INTENSITY, AOLP, DOLP, S1, S2",
-                   field);
-    if (std::find(seen.begin(), seen.end(), kind) != seen.end())
-      return error(v1::ERROR_CODE_BAD_REQUEST,
-                   field + ": plane " + v1::PlaneKind_Name(v1::PlaneKind(kind)) + " listed twice; each at most once",
-                   field);
-    seen.push_back(kind);
-  }
-  return std::nullopt;
 }
 
 // One part, or nothing when none is waiting. Retries a signal's interruption, which must not
@@ -146,184 +46,7 @@ bool receive_part(zmq::socket_t &socket, zmq::message_t &part) {
   }
 }
 
-// An eventfd: completions on other threads write it, the server thread polls it.
-class EventFd {
-public:
-  EventFd() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {}
-  ~EventFd() {
-    if (fd_ >= 0)
-      ::close(fd_);
-  }
-  EventFd(const EventFd &) = delete;
-  EventFd &operator=(const EventFd &) = delete;
-
-  bool valid() const { return fd_ >= 0; }
-  int fd() const { return fd_; }
-  void signal() const {
-    const std::uint64_t one = 1;
-    // Only fails when the counter is saturated, and then the poller is awake anyway.
-    [[maybe_unused]] ssize_t n = ::write(fd_, &one, sizeof one);
-  }
-  void drain() const {
-    std::uint64_t value = 0;
-    [[maybe_unused]] ssize_t n = ::read(fd_, &value, sizeof value);
-  }
-
-private:
-  int fd_;
-};
-
 } // namespace
-
-namespace detail {
-
-// One answered request on its way from any thread to the server thread.
-struct Outcome {
-  std::uint64_t token = 0;
-  v1::Reply reply; // result set; request_id is filled in by the server
-  std::vector<EncodedPlane> planes;
-};
-
-class ReplyMailbox {
-public:
-  bool valid() const { return event_.valid(); }
-  int fd() const { return event_.fd(); }
-  bool closed() const { return closed_.load(std::memory_order_acquire); }
-
-  void post(Outcome outcome) {
-    {
-      std::lock_guard lock(mutex_);
-      if (closed())
-        return;
-      queue_.push_back(std::move(outcome));
-    }
-    event_.signal();
-  }
-  std::deque<Outcome> take() {
-    event_.drain();
-    std::lock_guard lock(mutex_);
-    return std::exchange(queue_, {});
-  }
-  // After close, posts are dropped: nothing is left to send them.
-  void close() {
-    {
-      std::lock_guard lock(mutex_);
-      closed_.store(true, std::memory_order_release);
-      queue_.clear();
-    }
-    event_.signal();
-  }
-
-private:
-  EventFd event_;
-  std::mutex mutex_;
-  std::deque<Outcome> queue_;
-  std::atomic<bool> closed_{false};
-};
-
-} // namespace detail
-
-// ------------------------------------------------------------------------- Completion
-
-namespace {
-
-void fill_result(detail::Outcome &o, v1::GetFeatureReply r, const std::vector<v1::PlaneKind> &) {
-  *o.reply.mutable_get_feature() = std::move(r);
-}
-void fill_result(detail::Outcome &o, v1::SetFeatureReply r, const std::vector<v1::PlaneKind> &) {
-  *o.reply.mutable_set_feature() = std::move(r);
-}
-void fill_result(detail::Outcome &o, v1::ReloadConfigReply r, const std::vector<v1::PlaneKind> &) {
-  *o.reply.mutable_reload_config() = std::move(r);
-}
-// Runs on the completing thread, so quantising RAW never holds up the server thread.
-void fill_result(detail::Outcome &o, SnapshotFrame frame, const std::vector<v1::PlaneKind> &kinds) {
-  std::vector<EncodedPlane> planes;
-  for (auto kind : kinds) {
-    auto plane = encode_plane(frame.source, kind, kind == v1::PLANE_KIND_RAW ? PlaneDtype::U16 : PlaneDtype::F32);
-    if (!plane) {
-      auto *e = o.reply.mutable_error();
-      e->set_code(v1::ERROR_CODE_INTERNAL);
-      e->set_message("snapshot: " + plane.message());
-      return;
-    }
-    planes.push_back(std::move(plane).value());
-  }
-  v1::FrameHeader *header = o.reply.mutable_snapshot()->mutable_header();
-  *header = std::move(frame.header);
-  header->set_decimation(1);
-  header->clear_planes();
-  for (const auto &p : planes)
-    *header->add_planes() = p.descriptor;
-  o.planes = std::move(planes);
-}
-
-void fill_error(detail::Outcome &o, const ControlError &e) {
-  auto *err = o.reply.mutable_error();
-  err->set_code(e.code == v1::ERROR_CODE_UNSPECIFIED ? v1::ERROR_CODE_INTERNAL : e.code);
-  err->set_message(e.message);
-  err->set_field(e.field);
-}
-
-} // namespace
-
-template <typename T>
-Completion<T>::Completion(std::shared_ptr<detail::ReplyMailbox> mailbox, std::uint64_t token,
-                          Clock::time_point deadline, std::vector<v1::PlaneKind> snapshot_planes)
-    : mailbox_(std::move(mailbox)), token_(token), deadline_(deadline), snapshot_planes_(std::move(snapshot_planes)) {}
-
-template <typename T>
-Completion<T>::Completion(Completion &&other) noexcept
-    : mailbox_(std::move(other.mailbox_)), token_(other.token_), deadline_(other.deadline_),
-      snapshot_planes_(std::move(other.snapshot_planes_)) {}
-
-template <typename T> Completion<T> &Completion<T>::operator=(Completion &&other) noexcept {
-  if (this != &other) {
-    if (mailbox_) // answer the request this one stood for before taking over another
-      (*this)(ControlError{v1::ERROR_CODE_INTERNAL, "the daemon dropped the request without answering", {}});
-    mailbox_ = std::move(other.mailbox_);
-    token_ = other.token_;
-    deadline_ = other.deadline_;
-    snapshot_planes_ = std::move(other.snapshot_planes_);
-  }
-  return *this;
-}
-
-template <typename T> Completion<T>::~Completion() {
-  if (mailbox_)
-    (*this)(ControlError{v1::ERROR_CODE_INTERNAL, "the daemon dropped the request without answering", {}});
-}
-
-template <typename T> void Completion<T>::operator()(ControlResult<T> result) {
-  std::shared_ptr<detail::ReplyMailbox> mailbox = std::move(mailbox_);
-  mailbox_.reset();
-  if (!mailbox || mailbox->closed())
-    return;
-  detail::Outcome outcome;
-  outcome.token = token_;
-  try {
-    if (auto *e = std::get_if<ControlError>(&result))
-      fill_error(outcome, *e);
-    else
-      fill_result(outcome, std::get<T>(std::move(result)), snapshot_planes_);
-  } catch (const std::exception &e) { // e.g. bad_alloc while quantising a huge RAW plane
-    outcome = detail::Outcome{};
-    outcome.token = token_;
-    fill_error(outcome, ControlError{v1::ERROR_CODE_INTERNAL, std::string("cannot build the reply: ") + e.what(), {}});
-  }
-  mailbox->post(std::move(outcome));
-}
-
-template <typename T> bool Completion<T>::expired() const {
-  return !mailbox_ || mailbox_->closed() || Clock::now() >= deadline_;
-}
-
-template class Completion<v1::GetFeatureReply>;
-template class Completion<v1::SetFeatureReply>;
-template class Completion<v1::ReloadConfigReply>;
-template class Completion<SnapshotFrame>;
-
-// ---------------------------------------------------------------------- the server
 
 struct ControlServer::Impl {
   struct Pending {
@@ -335,13 +58,13 @@ struct ControlServer::Impl {
 
   Impl(zmq::context_t &context, ControlHandler &h, ControlServerOptions o, std::size_t max_bytes)
       : socket(context, zmq::socket_type::router), handler(h), options(o), max_request_bytes(max_bytes),
-        mailbox(std::make_shared<detail::ReplyMailbox>()) {}
+        mailbox(std::make_shared<ReplyMailbox>()) {}
 
   zmq::socket_t socket;
   ControlHandler &handler;
   ControlServerOptions options;
   std::size_t max_request_bytes;
-  std::shared_ptr<detail::ReplyMailbox> mailbox;
+  std::shared_ptr<ReplyMailbox> mailbox;
   std::atomic<bool> stop{false};
 
   std::atomic<std::uint64_t> n_requests{0}, n_errors{0}, n_bad{0}, n_busy{0}, n_timeouts{0}, n_snapshots{0};
@@ -364,7 +87,7 @@ struct ControlServer::Impl {
   void forget(std::unordered_map<std::uint64_t, Pending>::iterator it);
   void send_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id, const ControlError &e);
   void send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
-                  const std::vector<EncodedPlane> &planes = {});
+                  const std::vector<publish::EncodedPlane> &planes = {});
   std::chrono::milliseconds wait_time(Clock::time_point now) const;
 };
 
@@ -552,7 +275,7 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
     return send_reply(std::move(envelope), reply);
   }
   case v1::Request::kSnapshot: {
-    if (auto e = check_snapshot(request.snapshot(), options))
+    if (auto e = check_snapshot(request.snapshot(), {options.default_snapshot_timeout, options.max_snapshot_timeout}))
       return send_error(std::move(envelope), id, *e);
     if (pending_snapshots >= options.max_pending_snapshots)
       return send_error(std::move(envelope), id,
@@ -635,7 +358,7 @@ void ControlServer::Impl::forget(std::unordered_map<std::uint64_t, Pending>::ite
 }
 
 void ControlServer::Impl::deliver_outcomes() {
-  for (detail::Outcome &o : mailbox->take()) {
+  for (Outcome &o : mailbox->take()) {
     auto it = pending.find(o.token);
     if (it == pending.end())
       continue; // answered TIMEOUT already
@@ -694,7 +417,7 @@ void ControlServer::Impl::send_error(std::vector<zmq::message_t> envelope, std::
 }
 
 void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
-                                     const std::vector<EncodedPlane> &planes) {
+                                     const std::vector<publish::EncodedPlane> &planes) {
   std::string bytes;
   if (!reply.SerializeToString(&bytes))
     return;
@@ -712,7 +435,7 @@ void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const
     zmq::message_t reply_part(bytes.data(), bytes.size());
     socket.send(reply_part, planes.empty() ? zmq::send_flags::dontwait : more);
     for (std::size_t i = 0; i < planes.size(); ++i) {
-      zmq::message_t part = zero_copy_message(planes[i]);
+      zmq::message_t part = publish::zero_copy_message(planes[i]);
       socket.send(part, i + 1 < planes.size() ? more : zmq::send_flags::dontwait);
     }
   } catch (const zmq::error_t &e) {
@@ -721,4 +444,4 @@ void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const
   }
 }
 
-} // namespace polar::publish
+} // namespace polar::control

@@ -24,12 +24,12 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
-#include "publish/control_server.h"
+#include "control/control_server.h"
 
 namespace {
 
 using namespace polar;
-using namespace polar::publish;
+using namespace polar::control;
 using namespace std::chrono_literals;
 
 // The daemon side, scripted by the tests.
@@ -189,7 +189,7 @@ SnapshotFrame make_snapshot_frame(int w, int h, unsigned seed) {
   f.header.set_camera_serial("SNAP1");
   f.header.set_frame_id(77);
   f.header.set_pixel_bits(12);
-  f.source = PlaneSource{planes, raw, 12};
+  f.source = publish::PlaneSource{planes, raw, 12};
   return f;
 }
 

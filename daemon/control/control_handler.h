@@ -1,0 +1,29 @@
+#pragma once
+// The daemon side of the control socket: what the ControlServer calls for each request
+// that passed the shape checks (control/request_checks.h).
+#include "control/completion.h"
+#include "polar/v1/control.pb.h"
+
+namespace polar::control {
+
+// All methods are called on the server thread, one at a time. They must return promptly
+// (no camera I/O that can block for long, no waiting for frames): status() answers from
+// counters; the others either answer at once through the Completion or keep it and
+// answer later from the thread that has the result. Exceptions are answered as INTERNAL.
+class ControlHandler {
+public:
+  virtual ~ControlHandler() = default;
+
+  virtual v1::StatusReply status() = 0;
+  // names: 1..64 GenICam identifiers of <= 256 bytes each (checked). The allow-list is the
+  // handler's: an unknown name fails the whole request with UNKNOWN_FEATURE.
+  virtual void get_features(const v1::GetFeatureRequest &request, Completion<v1::GetFeatureReply> done) = 0;
+  // name: an identifier; value: set, string <= 4096 bytes, floats finite (checked).
+  virtual void set_feature(const v1::SetFeatureRequest &request, Completion<v1::SetFeatureReply> done) = 0;
+  virtual void reload_config(const v1::ReloadConfigRequest &request, Completion<v1::ReloadConfigReply> done) = 0;
+  // Complete with the next complete frame after this call. done.snapshot_planes() says
+  // which planes the client wants; the request's timeout is done.deadline().
+  virtual void snapshot(Completion<SnapshotFrame> done) = 0;
+};
+
+} // namespace polar::control

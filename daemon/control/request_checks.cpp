@@ -1,0 +1,107 @@
+#include "control/request_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "publish/plane_encoding.h"
+
+namespace polar::control {
+namespace {
+
+ControlError bad_request(std::string message, std::string field) {
+  return ControlError{v1::ERROR_CODE_BAD_REQUEST, std::move(message), std::move(field)};
+}
+
+} // namespace
+
+bool is_feature_name(const std::string &name) {
+  if (name.empty() || name.size() > kMaxFeatureNameBytes)
+    return false;
+  auto alpha = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_'; };
+  auto digit = [](char c) { return c >= '0' && c <= '9'; };
+  if (!alpha(name[0]))
+    return false;
+  return std::all_of(name.begin(), name.end(), [&](char c) { return alpha(c) || digit(c); });
+}
+
+std::optional<ControlError> check_feature_name(const std::string &name, const std::string &field) {
+  if (name.empty())
+    return bad_request(field + " is empty; accepted: a GenICam feature name such as ExposureTime", field);
+  if (name.size() > kMaxFeatureNameBytes)
+    return bad_request(field + " is " + std::to_string(name.size()) + " bytes long; accepted: at most " +
+                           std::to_string(kMaxFeatureNameBytes),
+                       field);
+  if (!is_feature_name(name))
+    return bad_request(field + " '" + name +
+                           "' is not a feature name; accepted: letters, digits and '_', not starting "
+                           "with a digit (e.g. ExposureTime)",
+                       field);
+  return std::nullopt;
+}
+
+std::optional<ControlError> check_get_feature(const v1::GetFeatureRequest &r) {
+  if (r.names_size() == 0)
+    return bad_request("get_feature.names is empty; accepted: 1 to 64 feature names", "get_feature.names");
+  if (std::size_t(r.names_size()) > kMaxFeatureNames)
+    return bad_request("get_feature.names has " + std::to_string(r.names_size()) + " names; accepted: 1 to 64",
+                       "get_feature.names");
+  for (int i = 0; i < r.names_size(); ++i)
+    if (auto e = check_feature_name(r.names(i), "get_feature.names[" + std::to_string(i) + "]"))
+      return e;
+  return std::nullopt;
+}
+
+std::optional<ControlError> check_set_feature(const v1::SetFeatureRequest &r) {
+  if (auto e = check_feature_name(r.name(), "set_feature.name"))
+    return e;
+  const v1::FeatureValue &v = r.value();
+  switch (v.value_case()) {
+  case v1::FeatureValue::VALUE_NOT_SET:
+    return bad_request("set_feature.value is not set; accepted: one of int_value, float_value, bool_value, "
+                       "string_value",
+                       "set_feature.value");
+  case v1::FeatureValue::kStringValue:
+    if (v.string_value().size() > kMaxStringValueBytes)
+      return bad_request("set_feature.value.string_value is " + std::to_string(v.string_value().size()) +
+                             " bytes long; accepted: at most " + std::to_string(kMaxStringValueBytes),
+                         "set_feature.value.string_value");
+    break;
+  case v1::FeatureValue::kFloatValue:
+    if (!std::isfinite(v.float_value()))
+      return ControlError{v1::ERROR_CODE_INVALID_VALUE,
+                          "set_feature.value.float_value is not a finite number; accepted: a finite value in the "
+                          "feature's bounds",
+                          "set_feature.value.float_value"};
+    break;
+  default: break;
+  }
+  return std::nullopt;
+}
+
+std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &r, const SnapshotLimits &limits) {
+  const auto max_ms = std::uint64_t(limits.max_timeout.count());
+  if (r.timeout_ms() > max_ms)
+    return bad_request("snapshot.timeout_ms=" + std::to_string(r.timeout_ms()) +
+                           " is too long; accepted: 0 (default " + std::to_string(limits.default_timeout.count()) +
+                           ") to " + std::to_string(max_ms),
+                       "snapshot.timeout_ms");
+  std::vector<int> seen;
+  for (int i = 0; i < r.planes_size(); ++i) {
+    const int kind = r.planes(i);
+    const std::string field = "snapshot.planes[" + std::to_string(i) + "]";
+    if (publish::plane_kind_name(v1::PlaneKind(kind)).empty())
+      return bad_request(field + "=" + std::to_string(kind) +
+                             " is not a plane kind this daemon produces; accepted: RAW, INTENSITY, AOLP, DOLP, S1, S2",
+                         field);
+    if (std::find(seen.begin(), seen.end(), kind) != seen.end())
+      return bad_request(field + ": plane " + v1::PlaneKind_Name(v1::PlaneKind(kind)) +
+                             " listed twice; each at most once",
+                         field);
+    seen.push_back(kind);
+  }
+  return std::nullopt;
+}
+
+} // namespace polar::control

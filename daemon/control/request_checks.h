@@ -1,0 +1,38 @@
+#pragma once
+// The shape checks of control requests (proto/README.md §4): names, value shapes and
+// limits that the server can judge without the daemon. Each returns the Error a client
+// receives for the first problem found, naming the field and what is accepted, or
+// nullopt. What a request means (allow-list, value ranges, camera state) is the
+// handler's to decide.
+#include <chrono>
+#include <cstddef>
+#include <optional>
+#include <string>
+
+#include "control/completion.h"
+#include "polar/v1/control.pb.h"
+
+namespace polar::control {
+
+constexpr std::size_t kMaxFeatureNames = 64;
+constexpr std::size_t kMaxFeatureNameBytes = 256;
+constexpr std::size_t kMaxStringValueBytes = 4096;
+
+// GenICam feature names are identifiers: letters, digits and '_', not starting with a
+// digit, 1 to kMaxFeatureNameBytes bytes.
+bool is_feature_name(const std::string &name);
+// `field` is how the error names the request field, e.g. "set_feature.name".
+std::optional<ControlError> check_feature_name(const std::string &name, const std::string &field);
+// 1 to kMaxFeatureNames feature names.
+std::optional<ControlError> check_get_feature(const v1::GetFeatureRequest &request);
+// A feature name and a set value: strings of at most kMaxStringValueBytes, finite floats.
+std::optional<ControlError> check_set_feature(const v1::SetFeatureRequest &request);
+
+struct SnapshotLimits {
+  std::chrono::milliseconds default_timeout{2000}; // what timeout_ms = 0 stands for
+  std::chrono::milliseconds max_timeout{30000};
+};
+// timeout_ms within the limits; planes only kinds the daemon produces, each at most once.
+std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &request, const SnapshotLimits &limits);
+
+} // namespace polar::control
