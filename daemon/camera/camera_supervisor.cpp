@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <future>
 
 namespace polar::camera {
 namespace {
@@ -26,10 +25,6 @@ std::string seconds_text(double s) {
 std::string summary_of(const std::string &message) { return message.substr(0, message.find("; ")); }
 
 void name_this_thread(const char *name) { pthread_setname_np(pthread_self(), name); }
-
-FeatureError busy(std::string feature, std::string message) {
-  return {FeatureErrorCode::Busy, std::move(feature), std::move(message)};
-}
 
 } // namespace
 
@@ -76,7 +71,19 @@ CameraSupervisor::CameraSupervisor(CameraConfig config, SupervisorOptions option
     : serial_(config.serial), config_(std::move(config)), options_(std::move(options)),
       log_(log_or_default(options_.log)), session_(options_.on_state_change, log_),
       queue_(options_.queue_capacity, options_.drop_policy),
-      backoff_(options_.initial_backoff, std::chrono::duration<double>(config_.reconnect_max_backoff_s)) {}
+      backoff_(options_.initial_backoff, std::chrono::duration<double>(config_.reconnect_max_backoff_s)),
+      requests_(serial_, options_.max_pending_requests,
+                FeatureRequestHooks{
+                    .set = [this](const FeatureSpec &spec, const FeatureValue &value,
+                                  const FeatureDone &done) { do_set_feature(spec, value, done); },
+                    .not_connected_message = [this] { return not_connected_message(); },
+                    // Taking mutex_ orders the wake-up after a waiter's check of pending().
+                    .wake =
+                        [this] {
+                          { std::lock_guard lock(mutex_); }
+                          wake_.notify_all();
+                        },
+                }) {}
 
 CameraSupervisor::~CameraSupervisor() { stop(); }
 
@@ -88,9 +95,11 @@ void CameraSupervisor::start() {
   teardown_->log = log_;
   teardown_thread_ = std::thread(&Teardown::run, teardown_);
   thread_ = std::thread([this] { run(); });
+  requests_.open();
 }
 
 void CameraSupervisor::stop() {
+  requests_.close(); // before the loop ends: what it has not served then is answered below
   {
     std::lock_guard lock(mutex_);
     stop_requested_ = true;
@@ -133,86 +142,8 @@ CameraStatus CameraSupervisor::status() const {
 
 // ------------------------------------------------------------------ feature requests
 
-bool CameraSupervisor::enqueue(Request request) {
-  {
-    std::lock_guard lock(mutex_);
-    if (stop_requested_ || !thread_.joinable() || int(requests_.size()) >= options_.max_pending_requests)
-      return false;
-    requests_.push_back(std::move(request));
-  }
-  wake_.notify_all();
-  return true;
-}
-
 std::string CameraSupervisor::not_connected_message() const {
   return "camera '" + serial_ + "' is not connected (state " + std::string(camera_state_name(session_.state())) + ")";
-}
-
-void CameraSupervisor::get_features(std::vector<std::string> names,
-                                    std::function<void(FeatureResult<NamedFeatureValues>)> done) {
-  std::vector<const FeatureSpec *> specs;
-  for (const auto &name : names) {
-    const FeatureSpec *spec = find_allowed_feature(name);
-    if (!spec)
-      return done(FeatureError{FeatureErrorCode::UnknownFeature, name,
-                               "unknown feature '" + name + "'; accepted: " + allowed_feature_names()});
-    specs.push_back(spec);
-  }
-  auto shared_done = std::make_shared<std::function<void(FeatureResult<NamedFeatureValues>)>>(std::move(done));
-  const bool queued = enqueue([this, specs, shared_done](AravisCamera *camera) {
-    if (!camera)
-      return (*shared_done)(busy("", not_connected_message()));
-    NamedFeatureValues values;
-    for (const FeatureSpec *spec : specs) {
-      FeatureResult<FeatureValue> v = camera->get_feature(*spec);
-      if (is_error(v))
-        return (*shared_done)(error_of(v));
-      values.emplace_back(std::string(spec->name), value_of(v));
-    }
-    (*shared_done)(std::move(values));
-  });
-  if (!queued)
-    (*shared_done)(busy("", "camera '" + serial_ + "': too many pending requests, or stopped"));
-}
-
-void CameraSupervisor::set_feature(std::string name, FeatureValue value,
-                                   std::function<void(FeatureResult<FeatureValue>)> done) {
-  const FeatureSpec *spec = find_allowed_feature(name);
-  if (!spec)
-    return done(FeatureError{FeatureErrorCode::UnknownFeature, name,
-                             "unknown feature '" + name + "'; accepted: " + allowed_feature_names()});
-  auto shared_done = std::make_shared<std::function<void(FeatureResult<FeatureValue>)>>(std::move(done));
-  const bool queued = enqueue([this, spec, value = std::move(value), shared_done](AravisCamera *camera) {
-    if (!camera)
-      return (*shared_done)(busy(std::string(spec->name), not_connected_message()));
-    do_set_feature(*spec, value, *shared_done);
-  });
-  if (!queued)
-    (*shared_done)(busy(name, "camera '" + serial_ + "': too many pending requests, or stopped"));
-}
-
-FeatureResult<FeatureValue> CameraSupervisor::get_feature(const std::string &name, std::chrono::milliseconds timeout) {
-  auto promise = std::make_shared<std::promise<FeatureResult<FeatureValue>>>();
-  auto future = promise->get_future();
-  get_features({name}, [promise](FeatureResult<NamedFeatureValues> r) {
-    if (is_error(r))
-      promise->set_value(error_of(r));
-    else
-      promise->set_value(value_of(r).front().second);
-  });
-  if (future.wait_for(timeout) != std::future_status::ready)
-    return busy(name, "camera '" + serial_ + "': no answer within the timeout");
-  return future.get();
-}
-
-FeatureResult<FeatureValue> CameraSupervisor::set_feature(const std::string &name, FeatureValue value,
-                                                          std::chrono::milliseconds timeout) {
-  auto promise = std::make_shared<std::promise<FeatureResult<FeatureValue>>>();
-  auto future = promise->get_future();
-  set_feature(name, std::move(value), [promise](FeatureResult<FeatureValue> r) { promise->set_value(std::move(r)); });
-  if (future.wait_for(timeout) != std::future_status::ready)
-    return busy(name, "camera '" + serial_ + "': no answer within the timeout");
-  return future.get();
 }
 
 void CameraSupervisor::reconfigure(CameraConfig config) {
@@ -228,24 +159,7 @@ void CameraSupervisor::reconfigure(CameraConfig config) {
   wake_.notify_all();
 }
 
-bool CameraSupervisor::serve_requests() {
-  bool any = false;
-  for (;;) {
-    Request request;
-    {
-      std::lock_guard lock(mutex_);
-      if (requests_.empty())
-        return any;
-      request = std::move(requests_.front());
-      requests_.pop_front();
-    }
-    request(camera_.get());
-    any = true;
-  }
-}
-
-void CameraSupervisor::do_set_feature(const FeatureSpec &spec, const FeatureValue &value,
-                                      const std::function<void(FeatureResult<FeatureValue>)> &done) {
+void CameraSupervisor::do_set_feature(const FeatureSpec &spec, const FeatureValue &value, const FeatureDone &done) {
   // Validate before stopping anything: a bad value must not interrupt the stream.
   FeatureResult<FeatureBounds> bounds = camera_->feature_bounds(spec);
   if (is_error(bounds))
@@ -341,13 +255,7 @@ void CameraSupervisor::run() {
     hand_to_teardown(std::move(camera_));
   if (session_.state() != CameraState::Idle)
     move_to(CameraState::Idle, "stopped");
-  std::deque<Request> left;
-  {
-    std::lock_guard lock(mutex_);
-    left.swap(requests_);
-  }
-  for (auto &request : left)
-    request(nullptr);
+  requests_.serve(nullptr);
 }
 
 void CameraSupervisor::try_open(const char *why) {
@@ -398,7 +306,7 @@ void CameraSupervisor::start_stream() {
 }
 
 void CameraSupervisor::pump() {
-  serve_requests();
+  requests_.serve(camera_.get());
   if (session_.state() != CameraState::Streaming)
     return; // a request lost or reconfigured the camera
   bool reload_pending = false;
@@ -565,13 +473,13 @@ void CameraSupervisor::wait_before_retry() {
   const auto deadline =
       Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(delay));
   for (;;) {
-    serve_requests(); // answered "not connected"
+    requests_.serve(camera_.get()); // none while Lost: answered "not connected"
     std::unique_lock lock(mutex_);
     if (stop_requested_)
       return;
     if (pending_config_)
       break; // a new config is worth trying at once
-    if (!wake_.wait_until(lock, deadline, [&] { return stop_requested_ || !requests_.empty() || pending_config_; }))
+    if (!wake_.wait_until(lock, deadline, [&] { return stop_requested_ || requests_.pending() || pending_config_; }))
       break;
     if (stop_requested_)
       return;

@@ -40,6 +40,7 @@
 #include "camera/camera_features.h"
 #include "camera/camera_log.h"
 #include "camera/camera_state.h"
+#include "camera/feature_requests.h"
 #include "camera/frame_queue.h"
 #include "camera/raw_frame.h"
 #include "camera/reconnect_backoff.h"
@@ -89,8 +90,6 @@ struct CameraStatus {
   std::optional<double> temperature_c;
 };
 
-using NamedFeatureValues = std::vector<std::pair<std::string, FeatureValue>>;
-
 class CameraSupervisor {
 public:
   CameraSupervisor(CameraConfig config, SupervisorOptions options = {});
@@ -111,16 +110,24 @@ public:
   CameraState state() const { return session_.state(); }
   CameraStatus status() const;
 
-  // Feature requests, executed on the supervisor thread; `done` is called exactly once,
-  // on that thread or (for requests refused at once) on the caller's. Names must be
-  // allow-listed (allowed_features()); get is all-or-nothing.
-  void get_features(std::vector<std::string> names, std::function<void(FeatureResult<NamedFeatureValues>)> done);
+  // Feature requests, executed on the supervisor thread (see camera/feature_requests.h);
+  // `done` is called exactly once, on that thread or (for requests refused at once) on the
+  // caller's. Names must be allow-listed (allowed_features()); get is all-or-nothing.
+  void get_features(std::vector<std::string> names, std::function<void(FeatureResult<NamedFeatureValues>)> done) {
+    requests_.get_features(std::move(names), std::move(done));
+  }
   // Geometry features stop acquisition, change the value and restart it.
-  void set_feature(std::string name, FeatureValue value, std::function<void(FeatureResult<FeatureValue>)> done);
+  void set_feature(std::string name, FeatureValue value, FeatureDone done) {
+    requests_.set_feature(std::move(name), std::move(value), std::move(done));
+  }
   // Blocking forms for callers that may wait (tests, tools); Busy after `timeout`.
-  FeatureResult<FeatureValue> get_feature(const std::string &name, std::chrono::milliseconds timeout);
+  FeatureResult<FeatureValue> get_feature(const std::string &name, std::chrono::milliseconds timeout) {
+    return requests_.get_feature(name, timeout);
+  }
   FeatureResult<FeatureValue> set_feature(const std::string &name, FeatureValue value,
-                                          std::chrono::milliseconds timeout);
+                                          std::chrono::milliseconds timeout) {
+    return requests_.set_feature(name, std::move(value), timeout);
+  }
   // Replaces the config (reload): the camera is closed and reopened with it (not counted
   // as a loss). Config keys that are set are applied; features it leaves unset keep the
   // camera's current values. The serial cannot change (a different one is logged as an
@@ -128,7 +135,6 @@ public:
   void reconfigure(CameraConfig config);
 
 private:
-  using Request = std::function<void(AravisCamera *camera)>;
   struct Teardown;
 
   void run();
@@ -141,10 +147,8 @@ private:
   void reload();
   void hand_to_teardown(std::unique_ptr<AravisCamera> camera);
   void move_to(CameraState to, std::string_view reason);
-  bool serve_requests(); // true if any ran
-  bool enqueue(Request request);
-  void do_set_feature(const FeatureSpec &spec, const FeatureValue &value,
-                      const std::function<void(FeatureResult<FeatureValue>)> &done);
+  // Writes a feature of the open camera (FeatureRequestHooks::set).
+  void do_set_feature(const FeatureSpec &spec, const FeatureValue &value, const FeatureDone &done);
   void publish_session_status();
   void note_failure(const std::string &message, bool loss);
   // Logs a failed attempt unless it failed like the previous one.
@@ -159,6 +163,7 @@ private:
   CameraSession session_;
   FrameQueue queue_;
   ReconnectBackoff backoff_;
+  FeatureRequests requests_;
 
   // Supervisor thread only.
   std::unique_ptr<AravisCamera> camera_;
@@ -181,7 +186,6 @@ private:
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   bool stop_requested_ = false;
-  std::deque<Request> requests_;
   std::optional<CameraConfig> pending_config_;
   CameraCounters counters_;
   CameraStatus session_status_; // info/geometry/settings/last_error/outage, under mutex_
