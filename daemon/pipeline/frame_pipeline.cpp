@@ -37,7 +37,7 @@ FramePipeline::FramePipeline(const DaemonConfig &config, camera::CameraSuperviso
       max_in_flight_(std::max(2, (config.demosaic.threads > 0 ? config.demosaic.threads
                                                              : ThreadPool::default_thread_count()) +
                                      1)),
-      done_(std::size_t(max_in_flight_), OverflowPolicy::DropNewest), recycler_(std::make_shared<Recycler>()) {
+      done_(std::size_t(max_in_flight_)), recycler_(std::make_shared<Recycler>()) {
   recycler_->keep = std::size_t(max_in_flight_) + 2;
 }
 

@@ -23,13 +23,13 @@
 #include "camera/camera_supervisor.h"
 #include "camera/raw_frame.h"
 #include "config/daemon_config.h"
+#include "control/completion.h"
 #include "core/polar_planes.h"
 #include "core/thread_pool.h"
 #include "demosaic/demosaicer.h"
-#include "pipeline/drop_queue.h"
+#include "pipeline/bounded_queue.h"
 #include "pipeline/latency_window.h"
 #include "polar/v1/frame.pb.h"
-#include "control/completion.h"
 #include "publish/frame_publisher.h"
 
 namespace polar {
@@ -101,7 +101,7 @@ private:
   v1::DemosaicInfo demosaic_info_;
   const int max_in_flight_;
 
-  DropQueue<std::shared_ptr<PipelineFrame>> done_; // never overflows: bounded by max_in_flight_
+  BoundedQueue<std::shared_ptr<PipelineFrame>> done_; // never full: at most max_in_flight_ frames are in flight
   mutable std::mutex slots_mutex_;
   std::condition_variable slot_free_;
   int in_flight_ = 0;
