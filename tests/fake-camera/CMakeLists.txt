@@ -1,5 +1,5 @@
 # polar-fake-camera: a GigE Vision polarization camera on loopback (Aravis ArvGvFakeCamera)
-# rendering the synthetic scenes. Lands in ${PROJECT_BINARY_DIR}/tests (ARCHITECTURE.md §2).
+# rendering the synthetic scenes. Lands in ${PROJECT_BINARY_DIR}/tests (docs/architecture.md).
 
 # The GenICam XML is embedded in the binary (a raw string literal), so it runs from any
 # directory; configure_file re-runs when the XML changes.
@@ -14,7 +14,7 @@ add_executable(polar-fake-camera
   fake_camera_main.cpp
   fake_camera.cpp
   fake_camera_options.cpp
-  frame_pipeline.cpp)
+  frame_renderer.cpp)
 polar_strict(polar-fake-camera)
 target_include_directories(polar-fake-camera PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)

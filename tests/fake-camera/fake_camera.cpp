@@ -160,7 +160,7 @@ Status check_interface(const std::string &name) {
 
 FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene)
     : options_(options), scene_(scene),
-      pipeline_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads()) {}
+      renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads()) {}
 
 Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &options, const scene::Scene &scene,
                                                       const std::string &genicam_xml) {
@@ -207,7 +207,7 @@ FakeCamera::~FakeCamera() {
     stopping_ = true;
   }
   // Joins the camera thread (a callback in progress finishes its frame), then the render
-  // worker stops with the pipeline member.
+  // worker stops with the renderer member.
   if (gv_camera_)
     g_object_unref(gv_camera_);
 }
@@ -271,7 +271,7 @@ FakeCameraStats FakeCamera::stats() const {
   s.frames_sent = frames_sent_.load();
   s.frames_failed = frames_failed_.load();
   s.last_index = last_index_.load();
-  s.last_render_ms = pipeline_.last_render_ms();
+  s.last_render_ms = renderer_.last_render_ms();
   return s;
 }
 
@@ -357,7 +357,7 @@ void FakeCamera::fill(ArvBuffer *buffer) {
   }
 
   const CaptureSettings settings = read_settings();
-  Status st = pipeline_.take(index, settings, frame_bytes_);
+  Status st = renderer_.take(index, settings, frame_bytes_);
   apply_lost_ratio(options_.lost_ratio);
 
   // ArvGvFakeCamera only calls us when its buffer holds the payload of the current
@@ -383,7 +383,7 @@ void FakeCamera::fill(ArvBuffer *buffer) {
     }
   }
 
-  pipeline_.prefetch(index_after(produced + 1, next_index_), settings);
+  renderer_.prefetch(index_after(produced + 1, next_index_), settings);
 }
 
 } // namespace polar::fake_camera

@@ -1,6 +1,6 @@
 #pragma once
 // One Aravis ArvGvFakeCamera serving our IMX250MZR-like GenICam description, whose fill
-// callback renders the synthetic scene (through FramePipeline) and injects the faults the
+// callback renders the synthetic scene (through FrameRenderer) and injects the faults the
 // options ask for (packet loss, a stall, a frame-id jump).
 //
 // Threads: ArvGvFakeCamera runs one thread that answers GVCP, paces frames and calls the
@@ -17,7 +17,7 @@
 #include "capture_settings.h"
 #include "core/status.h"
 #include "fake_camera_options.h"
-#include "frame_pipeline.h"
+#include "frame_renderer.h"
 #include "scene/scene.h"
 
 typedef struct _ArvGvFakeCamera ArvGvFakeCamera;
@@ -67,7 +67,7 @@ private:
 
   const FakeCameraOptions options_;
   const scene::Scene &scene_;
-  FramePipeline pipeline_;
+  FrameRenderer renderer_;
   ArvGvFakeCamera *gv_camera_ = nullptr;
   ArvFakeCamera *camera_ = nullptr; // owned by gv_camera_
 

@@ -1,5 +1,5 @@
 #pragma once
-// Command line of polar-fake-camera (contract: ARCHITECTURE.md section 2, plus fault
+// Command line of polar-fake-camera (contract: docs/architecture.md, plus fault
 // injection and tuning options).
 #include <cstdint>
 #include <optional>

@@ -292,7 +292,7 @@ public:
     stream_.reset(arv_camera_create_stream(camera(), nullptr, nullptr, &error));
     if (!stream_)
       return Status::error("arv_camera_create_stream: " + take_error(error));
-    // Frame-sized socket buffer (ARCHITECTURE.md section 5); the fake camera ignores
+    // Frame-sized socket buffer (docs/architecture.md); the fake camera ignores
     // resend requests, so do not send any.
     g_object_set(stream_.get(), "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, "packet-resend",
                  ARV_GV_STREAM_PACKET_RESEND_NEVER, nullptr);

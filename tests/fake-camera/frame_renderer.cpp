@@ -1,4 +1,4 @@
-#include "frame_pipeline.h"
+#include "frame_renderer.h"
 
 #include <chrono>
 #include <cstdio>
@@ -8,12 +8,12 @@
 
 namespace polar::fake_camera {
 
-FramePipeline::FramePipeline(const scene::Scene &scene, int render_threads)
+FrameRenderer::FrameRenderer(const scene::Scene &scene, int render_threads)
     : scene_(scene), render_threads_(render_threads < 1 ? 1 : render_threads) {
   worker_ = std::thread([this] { worker_loop(); });
 }
 
-FramePipeline::~FramePipeline() {
+FrameRenderer::~FrameRenderer() {
   {
     std::lock_guard lock(mutex_);
     stop_ = true;
@@ -23,12 +23,12 @@ FramePipeline::~FramePipeline() {
   worker_.join();
 }
 
-double FramePipeline::last_render_ms() const {
+double FrameRenderer::last_render_ms() const {
   std::lock_guard lock(mutex_);
   return last_render_ms_;
 }
 
-Status FramePipeline::render(const Job &job, ImageF &mosaic, std::vector<std::uint8_t> &bytes) {
+Status FrameRenderer::render(const Job &job, ImageF &mosaic, std::vector<std::uint8_t> &bytes) {
   const auto start = std::chrono::steady_clock::now();
   const auto name = pixel_format_name(job.settings.pixel_format);
   if (!name)
@@ -51,7 +51,7 @@ Status FramePipeline::render(const Job &job, ImageF &mosaic, std::vector<std::ui
   return {};
 }
 
-void FramePipeline::worker_loop() {
+void FrameRenderer::worker_loop() {
   std::vector<std::uint8_t> bytes;
   std::unique_lock lock(mutex_);
   for (;;) {
@@ -70,16 +70,16 @@ void FramePipeline::worker_loop() {
   }
 }
 
-Status FramePipeline::take(std::uint64_t index, const CaptureSettings &settings, std::vector<std::uint8_t> &out) {
+Status FrameRenderer::take(std::uint64_t index, const CaptureSettings &settings, std::vector<std::uint8_t> &out) {
   const Job want{index, settings};
   {
     std::unique_lock lock(mutex_);
     if (cancelled_)
-      return Status::error("frame pipeline cancelled");
+      return Status::error("frame renderer cancelled");
     if (state_ != State::Idle && job_ == want) {
       changed_.wait(lock, [&] { return cancelled_ || state_ == State::Done; });
       if (state_ != State::Done)
-        return Status::error("frame pipeline cancelled");
+        return Status::error("frame renderer cancelled");
       out.swap(job_bytes_);
       state_ = State::Idle;
       return std::move(job_status_);
@@ -90,13 +90,13 @@ Status FramePipeline::take(std::uint64_t index, const CaptureSettings &settings,
       state_ = State::Idle;
     changed_.wait(lock, [&] { return cancelled_ || state_ != State::Rendering; });
     if (cancelled_)
-      return Status::error("frame pipeline cancelled");
+      return Status::error("frame renderer cancelled");
     state_ = State::Idle;
   }
   return render(want, inline_mosaic_, out);
 }
 
-void FramePipeline::prefetch(std::uint64_t index, const CaptureSettings &settings) {
+void FrameRenderer::prefetch(std::uint64_t index, const CaptureSettings &settings) {
   {
     std::lock_guard lock(mutex_);
     if (cancelled_ || state_ == State::Rendering)

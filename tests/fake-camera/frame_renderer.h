@@ -19,16 +19,16 @@
 
 namespace polar::fake_camera {
 
-class FramePipeline {
+class FrameRenderer {
 public:
-  FramePipeline(const scene::Scene &scene, int render_threads);
-  ~FramePipeline(); // cancels and joins the worker
-  FramePipeline(const FramePipeline &) = delete;
-  FramePipeline &operator=(const FramePipeline &) = delete;
+  FrameRenderer(const scene::Scene &scene, int render_threads);
+  ~FrameRenderer(); // cancels and joins the worker
+  FrameRenderer(const FrameRenderer &) = delete;
+  FrameRenderer &operator=(const FrameRenderer &) = delete;
 
   // The camera bytes of frame `index` under `settings` (swapped into `out`). Waits for the
   // worker when it is rendering exactly that frame. Errors: bad settings (region outside
-  // the sensor, unknown pixel format, zero exposure), or the pipeline is being destroyed.
+  // the sensor, unknown pixel format, zero exposure), or the renderer is being destroyed.
   Status take(std::uint64_t index, const CaptureSettings &settings, std::vector<std::uint8_t> &out);
   // Starts rendering a frame that take() will probably ask for next.
   void prefetch(std::uint64_t index, const CaptureSettings &settings);
