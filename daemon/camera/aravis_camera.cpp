@@ -12,16 +12,12 @@
 #include <mutex>
 #include <set>
 
+#include "core/clock.h"
+
 namespace polar::camera {
 namespace {
 
 std::string text(const char *s) { return s ? std::string(s) : std::string(); }
-
-std::uint64_t realtime_ns() {
-  return std::uint64_t(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-          .count());
-}
 
 // Features that must be switched before a value sticks (auto modes override manual
 // values; some cameras ignore AcquisitionFrameRate unless it is enabled).

@@ -1,17 +1,12 @@
 #include "publish/frame_publisher.h"
 
 #include <algorithm>
-#include <ctime>
 #include <utility>
+
+#include "core/clock.h"
 
 namespace polar::publish {
 namespace {
-
-std::uint64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return std::uint64_t(ts.tv_sec) * 1'000'000'000ull + std::uint64_t(ts.tv_nsec);
-}
 
 zmq::message_t copy_message(const std::string &bytes) { return zmq::message_t(bytes.data(), bytes.size()); }
 
