@@ -2,6 +2,7 @@
 
 #include <string>
 
+#include "camera/drop_counters.h"
 #include "core/log.h"
 #include "core/pixel_format.h"
 #include "demosaic/demosaic_factory.h"
@@ -228,11 +229,7 @@ v1::FrameHeader FramePipeline::header_for(const PipelineFrame &frame) const {
   }
   *h.mutable_demosaic() = demosaic_info_;
   auto *drops = h.mutable_drops();
-  drops->set_incomplete_buffers(cam.counters.frames_incomplete);
-  drops->set_buffer_timeouts(cam.counters.frames_timeout);
-  drops->set_buffer_underruns(cam.counters.stream_underruns);
-  drops->set_buffer_errors(cam.counters.frames_mismatch + cam.counters.frames_other);
-  drops->set_queue_full(cam.counters.frames_dropped);
+  camera::fill_camera_drops(cam.counters, *drops);
   drops->set_processing_errors(processing_errors_.load());
   return h;
 }

@@ -1,9 +1,10 @@
 #include "service/daemon.h"
 
 #include <csignal>
-#include <ctime>
 #include <pthread.h>
 
+#include "camera/drop_counters.h"
+#include "core/clock.h"
 #include "core/log.h"
 
 namespace polar {
@@ -12,12 +13,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 v1::CameraState wire_state(camera::CameraState s) { return v1::CameraState(int(s) + 1); }
-
-std::uint64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return std::uint64_t(ts.tv_sec) * 1'000'000'000ull + std::uint64_t(ts.tv_nsec);
-}
 
 v1::FeatureValue to_wire(const camera::FeatureValue &v) {
   v1::FeatureValue out;
@@ -231,11 +226,7 @@ v1::StatusReply Daemon::status() {
   r.set_frames_received(cam.counters.frames_good);
   r.set_frames_published(publisher_->counters().messages);
   auto *drops = r.mutable_drops();
-  drops->set_incomplete_buffers(cam.counters.frames_incomplete);
-  drops->set_buffer_timeouts(cam.counters.frames_timeout);
-  drops->set_buffer_underruns(cam.counters.stream_underruns);
-  drops->set_buffer_errors(cam.counters.frames_mismatch + cam.counters.frames_other);
-  drops->set_queue_full(cam.counters.frames_dropped);
+  camera::fill_camera_drops(cam.counters, *drops);
   drops->set_processing_errors(pipe.processing_errors);
   drops->set_publish_errors(publisher_->counters().publish_errors);
   auto *lat = r.mutable_latency();
