@@ -1,9 +1,15 @@
-file(GLOB POLARCTL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(POLARCTL_SOURCES)
-  add_executable(polarctl ${POLARCTL_SOURCES})
-  polar_strict(polarctl)
-  target_link_libraries(polarctl PRIVATE polar_core)
-endif()
+# polar_client: everything polarctl is made of but its main(), so the pieces have unit
+# tests (tests/unit/client). A glob for now; explicit lists come with the layered build.
+file(GLOB POLAR_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER POLAR_CLIENT_SOURCES EXCLUDE REGEX "/polarctl_main\\.cpp$")
+add_library(polar_client STATIC ${POLAR_CLIENT_SOURCES})
+polar_strict(polar_client)
+target_include_directories(polar_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(polar_client PUBLIC polar_core)
+
+add_executable(polarctl polarctl_main.cpp)
+polar_strict(polarctl)
+target_link_libraries(polarctl PRIVATE polar_client)
 
 # The Python subscriber module and viewer (client/python) against a real polard and fake
 # camera: Debian's /usr/bin/python3 (python3-zmq, -protobuf, -numpy, -opencv); skip code 77

@@ -38,15 +38,9 @@ int status_command(Args args) {
   auto target = parse_target(p);
   if (!target)
     return 2;
-  auto request = new_request("status");
-  request.mutable_status();
-  auto reply = exchange(target->control_endpoint, request, target->timeout);
-  if (!reply.ok()) {
-    std::cerr << "polarctl: " << reply.message() << "\n";
+  auto reply = ask_daemon(*target, status_request("status"), "status");
+  if (!reply)
     return 1;
-  }
-  if (reply->reply.has_error())
-    return report_refusal(reply->reply, "status");
   const auto &s = reply->reply.status();
   if (p.has("json")) {
     std::cout << json_of(s);
@@ -102,13 +96,9 @@ int snapshot_command(Args args) {
   // is ~100 MB of planes: on a loaded machine serialising and moving it takes seconds,
   // so the wait for the reply is longer than the snapshot's own timeout.
   constexpr auto kTransferMargin = std::chrono::seconds(15);
-  auto reply = exchange(target->control_endpoint, request, timeout + kTransferMargin);
-  if (!reply.ok()) {
-    std::cerr << "polarctl: " << reply.message() << "\n";
+  auto reply = ask_daemon(*target, request, "snapshot", timeout + kTransferMargin);
+  if (!reply)
     return 1;
-  }
-  if (reply->reply.has_error())
-    return report_refusal(reply->reply, "snapshot");
   const auto &header = reply->reply.snapshot().header();
   if (std::size_t(header.planes_size()) != reply->planes.size()) {
     std::cerr << "polarctl: snapshot header describes " << header.planes_size() << " planes but "

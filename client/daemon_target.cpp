@@ -37,11 +37,31 @@ polar::v1::Request new_request(std::string_view command) {
   return request;
 }
 
+polar::v1::Request status_request(std::string_view command) {
+  polar::v1::Request request = new_request(command);
+  request.mutable_status();
+  return request;
+}
+
 int report_refusal(const polar::v1::Reply &reply, std::string_view command) {
   std::cerr << "polarctl " << command << ": polard refused: "
             << polar::v1::ErrorCode_Name(reply.error().code()).substr(sizeof("ERROR_CODE_") - 1) << ": "
             << reply.error().message() << "\n";
   return 1;
+}
+
+std::optional<ControlReply> ask_daemon(const DaemonTarget &target, const polar::v1::Request &request,
+                                       std::string_view command, std::optional<std::chrono::milliseconds> timeout) {
+  auto reply = exchange(target.control_endpoint, request, timeout.value_or(target.timeout));
+  if (!reply.ok()) {
+    std::cerr << "polarctl " << command << ": " << reply.message() << "\n";
+    return std::nullopt;
+  }
+  if (reply->reply.has_error()) {
+    report_refusal(reply->reply, command);
+    return std::nullopt;
+  }
+  return std::move(*reply);
 }
 
 } // namespace polarctl

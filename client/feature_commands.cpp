@@ -14,22 +14,6 @@ namespace {
 
 constexpr std::size_t kMaxNames = 64; // GetFeatureRequest limit (proto/README.md §4)
 
-// Sends the request; prints transport problems and refusals. nullopt: exit with `status`.
-std::optional<polar::v1::Reply> ask(const DaemonTarget &target, const polar::v1::Request &request,
-                                    std::string_view command, int &status) {
-  auto reply = exchange(target.control_endpoint, request, target.timeout);
-  if (!reply.ok()) {
-    std::cerr << "polarctl " << command << ": " << reply.message() << "\n";
-    status = 1;
-    return std::nullopt;
-  }
-  if (reply->reply.has_error()) {
-    status = report_refusal(reply->reply, command);
-    return std::nullopt;
-  }
-  return std::move(reply->reply);
-}
-
 } // namespace
 
 int get_command(Args args) {
@@ -51,15 +35,14 @@ int get_command(Args args) {
   auto request = new_request("get");
   for (const auto &n : names)
     request.mutable_get_feature()->add_names(n);
-  int status = 0;
-  auto reply = ask(*target, request, "get", status);
+  auto reply = ask_daemon(*target, request, "get");
   if (!reply)
-    return status;
+    return 1;
   if (p.has("json")) {
-    std::cout << json_of(reply->get_feature());
+    std::cout << json_of(reply->reply.get_feature());
     return 0;
   }
-  for (const auto &f : reply->get_feature().features())
+  for (const auto &f : reply->reply.get_feature().features())
     std::cout << feature_line(f) << "\n";
   return 0;
 }
@@ -91,14 +74,13 @@ int set_command(Args args) {
   auto request = new_request("set");
   request.mutable_set_feature()->set_name(p.positional()[0]);
   *request.mutable_set_feature()->mutable_value() = *value;
-  int status = 0;
-  auto reply = ask(*target, request, "set", status);
+  auto reply = ask_daemon(*target, request, "set");
   if (!reply)
-    return status;
+    return 1;
   if (p.has("json"))
-    std::cout << json_of(reply->set_feature());
+    std::cout << json_of(reply->reply.set_feature());
   else
-    std::cout << feature_line(reply->set_feature().feature()) << "\n";
+    std::cout << feature_line(reply->reply.set_feature().feature()) << "\n";
   return 0;
 }
 

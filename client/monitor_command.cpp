@@ -39,9 +39,7 @@ int monitor_command(Args args) {
   auto next = std::chrono::steady_clock::now();
   std::optional<polar::v1::StatusReply> previous;
   for (long lines = 0; count == 0 || lines < count; ++lines) {
-    auto request = new_request("monitor");
-    request.mutable_status();
-    auto reply = exchange(target->control_endpoint, request, target->timeout);
+    auto reply = exchange(target->control_endpoint, status_request("monitor"), target->timeout);
     if (stop.requested())
       break;
     if (!reply.ok() || reply->reply.has_error()) {

@@ -8,7 +8,9 @@
 #include "commands.h"
 #include "control_client.h"
 #include "daemon_target.h"
+#include "config_summary.h"
 #include "frame_subscriber.h"
+#include "publish_endpoint.h"
 #include "recorded_frame.h"
 #include "sequence_gaps.h"
 #include "stop_signal.h"
@@ -26,46 +28,6 @@ struct IndexEntry {
   std::string name;
   polar::v1::FrameHeader header;
 };
-
-// "tcp://HOST:PORT" -> "HOST", empty if not tcp.
-std::string tcp_host(const std::string &endpoint) {
-  if (!endpoint.starts_with("tcp://"))
-    return {};
-  const std::string rest = endpoint.substr(6);
-  const auto colon = rest.rfind(':');
-  return colon == std::string::npos ? std::string() : rest.substr(0, colon);
-}
-
-// A publish endpoint bound to every interface (0.0.0.0, *, ::) is reached at the host
-// we already reach the control socket on.
-std::string reachable_publish_endpoint(const std::string &publish, const std::string &control) {
-  const std::string host = tcp_host(publish);
-  if (host != "0.0.0.0" && host != "*" && host != "[::]" && host != "::")
-    return publish;
-  const std::string control_host = tcp_host(control);
-  if (control_host.empty())
-    return publish;
-  return "tcp://" + control_host + publish.substr(6 + host.size());
-}
-
-std::string plane_names(const google::protobuf::RepeatedField<int> &planes) {
-  std::string out;
-  for (const int k : planes) {
-    std::string name = polar::v1::PlaneKind_Name(polar::v1::PlaneKind(k));
-    if (name.starts_with("PLANE_KIND_"))
-      name = name.substr(11);
-    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    out += (out.empty() ? "" : ", ") + name;
-  }
-  return out.empty() ? std::string("none") : out;
-}
-
-std::string config_value(const polar::v1::ConfigSummary &c, const std::string &section, const std::string &key) {
-  for (const auto &e : c.entries())
-    if (e.section() == section && e.key() == key)
-      return e.value();
-  return {};
-}
 
 bool write_index(const std::string &dir, const std::string &serial, const std::string &topic,
                  const std::string &endpoint, const std::vector<IndexEntry> &frames,
@@ -132,15 +94,9 @@ int record_command(Args args) {
   }
 
   // The status says where polard publishes (as bound), for which camera, and which planes.
-  auto request = new_request("record");
-  request.mutable_status();
-  auto reply = exchange(target->control_endpoint, request, target->timeout);
-  if (!reply.ok()) {
-    std::cerr << "polarctl record: " << reply.message() << "\n";
+  auto reply = ask_daemon(*target, status_request("record"), "record");
+  if (!reply)
     return 1;
-  }
-  if (reply->reply.has_error())
-    return report_refusal(reply->reply, "record");
   const auto &status = reply->reply.status();
   std::string serial = status.camera().serial();
   if (serial.empty())

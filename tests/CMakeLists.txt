@@ -8,7 +8,8 @@ target_compile_definitions(polar_test_support PRIVATE POLAR_BINARY_DIR="${PROJEC
 
 file(GLOB POLAR_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 foreach(t ${POLAR_UNIT_TESTS})
-  polar_add_gtest(${t} LABEL unit LIBS polar_core polar_scene polar_test_support)
+  polar_add_gtest(${t} LABEL unit LIBS polar_core polar_scene polar_test_support
+                  $<$<STREQUAL:$<PATH:GET_PARENT_PATH,${t}>,${CMAKE_CURRENT_SOURCE_DIR}/unit/client>:polar_client>)
 endforeach()
 
 file(GLOB POLAR_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
