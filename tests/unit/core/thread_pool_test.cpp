@@ -1,5 +1,6 @@
-// The worker pool PFADN tiles run on (core/thread_pool.h): every item once, worker
-// indices in range, batches overlapping, completion strictly in submission order.
+// The worker pool (core/thread_pool.h) that the pipeline and PFADN's tiles run on: every
+// item once, worker indices in range, batches overlapping, completion strictly in
+// submission order.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -16,7 +17,7 @@ namespace {
 using namespace polar;
 using namespace std::chrono_literals;
 
-TEST(PfadnThreadPool, RunsEveryItemOnceOnAValidWorker) {
+TEST(ThreadPool, RunsEveryItemOnceOnAValidWorker) {
   ThreadPool pool(3);
   EXPECT_EQ(pool.size(), 3);
   std::vector<std::atomic<int>> hits(1000);
@@ -31,13 +32,13 @@ TEST(PfadnThreadPool, RunsEveryItemOnceOnAValidWorker) {
   EXPECT_FALSE(bad_worker.load());
 }
 
-TEST(PfadnThreadPool, DefaultsToOneWorkerPerCore) {
+TEST(ThreadPool, DefaultsToOneWorkerPerCore) {
   ThreadPool pool;
   EXPECT_EQ(pool.size(), ThreadPool::default_thread_count());
   EXPECT_GE(pool.size(), 1);
 }
 
-TEST(PfadnThreadPool, DeliversBatchesInSubmissionOrderHoweverTheyFinish) {
+TEST(ThreadPool, DeliversBatchesInSubmissionOrderHoweverTheyFinish) {
   ThreadPool pool(4);
   std::mt19937 rng(42);
   std::mutex m;
@@ -60,7 +61,7 @@ TEST(PfadnThreadPool, DeliversBatchesInSubmissionOrderHoweverTheyFinish) {
     EXPECT_EQ(delivered[std::size_t(b)], b);
 }
 
-TEST(PfadnThreadPool, SuccessiveBatchesOverlap) {
+TEST(ThreadPool, SuccessiveBatchesOverlap) {
   // Batch 0's first item waits until an item of batch 1 has run: that only completes if
   // idle workers pick up the next frame while the previous one is still running.
   ThreadPool pool(2);
@@ -83,7 +84,7 @@ TEST(PfadnThreadPool, SuccessiveBatchesOverlap) {
   EXPECT_TRUE(overlapped);
 }
 
-TEST(PfadnThreadPool, ManyFramesInFlightFromSeveralProducers) {
+TEST(ThreadPool, ManyFramesInFlightFromSeveralProducers) {
   ThreadPool pool(3);
   std::mutex m;
   std::vector<int> delivered;
@@ -113,7 +114,7 @@ TEST(PfadnThreadPool, ManyFramesInFlightFromSeveralProducers) {
     EXPECT_EQ(delivered[std::size_t(i)], i);
 }
 
-TEST(PfadnThreadPool, RunBlocksUntilItsBatchIsDeliveredAndCallbacksMaySubmit) {
+TEST(ThreadPool, RunBlocksUntilItsBatchIsDeliveredAndCallbacksMaySubmit) {
   ThreadPool pool(2);
   std::atomic<int> chained{0};
   pool.submit(3, [](int, std::size_t) {}, [&] {
@@ -126,7 +127,7 @@ TEST(PfadnThreadPool, RunBlocksUntilItsBatchIsDeliveredAndCallbacksMaySubmit) {
   EXPECT_EQ(chained.load(), 2);
 }
 
-TEST(PfadnThreadPool, DestructorFinishesQueuedWork) {
+TEST(ThreadPool, DestructorFinishesQueuedWork) {
   std::atomic<int> n{0};
   std::atomic<int> done{0};
   {
