@@ -1,8 +1,8 @@
 """The PFADN network in PyTorch with exactly the polard engine's semantics.
 
-Every rule below is the one daemon/demosaic/pfadn/ implements (tiling.h, kernels.h), which
-in turn reproduces the authors' Keras network; tests/test_engine_agreement.py checks the
-two against each other through `polarctl demosaic`.
+Every rule below is the one daemon/demosaic/pfadn/ implements (tile_forward.h; the layers
+in daemon/kernels/pfadn_layers.h), which in turn reproduces the authors' Keras network;
+tests/test_engine_agreement.py checks the two against each other through `polarctl demosaic`.
 
   - Mosaiced-conv block: for each parity (r, c) a 2x2 stride-2 conv of the input cropped
     by r rows and c columns, i.e. anchored at the pixel with that parity; the last image

@@ -4,9 +4,9 @@
 // Units as core/polar_planes.h: intensities normalised to [0,1] of full scale, S0 in
 // [0,2]. S0 is the least-squares estimate (I0 + I45 + I90 + I135) / 2, which equals
 // I0 + I90 (and I45 + I135) for ideal data and averages the noise of all four filters.
-// S1 = I0 - I90, S2 = I45 - I135; AoLP and DoLP as kernels/polar_math.h.
+// S1 = I0 - I90, S2 = I45 - I135; AoLP and DoLP of whole planes come from
+// kernels/polar_math.h (compute_aolp_dolp), which the kernel tier computes.
 #include "core/mosaic_phase.h"
-#include "core/polar_planes.h"
 
 namespace polar {
 
@@ -29,11 +29,5 @@ float intensity_through_polarizer(const Stokes &s, float theta);
 inline float intensity_through_filter(const Stokes &s, FilterAngle filter) {
   return intensity_through_polarizer(s, filter_angle_radians(filter));
 }
-
-// Fills planes.aolp and planes.dolp (resized to planes.s0) from s0, s1, s2 with the
-// active kernel tier. The second form does rows [y_begin, y_end) only, of planes that
-// all have s0's size already, so that a demosaicer can run it on rows still in cache.
-void compute_aolp_dolp(PolarPlanes &planes);
-void compute_aolp_dolp_rows(PolarPlanes &planes, int y_begin, int y_end);
 
 } // namespace polar

@@ -13,7 +13,8 @@ float keys_cubic(float d) {
 }
 
 // Halfway between samples: W(0.5) = 9/16 for the two nearest, W(1.5) = -1/16 for the next.
-BicubicDemosaicer::BicubicDemosaicer() : HalfSampleDemosaicer({{keys_cubic(0.5f), keys_cubic(1.5f)}, 2}) {}
+BicubicDemosaicer::BicubicDemosaicer(const kernels::DemosaicRowKernels &rows, const kernels::PolarMathKernels &math)
+    : HalfSampleDemosaicer({{keys_cubic(0.5f), keys_cubic(1.5f)}, 2}, rows, math) {}
 
 std::string_view BicubicDemosaicer::name() const { return "bicubic"; }
 

@@ -11,7 +11,7 @@ float keys_cubic(float d);
 
 class BicubicDemosaicer final : public HalfSampleDemosaicer {
 public:
-  BicubicDemosaicer();
+  BicubicDemosaicer(const kernels::DemosaicRowKernels &rows, const kernels::PolarMathKernels &math);
   std::string_view name() const override;
 };
 

@@ -3,7 +3,8 @@
 namespace polar {
 
 // Halfway between two samples the linear kernel weighs each by 1/2.
-BilinearDemosaicer::BilinearDemosaicer() : HalfSampleDemosaicer({{0.5f, 0.0f}, 1}) {}
+BilinearDemosaicer::BilinearDemosaicer(const kernels::DemosaicRowKernels &rows, const kernels::PolarMathKernels &math)
+    : HalfSampleDemosaicer({{0.5f, 0.0f}, 1}, rows, math) {}
 
 std::string_view BilinearDemosaicer::name() const { return "bilinear"; }
 

@@ -7,7 +7,7 @@ namespace polar {
 
 class BilinearDemosaicer final : public HalfSampleDemosaicer {
 public:
-  BilinearDemosaicer();
+  BilinearDemosaicer(const kernels::DemosaicRowKernels &rows, const kernels::PolarMathKernels &math);
   std::string_view name() const override;
 };
 

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "demosaic/pfadn/pfadn_demosaicer.h"
+#include "kernels/kernel_set.h"
 
 namespace polar {
 
@@ -32,7 +33,7 @@ std::string default_model_path() {
 
 Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings) {
   if (settings.method != "pfadn")
-    return make_classical_demosaicer(settings.method);
+    return make_classical_demosaicer(settings.method, kernels::select_kernel_set());
   std::string path = settings.model_path;
   if (path.empty()) {
     path = default_model_path();
@@ -44,6 +45,7 @@ Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &sett
   pfadn::EngineOptions options;
   options.threads = settings.threads;
   options.tile_width = options.tile_height = settings.tile_size;
+  options.kernels = kernels::select_kernel_set();
   auto pfadn = make_pfadn_demosaicer(path, options);
   if (!pfadn.ok())
     return pfadn.status();

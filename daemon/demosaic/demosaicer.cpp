@@ -4,6 +4,7 @@
 #include "demosaic/bilinear.h"
 #include "demosaic/intensity_correlation.h"
 #include "demosaic/superpixel.h"
+#include "kernels/kernel_set.h"
 
 namespace polar {
 
@@ -19,16 +20,20 @@ Status check_mosaic_size(const ImageF &mosaic) {
 
 std::vector<std::string> classical_methods() { return {"superpixel", "bilinear", "bicubic", "ic"}; }
 
-Result<std::unique_ptr<Demosaicer>> make_classical_demosaicer(std::string_view method) {
+Result<std::unique_ptr<Demosaicer>> make_classical_demosaicer(std::string_view method,
+                                                              const kernels::KernelSet &kernels) {
+  if (!kernels.polar_math || !kernels.demosaic_rows)
+    return Status::error("demosaic method '" + std::string(method) +
+                         "': the kernel set has no polar_math or demosaic_rows table (use kernels::select_kernel_set())");
   std::unique_ptr<Demosaicer> d;
   if (method == "superpixel")
-    d = std::make_unique<SuperpixelDemosaicer>();
+    d = std::make_unique<SuperpixelDemosaicer>(*kernels.demosaic_rows, *kernels.polar_math);
   else if (method == "bilinear")
-    d = std::make_unique<BilinearDemosaicer>();
+    d = std::make_unique<BilinearDemosaicer>(*kernels.demosaic_rows, *kernels.polar_math);
   else if (method == "bicubic")
-    d = std::make_unique<BicubicDemosaicer>();
+    d = std::make_unique<BicubicDemosaicer>(*kernels.demosaic_rows, *kernels.polar_math);
   else if (method == "ic")
-    d = std::make_unique<IntensityCorrelationDemosaicer>();
+    d = std::make_unique<IntensityCorrelationDemosaicer>(*kernels.polar_math);
   if (d)
     return d;
   std::string list;

@@ -13,6 +13,10 @@
 
 namespace polar {
 
+namespace kernels {
+struct KernelSet;
+}
+
 class Demosaicer {
 public:
   virtual ~Demosaicer() = default;
@@ -25,8 +29,10 @@ public:
 // Validates the common preconditions (even, non-empty); used by every method.
 Status check_mosaic_size(const ImageF &mosaic);
 
-// The classical methods by name: "superpixel", "bilinear", "bicubic", "ic".
+// The classical methods by name: "superpixel", "bilinear", "bicubic", "ic", computing
+// with the (static) tables of `kernels` (kernels/kernel_set.h).
 std::vector<std::string> classical_methods();
-Result<std::unique_ptr<Demosaicer>> make_classical_demosaicer(std::string_view method);
+Result<std::unique_ptr<Demosaicer>> make_classical_demosaicer(std::string_view method,
+                                                              const kernels::KernelSet &kernels);
 
 } // namespace polar

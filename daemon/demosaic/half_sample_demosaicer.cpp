@@ -4,6 +4,7 @@
 #include <cstddef>
 
 #include "core/stokes.h"
+#include "kernels/polar_math.h"
 
 namespace polar {
 namespace {
@@ -70,7 +71,7 @@ Status HalfSampleDemosaicer::demosaic(const ImageF &mosaic, MosaicPhase phase, P
   }
   float *cur = cur_.data() + pad;
   float *vert = vert_.data() + pad;
-  const kernels::DemosaicRowKernels &k = kernels::demosaic_rows_active();
+  const kernels::DemosaicRowKernels &k = rows_;
   // The phase only matters through these, one per row parity.
   const kernels::HalfSampleRoles roles[2] = {roles_for_row(phase, 0), roles_for_row(phase, 1)};
 
@@ -85,7 +86,7 @@ Status HalfSampleDemosaicer::demosaic(const ImageF &mosaic, MosaicPhase phase, P
     k.vertical(above, below, weights_, vert, width);
     pad_row(vert, width, pad);
     k.half_sample_stokes(cur, vert, weights_, roles[y & 1], out.s0.row(y), out.s1.row(y), out.s2.row(y), width);
-    compute_aolp_dolp_rows(out, y, y + 1); // while the row is still in L1
+    kernels::compute_aolp_dolp_rows(math_, out, y, y + 1); // while the row is still in L1
   }
   return {};
 }

@@ -19,6 +19,7 @@
 
 #include "demosaic/demosaicer.h"
 #include "kernels/demosaic_rows.h"
+#include "kernels/polar_math.h"
 
 namespace polar {
 
@@ -27,13 +28,18 @@ public:
   Status demosaic(const ImageF &mosaic, MosaicPhase phase, PolarPlanes &out) override;
 
 protected:
-  // weights.w[k] is the kernel at +-(k + 0.5) samples; they must sum to 1/2.
-  explicit HalfSampleDemosaicer(const kernels::HalfSampleWeights &weights) : weights_(weights) {}
+  // weights.w[k] is the kernel at +-(k + 0.5) samples; they must sum to 1/2. The row
+  // and Stokes kernels are those of one tier (kernels/kernel_set.h).
+  HalfSampleDemosaicer(const kernels::HalfSampleWeights &weights, const kernels::DemosaicRowKernels &rows,
+                       const kernels::PolarMathKernels &math)
+      : weights_(weights), rows_(rows), math_(math) {}
 
 private:
   int pad() const { return 2 * weights_.taps - 1; } // furthest neighbour, in pixels
 
   kernels::HalfSampleWeights weights_;
+  const kernels::DemosaicRowKernels &rows_;
+  const kernels::PolarMathKernels &math_;
   std::vector<float> cur_;  // mosaic row y, padded on each side
   std::vector<float> vert_; // vertical interpolation at row y, padded likewise
 };

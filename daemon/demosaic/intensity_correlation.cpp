@@ -154,7 +154,7 @@ Status IntensityCorrelationDemosaicer::demosaic(const ImageF &mosaic, MosaicPhas
       s1[x] = s.s1;
       s2[x] = s.s2;
     }
-    compute_aolp_dolp_rows(out, y, y + 1);
+    kernels::compute_aolp_dolp_rows(math_, out, y, y + 1);
   }
   return {};
 }

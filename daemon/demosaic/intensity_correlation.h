@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "demosaic/demosaicer.h"
+#include "kernels/polar_math.h"
 
 namespace polar {
 
@@ -30,6 +31,8 @@ public:
   // A direction is chosen when its gradient is this many times smaller than the other's.
   static constexpr float kDirectionRatio = 1.5f;
 
+  // AoLP and DoLP through the Stokes kernels of one tier (kernels/kernel_set.h).
+  explicit IntensityCorrelationDemosaicer(const kernels::PolarMathKernels &math) : math_(math) {}
   std::string_view name() const override;
   Status demosaic(const ImageF &mosaic, MosaicPhase phase, PolarPlanes &out) override;
 
@@ -52,6 +55,7 @@ private:
     std::vector<float> diff_;
   };
 
+  const kernels::PolarMathKernels &math_;
   ImageF padded_;   // the mosaic, mirrored kPad pixels beyond every edge
   ImageF diagonal_; // pass 1: the diagonal neighbours' channel at every padded pixel
   GradientRows gradient_a_, gradient_b_;

@@ -4,7 +4,6 @@
 #include <cstddef>
 
 #include "core/stokes.h"
-#include "kernels/demosaic_rows.h"
 
 namespace polar {
 namespace {
@@ -39,7 +38,7 @@ Status SuperpixelDemosaicer::demosaic(const ImageF &mosaic, MosaicPhase phase, P
     blend_.resize(plane + 2);
 
   const CellLayout at(phase);
-  const kernels::DemosaicRowKernels &k = kernels::demosaic_rows_active();
+  const kernels::DemosaicRowKernels &k = rows_;
   int slot_row[3] = {-1, -1, -1};
   // S0, S1, S2 of cell row j, computed on first use.
   auto cell_row = [&](int j) -> float * {
@@ -64,7 +63,7 @@ Status SuperpixelDemosaicer::demosaic(const ImageF &mosaic, MosaicPhase phase, P
     for (int p = 0; p < 3; ++p)
       k.upsample_cells(own + std::size_t(p) * plane, near + std::size_t(p) * plane, cw, blend_.data(),
                        planes[p]->row(y));
-    compute_aolp_dolp_rows(out, y, y + 1);
+    kernels::compute_aolp_dolp_rows(math_, out, y, y + 1);
   }
   return {};
 }

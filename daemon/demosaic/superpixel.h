@@ -5,15 +5,22 @@
 #include <vector>
 
 #include "demosaic/demosaicer.h"
+#include "kernels/demosaic_rows.h"
+#include "kernels/polar_math.h"
 
 namespace polar {
 
 class SuperpixelDemosaicer final : public Demosaicer {
 public:
+  // The row and Stokes kernels of one tier (kernels/kernel_set.h).
+  SuperpixelDemosaicer(const kernels::DemosaicRowKernels &rows, const kernels::PolarMathKernels &math)
+      : rows_(rows), math_(math) {}
   std::string_view name() const override;
   Status demosaic(const ImageF &mosaic, MosaicPhase phase, PolarPlanes &out) override;
 
 private:
+  const kernels::DemosaicRowKernels &rows_;
+  const kernels::PolarMathKernels &math_;
   // The cell rows an output row needs (its own and one neighbour) are computed on the
   // fly into a ring of three, so no quarter-resolution frame goes through memory.
   std::vector<float> ring_;  // 3 slots x (S0, S1, S2) x cells per row

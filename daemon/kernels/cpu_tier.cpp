@@ -1,8 +1,5 @@
 #include "kernels/cpu_tier.h"
 
-#include <cstdlib>
-#include <string>
-
 namespace polar::kernels {
 
 std::string_view tier_name(CpuTier tier) {
@@ -36,37 +33,5 @@ CpuTier detected_tier() {
 }
 
 bool tier_supported(CpuTier tier) { return static_cast<int>(tier) <= static_cast<int>(detected_tier()); }
-
-namespace {
-struct Choice {
-  CpuTier tier;
-  std::string note;
-};
-const Choice &choice() {
-  static const Choice c = [] {
-    Choice out{detected_tier(), {}};
-    const char *env = std::getenv("POLAR_KERNEL_TIER");
-    if (!env || !*env)
-      return out;
-    const auto wanted = parse_tier(env);
-    if (!wanted) {
-      out.note = std::string("POLAR_KERNEL_TIER='") + env +
-                 "' is not one of generic, avx2, avx512; using " + std::string(tier_name(out.tier));
-    } else if (!tier_supported(*wanted)) {
-      out.note = std::string("POLAR_KERNEL_TIER=") + env + " is not supported by this CPU; using " +
-                 std::string(tier_name(out.tier));
-    } else if (*wanted != out.tier) {
-      out.tier = *wanted;
-      out.note = std::string("POLAR_KERNEL_TIER=") + env + " lowers the kernel tier from " +
-                 std::string(tier_name(detected_tier()));
-    }
-    return out;
-  }();
-  return c;
-}
-} // namespace
-
-CpuTier active_tier() { return choice().tier; }
-std::string_view tier_override_note() { return choice().note; }
 
 } // namespace polar::kernels

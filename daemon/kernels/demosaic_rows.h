@@ -8,8 +8,6 @@
 // Tiers may differ in the last bit (FMA contraction), never more.
 #include <string_view>
 
-#include "kernels/cpu_tier.h"
-
 namespace polar::kernels {
 
 // The bilinear/bicubic rows are produced in blocks of kRowBlock pixels, so that weights
@@ -49,12 +47,9 @@ struct DemosaicRowKernels {
   void (*upsample_cells)(const float *own, const float *near, int cells, float *blend, float *dst);
 };
 
-// nullptr where the tier was not compiled; check tier_supported() before calling.
+// nullptr where the tier was not compiled; kernels/kernel_set.h checks that the CPU runs it.
 const DemosaicRowKernels *demosaic_rows_generic();
 const DemosaicRowKernels *demosaic_rows_avx2();
 const DemosaicRowKernels *demosaic_rows_avx512();
-const DemosaicRowKernels *demosaic_rows_for(CpuTier tier);
-// The table for active_tier() (or the best lower tier compiled), chosen once.
-const DemosaicRowKernels &demosaic_rows_active();
 
 } // namespace polar::kernels

@@ -1,4 +1,4 @@
-// The PFADN layer kernels of demosaic/pfadn/kernels.h, written once over a small vector
+// The PFADN layer kernels of kernels/pfadn_layers.h, written once over a small vector
 // abstraction and included by kernels/{generic,avx2,avx512}/pfadn_layers.cpp inside
 // the tier's namespace. The including file defines, before the #include, two vector
 // types with the same static interface (W lanes, V, Mask, mask_first(n), zero, set1,
@@ -6,7 +6,8 @@
 // hsum, and the register-block sizes below):
 //   SW  the tier's widest vector (16 floats on AVX-512),
 //   SN  the vector for narrow channel counts (8 floats; the generic tier's 4).
-// Shapes the vector paths do not cover go to the scalar reference kernels.
+// Shapes the vector paths do not cover go to the scalar reference kernels
+// (kernels/reference/pfadn_layers.h).
 //
 // How the work maps onto registers (XNNPACK-style direct convolution):
 //  - conv2d, cout > 4: vectorised over output channels; a block of P output pixels of a
@@ -25,12 +26,6 @@
 // must never be picked by the linker for another tier.
 
 namespace {
-
-using pfadn::Conv2dArgs;
-using pfadn::ConvWeights;
-using pfadn::MosaicConvArgs;
-using pfadn::TransposedConvArgs;
-using pfadn::UpsampleArgs;
 
 // Stores the NVC accumulators of one pixel at `out` (bias already in), applying ReLU and
 // writing exactly `count` channels (the rest of the last vector masked off).
@@ -288,7 +283,7 @@ bool conv_narrow(const Conv2dArgs &a) {
 void conv2d(const Conv2dArgs &a) {
   if (conv_narrow(a) || conv_wide<SW>(a) || conv_wide<SN>(a))
     return;
-  pfadn::reference::conv2d(a);
+  kernels::reference::conv2d(a);
 }
 
 // ---- mosaiced convolution --------------------------------------------------------------
@@ -391,7 +386,7 @@ bool mosaic_vectorised(const MosaicConvArgs &a) {
 void mosaic_conv(const MosaicConvArgs &a) {
   if (mosaic_vectorised<SW>(a) || mosaic_vectorised<SN>(a))
     return;
-  pfadn::reference::mosaic_conv(a);
+  kernels::reference::mosaic_conv(a);
 }
 
 // ---- transposed convolution ------------------------------------------------------------
@@ -448,7 +443,7 @@ void transposed_conv(const TransposedConvArgs &a) {
   const int tail = cin - (vectors - 1) * SW::W;
   const typename SW::Mask tail_mask = SW::mask_first(tail);
   for (int y = 0; y < a.out.height; ++y) {
-    // Taps with ky = y + 3 - 2 ty in [0, 5) (kernels.h).
+    // Taps with ky = y + 3 - 2 ty in [0, 5) (kernels/pfadn_layers.h).
     const int ty0 = y / 2, ty1 = (y + 3) / 2;
     float *out = a.out.at(0, y);
     for (int x = 0; x < a.out.width; ++x) {
@@ -487,7 +482,7 @@ void upsample_bilinear(const UpsampleArgs &a) {
   const int vectors = (channels + SN::W - 1) / SN::W;
   const int out_vectors = a.out.pixel_stride / SN::W;
   if (a.out.pixel_stride % SN::W != 0 || out_vectors < vectors) {
-    pfadn::reference::upsample_bilinear(a);
+    kernels::reference::upsample_bilinear(a);
     return;
   }
   const int tail = channels - (vectors - 1) * SN::W;

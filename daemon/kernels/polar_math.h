@@ -11,7 +11,7 @@
 #include <cstddef>
 #include <string_view>
 
-#include "kernels/cpu_tier.h"
+#include "core/polar_planes.h"
 
 namespace polar::kernels {
 
@@ -34,12 +34,15 @@ struct PolarMathKernels {
 // The oracle: double-precision std::atan2 / std::sqrt, rounded to float at the end.
 const PolarMathKernels &polar_math_reference();
 // Per-tier tables; nullptr where the tier was not compiled into this build. A non-null
-// table may still need instructions this CPU lacks: check tier_supported() first.
+// table may still need instructions this CPU lacks: kernels/kernel_set.h checks that.
 const PolarMathKernels *polar_math_generic();
 const PolarMathKernels *polar_math_avx2();
 const PolarMathKernels *polar_math_avx512();
-const PolarMathKernels *polar_math_for(CpuTier tier);
-// The table for active_tier() (falls back to a lower compiled tier), chosen once.
-const PolarMathKernels &polar_math_active();
+
+// Fills planes.aolp and planes.dolp (resized to planes.s0) from s0, s1, s2 with `math`.
+// The second form does rows [y_begin, y_end) only, of planes that all have s0's size
+// already, so that a demosaicer can run it on rows still in cache.
+void compute_aolp_dolp(const PolarMathKernels &math, PolarPlanes &planes);
+void compute_aolp_dolp_rows(const PolarMathKernels &math, PolarPlanes &planes, int y_begin, int y_end);
 
 } // namespace polar::kernels

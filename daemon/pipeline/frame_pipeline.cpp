@@ -7,7 +7,7 @@
 #include "core/pixel_format.h"
 #include "demosaic/demosaic_factory.h"
 #include "demosaic/pfadn/pfadn_demosaicer.h"
-#include "kernels/cpu_tier.h"
+#include "kernels/kernel_set.h"
 
 namespace polar {
 namespace {
@@ -50,22 +50,24 @@ Result<std::unique_ptr<FramePipeline>> FramePipeline::create(const DaemonConfig 
   p->pool_ = std::make_shared<ThreadPool>(d.threads);
   p->demosaic_info_.set_method(d.method);
   p->demosaic_info_.set_threads(std::uint32_t(p->pool_->size()));
-  p->demosaic_info_.set_kernel_tier(std::string(kernels::tier_name(kernels::active_tier())));
+  const kernels::KernelSet kernel_set = kernels::select_kernel_set();
+  p->demosaic_info_.set_kernel_tier(std::string(kernel_set.tier_name()));
   if (d.method == "pfadn") {
     pfadn::EngineOptions options;
     options.tile_width = options.tile_height = d.tile;
     options.pool = p->pool_;
+    options.kernels = kernel_set;
     const std::string path = d.model.empty() ? default_model_path() : d.model;
     auto made = make_pfadn_demosaicer(path, options);
     if (!made.ok())
       return Status::error("[demosaic] model: " + made.message());
     p->engine_ = &(*made)->engine();
     p->demosaic_info_.set_model_name(p->engine_->model().name);
-    p->demosaic_info_.set_kernel_tier(p->engine_->kernels().name);
+    p->demosaic_info_.set_kernel_tier(std::string(p->engine_->kernels().tier_name()));
     p->pfadn_ = std::move(*made);
   } else {
     for (int i = 0; i < p->pool_->size(); ++i) {
-      auto made = make_classical_demosaicer(d.method);
+      auto made = make_classical_demosaicer(d.method, kernel_set);
       if (!made.ok())
         return Status::error("[demosaic] method: " + made.message());
       p->classical_.push_back(std::move(*made));

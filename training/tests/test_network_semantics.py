@@ -1,5 +1,5 @@
 """The PyTorch network against an independent NumPy oracle written from the Keras
-definitions (the authors' layer sequence, as daemon/demosaic/pfadn/tiling.h documents it),
+definitions (the authors' layer sequence, as daemon/demosaic/pfadn/tile_forward.h documents it),
 and against the golden outputs of the authors' network where ../shared/golden is present."""
 import json
 import os

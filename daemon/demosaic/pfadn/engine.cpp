@@ -38,6 +38,10 @@ Status check_options(const EngineOptions &o) {
     if (v < 8 || v % 2 != 0 || v > 8192)
       return Status::error(std::string("PFADN ") + name + " " + std::to_string(v) +
                            " is invalid: expected an even number of pixels in [8, 8192]");
+  if (!o.kernels.pfadn_layers || !o.kernels.polar_math)
+    return Status::error(std::string("PFADN engine options: no kernels (the ") +
+                         (o.kernels.pfadn_layers ? "polar_math" : "pfadn_layers") +
+                         " table is null): pass kernels::select_kernel_set() or another kernel set");
   if (o.threads < 0 || o.threads > 1024)
     return Status::error("PFADN threads " + std::to_string(o.threads) + " is invalid: expected 0 (one per core) to 1024");
   return {};
@@ -58,7 +62,6 @@ Result<std::unique_ptr<Engine>> Engine::create(Model model, EngineOptions option
   if (Status s = check_options(options); !s)
     return s;
   std::unique_ptr<Engine> e(new Engine(std::move(model), std::move(options)));
-  e->kernels_ = e->options_.kernels ? e->options_.kernels : &default_kernels();
   e->weights_ = std::make_unique<PreparedWeights>(e->model_);
   e->pool_ = e->options_.pool ? e->options_.pool : std::make_shared<ThreadPool>(e->options_.threads);
   // The largest tile's plan is that of a full-size tile well inside a large image:
@@ -120,7 +123,7 @@ Result<std::shared_ptr<Engine::Frame>> Engine::prepare(const ImageF &mosaic, Mos
 }
 
 void Engine::run_tile_of(Frame &frame, int worker, std::size_t index) {
-  const TileContext context{&model_, weights_.get(), kernels_};
+  const TileContext context{&model_, weights_.get(), options_.kernels.pfadn_layers, options_.kernels.polar_math};
   pfadn::run_tile(context, *frame.network_input, frame.tiles[index], scratch_[std::size_t(worker)], frame.outputs);
 }
 

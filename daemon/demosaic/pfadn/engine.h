@@ -1,7 +1,7 @@
 #pragma once
 // The PFADN inference engine: one model, frames in, polarization planes out.
 //
-// A frame is split into tiles (tiling.h; default 128x128) that run on a worker pool
+// A frame is split into tiles (tile_plan.h; default 128x128) that run on a worker pool
 // shared by all frames; each worker owns scratch memory sized once for the largest tile
 // and reused. Frames can be submitted while earlier ones are still running; their
 // completion callbacks run in submission order (core/thread_pool.h).
@@ -26,9 +26,12 @@
 #include "core/polar_planes.h"
 #include "core/status.h"
 #include "core/thread_pool.h"
-#include "demosaic/pfadn/kernels.h"
 #include "demosaic/pfadn/model.h"
-#include "demosaic/pfadn/tiling.h"
+#include "demosaic/pfadn/prepared_weights.h"
+#include "demosaic/pfadn/tile_forward.h"
+#include "demosaic/pfadn/tile_plan.h"
+#include "demosaic/pfadn/tile_scratch.h"
+#include "kernels/kernel_set.h"
 
 namespace polar::pfadn {
 
@@ -38,7 +41,9 @@ struct EngineOptions {
   // Workers of the engine's own pool when `pool` is null (0 = one per core).
   int threads = 0;
   std::shared_ptr<ThreadPool> pool; // a pool shared with other engines
-  const Kernels *kernels = nullptr; // null = default_kernels()
+  // Required: the layer kernels and the AoLP kernel of one tier (kernels::select_kernel_set(),
+  // or kernel_set_for() / the reference tables in tests); create() refuses null tables.
+  kernels::KernelSet kernels;
 };
 
 // The network's raw outputs at full resolution: intensity in the model's own units
@@ -69,7 +74,7 @@ public:
                 std::function<void()> done);
 
   const Model &model() const { return model_; }
-  const Kernels &kernels() const { return *kernels_; }
+  const kernels::KernelSet &kernels() const { return options_.kernels; }
   ThreadPool &pool() { return *pool_; }
   int tile_width() const { return options_.tile_width; }
   int tile_height() const { return options_.tile_height; }
@@ -84,7 +89,6 @@ private:
 
   Model model_;
   EngineOptions options_;
-  const Kernels *kernels_ = nullptr;
   std::unique_ptr<PreparedWeights> weights_;
   std::shared_ptr<ThreadPool> pool_;
   std::vector<TileScratch> scratch_; // one per pool worker

@@ -13,7 +13,8 @@
 
 #include "demosaic/pfadn/engine.h"
 #include "demosaic/pfadn/network.h"
-#include "demosaic/pfadn/reference_engine.h"
+#include "kernels/kernel_set.h"
+#include "kernels/reference/pfadn_layers.h"
 
 namespace polar::pfadn {
 
@@ -222,7 +223,8 @@ Result<FlatFieldMeasurement> measure_flat_fields(const Model &model) {
   probe.input_scale = 1.0f;
   EngineOptions options;
   options.threads = 1;
-  options.kernels = &reference_kernels();
+  options.kernels = kernels::select_kernel_set();
+  options.kernels.pfadn_layers = &kernels::pfadn_layers_reference();
   options.tile_width = options.tile_height = 64;
   auto engine = Engine::create(std::move(probe), options);
   if (!engine)

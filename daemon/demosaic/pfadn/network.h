@@ -13,7 +13,7 @@
 // ReLU follows every convolution except the transposed conv and the two heads. The
 // paper describes three mosaiced-conv blocks; the released weights have two. The exact
 // Keras semantics of each layer (borders included) are documented where each layer is
-// implemented (reference_engine.h, kernels.h, tiling.h).
+// implemented (kernels/reference/pfadn_layers.h, kernels/pfadn_layers.h, tile_forward.h).
 #include <span>
 #include <string>
 #include <string_view>

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstddef>
 
-#include "demosaic/pfadn/reference_engine.h"
 #include "kernels/pfadn_layers.h"
+#include "kernels/reference/pfadn_layers.h"
 
 #if defined(__AVX2__) && defined(__FMA__)
 #include <immintrin.h>
@@ -30,9 +30,9 @@ using SN = S8;
 
 namespace polar::kernels {
 
-const pfadn::Kernels *pfadn_layers_avx2() {
+const PfadnLayerKernels *pfadn_layers_avx2() {
 #if defined(__AVX2__) && defined(__FMA__)
-  static constexpr pfadn::Kernels table{"avx2", &avx2::conv2d, &avx2::mosaic_conv, &avx2::transposed_conv,
+  static constexpr PfadnLayerKernels table{"avx2", &avx2::conv2d, &avx2::mosaic_conv, &avx2::transposed_conv,
                                         &avx2::upsample_bilinear};
   return &table;
 #else

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstddef>
 
-#include "demosaic/pfadn/reference_engine.h"
 #include "kernels/pfadn_layers.h"
+#include "kernels/reference/pfadn_layers.h"
 
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
 #include <immintrin.h>
@@ -68,9 +68,9 @@ using SN = S8;
 
 namespace polar::kernels {
 
-const pfadn::Kernels *pfadn_layers_avx512() {
+const PfadnLayerKernels *pfadn_layers_avx512() {
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
-  static constexpr pfadn::Kernels table{"avx512", &avx512::conv2d, &avx512::mosaic_conv,
+  static constexpr PfadnLayerKernels table{"avx512", &avx512::conv2d, &avx512::mosaic_conv,
                                         &avx512::transposed_conv, &avx512::upsample_bilinear};
   return &table;
 #else

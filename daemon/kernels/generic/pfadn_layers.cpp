@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cstddef>
 
-#include "demosaic/pfadn/reference_engine.h"
 #include "kernels/pfadn_layers.h"
+#include "kernels/reference/pfadn_layers.h"
 
 namespace polar::kernels::generic {
 namespace {
@@ -58,8 +58,8 @@ using SN = S4;
 
 namespace polar::kernels {
 
-const pfadn::Kernels *pfadn_layers_generic() {
-  static constexpr pfadn::Kernels table{"generic", &generic::conv2d, &generic::mosaic_conv,
+const PfadnLayerKernels *pfadn_layers_generic() {
+  static constexpr PfadnLayerKernels table{"generic", &generic::conv2d, &generic::mosaic_conv,
                                         &generic::transposed_conv, &generic::upsample_bilinear};
   return &table;
 }

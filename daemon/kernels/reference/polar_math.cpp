@@ -1,5 +1,5 @@
 // The reference tier of kernels/polar_math.h (the oracle: plain std::atan2/std::sqrt in
-// double precision) and the choice of the table the daemon uses.
+// double precision).
 #include "kernels/polar_math.h"
 
 #include <algorithm>
@@ -26,26 +26,6 @@ void stokes_to_aolp_dolp_reference(const float *s0, const float *s1, const float
 
 const PolarMathKernels &polar_math_reference() {
   static constexpr PolarMathKernels table{"reference", &stokes_to_aolp_dolp_reference};
-  return table;
-}
-
-const PolarMathKernels *polar_math_for(CpuTier tier) {
-  switch (tier) {
-  case CpuTier::Generic: return polar_math_generic();
-  case CpuTier::Avx2: return polar_math_avx2();
-  case CpuTier::Avx512: return polar_math_avx512();
-  }
-  return nullptr;
-}
-
-const PolarMathKernels &polar_math_active() {
-  static const PolarMathKernels &table = []() -> const PolarMathKernels & {
-    // Walk down from the active tier to the best one this build compiled.
-    for (int t = static_cast<int>(active_tier()); t >= 0; --t)
-      if (const PolarMathKernels *k = polar_math_for(static_cast<CpuTier>(t)))
-        return *k;
-    return polar_math_reference(); // unreachable: the generic tier is always built
-  }();
   return table;
 }
 

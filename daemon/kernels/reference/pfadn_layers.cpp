@@ -1,8 +1,8 @@
-#include "demosaic/pfadn/reference_engine.h"
+#include "kernels/reference/pfadn_layers.h"
 
 #include <algorithm>
 
-namespace polar::pfadn {
+namespace polar::kernels {
 
 namespace reference {
 
@@ -102,10 +102,10 @@ void upsample_bilinear(const UpsampleArgs &a) {
 
 } // namespace reference
 
-const Kernels &reference_kernels() {
-  static const Kernels k{"reference", reference::conv2d, reference::mosaic_conv, reference::transposed_conv,
+const PfadnLayerKernels &pfadn_layers_reference() {
+  static const PfadnLayerKernels k{"reference", reference::conv2d, reference::mosaic_conv, reference::transposed_conv,
                          reference::upsample_bilinear};
   return k;
 }
 
-} // namespace polar::pfadn
+} // namespace polar::kernels

@@ -1,4 +1,4 @@
-#include "demosaic/pfadn/tiling.h"
+#include "demosaic/pfadn/tile_forward.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,247 +6,22 @@
 #include <iterator>
 
 #include "demosaic/pfadn/network.h"
-#include "kernels/polar_math.h"
 
 namespace polar::pfadn {
-
-namespace {
-
-int floor_div2(int v) { return v >= 0 ? v / 2 : -((1 - v) / 2); }
-Span clip(Span s, int length) { return {std::max(s.begin, 0), std::min(s.end, length)}; }
-Span grow(Span s, int r) { return {s.begin - r, s.end + r}; }
-Span hull(Span a, Span b) {
-  if (a.size() == 0)
-    return b;
-  if (b.size() == 0)
-    return a;
-  return {std::min(a.begin, b.begin), std::max(a.end, b.end)};
-}
-
-} // namespace
-
-AxisPlan plan_axis(Span output, int image_length) {
-  const int len = image_length;
-  const int n = len / 2;
-  AxisPlan p;
-  auto set = [&](TileTensor t, Span window, int limit) {
-    p.window[t] = window;
-    p.computed[t] = clip(window, limit);
-  };
-  const int a = output.begin / 2; // output cells [a, b)
-  const int b = output.end / 2;
-  set(kUV, output, len);
-  set(kIntensity, output, len);
-
-  // Intensity branch, backwards. The transposed conv's output [2a, 2b) reads cells
-  // [a-1, b+1); cells outside the image count as zeros.
-  set(kInt6, {a - 1, b + 1}, n);
-  set(kInt5, p.computed[kInt6], n); // 1x1
-  set(kInt4, grow(p.computed[kInt5], 1), n);
-  set(kInt3, grow(p.computed[kInt4], 1), n);
-  set(kInt2, grow(p.computed[kInt3], 1), n);
-  set(kInt1, grow(p.computed[kInt2], 1), n);
-  const Span cube_for_intensity = p.computed[kInt1]; // int.shrink is 1x1
-
-  // Angle branch, backwards. The 5x5 heads read the upsampled map two pixels around;
-  // bilinear row o reads cells floor((o-1)/2) .. floor((o+1)/2), clamped to the image.
-  set(kAngUp, grow(output, 2), len);
-  const Span up = p.computed[kAngUp];
-  set(kAng3, {std::max(floor_div2(up.begin - 1), 0), std::min(floor_div2(up.end), n - 1) + 1}, n);
-  set(kAng2, grow(p.computed[kAng3], 1), n);
-  set(kAng1, grow(p.computed[kAng2], 1), n);
-  const Span cube_for_angle = p.computed[kAng1]; // ang.reduce is 1x1
-
-  // The parity cube (block 1). At the image end its last pixel row/column is copied
-  // from two rows/columns back, so that row must be in the window too.
-  Span cube = hull(cube_for_intensity, cube_for_angle);
-  p.at_end = cube.end == n;
-  if (p.at_end)
-    cube.begin = std::min(cube.begin, n - 2);
-  p.window[kCube] = p.computed[kCube] = cube;
-
-  // Block 0 at full resolution: block 1's 2x2 windows reach one pixel further; its own
-  // last image row/column again comes from the border rule.
-  const Span block0{2 * cube.begin, std::min(2 * cube.end + 1, len)};
-  p.window[kBlock0] = block0;
-  p.computed[kBlock0] = {block0.begin, block0.end == len ? len - 1 : block0.end};
-  p.window[kMosaicIn] = p.computed[kMosaicIn] = {block0.begin, p.computed[kBlock0].end + 1};
-
-  // DoLP: bicubic output o reads cells floor(o/2 - 1/4) - 1 .. + 2, clamped.
-  p.window[kDolpCells] = p.computed[kDolpCells] = clip({a - 2, b + 2}, n);
-  return p;
-}
-
-std::vector<std::array<Span, 2>> make_tile_grid(int width, int height, int tile_width, int tile_height) {
-  auto split = [](int length, int tile) {
-    const int cells = length / 2;
-    const int tile_cells = std::max(tile / 2, 1);
-    const int count = std::max((cells + tile_cells - 1) / tile_cells, 1);
-    std::vector<Span> spans;
-    int begin = 0;
-    for (int i = 0; i < count; ++i) {
-      const int size = cells / count + (i < cells % count ? 1 : 0);
-      spans.push_back({2 * begin, 2 * (begin + size)});
-      begin += size;
-    }
-    return spans;
-  };
-  std::vector<std::array<Span, 2>> tiles;
-  const auto xs = split(width, tile_width);
-  const auto ys = split(height, tile_height);
-  for (const Span &y : ys)
-    for (const Span &x : xs)
-      tiles.push_back({x, y});
-  return tiles;
-}
-
-// ---------------------------------------------------------------------------------
-// Weights
-
-ConvWeights PreparedWeights::pack(const Model &model, int layer_index, std::vector<float> &kernel,
-                                  std::vector<float> &bias) {
-  const LayerSpec &l = layers()[std::size_t(layer_index)];
-  const Tensor &k = *model.find(kernel_name(l));
-  const Tensor &b = *model.find(bias_name(l));
-  ConvWeights w;
-  w.kh = w.kw = l.kernel;
-  w.cin = l.in_channels;
-  w.cout = l.out_channels;
-  w.co_stride = round_up_channels(w.cout);
-  kernel.assign(std::size_t(w.kh) * w.kw * w.cin * w.co_stride, 0.0f);
-  bias.assign(std::size_t(w.co_stride), 0.0f);
-  for (int tap = 0; tap < w.kh * w.kw; ++tap)
-    for (int ci = 0; ci < w.cin; ++ci)
-      for (int co = 0; co < w.cout; ++co)
-        kernel[(std::size_t(tap) * w.cin + ci) * w.co_stride + co] =
-            k.data[(std::size_t(tap) * w.cin + ci) * w.cout + co];
-  std::copy(b.data.begin(), b.data.end(), bias.begin());
-  w.kernel = kernel.data();
-  w.bias = bias.data();
-  return w;
-}
-
-PreparedWeights::PreparedWeights(const Model &model) {
-  storage_.reserve(2 * kLayerCount + 2);
-  auto add = [&](int layer_index) {
-    storage_.emplace_back();
-    auto &k = storage_.back();
-    storage_.emplace_back();
-    auto &b = storage_.back();
-    return pack(model, layer_index, k, b);
-  };
-  for (int block = 0; block < kMosaicConvBlocks; ++block)
-    for (int p = 0; p < 4; ++p)
-      mconv_[std::size_t(block * 4 + p)] = add(mosaic_conv_layer(block, p >> 1, p & 1));
-  for (int i : {kIntShrink, kIntMap1, kIntMap2, kIntMap3, kIntMap4, kIntExpand, kAngReduce, kAngConv1, kAngConv2})
-    conv_[std::size_t(i)] = add(i);
-
-  // The two 5x5 heads as one conv with two output channels (u, v).
-  const ConvWeights u = add(kAngHeadU);
-  const ConvWeights v = add(kAngHeadV);
-  heads_ = u;
-  heads_.cout = 2;
-  storage_.emplace_back(std::size_t(u.kh) * u.kw * u.cin * u.co_stride, 0.0f);
-  float *k = storage_.back().data();
-  for (std::size_t i = 0; i < std::size_t(u.kh) * u.kw * u.cin; ++i) {
-    k[i * u.co_stride + 0] = u.kernel[i * u.co_stride];
-    k[i * u.co_stride + 1] = v.kernel[i * v.co_stride];
-  }
-  storage_.emplace_back(std::size_t(u.co_stride), 0.0f);
-  float *bias = storage_.back().data();
-  bias[0] = u.bias[0];
-  bias[1] = v.bias[0];
-  heads_.kernel = k;
-  heads_.bias = bias;
-
-  // Keras stores the transposed-conv kernel as [5][5][1][64]: already [ky][kx][ci].
-  const LayerSpec &d = layer(kIntDeconv);
-  deconv_kernel_ = model.find(kernel_name(d))->data;
-  deconv_bias_ = model.find(bias_name(d))->data[0];
-}
-
-// ---------------------------------------------------------------------------------
-// Scratch
-
-int tensor_channels(TileTensor t) {
-  switch (t) {
-  case kMosaicIn: return 1;
-  case kBlock0: return kFeatureChannels;
-  case kCube: return kCubeChannels;
-  case kInt1: case kInt2: case kInt3: case kInt4: case kInt5: return 12;
-  case kInt6: return kCubeChannels;
-  case kAng1: case kAng2: return 12;
-  case kAng3: case kAngUp: return 8;
-  case kUV: return 2;
-  case kIntensity: return 1;
-  case kDolpCells: return 1;
-  case kTileTensorCount: break;
-  }
-  return 0;
-}
-
-int tensor_pixel_stride(TileTensor t) {
-  const int c = tensor_channels(t);
-  return c <= 2 ? c : round_up_channels(c);
-}
-
-namespace {
-std::size_t tensor_floats(TileTensor t, const TilePlan &plan) {
-  std::size_t n = std::size_t(plan.x.window[t].size()) * plan.y.window[t].size() * tensor_pixel_stride(t);
-  if (t == kDolpCells) // plus the horizontally interpolated rows
-    n += std::size_t(plan.y.window[t].size()) * plan.x.window[kIntensity].size();
-  return n;
-}
-} // namespace
-
-void TileScratch::reserve(const TilePlan &largest) {
-  for (int t = 0; t < kTileTensorCount; ++t)
-    if (t != kMosaicIn) // a view of the frame, not a buffer
-      buffer(TileTensor(t), tensor_floats(TileTensor(t), largest));
-  const std::size_t w = std::size_t(largest.x.window[kAngUp].size());
-  const std::size_t h = std::size_t(largest.y.window[kAngUp].size());
-  tables_int_[0].reserve(w);
-  tables_int_[1].reserve(w);
-  tables_int_[2].reserve(h);
-  tables_int_[3].reserve(h);
-  tables_float_[0].reserve(w);
-  tables_float_[1].reserve(h);
-}
-
-float *TileScratch::buffer(TileTensor t, std::size_t floats) {
-  ImageF &b = buffers_[std::size_t(t)];
-  if (std::size_t(b.width()) < floats)
-    b.resize(int(floats), 1);
-  return b.data();
-}
-
-std::size_t TileScratch::bytes() const {
-  std::size_t n = 0;
-  for (const ImageF &b : buffers_)
-    n += b.bytes();
-  for (const auto &v : tables_int_)
-    n += v.capacity() * sizeof(int);
-  for (const auto &v : tables_float_)
-    n += v.capacity() * sizeof(float);
-  return n;
-}
-
-// ---------------------------------------------------------------------------------
-// One tile
 
 namespace {
 
 struct TileTensors {
   const TilePlan &plan;
   TileScratch &scratch;
-  std::array<TensorView, kTileTensorCount> views{};
+  std::array<kernels::TensorView, kTileTensorCount> views{};
 
   TileTensors(const TilePlan &p, TileScratch &s) : plan(p), scratch(s) {
     for (int i = 0; i < kTileTensorCount; ++i) {
       const auto t = TileTensor(i);
       if (t == kMosaicIn)
         continue;
-      TensorView &v = views[std::size_t(i)];
+      kernels::TensorView &v = views[std::size_t(i)];
       v.width = plan.x.window[t].size();
       v.height = plan.y.window[t].size();
       v.channels = tensor_channels(t);
@@ -255,17 +30,17 @@ struct TileTensors {
       v.data = scratch.buffer(t, tensor_floats(t, plan));
     }
   }
-  TensorView &operator[](TileTensor t) { return views[std::size_t(t)]; }
+  kernels::TensorView &operator[](TileTensor t) { return views[std::size_t(t)]; }
 
   // The part of tensor t starting at image position (x, y) of its own resolution.
-  TensorView sub(TileTensor t, int x, int y, int width, int height) {
-    TensorView v = views[std::size_t(t)];
+  kernels::TensorView sub(TileTensor t, int x, int y, int width, int height) {
+    kernels::TensorView v = views[std::size_t(t)];
     v.data = v.at(x - plan.x.window[t].begin, y - plan.y.window[t].begin);
     v.width = width;
     v.height = height;
     return v;
   }
-  TensorView computed(TileTensor t) {
+  kernels::TensorView computed(TileTensor t) {
     const Span &x = plan.x.computed[t];
     const Span &y = plan.y.computed[t];
     return sub(t, x.begin, y.begin, x.size(), y.size());
@@ -273,7 +48,7 @@ struct TileTensors {
 
   // Zeros in the window outside the computed part: Keras' 'same' zero padding.
   void zero_outside_image(TileTensor t) {
-    const TensorView &v = views[std::size_t(t)];
+    const kernels::TensorView &v = views[std::size_t(t)];
     const Span wx = plan.x.window[t], wy = plan.y.window[t];
     const Span cx = plan.x.computed[t], cy = plan.y.computed[t];
     const std::size_t pixel_bytes = std::size_t(v.pixel_stride) * sizeof(float);
@@ -291,10 +66,11 @@ struct TileTensors {
 };
 
 // conv from `in` into the computed part of `out`, reading the window around it.
-void run_conv(const Kernels &k, TileTensors &t, TileTensor in, TileTensor out, const ConvWeights &w, bool relu) {
+void run_conv(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
+              const kernels::ConvWeights &w, bool relu) {
   const int pad = (w.kh - 1) / 2;
   const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
-  Conv2dArgs a;
+  kernels::Conv2dArgs a;
   a.out = t.computed(out);
   a.in = t.sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
   a.weights = &w;
@@ -309,7 +85,7 @@ void copy_pixel(float *dst, const float *src, int floats) { std::memcpy(dst, src
 // column repeats the column two back (kernel rows only), then the last image row repeats
 // the row two back (whole window, so the corner gets out(H-3, W-3)).
 void border_rule_full(TileTensors &t, TileTensor tensor) {
-  const TensorView &v = t[tensor];
+  const kernels::TensorView &v = t[tensor];
   const AxisPlan &px = t.plan.x, &py = t.plan.y;
   if (px.at_end) {
     const int last = px.window[tensor].size() - 1;
@@ -327,7 +103,7 @@ void border_rule_full(TileTensors &t, TileTensor tensor) {
 // blocks (k = 1, 3). Stacking order k: (row 0, col 0), (row 1, col 0), (row 0, col 1),
 // (row 1, col 1), i.e. t[::2, ::2], t[1::2, ::2], t[::2, 1::2], t[1::2, 1::2].
 void border_rule_cube(TileTensors &t) {
-  const TensorView &v = t[kCube];
+  const kernels::TensorView &v = t[kCube];
   const AxisPlan &px = t.plan.x, &py = t.plan.y;
   constexpr int F = kFeatureChannels;
   if (px.at_end) {
@@ -431,7 +207,7 @@ void compute_dolp(const Model &model, const ImageF &mosaic, TileTensors &t, floa
 
 void run_tile(const TileContext &context, const ImageF &mosaic, const std::array<Span, 2> &tile,
               TileScratch &scratch, const TileOutputs &outputs) {
-  const Kernels &k = *context.kernels;
+  const kernels::PfadnLayerKernels &k = *context.layers;
   const PreparedWeights &w = *context.weights;
   const TilePlan plan{plan_axis(tile[0], mosaic.width()), plan_axis(tile[1], mosaic.height())};
   TileTensors t(plan, scratch);
@@ -439,8 +215,8 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
 
   // Mosaiced-conv block 0: full-resolution HWC output.
   {
-    MosaicConvArgs a;
-    ConstTensorView in;
+    kernels::MosaicConvArgs a;
+    kernels::ConstTensorView in;
     in.data = mosaic.row(py.window[kMosaicIn].begin) + px.window[kMosaicIn].begin;
     in.width = px.window[kMosaicIn].size();
     in.height = py.window[kMosaicIn].size();
@@ -449,7 +225,7 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
     a.in = in;
     a.width = px.computed[kBlock0].size();
     a.height = py.computed[kBlock0].size();
-    const TensorView &out = t[kBlock0];
+    const kernels::TensorView &out = t[kBlock0];
     for (int p = 0; p < 4; ++p) {
       a.weights[p] = &w.mosaic(0, p);
       a.out_parity[p] = out.at(p & 1, p >> 1);
@@ -461,11 +237,11 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
   }
   // Mosaiced-conv block 1, parity stacking fused into the store.
   {
-    MosaicConvArgs a;
+    kernels::MosaicConvArgs a;
     a.in = t[kBlock0];
     a.width = px.at_end ? px.window[kBlock0].size() - 1 : 2 * px.window[kCube].size();
     a.height = py.at_end ? py.window[kBlock0].size() - 1 : 2 * py.window[kCube].size();
-    const TensorView &cube = t[kCube];
+    const kernels::TensorView &cube = t[kCube];
     for (int p = 0; p < 4; ++p) {
       const int r = p >> 1, c = p & 1;
       a.weights[p] = &w.mosaic(1, p);
@@ -484,7 +260,7 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
   run_conv(k, t, kInt4, kInt5, w.conv(kIntMap4), true);
   run_conv(k, t, kInt5, kInt6, w.conv(kIntExpand), true);
   {
-    TransposedConvArgs a;
+    kernels::TransposedConvArgs a;
     a.in = t[kInt6];
     a.out = t[kIntensity];
     a.kernel = w.deconv_kernel();
@@ -496,7 +272,7 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
   run_conv(k, t, kAng1, kAng2, w.conv(kAngConv1), true);
   run_conv(k, t, kAng2, kAng3, w.conv(kAngConv2), true);
   {
-    UpsampleArgs a;
+    kernels::UpsampleArgs a;
     a.in = t[kAng3];
     a.out = t.computed(kAngUp);
     auto &x0 = scratch.table_int(0), &x1 = scratch.table_int(1), &y0 = scratch.table_int(2),
@@ -524,11 +300,11 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
   const Model &m = *context.model;
   const float to_s0 = m.intensity_to_s0();
   const float sign = float(m.aolp_sign);
-  const TensorView &intensity = t[kIntensity];
-  const TensorView &uv = t[kUV];
+  const kernels::TensorView &intensity = t[kIntensity];
+  const kernels::TensorView &uv = t[kUV];
   // AoLP = 0.5 atan2(sign v, u) through the vectorised Stokes kernel (kernels/polar_math.h:
   // S1 = u, S2 = sign v, the same wrap into [-pi/2, pi/2)), in row chunks on the stack.
-  const kernels::PolarMathKernels &math = kernels::polar_math_active();
+  const kernels::PolarMathKernels &math = *context.polar_math;
   constexpr int kChunk = 256;
   float ones[kChunk], cos2[kChunk], sin2[kChunk], aolp[kChunk], unused_dolp[kChunk];
   std::fill(std::begin(ones), std::end(ones), 1.0f);
