@@ -103,7 +103,9 @@ TEST_F(PfadnGolden, EveryCaseMatchesThroughTheDemosaicer) {
       ASSERT_FALSE(model.tensors.empty());
       const std::string file = (tmp / (stem + ".pfadn")).string();
       ASSERT_TRUE(pfadn::save_model_file(model, file).ok());
-      auto made = make_pfadn_demosaicer(file, {});
+      pfadn::EngineOptions options; // the daemon's defaults: 128x128 tiles, the selected tier
+      options.kernels = kernels::select_kernel_set();
+      auto made = make_pfadn_demosaicer(file, options);
       ASSERT_TRUE(made.ok()) << made.message();
       d = std::move(*made);
     }

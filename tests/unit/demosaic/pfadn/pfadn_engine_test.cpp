@@ -8,7 +8,6 @@
 
 #include "demosaic/pfadn/engine.h"
 #include "demosaic/pfadn/pfadn_demosaicer.h"
-#include "demosaic/pfadn/reference_engine.h"
 #include "pfadn_test_support.h"
 
 namespace {
@@ -23,7 +22,7 @@ std::unique_ptr<Engine> make_engine(const Model &model, int tile = 48, int threa
   o.tile_width = o.tile_height = tile;
   o.threads = threads;
   o.pool = std::move(pool);
-  o.kernels = &reference_kernels();
+  o.kernels = reference_layers();
   auto e = Engine::create(model, o);
   EXPECT_TRUE(e.ok()) << e.message();
   return e ? std::move(*e) : nullptr;
@@ -185,6 +184,15 @@ TEST(PfadnEngine, RejectsBadInputWithAMessage) {
   auto e = Engine::create(random_model(4), bad);
   ASSERT_FALSE(e.ok());
   EXPECT_NE(e.message().find("tile width 7"), std::string::npos);
+  EngineOptions no_kernels; // kernels are required: no process-wide default
+  auto e0 = Engine::create(random_model(4), no_kernels);
+  ASSERT_FALSE(e0.ok());
+  EXPECT_NE(e0.message().find("no kernels"), std::string::npos) << e0.message();
+  no_kernels.kernels = reference_layers();
+  no_kernels.kernels.polar_math = nullptr;
+  auto e1 = Engine::create(random_model(4), no_kernels);
+  ASSERT_FALSE(e1.ok());
+  EXPECT_NE(e1.message().find("polar_math"), std::string::npos) << e1.message();
   Model broken = random_model(4);
   broken.tensors.pop_back();
   auto e2 = Engine::create(broken);

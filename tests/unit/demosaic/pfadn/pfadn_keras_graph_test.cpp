@@ -7,7 +7,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "demosaic/pfadn/engine.h"
-#include "demosaic/pfadn/reference_engine.h"
 #include "pfadn_test_support.h"
 
 namespace {
@@ -184,7 +183,7 @@ TEST_P(PfadnReference, EqualsTheLiteralKerasGraph) {
   o.threads = 2;
   o.tile_width = tile_w;
   o.tile_height = tile_h;
-  o.kernels = &reference_kernels();
+  o.kernels = reference_layers();
   auto engine = Engine::create(model, o);
   ASSERT_TRUE(engine.ok()) << engine.message();
   PolarPlanes planes;
@@ -223,7 +222,7 @@ TEST(PfadnDolp, MatchesOpenCvBicubicOfQuarterResolutionStokes) {
     EngineOptions o;
     o.threads = 1;
     o.tile_width = o.tile_height = tile;
-    o.kernels = &reference_kernels();
+    o.kernels = reference_layers();
     auto engine = Engine::create(model, o);
     ASSERT_TRUE(engine.ok());
     PolarPlanes planes;

@@ -8,6 +8,7 @@
 
 #include "core/quality_metrics.h"
 #include "demosaic/demosaicer.h"
+#include "kernels/kernel_set.h"
 #include "scene/render.h"
 #include "scene/scene.h"
 
@@ -39,7 +40,7 @@ Result<QualityReport> run(const std::string &scene_name, bool noise, const std::
   scene::Truth truth;
   if (auto s = scene::render_frame(**scene, 3, region, exposure, mosaic, &truth); !s.ok())
     return s;
-  auto demosaicer = make_classical_demosaicer(method);
+  auto demosaicer = make_classical_demosaicer(method, kernels::select_kernel_set());
   if (!demosaicer.ok())
     return demosaicer.status();
   PolarPlanes planes;

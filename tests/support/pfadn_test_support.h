@@ -1,6 +1,7 @@
 #pragma once
-// Helpers shared by the pfadn_*_test.cpp files: where the shared data lives, imported
-// models (cached per process), random models and mosaics with fixed seeds.
+// Helpers shared by the PFADN tests (tests/unit/demosaic/pfadn/, tests/unit/kernels/):
+// where the shared data lives, imported models (cached per process), random models and
+// mosaics with fixed seeds, the kernel set of the reference layers.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +14,8 @@
 #include "demosaic/pfadn/keras_import.h"
 #include "demosaic/pfadn/model.h"
 #include "demosaic/pfadn/network.h"
+#include "kernels/kernel_set.h"
+#include "kernels/reference/pfadn_layers.h"
 
 namespace pfadn_test {
 
@@ -26,6 +29,14 @@ inline std::filesystem::path golden_dir() { return shared_dir() / "golden"; }
       GTEST_SKIP() << "shared reference data not found at " << (path).string()                                     \
                    << " (POLAR_SHARED_DIR); these tests read the authors' weights and golden outputs in place";     \
   } while (0)
+
+// The scalar reference layers (kernels/reference/pfadn_layers.h) with the selected
+// tier's other families (the AoLP of the engine's per-pixel finish).
+inline polar::kernels::KernelSet reference_layers() {
+  polar::kernels::KernelSet set = polar::kernels::select_kernel_set();
+  set.pfadn_layers = &polar::kernels::pfadn_layers_reference();
+  return set;
+}
 
 // Imports ../shared/models/<stem>.h5 once per process.
 inline const polar::pfadn::Model &imported_model(const std::string &stem) {

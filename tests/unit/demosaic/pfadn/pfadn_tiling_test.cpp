@@ -1,9 +1,9 @@
 // Seam-free tiling: stitched tiles equal whole-image inference, for the default tile,
-// awkward tiles and awkward image sizes; the tile plan and grid; bounded scratch.
+// awkward tiles and awkward image sizes; the tile plan and grid; bounded scratch and its
+// channel counts.
 #include <gtest/gtest.h>
 
 #include "demosaic/pfadn/engine.h"
-#include "demosaic/pfadn/reference_engine.h"
 #include "pfadn_test_support.h"
 
 namespace {
@@ -17,7 +17,7 @@ std::unique_ptr<Engine> make_engine(const Model &model, int tile_w, int tile_h, 
   o.tile_width = tile_w;
   o.tile_height = tile_h;
   o.threads = threads;
-  o.kernels = &reference_kernels();
+  o.kernels = reference_layers();
   auto e = Engine::create(model, o);
   EXPECT_TRUE(e.ok()) << e.message();
   return e ? std::move(*e) : nullptr;
@@ -181,6 +181,27 @@ TEST(PfadnScratch, IsAllocatedOnceAndNeverGrows) {
     (void)engine->run(mosaic, MosaicPhase{}, out);
   }
   EXPECT_EQ(engine->scratch_bytes_per_worker(), before);
+}
+
+// Each tile tensor has the channels of the layer that produces it (network.h), and the
+// pixel stride of the kernels' data layout (kernels/pfadn_layers.h).
+TEST(PfadnScratch, TensorChannelsComeFromTheNetworkDescription) {
+  EXPECT_EQ(tensor_channels(kMosaicIn), 1);
+  EXPECT_EQ(tensor_channels(kBlock0), kFeatureChannels);
+  EXPECT_EQ(tensor_channels(kCube), kCubeChannels);
+  for (TileTensor t : {kInt1, kInt2, kInt3, kInt4, kInt5, kAng1, kAng2})
+    EXPECT_EQ(tensor_channels(t), 12) << t;
+  EXPECT_EQ(tensor_channels(kInt6), kCubeChannels);
+  EXPECT_EQ(tensor_channels(kAng3), layer(kAngConv2).out_channels);
+  EXPECT_EQ(tensor_channels(kAngUp), layer(kAngHeadU).in_channels);
+  EXPECT_EQ(tensor_channels(kUV), 2);
+  EXPECT_EQ(tensor_channels(kIntensity), 1);
+  EXPECT_EQ(tensor_channels(kDolpCells), 1);
+  EXPECT_EQ(tensor_pixel_stride(kInt1), 16);
+  EXPECT_EQ(tensor_pixel_stride(kAng3), 8);
+  EXPECT_EQ(tensor_pixel_stride(kCube), 64);
+  EXPECT_EQ(tensor_pixel_stride(kUV), 2);
+  EXPECT_EQ(tensor_pixel_stride(kIntensity), 1);
 }
 
 } // namespace

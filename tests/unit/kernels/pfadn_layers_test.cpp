@@ -1,5 +1,5 @@
 // Every compiled PFADN kernel tier (kernels/pfadn_layers.h) against the scalar reference
-// (demosaic/pfadn/reference_engine.h) on awkward shapes: widths that are no multiple of
+// (kernels/reference/pfadn_layers.h) on awkward shapes: widths that are no multiple of
 // any vector or register block, every channel count the network uses and a few it does
 // not, ReLU on and off. Inputs carry NaN in their padding lanes and in a guard band
 // around the window, so a kernel that reads either fails; outputs start as a sentinel
@@ -14,19 +14,19 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "demosaic/pfadn/engine.h"
-#include "demosaic/pfadn/kernels.h"
-#include "demosaic/pfadn/reference_engine.h"
-#include "kernels/cpu_tier.h"
+#include "kernels/kernel_set.h"
 #include "kernels/pfadn_layers.h"
+#include "kernels/reference/pfadn_layers.h"
 #include "pfadn_test_support.h"
 
 namespace {
 
 using namespace polar::pfadn;
-using polar::kernels::CpuTier;
+using namespace polar::kernels;
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kSentinel = -12345.0f;
@@ -80,7 +80,7 @@ Tensor random_input(int width, int height, int channels, int pixel_stride, std::
 struct Weights {
   std::vector<float> kernel, bias;
   ConvWeights w;
-  // He-like scale so that sums stay O(1); co padding lanes are zero (kernels.h).
+  // He-like scale so that sums stay O(1); co padding lanes are zero (kernels/pfadn_layers.h).
   Weights(int k, int cin, int cout, std::mt19937 &rng, int taps_h = -1) {
     const int kh = taps_h > 0 ? taps_h : k;
     w.kh = kh;
@@ -122,14 +122,15 @@ protected:
   void SetUp() override {
     if (!polar::kernels::tier_supported(GetParam()))
       GTEST_SKIP() << "this CPU does not support the " << describe_tier(GetParam()) << " tier";
-    kernels_ = polar::kernels::pfadn_layers_for(GetParam());
-    if (!kernels_)
+    set_ = kernel_set_for(GetParam());
+    if (!set_)
       GTEST_SKIP() << "the " << describe_tier(GetParam()) << " tier was not compiled by this toolchain";
   }
-  const Kernels &tier() const { return *kernels_; }
+  const PfadnLayerKernels &tier() const { return *set_->pfadn_layers; }
+  const KernelSet &tier_set() const { return *set_; }
 
 private:
-  const Kernels *kernels_ = nullptr;
+  std::optional<KernelSet> set_;
 };
 
 // ---------------------------------------------------------------------------------
@@ -141,7 +142,7 @@ struct ConvCase {
   int in_stride = 0; // 0: round_up_channels(cin)
 };
 
-void check_conv(const Kernels &tier, const ConvCase &c, unsigned seed) {
+void check_conv(const PfadnLayerKernels &tier, const ConvCase &c, unsigned seed) {
   SCOPED_TRACE(::testing::Message() << "conv " << c.k << "x" << c.k << " " << c.cin << "->" << c.cout << " out "
                                     << c.width << "x" << c.height << (c.relu ? " relu" : " linear"));
   std::mt19937 rng(seed);
@@ -174,7 +175,7 @@ TEST_P(PfadnLayersTest, Conv2dMatchesTheReferenceOnAwkwardShapes) {
 }
 
 TEST_P(PfadnLayersTest, Conv2dMatchesTheReferenceOnTheNetworksLayers) {
-  // The layers of the network at tile-like sizes (kernels.h, tiling.h).
+  // The layers of the network at tile-like sizes (kernels/pfadn_layers.h, demosaic/pfadn/tile_plan.h).
   const ConvCase cases[] = {
       {1, 64, 12, 77, 5, true},  // int.shrink, ang.reduce
       {3, 12, 12, 75, 4, true},  // int.map1..4, ang.conv1
@@ -203,7 +204,7 @@ struct MosaicCase {
   int in_stride = 0;
 };
 
-void check_mosaic(const Kernels &tier, const MosaicCase &c, unsigned seed) {
+void check_mosaic(const PfadnLayerKernels &tier, const MosaicCase &c, unsigned seed) {
   SCOPED_TRACE(::testing::Message() << "mosaic conv " << c.cin << "->" << c.cout << " " << c.width << "x" << c.height
                                     << (c.cube ? " into the parity cube" : " at full resolution"));
   std::mt19937 rng(seed);
@@ -256,7 +257,7 @@ TEST_P(PfadnLayersTest, MosaicConvMatchesTheReferenceAtTileSize) {
 // ---------------------------------------------------------------------------------
 // transposed_conv
 
-void check_transposed(const Kernels &tier, int cin, int width, int height, unsigned seed) {
+void check_transposed(const PfadnLayerKernels &tier, int cin, int width, int height, unsigned seed) {
   SCOPED_TRACE(::testing::Message() << "transposed conv " << cin << "->1 out " << width << "x" << height);
   std::mt19937 rng(seed);
   const Tensor in = random_input(width / 2 + 2, height / 2 + 2, cin, round_up_channels(cin), rng);
@@ -288,7 +289,7 @@ TEST_P(PfadnLayersTest, TransposedConvMatchesTheReference) {
 // ---------------------------------------------------------------------------------
 // upsample_bilinear
 
-void check_upsample(const Kernels &tier, int channels, int width, int height, unsigned seed) {
+void check_upsample(const PfadnLayerKernels &tier, int channels, int width, int height, unsigned seed) {
   SCOPED_TRACE(::testing::Message() << "upsample " << channels << " channels out " << width << "x" << height);
   std::mt19937 rng(seed);
   const int in_w = width / 2 + 2, in_h = height / 2 + 2;
@@ -340,12 +341,13 @@ struct EngineRun {
   RawOutputs raw;
 };
 
-EngineRun run_engine(const Model &model, const Kernels &kernels, const polar::ImageF &mosaic, int tile_w, int tile_h) {
+EngineRun run_engine(const Model &model, const KernelSet &kernels, const polar::ImageF &mosaic, int tile_w,
+                     int tile_h) {
   EngineOptions o;
   o.tile_width = tile_w;
   o.tile_height = tile_h;
   o.threads = 2;
-  o.kernels = &kernels;
+  o.kernels = kernels;
   auto engine = Engine::create(model, o);
   EXPECT_TRUE(engine) << engine.message();
   EngineRun r;
@@ -369,10 +371,10 @@ EngineRun run_engine(const Model &model, const Kernels &kernels, const polar::Im
   return ::testing::AssertionSuccess();
 }
 
-void check_engine(const Kernels &tier, const Model &model, unsigned seed) {
+void check_engine(const KernelSet &tier, const Model &model, unsigned seed) {
   // Odd tile counts in both directions and tiles that end at awkward offsets.
   const polar::ImageF mosaic = pfadn_test::random_mosaic(110, 78, seed);
-  const EngineRun ref = run_engine(model, reference_kernels(), mosaic, 32, 26);
+  const EngineRun ref = run_engine(model, pfadn_test::reference_layers(), mosaic, 32, 26);
   const EngineRun got = run_engine(model, tier, mosaic, 32, 26);
   EXPECT_TRUE(same_image("raw intensity", ref.raw.intensity, got.raw.intensity, 1e-5f));
   // The normalised (u, v) divides by |(u, v)|, which amplifies the heads' rounding where
@@ -383,24 +385,26 @@ void check_engine(const Kernels &tier, const Model &model, unsigned seed) {
 }
 
 TEST_P(PfadnLayersTest, EngineWithThisTierEqualsTheReferenceEngine) {
-  check_engine(tier(), pfadn_test::random_model(7), 11);
+  check_engine(tier_set(), pfadn_test::random_model(7), 11);
 }
 
 TEST_P(PfadnLayersTest, EngineWithThisTierEqualsTheReferenceEngineWithTheAuthorsWeights) {
   const auto path = pfadn_test::models_dir() / "PFADN_camera_model_14_11.h5";
   PFADN_REQUIRE_SHARED(path);
-  check_engine(tier(), pfadn_test::imported_model("PFADN_camera_model_14_11"), 12);
+  check_engine(tier_set(), pfadn_test::imported_model("PFADN_camera_model_14_11"), 12);
 }
 
 INSTANTIATE_TEST_SUITE_P(Tiers, PfadnLayersTest, ::testing::Values(CpuTier::Generic, CpuTier::Avx2, CpuTier::Avx512),
                          [](const ::testing::TestParamInfo<CpuTier> &i) { return describe_tier(i.param); });
 
-TEST(PfadnLayerTiers, TheActiveTableIsACompiledSupportedTier) {
-  const Kernels &k = polar::kernels::pfadn_layers_active();
-  const auto tier = polar::kernels::parse_tier(k.name);
-  ASSERT_TRUE(tier.has_value()) << k.name;
-  EXPECT_TRUE(polar::kernels::tier_supported(*tier));
-  EXPECT_LE(static_cast<int>(*tier), static_cast<int>(polar::kernels::active_tier()));
+TEST(PfadnLayerTiers, TheSelectedTableIsACompiledSupportedTier) {
+  const KernelSet set = select_kernel_set();
+  ASSERT_NE(set.pfadn_layers, nullptr);
+  const auto tier = parse_tier(set.pfadn_layers->name);
+  ASSERT_TRUE(tier.has_value()) << set.pfadn_layers->name;
+  EXPECT_TRUE(tier_supported(*tier));
+  EXPECT_EQ(*tier, set.tier);
+  EXPECT_EQ(std::string(pfadn_layers_reference().name), "reference");
 }
 
 } // namespace

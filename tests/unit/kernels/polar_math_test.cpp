@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "kernels/cpu_tier.h"
+#include "kernels/kernel_set.h"
 #include "kernels/polar_math.h"
 
 namespace polar::kernels {
@@ -126,10 +126,8 @@ void expect_matches_reference(const PolarMathKernels &k, const StokesArrays &in)
 class PolarMathTier : public ::testing::TestWithParam<CpuTier> {
 protected:
   const PolarMathKernels *kernels() {
-    const CpuTier tier = GetParam();
-    if (!tier_supported(tier))
-      return nullptr;
-    return polar_math_for(tier);
+    const std::optional<KernelSet> set = kernel_set_for(GetParam());
+    return set ? set->polar_math : nullptr;
   }
 };
 
@@ -205,13 +203,39 @@ TEST(PolarMathReference, SpecialCases) {
   EXPECT_EQ(dolp[4], 0);
 }
 
-TEST(PolarMathDispatch, ActiveTableIsTheActiveTier) {
-  const PolarMathKernels &active = polar_math_active();
-  EXPECT_EQ(active.tier, tier_name(active_tier()));
-  EXPECT_NE(polar_math_generic(), nullptr) << "the generic tier must always be built";
-  EXPECT_EQ(polar_math_for(CpuTier::Generic), polar_math_generic());
-  EXPECT_EQ(polar_math_for(CpuTier::Avx2), polar_math_avx2());
-  EXPECT_EQ(polar_math_for(CpuTier::Avx512), polar_math_avx512());
+// Whole planes through a table: every pixel as the table computes it, rows alone too.
+TEST(PolarMathPlanes, ComputeAolpDolpUsesTheGivenTableOnEveryRow) {
+  const KernelSet set = select_kernel_set();
+  PolarPlanes planes;
+  planes.resize(37, 5);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.0f, 2.0f);
+  for (ImageF *p : {&planes.s0, &planes.s1, &planes.s2})
+    for (float &v : p->span())
+      v = u(rng);
+  planes.aolp = ImageF();
+  planes.dolp = ImageF();
+  compute_aolp_dolp(*set.polar_math, planes);
+  ASSERT_EQ(planes.aolp.width(), 37);
+  ASSERT_EQ(planes.dolp.height(), 5);
+  for (int y = 0; y < 5; ++y)
+    for (int x = 0; x < 37; ++x) {
+      float a = 0, d = 0;
+      set.polar_math->stokes_to_aolp_dolp(&planes.s0.at(x, y), &planes.s1.at(x, y), &planes.s2.at(x, y), &a, &d, 1);
+      ASSERT_EQ(planes.aolp.at(x, y), a) << x << "," << y;
+      ASSERT_EQ(planes.dolp.at(x, y), d) << x << "," << y;
+    }
+  PolarPlanes rows = planes;
+  for (float &v : rows.aolp.span())
+    v = -7.0f;
+  compute_aolp_dolp_rows(polar_math_reference(), rows, 1, 3);
+  for (int x = 0; x < 37; ++x) {
+    EXPECT_EQ(rows.aolp.at(x, 0), -7.0f);
+    EXPECT_EQ(rows.aolp.at(x, 3), -7.0f);
+    float a = 0, d = 0;
+    polar_math_reference().stokes_to_aolp_dolp(&rows.s0.at(x, 2), &rows.s1.at(x, 2), &rows.s2.at(x, 2), &a, &d, 1);
+    EXPECT_EQ(rows.aolp.at(x, 2), a);
+  }
 }
 
 } // namespace
