@@ -25,12 +25,15 @@
 #include <zmq_addon.hpp>
 
 #include "control/control_server.h"
+#include "random_frames.h"
+#include "zmq_receive.h"
 
 namespace {
 
 using namespace polar;
 using namespace polar::control;
 using namespace std::chrono_literals;
+using test::receive;
 
 // The daemon side, scripted by the tests.
 class FakeHandler : public ControlHandler {
@@ -109,16 +112,6 @@ private:
   std::deque<Completion<SnapshotFrame>> snapshots_;
 };
 
-std::optional<std::vector<zmq::message_t>> receive(zmq::socket_t &socket, std::chrono::milliseconds timeout) {
-  zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
-  if (zmq::poll(&item, 1, timeout) <= 0)
-    return std::nullopt;
-  std::vector<zmq::message_t> parts;
-  if (!zmq::recv_multipart(socket, std::back_inserter(parts), zmq::recv_flags::dontwait))
-    return std::nullopt;
-  return parts;
-}
-
 class Client {
 public:
   Client(zmq::context_t &ctx, const std::string &endpoint, zmq::socket_type type = zmq::socket_type::dealer)
@@ -182,9 +175,7 @@ SnapshotFrame make_snapshot_frame(int w, int h, unsigned seed) {
     for (auto &v : img->span())
       v = u(rng);
   auto raw = std::make_shared<ImageF>(w, h);
-  std::uniform_int_distribution<int> code(0, 4095);
-  for (auto &v : raw->span())
-    v = float(code(rng)) / 4095.0f;
+  test::fill_random_codes(*raw, 12, rng);
   SnapshotFrame f;
   f.header.set_camera_serial("SNAP1");
   f.header.set_frame_id(77);

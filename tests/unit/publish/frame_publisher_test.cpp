@@ -22,24 +22,17 @@
 #include <zmq_addon.hpp>
 
 #include "publish/frame_publisher.h"
+#include "random_frames.h"
+#include "zmq_receive.h"
 
 namespace {
 
 using namespace polar;
 using namespace polar::publish;
 using namespace std::chrono_literals;
+using test::receive;
 
 constexpr double kPi = std::numbers::pi;
-
-std::optional<std::vector<zmq::message_t>> receive(zmq::socket_t &socket, std::chrono::milliseconds timeout) {
-  zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
-  if (zmq::poll(&item, 1, timeout) <= 0)
-    return std::nullopt;
-  std::vector<zmq::message_t> parts;
-  if (!zmq::recv_multipart(socket, std::back_inserter(parts), zmq::recv_flags::dontwait))
-    return std::nullopt;
-  return parts;
-}
 
 zmq::socket_t subscriber(zmq::context_t &ctx, const std::string &endpoint, const std::string &prefix) {
   zmq::socket_t sub(ctx, zmq::socket_type::sub);
@@ -60,18 +53,8 @@ std::atomic<int> g_live_frames{0};
 // Physical, reproducible planes and a 12-bit raw mosaic.
 PublishedFrame make_frame(int w, int h, unsigned seed, bool counted = false) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> s0d(0.05f, 2.0f), ad(-float(kPi / 2), float(kPi / 2)), dd(0.0f, 1.0f);
   PolarPlanes *p = new PolarPlanes;
-  p->resize(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const float s0 = s0d(rng), a = ad(rng), d = dd(rng) * std::min(1.0f, 2.0f / s0 - 1.0f);
-      p->s0.at(x, y) = s0;
-      p->aolp.at(x, y) = a;
-      p->dolp.at(x, y) = d;
-      p->s1.at(x, y) = s0 * d * std::cos(2 * a);
-      p->s2.at(x, y) = s0 * d * std::sin(2 * a);
-    }
+  test::fill_physical_planes(*p, w, h, rng);
   PublishedFrame f;
   if (counted) {
     ++g_live_frames;
@@ -83,9 +66,7 @@ PublishedFrame make_frame(int w, int h, unsigned seed, bool counted = false) {
     f.source.planes = std::shared_ptr<const PolarPlanes>(p);
   }
   auto raw = std::make_shared<ImageF>(w, h);
-  std::uniform_int_distribution<int> code(0, 4095);
-  for (auto &v : raw->span())
-    v = float(code(rng)) / 4095.0f;
+  test::fill_random_codes(*raw, 12, rng);
   f.source.raw = raw;
   f.source.pixel_bits = 12;
   f.header.set_camera_vendor("TestVendor");

@@ -14,6 +14,7 @@
 
 #include "config/daemon_config.h"
 #include "publish/plane_encoding.h"
+#include "random_frames.h"
 
 namespace {
 
@@ -56,27 +57,15 @@ double angle_distance(double a, double b) {
 // filter intensity (S0 +- |S1,S2|)/2 inside [0,1].
 std::shared_ptr<PolarPlanes> random_planes(int w, int h, unsigned seed) {
   std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> s0d(0.05f, 2.0f), ad(-float(kPi / 2), float(kPi / 2)), dd(0.0f, 1.0f);
   auto p = std::make_shared<PolarPlanes>();
-  p->resize(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const float s0 = s0d(rng), a = ad(rng), d = dd(rng) * std::min(1.0f, 2.0f / s0 - 1.0f);
-      p->s0.at(x, y) = s0;
-      p->aolp.at(x, y) = a;
-      p->dolp.at(x, y) = d;
-      p->s1.at(x, y) = s0 * d * std::cos(2 * a);
-      p->s2.at(x, y) = s0 * d * std::sin(2 * a);
-    }
+  test::fill_physical_planes(*p, w, h, rng);
   return p;
 }
 
 std::shared_ptr<ImageF> random_raw(int w, int h, int bits, unsigned seed) {
   std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> code(0, (1 << bits) - 1);
   auto raw = std::make_shared<ImageF>(w, h);
-  for (auto &v : raw->span())
-    v = float(code(rng)) / float((1 << bits) - 1);
+  test::fill_random_codes(*raw, bits, rng);
   return raw;
 }
 
