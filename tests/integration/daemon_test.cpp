@@ -14,6 +14,7 @@
 
 #include "child_process.h"
 #include "live_daemon.h"
+#include "live_daemon_test.h"
 #include "core/quality_metrics.h"
 #include "polar/v1/control.pb.h"
 #include "polar/v1/frame.pb.h"
@@ -27,41 +28,14 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using test::binary;
-using test::ChildProcess;
 
 std::string unique_serial(const std::string &tag) { return test::unique_serial("PT", tag); }
 
 using Endpoints = test::DaemonEndpoints;
 
-class DaemonTest : public ::testing::Test {
+class DaemonTest : public test::LiveDaemonTest {
 protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("polard-test-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    daemon_.reset();
-    camera_.reset();
-    fs::remove_all(dir_);
-  }
-
-  void start_camera(const std::string &serial, std::vector<std::string> extra = {}) {
-    std::string error;
-    camera_ = test::start_fake_camera(serial, extra, error);
-    ASSERT_TRUE(camera_) << error;
-  }
-
-  std::string write_config(const std::string &serial, const std::string &extra = "") {
-    const fs::path path = dir_ / (serial + ".conf");
-    std::ofstream(path) << "[camera]\nserial = " << serial
-                        << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
-                           "[demosaic]\nmethod = bilinear\nthreads = 2\n"
-                           "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = intensity,aolp,dolp,raw\n"
-                           "[control]\nendpoint = tcp://127.0.0.1:*\n"
-                        << extra;
-    return path.string();
-  }
+  DaemonTest() : LiveDaemonTest("polard-test") {}
 
   Endpoints start_daemon(const std::string &config) {
     Endpoints endpoints;
@@ -69,6 +43,15 @@ protected:
     daemon_ = test::start_polard(config, endpoints, error);
     EXPECT_TRUE(daemon_) << error;
     return endpoints;
+  }
+
+  // A SUB socket on <serial>/polar that waits up to 15 s for each message.
+  zmq::socket_t subscribe(const std::string &endpoint, const std::string &serial) {
+    zmq::socket_t sub(context_, zmq::socket_type::sub);
+    sub.set(zmq::sockopt::rcvtimeo, 15000);
+    sub.set(zmq::sockopt::subscribe, serial + "/polar");
+    sub.connect(endpoint);
+    return sub;
   }
 
   v1::Reply control(const std::string &endpoint, const v1::Request &request) {
@@ -97,9 +80,7 @@ protected:
     return control(endpoint, req).status();
   }
 
-  fs::path dir_;
   zmq::context_t context_{1};
-  std::unique_ptr<ChildProcess> camera_, daemon_;
 };
 
 struct Received {
@@ -151,10 +132,7 @@ TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
   const Endpoints ep = start_daemon(write_config(serial));
   ASSERT_FALSE(ep.publish.empty());
 
-  zmq::socket_t sub(context_, zmq::socket_type::sub);
-  sub.set(zmq::sockopt::rcvtimeo, 15000);
-  sub.set(zmq::sockopt::subscribe, serial + "/polar");
-  sub.connect(ep.publish);
+  zmq::socket_t sub = subscribe(ep.publish, serial);
 
   auto scene = scene::make_scene({.name = "spheres", .seed = 0});
   ASSERT_TRUE(scene.ok()) << scene.message();
@@ -201,10 +179,7 @@ TEST_F(DaemonTest, WithOnePercentPacketLossNoBrokenFrameIsPublishedAndLossesAreC
   start_camera(serial, {"--lost-ratio", "0.01", "--fps", "20"});
   const Endpoints ep = start_daemon(write_config(serial));
   ASSERT_FALSE(ep.publish.empty());
-  zmq::socket_t sub(context_, zmq::socket_type::sub);
-  sub.set(zmq::sockopt::rcvtimeo, 15000);
-  sub.set(zmq::sockopt::subscribe, serial + "/polar");
-  sub.connect(ep.publish);
+  zmq::socket_t sub = subscribe(ep.publish, serial);
 
   auto scene = scene::make_scene({.name = "spheres", .seed = 0});
   ASSERT_TRUE(scene.ok()) << scene.message();
@@ -308,10 +283,7 @@ TEST_F(DaemonTest, ResumesAfterTheCameraIsKilledWithoutLeaking) {
   start_camera(serial);
   const Endpoints ep = start_daemon(write_config(serial));
   ASSERT_FALSE(ep.publish.empty());
-  zmq::socket_t sub(context_, zmq::socket_type::sub);
-  sub.set(zmq::sockopt::rcvtimeo, 15000);
-  sub.set(zmq::sockopt::subscribe, serial + "/polar");
-  sub.connect(ep.publish);
+  zmq::socket_t sub = subscribe(ep.publish, serial);
   ASSERT_TRUE(receive(sub).has_value()) << daemon_->output();
 
   const fs::path fds = "/proc/" + std::to_string(daemon_->pid()) + "/fd";

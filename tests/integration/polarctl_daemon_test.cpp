@@ -19,6 +19,7 @@
 #include "../fake-camera/frame_index.h"
 #include "child_process.h"
 #include "live_daemon.h"
+#include "live_daemon_test.h"
 #include "core/mosaic_io.h"
 #include "core/pixel_format.h"
 #include "core/quality_metrics.h"
@@ -58,6 +59,19 @@ CommandResult polarctl(std::vector<std::string> args) {
   return test::run_command(args, 60s);
 }
 
+// Runs polarctl `args`, expecting exit status `exit_code` and each of `expected` in its output.
+CommandResult expect_polarctl(const std::vector<std::string> &args, int exit_code,
+                              const std::vector<std::string> &expected) {
+  CommandResult r = polarctl(args);
+  std::string command = "polarctl";
+  for (const auto &a : args)
+    command += " " + a;
+  EXPECT_EQ(r.exit_code, exit_code) << command << ":\n" << r.out;
+  for (const auto &text : expected)
+    EXPECT_NE(r.out.find(text), std::string::npos) << command << ": no '" << text << "' in:\n" << r.out;
+  return r;
+}
+
 // A loopback TCP port nothing listens on (bound, then closed again).
 int closed_port() {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -73,37 +87,16 @@ int closed_port() {
   return port;
 }
 
-class PolarctlDaemonTest : public ::testing::Test {
+class PolarctlDaemonTest : public test::LiveDaemonTest {
 protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("polarctl-test-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    daemon_.reset();
-    camera_.reset();
-    fs::remove_all(dir_);
-  }
-
-  void start_camera(const std::string &serial) {
-    std::string error;
-    camera_ = test::start_fake_camera(serial, {}, error);
-    ASSERT_TRUE(camera_) << error;
-  }
+  PolarctlDaemonTest() : LiveDaemonTest("polarctl-test") {}
 
   // Starts polard for `serial` publishing `planes`; returns its control endpoint ("" on failure).
   std::string start_daemon(const std::string &serial, const std::string &planes) {
-    const fs::path config = dir_ / (serial + ".conf");
-    std::ofstream(config) << "[camera]\nserial = " << serial
-                          << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
-                             "[demosaic]\nmethod = bilinear\nthreads = 2\n"
-                             "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = "
-                          << planes << "\n[control]\nendpoint = tcp://127.0.0.1:*\n";
+    const std::string config = write_config(serial, "", planes);
     test::DaemonEndpoints endpoints;
     std::string error;
-    daemon_ = test::start_polard(config.string(), endpoints, error);
+    daemon_ = test::start_polard(config, endpoints, error);
     if (!daemon_) {
       ADD_FAILURE() << error;
       return {};
@@ -112,9 +105,6 @@ protected:
     EXPECT_TRUE(daemon_->wait_for_output("streaming", 30s)) << daemon_->output();
     return endpoints.control;
   }
-
-  fs::path dir_;
-  std::unique_ptr<ChildProcess> camera_, daemon_;
 };
 
 TEST_F(PolarctlDaemonTest, MonitorGetAndSetTalkToTheDaemon) {
@@ -145,14 +135,9 @@ TEST_F(PolarctlDaemonTest, MonitorGetAndSetTalkToTheDaemon) {
     EXPECT_EQ(running.stop(SIGINT, 10s), std::optional<int>(0)) << running.output();
   }
 
-  auto get = polarctl({"get", "--endpoint", control, "ExposureTime", "PixelFormat"});
-  EXPECT_EQ(get.exit_code, 0) << get.out;
-  EXPECT_NE(get.out.find("ExposureTime = 10000 us"), std::string::npos) << get.out;
-  EXPECT_NE(get.out.find("PixelFormat = Mono12p"), std::string::npos) << get.out;
-
-  auto set = polarctl({"set", "--endpoint", control, "ExposureTime", "5000"});
-  EXPECT_EQ(set.exit_code, 0) << set.out;
-  EXPECT_NE(set.out.find("ExposureTime = 5000 us"), std::string::npos) << set.out;
+  expect_polarctl({"get", "--endpoint", control, "ExposureTime", "PixelFormat"}, 0,
+                  {"ExposureTime = 10000 us", "PixelFormat = Mono12p"});
+  expect_polarctl({"set", "--endpoint", control, "ExposureTime", "5000"}, 0, {"ExposureTime = 5000 us"});
 
   auto json = polarctl({"get", "--endpoint", control, "--json", "ExposureTime"});
   ASSERT_EQ(json.exit_code, 0) << json.out;
@@ -164,27 +149,15 @@ TEST_F(PolarctlDaemonTest, MonitorGetAndSetTalkToTheDaemon) {
   EXPECT_EQ(features.features(0).unit(), "us");
 
   // Refusals: exit 1 with polard's own message, which names what is accepted.
-  auto bad_value = polarctl({"set", "--endpoint", control, "ExposureTime", "-5"});
-  EXPECT_EQ(bad_value.exit_code, 1) << bad_value.out;
-  EXPECT_NE(bad_value.out.find("INVALID_VALUE"), std::string::npos) << bad_value.out;
-  EXPECT_NE(bad_value.out.find("accepted"), std::string::npos) << bad_value.out;
-  auto wrong_type = polarctl({"set", "--endpoint", control, "ExposureTime", "fast"});
-  EXPECT_EQ(wrong_type.exit_code, 1) << wrong_type.out;
-  EXPECT_NE(wrong_type.out.find("is a string"), std::string::npos) << wrong_type.out;
-  auto unknown = polarctl({"set", "--endpoint", control, "SelfDestruct", "1"});
-  EXPECT_EQ(unknown.exit_code, 1) << unknown.out;
-  EXPECT_NE(unknown.out.find("UNKNOWN_FEATURE"), std::string::npos) << unknown.out;
-  EXPECT_NE(unknown.out.find("SelfDestruct"), std::string::npos) << unknown.out;
-  auto unknown_get = polarctl({"get", "--endpoint", control, "ExposureTime", "Bogus"});
-  EXPECT_EQ(unknown_get.exit_code, 1) << unknown_get.out;
-  EXPECT_NE(unknown_get.out.find("Bogus"), std::string::npos) << unknown_get.out;
+  expect_polarctl({"set", "--endpoint", control, "ExposureTime", "-5"}, 1, {"INVALID_VALUE", "accepted"});
+  expect_polarctl({"set", "--endpoint", control, "ExposureTime", "fast"}, 1, {"is a string"});
+  expect_polarctl({"set", "--endpoint", control, "SelfDestruct", "1"}, 1, {"UNKNOWN_FEATURE", "SelfDestruct"});
+  expect_polarctl({"get", "--endpoint", control, "ExposureTime", "Bogus"}, 1, {"Bogus"});
 
   // This stream has no raw plane: record says so and fails before writing anything.
   const fs::path out = dir_ / "no-raw";
-  auto record = polarctl({"record", "--endpoint", control, "-o", out.string(), "--frames", "1"});
-  EXPECT_EQ(record.exit_code, 1) << record.out;
-  EXPECT_NE(record.out.find("no raw plane"), std::string::npos) << record.out;
-  EXPECT_NE(record.out.find("planes="), std::string::npos) << record.out;
+  expect_polarctl({"record", "--endpoint", control, "-o", out.string(), "--frames", "1"}, 1,
+                  {"no raw plane", "planes="});
   EXPECT_FALSE(fs::exists(out)) << "record wrote files for a stream it cannot record";
   EXPECT_TRUE(daemon_->running()) << daemon_->output();
 }

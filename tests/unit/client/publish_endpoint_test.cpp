@@ -8,13 +8,16 @@ namespace polarctl {
 namespace {
 
 TEST(PublishEndpoint, TcpHost) {
-  EXPECT_EQ(tcp_host("tcp://127.0.0.1:5555"), "127.0.0.1");
-  EXPECT_EQ(tcp_host("tcp://camera-pc.lab:5555"), "camera-pc.lab");
-  EXPECT_EQ(tcp_host("tcp://*:5555"), "*");
-  EXPECT_EQ(tcp_host("tcp://[::]:5555"), "[::]");
-  EXPECT_EQ(tcp_host("tcp://host"), "") << "no port";
-  EXPECT_EQ(tcp_host("ipc:///run/polard.sock"), "");
-  EXPECT_EQ(tcp_host(""), "");
+  const struct {
+    const char *endpoint, *host;
+  } cases[] = {
+      {"tcp://127.0.0.1:5555", "127.0.0.1"}, {"tcp://camera-pc.lab:5555", "camera-pc.lab"},
+      {"tcp://*:5555", "*"},                 {"tcp://[::]:5555", "[::]"},
+      {"tcp://host", ""} /* no port */,      {"ipc:///run/polard.sock", ""},
+      {"", ""},
+  };
+  for (const auto &c : cases)
+    EXPECT_EQ(tcp_host(c.endpoint), c.host) << c.endpoint;
 }
 
 TEST(PublishEndpoint, WildcardsAreReachedAtTheControlHost) {
