@@ -369,27 +369,23 @@ TEST_F(CameraSupervisorTest, OpenErrorsNameWhatIsWrong) {
   EXPECT_NE(r.message().find(serial + " (Aravis-Fake-" + serial + ")"), std::string::npos)
       << "the error lists the cameras present: " << r.message();
 
-  CameraConfig wide = small_config(serial);
-  wide.width = 5000;
-  r = AravisCamera::open(wide, quiet);
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.message().find("[camera] width=5000"), std::string::npos) << r.message();
-  EXPECT_NE(r.message().find("Width"), std::string::npos) << r.message();
-  EXPECT_NE(r.message().find("16..2448 in steps of 4"), std::string::npos) << r.message();
-
-  CameraConfig exposure = small_config(serial);
-  exposure.exposure_us = 5e6;
-  r = AravisCamera::open(exposure, quiet);
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.message().find("[camera] exposure_us=5000000: ExposureTime"), std::string::npos) << r.message();
-  EXPECT_NE(r.message().find("20..1000000 us"), std::string::npos) << r.message();
-
-  CameraConfig packets = small_config(serial);
-  packets.packet_size = 20000;
-  r = AravisCamera::open(packets, quiet);
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.message().find("[camera] packet_size=20000"), std::string::npos) << r.message();
-  EXPECT_NE(r.message().find("576..16404"), std::string::npos) << r.message();
+  // Values outside what the camera accepts: the error names the key, the value and the range.
+  const struct {
+    void (*change)(CameraConfig &);
+    std::vector<std::string> expected;
+  } bad_values[] = {
+      {[](CameraConfig &c) { c.width = 5000; }, {"[camera] width=5000", "Width", "16..2448 in steps of 4"}},
+      {[](CameraConfig &c) { c.exposure_us = 5e6; }, {"[camera] exposure_us=5000000: ExposureTime", "20..1000000 us"}},
+      {[](CameraConfig &c) { c.packet_size = 20000; }, {"[camera] packet_size=20000", "576..16404"}},
+  };
+  for (const auto &bad : bad_values) {
+    CameraConfig config = small_config(serial);
+    bad.change(config);
+    r = AravisCamera::open(config, quiet);
+    ASSERT_FALSE(r.ok()) << bad.expected.front();
+    for (const auto &text : bad.expected)
+      EXPECT_NE(r.message().find(text), std::string::npos) << r.message();
+  }
 
   // And a good one opens, with values read back from the camera.
   CameraConfig good = small_config(serial);

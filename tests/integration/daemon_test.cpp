@@ -3,6 +3,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <gtest/gtest.h>
@@ -126,6 +127,29 @@ void expect_accurate_frame(const Received &r, const scene::Scene &scene) {
   EXPECT_LT(q->aolp_mae_deg_masked, 8.0) << "frame id " << h.frame_id();
 }
 
+// Receives `frames` messages from `sub`, numbered one after the other, each with planes
+// accurate for the fake camera's scene; `check` sees each one too. `daemon` is polard, whose
+// output explains a missing frame.
+void expect_accurate_stream(zmq::socket_t &sub, int frames, const test::ChildProcess &daemon,
+                            const std::function<void(const Received &)> &check = nullptr) {
+  auto scene = scene::make_scene({.name = "spheres", .seed = 0});
+  ASSERT_TRUE(scene.ok()) << scene.message();
+  std::uint64_t last_sequence = 0;
+  for (int n = 0; n < frames; ++n) {
+    auto r = receive(sub);
+    ASSERT_TRUE(r.has_value()) << "no frame; polard said:\n" << daemon.output();
+    if (last_sequence) {
+      EXPECT_EQ(r->header.sequence(), last_sequence + 1) << "gap in published sequence numbers";
+    }
+    last_sequence = r->header.sequence();
+    if (check)
+      check(*r);
+    if (::testing::Test::HasFatalFailure())
+      return;
+    expect_accurate_frame(*r, **scene);
+  }
+}
+
 TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
   const std::string serial = unique_serial("A");
   start_camera(serial);
@@ -134,34 +158,24 @@ TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
 
   zmq::socket_t sub = subscribe(ep.publish, serial);
 
-  auto scene = scene::make_scene({.name = "spheres", .seed = 0});
-  ASSERT_TRUE(scene.ok()) << scene.message();
-  std::uint64_t last_sequence = 0;
-  for (int n = 0; n < 6; ++n) {
-    auto r = receive(sub);
-    ASSERT_TRUE(r.has_value()) << "no frame; polard said:\n" << daemon_->output();
-    const auto &h = r->header;
-    EXPECT_EQ(std::string(static_cast<const char *>(r->parts[0].data()), r->parts[0].size()), serial + "/polar");
+  expect_accurate_stream(sub, 6, *daemon_, [&](const Received &r) {
+    const auto &h = r.header;
+    EXPECT_EQ(std::string(static_cast<const char *>(r.parts[0].data()), r.parts[0].size()), serial + "/polar");
     EXPECT_EQ(h.camera_serial(), serial);
-    if (last_sequence) {
-      EXPECT_EQ(h.sequence(), last_sequence + 1) << "gap in sequence numbers";
-    }
-    last_sequence = h.sequence();
     EXPECT_EQ(h.pixel_format(), "Mono12p");
     EXPECT_EQ(h.roi().width(), 320u);
     EXPECT_EQ(h.demosaic().method(), "bilinear");
     EXPECT_GT(h.host_timestamp_ns(), 0u);
     ASSERT_EQ(h.planes_size(), 4);
-    ASSERT_EQ(r->parts.size(), 6u);
+    ASSERT_EQ(r.parts.size(), 6u);
     EXPECT_EQ(h.planes(0).kind(), v1::PLANE_KIND_INTENSITY);
     EXPECT_EQ(h.planes(1).kind(), v1::PLANE_KIND_AOLP);
     EXPECT_EQ(h.planes(2).kind(), v1::PLANE_KIND_DOLP);
     EXPECT_EQ(h.planes(3).kind(), v1::PLANE_KIND_RAW);
     for (int i = 0; i < 3; ++i)
-      EXPECT_EQ(r->parts[std::size_t(2 + i)].size(), std::size_t(320 * 256 * 4));
-
-    expect_accurate_frame(*r, **scene);
-  }
+      EXPECT_EQ(r.parts[std::size_t(2 + i)].size(), std::size_t(320 * 256 * 4));
+  });
+  ASSERT_FALSE(HasFatalFailure());
 
   const auto s = status(ep.control);
   EXPECT_EQ(s.state(), v1::CAMERA_STATE_STREAMING);
@@ -180,19 +194,7 @@ TEST_F(DaemonTest, WithOnePercentPacketLossNoBrokenFrameIsPublishedAndLossesAreC
   const Endpoints ep = start_daemon(write_config(serial));
   ASSERT_FALSE(ep.publish.empty());
   zmq::socket_t sub = subscribe(ep.publish, serial);
-
-  auto scene = scene::make_scene({.name = "spheres", .seed = 0});
-  ASSERT_TRUE(scene.ok()) << scene.message();
-  std::uint64_t last_sequence = 0;
-  for (int n = 0; n < 12; ++n) {
-    auto r = receive(sub);
-    ASSERT_TRUE(r.has_value()) << "no frame; polard said:\n" << daemon_->output();
-    if (last_sequence) {
-      EXPECT_EQ(r->header.sequence(), last_sequence + 1) << "gap in published sequence numbers";
-    }
-    last_sequence = r->header.sequence();
-    expect_accurate_frame(*r, **scene);
-  }
+  ASSERT_NO_FATAL_FAILURE(expect_accurate_stream(sub, 12, *daemon_));
   // 320x256 Mono12p is ~90 packets a frame: at 1% most frames lose one. Aravis asks for
   // resends; what it cannot recover is counted, and never published.
   const auto s = status(ep.control);
