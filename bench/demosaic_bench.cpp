@@ -18,8 +18,7 @@
 #include "core/image.h"
 #include "core/stokes.h"
 #include "demosaic/demosaicer.h"
-#include "kernels/cpu_tier.h"
-#include "kernels/demosaic_rows.h"
+#include "kernels/kernel_set.h"
 #include "kernels/polar_math.h"
 
 namespace {
@@ -105,20 +104,19 @@ int main(int argc, char **argv) {
     }
   }
   using polar::kernels::CpuTier;
+  const polar::kernels::KernelSet kernels = polar::kernels::select_kernel_set();
   std::printf("frame %dx%d, %d runs per case (median, min), one thread\n", width, height, runs);
   std::printf("kernel tier: aolp/dolp %s, demosaic rows %s (detected %s)%s%s\n",
-              std::string(polar::kernels::polar_math_active().tier).c_str(),
-              std::string(polar::kernels::demosaic_rows_active().tier).c_str(),
+              std::string(kernels.polar_math->tier).c_str(), std::string(kernels.demosaic_rows->tier).c_str(),
               std::string(polar::kernels::tier_name(polar::kernels::detected_tier())).c_str(),
-              polar::kernels::tier_override_note().empty() ? "" : "; ",
-              std::string(polar::kernels::tier_override_note()).c_str());
+              kernels.override_note.empty() ? "" : "; ", kernels.override_note.c_str());
 
   const polar::ImageF mosaic = smooth_mosaic(width, height, 20240611u);
   const double mpix = double(width) * double(height) / 1e6;
 
   std::printf("\n%-12s %10s %10s %10s\n", "method", "median ms", "min ms", "Mpix/s");
   for (const std::string &method : polar::classical_methods()) {
-    auto made = polar::make_classical_demosaicer(method);
+    auto made = polar::make_classical_demosaicer(method, kernels);
     if (!made) {
       std::fprintf(stderr, "%s\n", made.message().c_str());
       return 1;
@@ -136,15 +134,14 @@ int main(int argc, char **argv) {
 
   // The kernel alone, over whole-frame arrays of the bilinear result's Stokes planes.
   polar::PolarPlanes planes;
-  auto bilinear = polar::make_classical_demosaicer("bilinear");
+  auto bilinear = polar::make_classical_demosaicer("bilinear", kernels);
   if (!bilinear || !(*bilinear)->demosaic(mosaic, polar::MosaicPhase{}, planes).ok())
     return 1;
   const std::size_t n = planes.s0.size();
   std::vector<const polar::kernels::PolarMathKernels *> tables = {&polar::kernels::polar_math_reference()};
   for (CpuTier tier : {CpuTier::Generic, CpuTier::Avx2, CpuTier::Avx512})
-    if (polar::kernels::tier_supported(tier))
-      if (const auto *k = polar::kernels::polar_math_for(tier))
-        tables.push_back(k);
+    if (const auto set = polar::kernels::kernel_set_for(tier))
+      tables.push_back(set->polar_math);
 
   std::printf("\n%-12s %10s %10s %10s %14s\n", "aolp/dolp", "median ms", "min ms", "Mpix/s", "vs reference");
   double reference_ms = 0;
