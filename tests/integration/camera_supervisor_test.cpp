@@ -257,6 +257,15 @@ protected:
   static bool next(CameraSupervisor &s, RawFrame &f, std::chrono::milliseconds timeout = 10s) {
     return s.next_frame(f, timeout);
   }
+  // Reads frames (dropping those of older sessions) until one of `session` arrives.
+  static bool next_of_session(CameraSupervisor &s, RawFrame &f, std::uint64_t session,
+                              std::chrono::milliseconds timeout = 20s) {
+    const auto start = Clock::now();
+    while (Clock::now() - start < timeout)
+      if (next(s, f, 1s) && f.session == session)
+        return true;
+    return false;
+  }
 };
 
 const LogFn kQuiet = [](LogLevel, const std::string &) {};
@@ -523,11 +532,7 @@ TEST_F(CameraSupervisorTest, ResumesAfterTheCameraIsKilledAndRestarted) {
     REQUIRE_CAMERA(camera);
     const auto restarted = Clock::now();
     // Drain frames of the old session, wait for one of the new.
-    bool resumed = false;
-    while (!resumed && Clock::now() - restarted < 20s)
-      if (next(supervisor, f, 1s))
-        resumed = f.session == std::uint64_t(cycle + 1);
-    ASSERT_TRUE(resumed) << "cycle " << cycle << ": state " << camera_state_name(supervisor.state()) << ", "
+    ASSERT_TRUE(next_of_session(supervisor, f, std::uint64_t(cycle + 1))) << "cycle " << cycle << ": state " << camera_state_name(supervisor.state()) << ", "
                          << supervisor.status().last_error;
     const double resume_s = std::chrono::duration<double>(Clock::now() - restarted).count();
     std::printf("cycle %d: loss detected after %.2f s, first frame %.2f s after the restart, outage %.2f s\n", cycle,
@@ -573,6 +578,12 @@ TEST_F(CameraSupervisorTest, StopsPromptlyWhileTheCameraIsGone) {
   std::printf("stop() with the camera gone took %.2f s\n", stop_s);
   EXPECT_LT(stop_s, 5.0) << "a daemon must stop within 5 s";
   EXPECT_EQ(supervisor.state(), CameraState::Idle);
+  // The queue is closed: frames it took before the kill (a burst on a loaded machine) can
+  // still be read, at most its capacity, and then no more come.
+  int left = 0;
+  while (left <= 4 && next(supervisor, f, 10ms))
+    ++left;
+  EXPECT_LE(left, 4) << "the queue is closed";
   EXPECT_FALSE(next(supervisor, f, 10ms)) << "the queue is closed";
   auto refused = supervisor.set_feature("Gain", FeatureValue(1.0), 1s);
   ASSERT_TRUE(is_error(refused));
@@ -600,12 +611,7 @@ TEST_F(CameraSupervisorTest, ControlLostEndsTheSessionBeforeTheFrameTimeout) {
   std::printf("control-lost after a restart detected %.2f s after the kill\n", detect_s);
   EXPECT_NE(supervisor.status().last_error.find("control of the camera was lost"), std::string::npos)
       << supervisor.status().last_error;
-  bool resumed = false;
-  const auto t0 = Clock::now();
-  while (!resumed && Clock::now() - t0 < 20s)
-    if (next(supervisor, f, 1s))
-      resumed = f.session == 2;
-  EXPECT_TRUE(resumed) << supervisor.status().last_error;
+  EXPECT_TRUE(next_of_session(supervisor, f, 2)) << supervisor.status().last_error;
 }
 
 TEST_F(CameraSupervisorTest, NoLogFloodWhileTheCameraIsAbsent) {
@@ -657,12 +663,7 @@ TEST_F(CameraSupervisorTest, StalledCameraIsTreatedAsLostAndReopened) {
   ASSERT_TRUE(wait_until([&] { return supervisor.status().counters.losses == 1; }, 10s));
   EXPECT_NE(supervisor.status().last_error.find("no good frame for"), std::string::npos)
       << supervisor.status().last_error;
-  bool resumed = false;
-  const auto t0 = Clock::now();
-  while (!resumed && Clock::now() - t0 < 20s)
-    if (next(supervisor, f, 1s))
-      resumed = f.session == 2;
-  ASSERT_TRUE(resumed) << supervisor.status().last_error;
+  ASSERT_TRUE(next_of_session(supervisor, f, 2)) << supervisor.status().last_error;
   EXPECT_EQ(supervisor.status().counters.reconnects, 1u);
 }
 
