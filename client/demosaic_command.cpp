@@ -1,4 +1,4 @@
-// polarctl demosaic: the offline path of ARCHITECTURE.md §2 — a raw mosaic file in,
+// polarctl demosaic: the offline path (README, "Using it offline") — a raw mosaic file in,
 // float TIFF planes and PNG previews out, with any method, model and mosaic phase.
 #include <chrono>
 #include <filesystem>
@@ -9,6 +9,7 @@
 #include "core/mosaic_io.h"
 #include "core/quality_metrics.h"
 #include "demosaic/demosaic_factory.h"
+#include "kernels/kernel_set.h"
 #include "option_parser.h"
 #include "preview_images.h"
 
@@ -75,7 +76,7 @@ int demosaic_command(Args args) {
   polar::DemosaicSettings settings;
   settings.method = *p.value("method");
   if (auto model = p.value("model"))
-    settings.model_path = *model;
+    settings.model = *model;
   if (auto threads = p.integer("threads", 1, 256, error))
     settings.threads = int(*threads);
   polar::MosaicFileOptions file_options;
@@ -94,13 +95,13 @@ int demosaic_command(Args args) {
   auto mosaic = polar::read_mosaic_file(*p.value("input"), file_options);
   if (!mosaic.ok())
     return fail(mosaic.message());
-  auto demosaicer = polar::make_demosaicer(settings);
+  auto demosaicer = polar::make_demosaicer(settings, polar::kernels::select_kernel_set());
   if (!demosaicer.ok())
     return fail(demosaicer.message());
 
   polar::PolarPlanes planes;
   const auto start = std::chrono::steady_clock::now();
-  if (auto s = (*demosaicer)->demosaic(*mosaic, *phase, planes); !s.ok())
+  if (auto s = (*demosaicer)->run(*mosaic, *phase, planes); !s.ok())
     return fail(s.message());
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
@@ -121,10 +122,10 @@ int demosaic_command(Args args) {
       return fail(s.message());
 
   std::cout << "demosaiced " << mosaic->width() << "x" << mosaic->height() << " with "
-            << (*demosaicer)->name() << " in " << std::fixed << std::setprecision(1) << ms << " ms -> " << dir
+            << (*demosaicer)->description().method << " in " << std::fixed << std::setprecision(1) << ms << " ms -> " << dir
             << "\n";
   if (auto truth = p.value("truth-dir"))
-    return compare_with_truth(*truth, planes, std::string((*demosaicer)->name()));
+    return compare_with_truth(*truth, planes, (*demosaicer)->description().method);
   return 0;
 }
 

@@ -8,6 +8,7 @@
 
 #include "config/daemon_config.h"
 #include "core/log.h"
+#include "kernels/kernel_set.h"
 #include "publish/protobuf_log.h"
 #include "service/daemon.h"
 
@@ -99,8 +100,13 @@ int main(int argc, char **argv) {
     return usage_error("--log-level '" + level_name + "' is not one of debug, info, warning, error");
   polar::set_log_level(*level);
 
+  // The kernels are chosen once, here, and handed to everything that computes.
+  const polar::kernels::KernelSet kernels = polar::kernels::select_kernel_set();
+  if (!kernels.override_note.empty())
+    polar::log_warning("polard", "kernels: " + kernels.override_note);
+
   polar::Daemon::block_signals();
-  auto daemon = polar::Daemon::create(std::move(*config));
+  auto daemon = polar::Daemon::create(std::move(*config), kernels);
   if (!daemon.ok()) {
     polar::log_error("polard", daemon.message());
     return 1;

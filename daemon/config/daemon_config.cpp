@@ -263,8 +263,8 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   r.integer("demosaic", "tile", dem.tile, 32, 1024);
   if (dem.tile % 4)
     r.fail("demosaic", "tile", std::to_string(dem.tile), "a multiple of 4 in [32, 1024]");
-  r.integer("demosaic", "queue_depth", dem.queue_depth, 1, 64);
-  r.choice<DropPolicy>("demosaic", "drop_policy", dem.drop_policy,
+  r.integer("demosaic", "queue_depth", c.queue.depth, 1, 64);
+  r.choice<DropPolicy>("demosaic", "drop_policy", c.queue.drop_policy,
                        {{"oldest", DropPolicy::DropOldest}, {"newest", DropPolicy::DropNewest}});
 
   auto &pub = c.publish;
@@ -368,8 +368,8 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
   add("demosaic", "model", d.model);
   add("demosaic", "threads", std::to_string(d.threads));
   add("demosaic", "tile", std::to_string(d.tile));
-  add("demosaic", "queue_depth", std::to_string(d.queue_depth));
-  add("demosaic", "drop_policy", d.drop_policy == DropPolicy::DropOldest ? "oldest" : "newest");
+  add("demosaic", "queue_depth", std::to_string(c.queue.depth));
+  add("demosaic", "drop_policy", c.queue.drop_policy == DropPolicy::DropOldest ? "oldest" : "newest");
   const auto &p = c.publish;
   add("publish", "endpoint", join(p.endpoints));
   add("publish", "planes", join(p.planes));

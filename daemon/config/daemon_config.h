@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "demosaic/demosaic_settings.h"
 
 namespace polar {
 
@@ -28,12 +29,10 @@ struct CameraConfig {
   double reconnect_max_backoff_s = 10.0;
 };
 
-struct DemosaicConfig {
-  std::string method = "bilinear";
-  std::string model; // empty = the model shipped with polard
-  int threads = 0;   // 0 = all cores
-  int tile = 128;
-  int queue_depth = 4;
+// The bounded queue between the camera and the pipeline (camera/frame_queue.h); its keys
+// are in the [demosaic] group, queue_depth and drop_policy.
+struct FrameQueueConfig {
+  int depth = 4;
   DropPolicy drop_policy = DropPolicy::DropOldest;
 };
 
@@ -53,7 +52,8 @@ struct ControlConfig {
 struct DaemonConfig {
   std::string source; // file it came from, for messages
   CameraConfig camera;
-  DemosaicConfig demosaic;
+  DemosaicSettings demosaic;
+  FrameQueueConfig queue;
   PublishConfig publish;
   ControlConfig control;
   std::string log_level = "info";

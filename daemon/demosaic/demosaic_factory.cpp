@@ -1,9 +1,10 @@
 #include "demosaic/demosaic_factory.h"
 
+#include <algorithm>
 #include <filesystem>
 
+#include "demosaic/per_worker_demosaicer.h"
 #include "demosaic/pfadn/pfadn_demosaicer.h"
-#include "kernels/kernel_set.h"
 
 namespace polar {
 
@@ -31,10 +32,21 @@ std::string default_model_path() {
   return std::string(POLAR_DEFAULT_MODEL_DIR) + "/pfadn-default.pfadn";
 }
 
-Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings) {
-  if (settings.method != "pfadn")
-    return make_classical_demosaicer(settings.method, kernels::select_kernel_set());
-  std::string path = settings.model_path;
+Result<std::unique_ptr<FrameDemosaicer>> make_demosaicer(const DemosaicSettings &settings,
+                                                         const kernels::KernelSet &kernels,
+                                                         std::shared_ptr<ThreadPool> pool) {
+  const std::vector<std::string> methods = demosaic_methods();
+  if (std::find(methods.begin(), methods.end(), settings.method) == methods.end())
+    return Status::error("demosaic method '" + settings.method + "' is not one of " + demosaic_method_list());
+  if (settings.method != "pfadn") {
+    if (!pool)
+      pool = std::make_shared<ThreadPool>(settings.threads);
+    auto classical = PerWorkerDemosaicer::create(settings.method, kernels, std::move(pool));
+    if (!classical.ok())
+      return classical.status();
+    return std::unique_ptr<FrameDemosaicer>(std::move(*classical));
+  }
+  std::string path = settings.model;
   if (path.empty()) {
     path = default_model_path();
     std::error_code ec;
@@ -44,12 +56,13 @@ Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &sett
   }
   pfadn::EngineOptions options;
   options.threads = settings.threads;
-  options.tile_width = options.tile_height = settings.tile_size;
-  options.kernels = kernels::select_kernel_set();
+  options.pool = std::move(pool);
+  options.tile_width = options.tile_height = settings.tile;
+  options.kernels = kernels;
   auto pfadn = make_pfadn_demosaicer(path, options);
   if (!pfadn.ok())
     return pfadn.status();
-  return std::unique_ptr<Demosaicer>(std::move(*pfadn));
+  return std::unique_ptr<FrameDemosaicer>(std::move(*pfadn));
 }
 
 } // namespace polar

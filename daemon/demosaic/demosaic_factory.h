@@ -1,28 +1,31 @@
 #pragma once
-// Builds the demosaicer a config or command line asks for: a classical method by name,
-// or PFADN with a model file (the shipped default when none is given).
+// The one way to build a demosaicer: polard's pipeline and `polarctl demosaic` both call
+// make_demosaicer() with DemosaicSettings (the [demosaic] keys, or polarctl's options),
+// the kernels chosen at start-up and, optionally, the pool to run on.
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "demosaic/demosaicer.h"
+#include "core/thread_pool.h"
+#include "demosaic/demosaic_settings.h"
+#include "demosaic/frame_demosaicer.h"
+#include "kernels/kernel_set.h"
 
 namespace polar {
-
-struct DemosaicSettings {
-  std::string method = "bilinear";
-  std::string model_path; // pfadn only; empty = shipped default
-  int threads = 0;        // pfadn worker threads; 0 = all cores
-  int tile_size = 128;    // pfadn tile edge in pixels
-};
 
 // Every method make_demosaicer accepts: "pfadn", then the classical ones.
 std::vector<std::string> demosaic_methods();
 // The same as "pfadn, superpixel, bilinear, ..." for help texts and error messages.
 std::string demosaic_method_list();
-// Where the model shipped with polard lives (used when [demosaic] model is empty): the
-// installed copy (<prefix>/share/polard/models) if there is one, else the source tree's.
+// Where the model shipped with polard lives (used when DemosaicSettings::model is empty):
+// the installed copy (<prefix>/share/polard/models) if there is one, else the source tree's.
 std::string default_model_path();
-Result<std::unique_ptr<Demosaicer>> make_demosaicer(const DemosaicSettings &settings);
+
+// The demosaicer `settings` ask for, computing with `kernels`, on `pool` (null: a pool
+// of its own with settings.threads workers). Errors name what is wrong: an unknown
+// method and the accepted ones, or the model file and what is wrong with it.
+Result<std::unique_ptr<FrameDemosaicer>> make_demosaicer(const DemosaicSettings &settings,
+                                                         const kernels::KernelSet &kernels,
+                                                         std::shared_ptr<ThreadPool> pool = nullptr);
 
 } // namespace polar

@@ -6,8 +6,6 @@
 #include "core/log.h"
 #include "core/pixel_format.h"
 #include "demosaic/demosaic_factory.h"
-#include "demosaic/pfadn/pfadn_demosaicer.h"
-#include "kernels/kernel_set.h"
 
 namespace polar {
 namespace {
@@ -43,36 +41,20 @@ FramePipeline::FramePipeline(const DaemonConfig &config, camera::CameraSuperviso
 }
 
 Result<std::unique_ptr<FramePipeline>> FramePipeline::create(const DaemonConfig &config,
+                                                             const kernels::KernelSet &kernels,
                                                              camera::CameraSupervisor &camera,
                                                              publish::FramePublisher &publisher) {
   std::unique_ptr<FramePipeline> p(new FramePipeline(config, camera, publisher));
-  const auto &d = config.demosaic;
-  p->pool_ = std::make_shared<ThreadPool>(d.threads);
+  p->pool_ = std::make_shared<ThreadPool>(config.demosaic.threads);
+  auto made = make_demosaicer(config.demosaic, kernels, p->pool_);
+  if (!made.ok())
+    return Status::error("[demosaic] " + made.message());
+  p->demosaicer_ = std::move(*made);
+  const DemosaicDescription &d = p->demosaicer_->description();
   p->demosaic_info_.set_method(d.method);
-  p->demosaic_info_.set_threads(std::uint32_t(p->pool_->size()));
-  const kernels::KernelSet kernel_set = kernels::select_kernel_set();
-  p->demosaic_info_.set_kernel_tier(std::string(kernel_set.tier_name()));
-  if (d.method == "pfadn") {
-    pfadn::EngineOptions options;
-    options.tile_width = options.tile_height = d.tile;
-    options.pool = p->pool_;
-    options.kernels = kernel_set;
-    const std::string path = d.model.empty() ? default_model_path() : d.model;
-    auto made = make_pfadn_demosaicer(path, options);
-    if (!made.ok())
-      return Status::error("[demosaic] model: " + made.message());
-    p->engine_ = &(*made)->engine();
-    p->demosaic_info_.set_model_name(p->engine_->model().name);
-    p->demosaic_info_.set_kernel_tier(std::string(p->engine_->kernels().tier_name()));
-    p->pfadn_ = std::move(*made);
-  } else {
-    for (int i = 0; i < p->pool_->size(); ++i) {
-      auto made = make_classical_demosaicer(d.method, kernel_set);
-      if (!made.ok())
-        return Status::error("[demosaic] method: " + made.message());
-      p->classical_.push_back(std::move(*made));
-    }
-  }
+  p->demosaic_info_.set_model_name(d.model_name);
+  p->demosaic_info_.set_kernel_tier(d.kernel_tier);
+  p->demosaic_info_.set_threads(std::uint32_t(d.threads));
   return p;
 }
 
@@ -154,24 +136,15 @@ void FramePipeline::intake_loop() {
 }
 
 void FramePipeline::process(std::shared_ptr<PipelineFrame> frame) {
-  auto deliver = [this, frame] { done_.push(frame); };
   if (!frame->result.ok()) {
-    pool_->submit(0, {}, deliver); // keeps frame order behind the frames still in the pool
+    pool_->submit(0, {}, [this, frame] { done_.push(frame); }); // keeps its place behind the frames in the pool
     return;
   }
-  const MosaicPhase phase = frame->raw.geometry.phase;
-  if (engine_) {
-    frame->result = engine_->submit(frame->mosaic, phase, frame->planes, nullptr, deliver);
-    if (!frame->result.ok())
-      pool_->submit(0, {}, deliver);
-    return;
-  }
-  pool_->submit(
-      1,
-      [this, frame, phase](int worker, std::size_t) {
-        frame->result = classical_[std::size_t(worker)]->demosaic(frame->mosaic, phase, frame->planes);
-      },
-      deliver);
+  PipelineFrame &f = *frame;
+  demosaicer_->submit(f.mosaic, f.raw.geometry.phase, f.planes, [this, frame = std::move(frame)](Status result) {
+    frame->result = std::move(result);
+    done_.push(frame);
+  });
 }
 
 void FramePipeline::release_slot() {

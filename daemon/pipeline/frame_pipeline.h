@@ -3,9 +3,9 @@
 //
 //   camera supervisor queue (bounded, drop oldest/newest: camera/frame_queue.h)
 //     -> intake thread: waits for a free in-flight slot, takes the next frame, decodes it
-//     -> worker pool: the demosaic (classical: one frame per worker with its own
-//        Demosaicer; PFADN: the frame's tiles over all workers), frames overlapping,
-//        completions in frame order
+//     -> worker pool: the FrameDemosaicer the config asks for (demosaic/frame_demosaicer.h:
+//        classical, one frame per worker; PFADN, the frame's tiles over all workers),
+//        frames overlapping, completions in frame order
 //     -> publisher thread: header, ZeroMQ publish, pending snapshots, statistics.
 // At most max_in_flight frames are between intake and publisher, so when processing is
 // slower than the camera the camera queue overflows and its drop policy applies (counted);
@@ -26,17 +26,14 @@
 #include "control/completion.h"
 #include "core/polar_planes.h"
 #include "core/thread_pool.h"
-#include "demosaic/demosaicer.h"
+#include "demosaic/frame_demosaicer.h"
+#include "kernels/kernel_set.h"
 #include "pipeline/bounded_queue.h"
 #include "pipeline/latency_window.h"
 #include "polar/v1/frame.pb.h"
 #include "publish/frame_publisher.h"
 
 namespace polar {
-
-namespace pfadn {
-class Engine;
-}
 
 struct PipelineFrame {
   camera::RawFrame raw;
@@ -61,8 +58,9 @@ struct PipelineStatus {
 
 class FramePipeline {
 public:
-  // Builds the demosaicers (PFADN model loading happens here; errors name the file).
-  static Result<std::unique_ptr<FramePipeline>> create(const DaemonConfig &config,
+  // Builds the demosaicer the config asks for, computing with `kernels` (PFADN model
+  // loading happens here; errors name the key and the file).
+  static Result<std::unique_ptr<FramePipeline>> create(const DaemonConfig &config, const kernels::KernelSet &kernels,
                                                        camera::CameraSupervisor &camera,
                                                        publish::FramePublisher &publisher);
   ~FramePipeline(); // stop()
@@ -95,9 +93,7 @@ private:
   camera::CameraSupervisor &camera_;
   publish::FramePublisher &publisher_;
   std::shared_ptr<ThreadPool> pool_;
-  std::vector<std::unique_ptr<Demosaicer>> classical_; // one per worker
-  std::unique_ptr<Demosaicer> pfadn_;                  // owns the engine
-  pfadn::Engine *engine_ = nullptr;
+  std::unique_ptr<FrameDemosaicer> demosaicer_; // runs on pool_
   v1::DemosaicInfo demosaic_info_;
   const int max_in_flight_;
 

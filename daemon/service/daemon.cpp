@@ -85,7 +85,7 @@ void Daemon::block_signals() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
-Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config) {
+Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernels::KernelSet &kernels) {
   std::unique_ptr<Daemon> d(new Daemon(std::move(config)));
   const DaemonConfig &c = d->config_;
   auto publisher = publish::FramePublisher::create(d->context_, c.publish, c.camera.serial);
@@ -94,11 +94,11 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config) {
   d->publisher_ = std::move(*publisher);
 
   camera::SupervisorOptions options;
-  options.queue_capacity = c.demosaic.queue_depth;
-  options.drop_policy = c.demosaic.drop_policy;
+  options.queue_capacity = c.queue.depth;
+  options.drop_policy = c.queue.drop_policy;
   d->camera_ = std::make_unique<camera::CameraSupervisor>(c.camera, options);
 
-  auto pipeline = FramePipeline::create(c, *d->camera_, *d->publisher_);
+  auto pipeline = FramePipeline::create(c, kernels, *d->camera_, *d->publisher_);
   if (!pipeline.ok())
     return pipeline.status();
   d->pipeline_ = std::move(*pipeline);

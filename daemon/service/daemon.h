@@ -13,8 +13,9 @@
 
 #include "camera/camera_supervisor.h"
 #include "config/daemon_config.h"
-#include "pipeline/frame_pipeline.h"
 #include "control/control_server.h"
+#include "kernels/kernel_set.h"
+#include "pipeline/frame_pipeline.h"
 #include "publish/frame_publisher.h"
 #include "service/systemd_notifier.h"
 
@@ -24,7 +25,7 @@ class Daemon final : public control::ControlHandler {
 public:
   // Validates everything that can fail before the camera is touched: sockets bind, the
   // model loads. Errors name the config key.
-  static Result<std::unique_ptr<Daemon>> create(DaemonConfig config);
+  static Result<std::unique_ptr<Daemon>> create(DaemonConfig config, const kernels::KernelSet &kernels);
   ~Daemon() override;
 
   // Blocks SIGTERM/SIGINT/SIGHUP in the calling thread; call before create() so every

@@ -4,8 +4,17 @@
 
 namespace polar {
 
-Status PfadnDemosaicer::demosaic(const ImageF &mosaic, MosaicPhase phase, PolarPlanes &out) {
-  return engine_->run(mosaic, phase, out);
+PfadnDemosaicer::PfadnDemosaicer(std::unique_ptr<pfadn::Engine> engine) : engine_(std::move(engine)) {
+  description_.method = "pfadn";
+  description_.model_name = engine_->model().name;
+  description_.kernel_tier = std::string(engine_->kernels().tier_name());
+  description_.threads = engine_->pool().size();
+}
+
+void PfadnDemosaicer::submit(const ImageF &mosaic, MosaicPhase phase, PolarPlanes &out, Done done) {
+  Status queued = engine_->submit(mosaic, phase, out, nullptr, [done] { done(Status{}); });
+  if (!queued.ok()) // refused before anything was queued: answer in order all the same
+    engine_->pool().submit(0, {}, [done = std::move(done), queued] { done(queued); });
 }
 
 Status PfadnDemosaicer::demosaic_with_raw(const ImageF &mosaic, MosaicPhase phase, PolarPlanes &out,

@@ -13,7 +13,7 @@ TEST(DaemonConfig, MinimalFileGetsDefaults) {
   EXPECT_EQ(c->camera.serial, "ABC123");
   EXPECT_EQ(c->camera.buffers, 8);
   EXPECT_EQ(c->demosaic.method, "bilinear");
-  EXPECT_EQ(c->demosaic.drop_policy, DropPolicy::DropOldest);
+  EXPECT_EQ(c->queue.drop_policy, DropPolicy::DropOldest);
   EXPECT_EQ(c->publish.endpoints, std::vector<std::string>{"tcp://127.0.0.1:5555"});
   EXPECT_EQ(c->publish.planes, (std::vector<std::string>{"intensity", "aolp", "dolp"}));
   EXPECT_EQ(c->publish.dtype, PlaneDtype::F32);
@@ -59,7 +59,8 @@ level = debug
   EXPECT_DOUBLE_EQ(*c->camera.gain_db, 3.5);
   EXPECT_EQ(*c->camera.offset_x, 1);
   EXPECT_TRUE(*c->camera.reverse_x);
-  EXPECT_EQ(c->demosaic.drop_policy, DropPolicy::DropNewest);
+  EXPECT_EQ(c->queue.depth, 3);
+  EXPECT_EQ(c->queue.drop_policy, DropPolicy::DropNewest);
   EXPECT_EQ(c->publish.endpoints.size(), 2u);
   EXPECT_EQ(c->publish.endpoints[1], "ipc:///run/polard/a");
   EXPECT_EQ(c->publish.planes.size(), 6u);
