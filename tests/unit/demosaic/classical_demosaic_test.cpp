@@ -50,15 +50,18 @@ ImageF random_mosaic(int width, int height, unsigned seed) {
   return m;
 }
 
-std::unique_ptr<Demosaicer> make(const std::string &method) {
-  auto d = make_classical_demosaicer(method, kernels::select_kernel_set());
+// The tests run the selected tier (POLAR_KERNEL_TIER lowers it) unless given another.
+std::unique_ptr<Demosaicer> make(const std::string &method,
+                                 const kernels::KernelSet &set = kernels::select_kernel_set()) {
+  auto d = make_classical_demosaicer(method, set);
   EXPECT_TRUE(d.ok()) << d.message();
   return d.ok() ? std::move(d).value() : nullptr;
 }
 
-PolarPlanes run(const std::string &method, const ImageF &mosaic, MosaicPhase phase) {
+PolarPlanes run(const std::string &method, const ImageF &mosaic, MosaicPhase phase,
+                const kernels::KernelSet &set = kernels::select_kernel_set()) {
   PolarPlanes out;
-  auto d = make(method);
+  auto d = make(method, set);
   const Status s = d->demosaic(mosaic, phase, out);
   EXPECT_TRUE(s.ok()) << s.message();
   EXPECT_EQ(out.width(), mosaic.width());
@@ -383,8 +386,9 @@ TEST(DemosaicPhase, WrongPhaseFailsBadlyRightPhaseIsGood) {
 }
 
 // On arbitrary data, every pixel matches a naive per-pixel implementation of the method
-// (borders and 2x2 included), and the Stokes identities hold.
-TEST(DemosaicReference, MatchesNaiveImplementationsOnRandomMosaics) {
+// (borders and 2x2 included), with the kernels of `set`.
+void expect_matches_naive_implementations(const kernels::KernelSet &set) {
+  SCOPED_TRACE("kernel tier " + std::string(set.tier_name()));
   struct Method {
     std::string name;
     double radius;
@@ -395,7 +399,7 @@ TEST(DemosaicReference, MatchesNaiveImplementationsOnRandomMosaics) {
     for (MosaicPhase phase : kPhases) {
       const ImageF m = random_mosaic(w, h, unsigned(w * 1000 + h + phase.dx * 7 + phase.dy * 13));
       for (const Method &method : methods) {
-        const PolarPlanes out = run(method.name, m, phase);
+        const PolarPlanes out = run(method.name, m, phase, set);
         for (int y = 0; y < h; ++y)
           for (int x = 0; x < w; ++x)
             expect_stokes_near(out, x, y, naive_separable(m, phase, x, y, method.radius, method.kernel), 2e-6,
@@ -403,12 +407,23 @@ TEST(DemosaicReference, MatchesNaiveImplementationsOnRandomMosaics) {
       }
       cv::Mat ref[3];
       opencv_superpixel(m, phase, ref);
-      const PolarPlanes out = run("superpixel", m, phase);
+      const PolarPlanes out = run("superpixel", m, phase, set);
       for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
           expect_stokes_near(out, x, y, {ref[0].at<float>(y, x), ref[1].at<float>(y, x), ref[2].at<float>(y, x)}, 2e-6,
                              where("superpixel vs cv::resize", phase, x, y));
     }
+}
+
+TEST(DemosaicReference, MatchesNaiveImplementationsOnRandomMosaics) {
+  expect_matches_naive_implementations(kernels::select_kernel_set());
+}
+
+// The same with every tier this CPU runs, not only the selected one.
+TEST(DemosaicReference, EveryTierMatchesNaiveImplementations) {
+  for (kernels::CpuTier t : {kernels::CpuTier::Generic, kernels::CpuTier::Avx2, kernels::CpuTier::Avx512})
+    if (const auto set = kernels::kernel_set_for(t))
+      expect_matches_naive_implementations(*set);
 }
 
 TEST(DemosaicReference, StokesIdentitiesHoldOnEveryPixel) {
