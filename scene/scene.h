@@ -7,7 +7,7 @@
 // the matching crop of the full sensor's, and the truth of any received frame can be
 // recomputed from its frame index.
 //
-// Units (those of ARCHITECTURE.md section 2):
+// Units (those of docs/architecture.md, "Units"):
 //   S0   normalised radiance: a pixel behind filter theta sees
 //        I_theta = 0.5 * S0 * (1 + DoLP * cos(2 * (AoLP - theta))), in [0, 1] of full scale
 //        before exposure scaling (every scene keeps I_theta <= 1, so S0 stays below ~1.6);

@@ -2,7 +2,7 @@
 and DoLP fields (smooth, piecewise, or with edges that follow the intensity's edges), the
 IMX250MZR mosaic, shot and read noise, 8/12-bit quantisation.
 
-Conventions (ARCHITECTURE.md §2): mosaic values in [0, 1] of full scale; S0 = I0 + I90 so
+Conventions (docs/architecture.md, "Units"): mosaic values in [0, 1] of full scale; S0 = I0 + I90 so
 up to 2; I_theta = 0.5 * S0 * (1 + DoLP * cos(2 (AoLP - theta))); AoLP in [-pi/2, pi/2).
 Sensor row 0 = 90 45, row 1 = 135 0; a mosaic in phase (dx, dy) has at pixel (x, y) the
 sensor filter at ((x + dx) & 1, (y + dy) & 1).

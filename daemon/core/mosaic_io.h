@@ -1,6 +1,6 @@
 #pragma once
 // Reading raw mosaics from image files and writing float planes, for offline work
-// (polarctl demosaic, record/replay, tests). Units follow ARCHITECTURE.md §2: a mosaic is
+// (polarctl demosaic, record/replay, tests). Units as docs/architecture.md ("Units"): a mosaic is
 // normalised to [0,1] of full scale.
 #include <string>
 

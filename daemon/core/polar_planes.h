@@ -1,6 +1,6 @@
 #pragma once
 // The products of demosaicing one frame, all at full resolution, in the units of
-// ARCHITECTURE.md §2: S0/S1/S2 in normalised input units (pixel values in [0,1] of full
+// docs/architecture.md ("Units"): S0/S1/S2 in normalised input units (pixel values in [0,1] of full
 // scale, so S0 in [0,2]); AoLP in radians in [-pi/2, pi/2) measured from the 0° filter
 // axis; DoLP in [0,1].
 #include "core/image.h"
