@@ -24,6 +24,7 @@ set(POLAR_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(Dependencies)
 include(PolarTarget)
+include(PolarLayers)
 include(GoogleTest)
 enable_testing()
 
@@ -37,6 +38,8 @@ add_subdirectory(client)
 add_subdirectory(tests)
 add_subdirectory(bench)
 add_subdirectory(training)
+# A layer that links a layer not below it is a configure error (cmake/PolarLayers.cmake).
+polar_check_layer_links()
 
 # Installation: binaries, the systemd unit (ExecStart pointing at the installed polard),
 # the udev rule example and the config example.

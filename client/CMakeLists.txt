@@ -1,11 +1,29 @@
-# polar_client: everything polarctl is made of but its main(), so the pieces have unit
-# tests (tests/unit/client). A glob for now; explicit lists come with the layered build.
-file(GLOB POLAR_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(FILTER POLAR_CLIENT_SOURCES EXCLUDE REGEX "/polarctl_main\\.cpp$")
-add_library(polar_client STATIC ${POLAR_CLIENT_SOURCES})
-polar_strict(polar_client)
+# polar_client: everything polarctl is made of but its main(), so that the pieces have
+# unit tests (tests/unit/client/).
+polar_layer_library(client
+  SOURCES
+    command_model.cpp
+    config_summary.cpp
+    control_client.cpp
+    daemon_commands.cpp
+    daemon_target.cpp
+    demosaic_command.cpp
+    endpoint_probe.cpp
+    feature_commands.cpp
+    feature_value.cpp
+    frame_subscriber.cpp
+    json_text.cpp
+    monitor_command.cpp
+    monitor_line.cpp
+    option_parser.cpp
+    preview_images.cpp
+    publish_endpoint.cpp
+    record_command.cpp
+    recorded_frame.cpp
+    sequence_gaps.cpp
+    stop_signal.cpp
+  LIBS cppzmq opencv_core opencv_imgcodecs opencv_imgproc)
 target_include_directories(polar_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(polar_client PUBLIC polar_core)
 
 add_executable(polarctl polarctl_main.cpp)
 polar_strict(polarctl)

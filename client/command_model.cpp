@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "commands.h"
-#include "demosaic/pfadn/keras_import.h"
+#include "model_import/keras_import.h"
 #include "demosaic/pfadn/model_file.h"
 #include "demosaic/pfadn/network.h"
 #include "option_parser.h"

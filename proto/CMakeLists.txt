@@ -1,5 +1,8 @@
 # Wire schemas (polar.v1): compiled once into polar_proto, used by daemon, client and tests.
-file(GLOB POLAR_PROTO_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/*.proto)
+set(POLAR_PROTO_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/control.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/frame.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/model.proto)
 add_library(polar_proto STATIC ${POLAR_PROTO_FILES})
 protobuf_generate(TARGET polar_proto LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}

@@ -1,22 +1,62 @@
-# Unit tests: one executable per tests/unit/*_test.cpp (label "unit", also run under
-# ASan+UBSan by scripts/test.sh). Integration tests start real processes (label "integration").
-# Helpers shared by tests (child processes, temporary directories).
+# Unit tests: one executable per tests/unit/<layer>/**/*_test.cpp (label "unit", also run
+# under ASan+UBSan by scripts/test.sh), linked to the library of the layer its folder
+# names, so that a layer's tests build against that layer and the ones below it. Some
+# folders need a layer above too: the kernel tests run the whole PFADN engine on each
+# tier, with models imported from the authors' files; the demosaic tests score methods
+# on synthetic scenes. Integration tests start real processes (label "integration").
+# Helpers shared by tests (child processes, the live daemon fixture, test data).
 add_library(polar_test_support STATIC support/child_process.cpp support/live_daemon.cpp)
 polar_strict(polar_test_support)
 target_include_directories(polar_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(polar_test_support PRIVATE POLAR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-file(GLOB POLAR_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+set(POLAR_UNIT_LIBS_core polar_core)
+set(POLAR_UNIT_LIBS_kernels polar_kernels polar_demosaic polar_model_import)
+set(POLAR_UNIT_LIBS_demosaic polar_demosaic polar_model_import polar_scene)
+set(POLAR_UNIT_LIBS_scene polar_scene)
+set(POLAR_UNIT_LIBS_model_import polar_model_import)
+set(POLAR_UNIT_LIBS_proto polar_proto)
+set(POLAR_UNIT_LIBS_config polar_config)
+set(POLAR_UNIT_LIBS_camera polar_camera)
+set(POLAR_UNIT_LIBS_publish polar_publish)
+set(POLAR_UNIT_LIBS_control polar_control)
+set(POLAR_UNIT_LIBS_pipeline polar_pipeline)
+set(POLAR_UNIT_LIBS_client polar_client)
+
+file(GLOB_RECURSE POLAR_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 foreach(t ${POLAR_UNIT_TESTS})
-  polar_add_gtest(${t} LABEL unit LIBS polar_core polar_scene polar_test_support
-                  $<$<STREQUAL:$<PATH:GET_PARENT_PATH,${t}>,${CMAKE_CURRENT_SOURCE_DIR}/unit/client>:polar_client>)
+  file(RELATIVE_PATH relative ${CMAKE_CURRENT_SOURCE_DIR}/unit ${t})
+  string(REGEX MATCH "^[^/]+" folder "${relative}")
+  if(NOT DEFINED POLAR_UNIT_LIBS_${folder} OR folder STREQUAL relative)
+    message(FATAL_ERROR "tests/unit/${relative}: a unit test lives in the folder of the layer it tests "
+                        "(tests/unit/<layer>/, one of the POLAR_UNIT_LIBS_* of tests/CMakeLists.txt)")
+  endif()
+  polar_add_gtest(${t} LABEL unit LIBS ${POLAR_UNIT_LIBS_${folder}} polar_test_support)
 endforeach()
 
 file(GLOB POLAR_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 foreach(t ${POLAR_INTEGRATION_TESTS})
-  polar_add_gtest(${t} LABEL integration LIBS polar_core polar_scene polar_test_support)
+  polar_add_gtest(${t} LABEL integration LIBS polar_camera polar_model_import polar_scene polar_test_support cppzmq)
 endforeach()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fake-camera/CMakeLists.txt)
   add_subdirectory(fake-camera)
 endif()
+
+# The layering (cmake/PolarLayers.cmake, docs/architecture.md): no include crosses a layer
+# upward; and the checks themselves catch an upward include and an upward link.
+add_test(NAME architecture.layers
+         COMMAND ${CMAKE_COMMAND} -DPOLAR_SOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+add_test(NAME architecture.layers_finds_upward_include
+         COMMAND ${CMAKE_COMMAND} -DPOLAR_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/architecture/upward_include
+                 -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayers.cmake)
+set_tests_properties(architecture.layers_finds_upward_include PROPERTIES
+  PASS_REGULAR_EXPRESSION "daemon/kernels/upward.cpp:3: includes \"demosaic/demosaicer.h\""
+  FAIL_REGULAR_EXPRESSION "image_stub|none upward")
+add_test(NAME architecture.links_finds_upward_link
+         COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/architecture/upward_link
+                 -B ${CMAKE_CURRENT_BINARY_DIR}/architecture/upward_link -DPOLAR_CMAKE_DIR=${PROJECT_SOURCE_DIR}/cmake)
+set_tests_properties(architecture.links_finds_upward_link PROPERTIES
+  PASS_REGULAR_EXPRESSION "polar_kernels links polar_demosaic, which is not below it")
+set_tests_properties(architecture.layers architecture.layers_finds_upward_include architecture.links_finds_upward_link
+  PROPERTIES LABELS architecture)

@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <random>
 
-#include "demosaic/pfadn/keras_import.h"
+#include "model_import/keras_import.h"
 #include "demosaic/pfadn/model_file.h"
 
 namespace pfadn_bench {

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "core/image.h"
-#include "demosaic/pfadn/keras_import.h"
+#include "model_import/keras_import.h"
 #include "demosaic/pfadn/model.h"
 #include "demosaic/pfadn/network.h"
 #include "kernels/kernel_set.h"

@@ -2,7 +2,7 @@
 // Import of the PFADN authors' Keras HDF5 weight files (model.save_weights() format, or a
 // full model.save() file with a model_weights group) through the HDF5 C library.
 //
-// Layer mapping (the files' names differ from file to file, see ../shared/models/README.md):
+// Layer mapping (the layer names differ from one of the authors' files to another):
 //  - "<b>_cb<k>_conv" are the mosaiced convs of block b; the parity each one serves is
 //    read from its mask layer "<b>_cb<k>_mask<r><c>" in the file's layer list (falling
 //    back to the paper's M_{2r+c}: r = k / 2, c = k % 2);

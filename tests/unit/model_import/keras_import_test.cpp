@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "demosaic/pfadn/keras_import.h"
+#include "model_import/keras_import.h"
 #include "demosaic/pfadn/model_file.h"
 #include "pfadn_test_support.h"
 

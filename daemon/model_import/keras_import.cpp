@@ -1,4 +1,4 @@
-#include "demosaic/pfadn/keras_import.h"
+#include "model_import/keras_import.h"
 
 #include <hdf5.h>
 

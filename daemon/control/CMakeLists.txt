@@ -1,0 +1,8 @@
+# control: the ZeroMQ ROUTER control socket (request checks, completions, the loop).
+polar_layer_library(control
+  SOURCES
+    completion.cpp
+    control_server.cpp
+    event_fd.cpp
+    reply_mailbox.cpp
+    request_checks.cpp)
