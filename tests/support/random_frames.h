@@ -1,7 +1,7 @@
 #pragma once
-// Reproducible frame content for the publish and control tests: demosaiced planes that
-// are physically consistent, and raw mosaics of sensor codes. Each draws from the caller's
-// generator, so a test that fills several images from one seed keeps its values.
+// Reproducible frame content for tests: demosaiced planes that are physically consistent
+// and raw mosaics of sensor codes, both drawn from the caller's generator (so a test that
+// fills several images from one seed keeps its values); uniform random mosaics by seed.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -35,6 +35,16 @@ inline void fill_random_codes(ImageF &raw, int bits, std::mt19937 &rng) {
   std::uniform_int_distribution<int> code(0, full);
   for (auto &v : raw.span())
     v = float(code(rng)) / float(full);
+}
+
+// A mosaic of independent uniform values in [0, 1] (demosaicer tests: no structure to lean on).
+inline ImageF uniform_random_mosaic(int width, int height, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  ImageF m(width, height);
+  for (auto &v : m.span())
+    v = u(rng);
+  return m;
 }
 
 } // namespace polar::test

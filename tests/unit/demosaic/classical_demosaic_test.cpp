@@ -18,6 +18,7 @@
 #include "demosaic/bicubic.h"
 #include "demosaic/demosaicer.h"
 #include "kernels/kernel_set.h"
+#include "random_frames.h"
 
 namespace polar {
 namespace {
@@ -38,15 +39,6 @@ ImageF render(int width, int height, MosaicPhase phase, const Field &field) {
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x)
       m.at(x, y) = intensity_through_filter(field(x, y), phase.filter_at(x, y));
-  return m;
-}
-
-ImageF random_mosaic(int width, int height, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  ImageF m(width, height);
-  for (auto &v : m.span())
-    v = u(rng);
   return m;
 }
 
@@ -397,7 +389,7 @@ void expect_matches_naive_implementations(const kernels::KernelSet &set) {
   const Method methods[] = {{"bilinear", 1.0, linear_kernel}, {"bicubic", 2.0, cubic_kernel}};
   for (auto [w, h] : {std::pair{2, 2}, {4, 4}, {2, 8}, {10, 6}, {34, 22}})
     for (MosaicPhase phase : kPhases) {
-      const ImageF m = random_mosaic(w, h, unsigned(w * 1000 + h + phase.dx * 7 + phase.dy * 13));
+      const ImageF m = test::uniform_random_mosaic(w, h, unsigned(w * 1000 + h + phase.dx * 7 + phase.dy * 13));
       for (const Method &method : methods) {
         const PolarPlanes out = run(method.name, m, phase, set);
         for (int y = 0; y < h; ++y)
@@ -427,7 +419,7 @@ TEST(DemosaicReference, EveryTierMatchesNaiveImplementations) {
 }
 
 TEST(DemosaicReference, StokesIdentitiesHoldOnEveryPixel) {
-  const ImageF m = random_mosaic(30, 26, 7u);
+  const ImageF m = test::uniform_random_mosaic(30, 26, 7u);
   for (const auto &method : classical_methods())
     for (MosaicPhase phase : kPhases) {
       const PolarPlanes out = run(method, m, phase);
@@ -455,7 +447,7 @@ TEST(DemosaicReference, StokesIdentitiesHoldOnEveryPixel) {
 
 // One object, frames of changing size: grown buffers carry nothing over.
 TEST(DemosaicReuse, SameObjectGivesTheSameResultAcrossSizes) {
-  const ImageF big = random_mosaic(40, 30, 1u), small = random_mosaic(6, 4, 2u);
+  const ImageF big = test::uniform_random_mosaic(40, 30, 1u), small = test::uniform_random_mosaic(6, 4, 2u);
   for (const auto &method : classical_methods()) {
     auto d = make(method);
     PolarPlanes first, other, again;

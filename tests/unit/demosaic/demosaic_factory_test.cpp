@@ -16,18 +16,10 @@
 #include "demosaic/pfadn/model_file.h"
 #include "demosaic/pfadn/pfadn_demosaicer.h"
 #include "kernels/kernel_set.h"
+#include "random_frames.h"
 
 namespace polar {
 namespace {
-
-ImageF random_mosaic(int width, int height, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  ImageF m(width, height);
-  for (auto &v : m.span())
-    v = u(rng);
-  return m;
-}
 
 bool same_bits(const ImageF &a, const ImageF &b) {
   return a.width() == b.width() && a.height() == b.height() &&
@@ -51,7 +43,7 @@ DemosaicSettings settings_for(const std::string &method, int threads = 2) {
 
 TEST(DemosaicFactory, EveryClassicalMethodGivesWhatTheMethodItselfGives) {
   const kernels::KernelSet kernels = kernels::select_kernel_set();
-  const ImageF mosaic = random_mosaic(96, 70, 7);
+  const ImageF mosaic = test::uniform_random_mosaic(96, 70, 7);
   const MosaicPhase phase{1, 0};
   for (const std::string &method : classical_methods()) {
     auto made = make_demosaicer(settings_for(method), kernels);
@@ -90,7 +82,7 @@ TEST(DemosaicFactory, FramesCompleteInSubmissionOrderAndARefusedFrameKeepsItsPla
     constexpr int kRefused = 4; // odd width: not whole 2x2 cells
     std::vector<ImageF> mosaics;
     for (int i = 0; i < kFrames; ++i)
-      mosaics.push_back(random_mosaic(i == kRefused ? 33 : 32 + 8 * (i % 3), 24, unsigned(i)));
+      mosaics.push_back(test::uniform_random_mosaic(i == kRefused ? 33 : 32 + 8 * (i % 3), 24, unsigned(i)));
     std::vector<PolarPlanes> out(kFrames);
     std::mutex mutex;
     std::vector<int> order;
@@ -121,7 +113,7 @@ TEST(DemosaicFactory, PfadnRunsTheEngineOfTheGivenModelFile) {
   s.tile = 32;
   auto made = make_demosaicer(s, kernels);
   ASSERT_TRUE(made.ok()) << made.message();
-  const ImageF mosaic = random_mosaic(80, 64, 3);
+  const ImageF mosaic = test::uniform_random_mosaic(80, 64, 3);
   PolarPlanes via_factory;
   ASSERT_TRUE((*made)->run(mosaic, MosaicPhase{}, via_factory).ok());
 
