@@ -23,6 +23,13 @@ inline std::filesystem::path shared_dir() { return POLAR_SHARED_DIR; }
 inline std::filesystem::path models_dir() { return shared_dir() / "models"; }
 inline std::filesystem::path golden_dir() { return shared_dir() / "golden"; }
 
+// A path for `name` in a scratch folder of gtest's temporary directory, made if missing.
+inline std::string temp_path(const std::string &folder, const std::string &name) {
+  const auto dir = std::filesystem::path(::testing::TempDir()) / folder;
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
 #define PFADN_REQUIRE_SHARED(path)                                                                                  \
   do {                                                                                                              \
     if (!std::filesystem::exists(path))                                                                             \

@@ -18,11 +18,7 @@ using namespace polar;
 using namespace polar::pfadn;
 using namespace pfadn_test;
 
-std::string temp_path(const std::string &name) {
-  const auto dir = std::filesystem::path(::testing::TempDir()) / "pfadn_keras_import";
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
+std::string temp_path(const std::string &name) { return pfadn_test::temp_path("pfadn_keras_import", name); }
 
 // Reads one float dataset of an HDF5 file (an independent check of the importer).
 std::vector<float> read_h5(const std::string &file, const std::string &dataset) {

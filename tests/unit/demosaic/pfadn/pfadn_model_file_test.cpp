@@ -16,11 +16,7 @@ using namespace polar;
 using namespace polar::pfadn;
 using namespace pfadn_test;
 
-std::string temp_path(const std::string &name) {
-  const auto dir = std::filesystem::path(::testing::TempDir()) / "pfadn_model_file";
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
+std::string temp_path(const std::string &name) { return pfadn_test::temp_path("pfadn_model_file", name); }
 
 std::vector<std::uint8_t> bytes_of(const Model &m) {
   auto b = serialize_model(m);
