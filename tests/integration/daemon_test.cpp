@@ -188,6 +188,42 @@ TEST_F(DaemonTest, PublishesCorrectFramesAndAnswersStatus) {
   EXPECT_EQ(*code, 0) << daemon_->output();
 }
 
+// POLAR_KERNEL_TIER for the polard processes this scope starts (they inherit it).
+class ScopedKernelTier {
+public:
+  explicit ScopedKernelTier(const char *value) { ::setenv("POLAR_KERNEL_TIER", value, 1); }
+  ~ScopedKernelTier() { ::unsetenv("POLAR_KERNEL_TIER"); }
+  ScopedKernelTier(const ScopedKernelTier &) = delete;
+  ScopedKernelTier &operator=(const ScopedKernelTier &) = delete;
+};
+
+TEST_F(DaemonTest, ComputesOnTheKernelTierChosenAtStartAndLogsAnOverride) {
+  const std::string serial = unique_serial("K");
+  start_camera(serial);
+  const std::string config = write_config(serial);
+  {
+    // An invalid value is named in the log and changes nothing.
+    ScopedKernelTier tier("sse9");
+    const Endpoints ep = start_daemon(config);
+    ASSERT_FALSE(ep.publish.empty());
+    EXPECT_NE(daemon_->output().find("kernels: POLAR_KERNEL_TIER='sse9' is not one of generic, avx2, avx512"),
+              std::string::npos)
+        << daemon_->output();
+    auto code = daemon_->stop(SIGTERM, 5s);
+    ASSERT_TRUE(code.has_value());
+  }
+  // The lowest tier: status and every published header say so.
+  ScopedKernelTier tier("generic");
+  const Endpoints ep = start_daemon(config);
+  ASSERT_FALSE(ep.publish.empty());
+  zmq::socket_t sub = subscribe(ep.publish, serial);
+  expect_accurate_stream(sub, 2, *daemon_,
+                         [](const Received &r) { EXPECT_EQ(r.header.demosaic().kernel_tier(), "generic"); });
+  ASSERT_FALSE(HasFatalFailure());
+  EXPECT_EQ(status(ep.control).demosaic().kernel_tier(), "generic");
+  EXPECT_NE(daemon_->output().find("(generic kernels"), std::string::npos) << daemon_->output();
+}
+
 TEST_F(DaemonTest, WithOnePercentPacketLossNoBrokenFrameIsPublishedAndLossesAreCounted) {
   const std::string serial = unique_serial("L");
   start_camera(serial, {"--lost-ratio", "0.01", "--fps", "20"});
