@@ -4,9 +4,11 @@ polar_layer_library(core
   SOURCES
     clock.cpp
     log.cpp
+    image_header.cpp
     mosaic_io.cpp
     mosaic_phase.cpp
     pixel_format.cpp
+    staged_files.cpp
     quality_metrics.cpp
     stokes.cpp
     thread_pool.cpp

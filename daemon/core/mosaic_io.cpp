@@ -1,16 +1,25 @@
 #include "core/mosaic_io.h"
 
-#include <filesystem>
+#include "core/staged_files.h"
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 namespace polar {
 namespace {
 
-cv::Mat read_any(const std::string &path, std::string &error) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    error = "'" + path + "' does not exist or is not a regular file";
+// The header is checked before OpenCV sees the file: imread allocates what the header
+// declares (up to OPENCV_IO_MAX_IMAGE_PIXELS, 2^30 by default in OpenCV 4.6, read once when
+// the library loads) before it finds the data missing.
+// `what` says what a file must be when it declares more than one channel.
+cv::Mat read_any(const std::string &path, const ImageLimits &limits, const std::string &single_channel,
+                 std::string &error) {
+  auto header = check_image_file(path, limits);
+  if (!header.ok()) {
+    error = header.message();
+    return {};
+  }
+  if (header->channels != 1) {
+    error = "'" + path + "' has " + std::to_string(header->channels) + " channels; " + single_channel;
     return {};
   }
   cv::Mat m;
@@ -38,7 +47,7 @@ template <typename T> void normalise(const cv::Mat &m, double scale, ImageF &out
 
 Result<ImageF> read_mosaic_file(const std::string &path, const MosaicFileOptions &options) {
   std::string error;
-  cv::Mat m = read_any(path, error);
+  cv::Mat m = read_any(path, options.limits, "a raw mosaic is a single-channel (grayscale) image", error);
   if (m.empty())
     return Status::error(error);
   if (m.channels() != 1)
@@ -86,20 +95,31 @@ Result<ImageF> read_mosaic_file(const std::string &path, const MosaicFileOptions
   return out;
 }
 
-Status write_float_tiff(const std::string &path, const ImageF &plane) {
+Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane) {
   const cv::Mat m(plane.height(), plane.width(), CV_32FC1, const_cast<float *>(plane.data()));
+  std::vector<std::uint8_t> bytes;
   try {
-    if (!cv::imwrite(path, m))
-      return Status::error("could not write '" + path + "'");
+    if (!cv::imencode(".tiff", m, bytes))
+      return Status::error("OpenCV could not encode a " + std::to_string(plane.width()) + "x" +
+                           std::to_string(plane.height()) + " float TIFF");
   } catch (const cv::Exception &e) {
-    return Status::error("could not write '" + path + "': " + e.what());
+    return Status::error(std::string("OpenCV could not encode a float TIFF: ") + e.what());
   }
-  return {};
+  return bytes;
 }
 
-Result<ImageF> read_float_tiff(const std::string &path) {
+// Encoded in memory and written by write_file_atomically, whose every write is checked:
+// imwrite's TIFF writer does not report a failed final flush (TIFFClose returns nothing).
+Status write_float_tiff(const std::string &path, const ImageF &plane) {
+  auto bytes = encode_float_tiff(plane);
+  if (!bytes.ok())
+    return Status::error("could not write '" + path + "': " + bytes.message());
+  return write_file_atomically(path, *bytes);
+}
+
+Result<ImageF> read_float_tiff(const std::string &path, const ImageLimits &limits) {
   std::string error;
-  cv::Mat m = read_any(path, error);
+  cv::Mat m = read_any(path, limits, "a single-channel 32-bit float image is expected", error);
   if (m.empty())
     return Status::error(error);
   if (m.type() != CV_32FC1)

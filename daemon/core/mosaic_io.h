@@ -4,7 +4,12 @@
 // normalised to [0,1] of full scale.
 #include <string>
 
+#include <cstdint>
+#include <span>
+#include <vector>
+
 #include "core/image.h"
+#include "core/image_header.h"
 #include "core/status.h"
 
 namespace polar {
@@ -14,16 +19,25 @@ struct MosaicFileOptions {
   // 0 means the container's full scale (8-bit: 255, 16-bit: 65535). Float files are
   // taken as already normalised.
   int bits = 0;
+  // The pixel cap, checked from the file's header before anything is decoded
+  // (core/image_header.h).
+  ImageLimits limits{};
 };
 
-// Reads a single-channel 8-bit or 16-bit PNG/TIFF, or a 32-bit float TIFF. The error names
-// the file and what was wrong (missing, unreadable, colour, wrong depth, odd size, values
-// above the declared bits).
+// Reads a single-channel 8-bit or 16-bit PNG/TIFF, or a 32-bit float TIFF. The header is
+// read first (core/image_header.h): a file that is not PNG or TIFF, declares more pixels
+// than options.limits allow, or declares more than one channel is refused before decoding.
+// The error names the file and what was wrong (missing, unreadable, too large, colour,
+// wrong depth, odd size, values above the declared bits).
 Result<ImageF> read_mosaic_file(const std::string &path, const MosaicFileOptions &options = {});
 
-// Writes a plane as a 32-bit float single-channel TIFF.
+// A plane as the bytes of a 32-bit float single-channel TIFF.
+Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane);
+// Writes a plane as a 32-bit float single-channel TIFF, to a temporary name renamed into
+// place (core/staged_files.h): a failed write leaves no file at `path`.
 Status write_float_tiff(const std::string &path, const ImageF &plane);
-// Reads a 32-bit float single-channel TIFF (ground truth, golden outputs).
-Result<ImageF> read_float_tiff(const std::string &path);
+// Reads a 32-bit float single-channel TIFF (ground truth, golden outputs), with the same
+// header checks and cap as read_mosaic_file.
+Result<ImageF> read_float_tiff(const std::string &path, const ImageLimits &limits = {});
 
 } // namespace polar

@@ -1,0 +1,191 @@
+#include "core/image_header.h"
+
+#include <array>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fcntl.h>
+#include <functional>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+namespace polar {
+namespace {
+
+// Reads `n` bytes at `offset` into `out`; false if the source ends before.
+using ReadAt = std::function<bool(std::uint64_t offset, std::size_t n, std::uint8_t *out)>;
+
+std::string hex_prefix(const std::uint8_t *b, std::size_t n) {
+  std::string s;
+  char x[4];
+  for (std::size_t i = 0; i < n; ++i) {
+    std::snprintf(x, sizeof x, i ? " %02x" : "%02x", b[i]);
+    s += x;
+  }
+  return s;
+}
+
+Status bad(const std::string &origin, const std::string &what) { return Status::error("'" + origin + "' " + what); }
+
+std::uint32_t be32(const std::uint8_t *p) {
+  return std::uint32_t(p[0]) << 24 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[2]) << 8 | p[3];
+}
+
+Result<ImageHeader> parse_png(const ReadAt &read, const std::string &origin) {
+  // Signature (8), then the IHDR chunk, which must come first: length 13, "IHDR", width,
+  // height (big-endian), bit depth, colour type, ... (PNG spec, 11.2.2).
+  std::array<std::uint8_t, 26> b{};
+  if (!read(0, b.size(), b.data()))
+    return bad(origin, "is a truncated PNG file: it ends inside its IHDR header");
+  if (be32(&b[8]) != 13 || std::memcmp(&b[12], "IHDR", 4) != 0)
+    return bad(origin, "is not a valid PNG file: its first chunk is not a 13-byte IHDR");
+  ImageHeader h;
+  h.format = "PNG";
+  h.width = be32(&b[16]);
+  h.height = be32(&b[20]);
+  h.bits_per_sample = b[24];
+  switch (b[25]) {
+  case 0: h.channels = 1; break; // grayscale
+  case 2: h.channels = 3; break; // RGB
+  case 3: h.channels = 3; break; // palette (decoded to colour)
+  case 4: h.channels = 2; break; // grayscale + alpha
+  case 6: h.channels = 4; break; // RGBA
+  default: return bad(origin, "is not a valid PNG file: colour type " + std::to_string(b[25]) + " is undefined");
+  }
+  if (h.width == 0 || h.height == 0 || h.width > 0x7FFFFFFFu || h.height > 0x7FFFFFFFu)
+    return bad(origin, "is not a valid PNG file: it declares " + std::to_string(h.width) + "x" +
+                           std::to_string(h.height) + " (PNG allows 1..2147483647 each way)");
+  return h;
+}
+
+Result<ImageHeader> parse_tiff(const ReadAt &read, const std::string &origin, bool little) {
+  auto u16 = [little](const std::uint8_t *p) -> std::uint32_t { return little ? p[0] | p[1] << 8 : p[0] << 8 | p[1]; };
+  auto u32 = [little](const std::uint8_t *p) -> std::uint32_t {
+    return little ? std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24
+                  : be32(p);
+  };
+  std::array<std::uint8_t, 8> head{};
+  if (!read(0, head.size(), head.data()))
+    return bad(origin, "is a truncated TIFF file: it ends inside its 8-byte header");
+  const std::uint32_t version = u16(&head[2]);
+  if (version == 43)
+    return bad(origin, "is a BigTIFF file, which is not supported (a classic TIFF or a PNG is expected)");
+  if (version != 42)
+    return bad(origin, "is not a valid TIFF file: version " + std::to_string(version) + " (42 expected)");
+  const std::uint32_t ifd = u32(&head[4]);
+  std::array<std::uint8_t, 2> count_bytes{};
+  if (ifd < 8 || !read(ifd, 2, count_bytes.data()))
+    return bad(origin, "is a truncated or invalid TIFF file: its first IFD at offset " + std::to_string(ifd) +
+                           " is not inside the file");
+  const std::uint32_t count = u16(count_bytes.data());
+  std::vector<std::uint8_t> entries(std::size_t(count) * 12);
+  if (count == 0 || !read(std::uint64_t(ifd) + 2, entries.size(), entries.data()))
+    return bad(origin, "is a truncated or invalid TIFF file: its first IFD (offset " + std::to_string(ifd) + ", " +
+                           std::to_string(count) + " entries) does not fit in the file");
+  ImageHeader h;
+  h.format = "TIFF";
+  h.channels = 1;        // SamplesPerPixel's default
+  h.bits_per_sample = 1; // BitsPerSample's default
+  bool have_width = false, have_height = false;
+  for (std::uint32_t i = 0; i < count; ++i) {
+    const std::uint8_t *e = &entries[std::size_t(i) * 12];
+    const std::uint32_t tag = u16(e), type = u16(e + 2), n = u32(e + 4);
+    if (tag != 256 && tag != 257 && tag != 258 && tag != 277)
+      continue;
+    // The first value: SHORT (3) or LONG (4). It is inline when all values fit in 4 bytes,
+    // else at the offset the entry holds (BitsPerSample of a multi-sample image).
+    const std::size_t size = type == 3 ? 2 : type == 4 ? 4 : 0;
+    const char *name = tag == 256 ? "ImageWidth" : tag == 257 ? "ImageLength" : tag == 258 ? "BitsPerSample" : "SamplesPerPixel";
+    if (size == 0 || n == 0)
+      return bad(origin, std::string("is not a valid TIFF file: its ") + name + " tag has type " +
+                             std::to_string(type) + " and " + std::to_string(n) + " values (SHORT or LONG expected)");
+    std::uint8_t value[4] = {};
+    if (std::uint64_t(size) * n <= 4)
+      std::memcpy(value, e + 8, size);
+    else if (!read(u32(e + 8), size, value))
+      return bad(origin, std::string("is a truncated TIFF file: the value of its ") + name + " tag lies outside it");
+    const std::uint32_t v = size == 2 ? u16(value) : u32(value);
+    switch (tag) {
+    case 256: h.width = v; have_width = true; break;
+    case 257: h.height = v; have_height = true; break;
+    case 258: h.bits_per_sample = int(v); break;
+    default: h.channels = int(v); break;
+    }
+  }
+  if (!have_width || !have_height || h.width == 0 || h.height == 0)
+    return bad(origin, "is not a valid TIFF file: its first IFD declares no nonzero ImageWidth and ImageLength");
+  return h;
+}
+
+Result<ImageHeader> parse(const ReadAt &read, const std::string &origin) {
+  std::array<std::uint8_t, 8> magic{};
+  std::size_t have = 0;
+  while (have < magic.size() && read(have, 1, &magic[have]))
+    ++have;
+  static constexpr std::uint8_t png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (have == 8 && std::memcmp(magic.data(), png, 8) == 0)
+    return parse_png(read, origin);
+  if (have >= 2 && magic[0] == 'I' && magic[1] == 'I')
+    return parse_tiff(read, origin, true);
+  if (have >= 2 && magic[0] == 'M' && magic[1] == 'M')
+    return parse_tiff(read, origin, false);
+  return bad(origin, "is not an image polard reads: PNG or TIFF is expected, and it " +
+                         (have ? "starts with bytes " + hex_prefix(magic.data(), have) : std::string("is empty")));
+}
+
+} // namespace
+
+Result<ImageHeader> parse_image_header(std::span<const std::uint8_t> bytes, const std::string &origin) {
+  return parse(
+      [bytes](std::uint64_t offset, std::size_t n, std::uint8_t *out) {
+        if (offset > bytes.size() || n > bytes.size() - offset)
+          return false;
+        std::memcpy(out, bytes.data() + offset, n);
+        return true;
+      },
+      origin);
+}
+
+Result<ImageHeader> probe_image_file(const std::string &path) {
+  // O_NONBLOCK: a FIFO or device given as an image must not hang the open.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0)
+    return Status::error("'" + path + "' " +
+                         (errno == ENOENT ? std::string("does not exist")
+                                          : "cannot be opened: " + std::string(std::strerror(errno))));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return Status::error("'" + path + "' does not exist or is not a regular file");
+  }
+  auto r = parse(
+      [fd](std::uint64_t offset, std::size_t n, std::uint8_t *out) {
+        std::size_t done = 0;
+        while (done < n) {
+          const ssize_t got = ::pread(fd, out + done, n - done, off_t(offset + done));
+          if (got < 0 && errno == EINTR)
+            continue;
+          if (got <= 0)
+            return false;
+          done += std::size_t(got);
+        }
+        return true;
+      },
+      path);
+  ::close(fd);
+  return r;
+}
+
+Result<ImageHeader> check_image_file(const std::string &path, const ImageLimits &limits) {
+  auto h = probe_image_file(path);
+  const std::uint64_t max_pixels = limits.max_pixels;
+  const std::string &raise_hint = limits.raise_hint;
+  if (h.ok() && h->pixels() > max_pixels)
+    return Status::error("'" + path + "' declares a " + std::to_string(h->width) + "x" + std::to_string(h->height) +
+                         " image (" + std::to_string(h->pixels()) + " pixels), more than the limit of " +
+                         std::to_string(max_pixels) + " pixels" + (raise_hint.empty() ? "" : "; " + raise_hint));
+  return h;
+}
+
+} // namespace polar
