@@ -3,14 +3,17 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
+#include <cstring>
+#include <fcntl.h>
 #include <glib.h>
 #include <map>
 #include <memory>
 #include <set>
 #include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "core/pixel_format.h"
 #include "demosaic/demosaic_factory.h"
@@ -96,11 +99,14 @@ public:
     auto v = raw(group, key);
     if (!v)
       return;
-    errno = 0;
-    char *end = nullptr;
-    const long n = std::strtol(v->c_str(), &end, 10);
-    if (v->empty() || *end || errno || n < min || n > max)
-      return fail(group, key, *v, "an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    // Decimal digits with an optional '-', nothing else: no '+', no hex prefix, no
+    // trailing characters (std::from_chars, which is also locale-independent).
+    long n = 0;
+    const char *first = v->data(), *last = v->data() + v->size();
+    const auto [ptr, ec] = std::from_chars(first, last, n, 10);
+    if (v->empty() || ec != std::errc() || ptr != last || n < min || n > max)
+      return fail(group, key, *v,
+                  "a decimal integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
     out = T(n);
   }
 
@@ -108,12 +114,14 @@ public:
     auto v = raw(group, key);
     if (!v)
       return;
-    errno = 0;
-    char *end = nullptr;
-    const double n = std::strtod(v->c_str(), &end);
-    if (v->empty() || *end || errno || !std::isfinite(n) || n < min || n > max) {
+    // A decimal number (12, 0.5, 1e4) and nothing after it: std::from_chars refuses the
+    // hex floats ("0x10") that strtod takes, a '+' sign, and is locale-independent.
+    double n = 0.0;
+    const char *first = v->data(), *last = v->data() + v->size();
+    const auto [ptr, ec] = std::from_chars(first, last, n, std::chars_format::general);
+    if (v->empty() || ec != std::errc() || ptr != last || !std::isfinite(n) || n < min || n > max) {
       std::ostringstream range;
-      range << "a number in [" << min << ", " << max << "]";
+      range << "a decimal number in [" << min << ", " << max << "]";
       return fail(group, key, *v, range.str());
     }
     out = n;
@@ -172,12 +180,90 @@ private:
   std::string error_;
 };
 
-bool valid_endpoint(const std::string &e) {
-  // ZeroMQ transports polard serves on; the address part is checked by zmq_bind itself.
-  for (const char *prefix : {"tcp://", "ipc://", "inproc://"})
-    if (e.rfind(prefix, 0) == 0 && e.size() > std::string(prefix).size())
-      return true;
-  return false;
+// The syntax of an endpoint polard binds (what ZeroMQ's bind accepts, stricter where
+// libzmq is lax: it reads the port with atoi, so "5abc" binds 5 and "70000" binds 4464).
+// Whether a host exists here, an ipc directory exists, a port is free is for
+// check_daemon_environment() (config/config_checks.h). Empty when valid, else what is wrong.
+std::string endpoint_syntax_error(const std::string &e) {
+  if (e.rfind("tcp://", 0) == 0) {
+    const std::string address = e.substr(6);
+    const auto colon = address.rfind(':');
+    if (colon == std::string::npos)
+      return "no port: expected tcp://HOST:PORT";
+    const std::string host = address.substr(0, colon), port = address.substr(colon + 1);
+    if (host.empty())
+      return "no host: expected tcp://HOST:PORT with HOST '*', an IPv4 address or an interface name";
+    if (host.front() == '[' || host.find(':') != std::string::npos)
+      return "IPv6 addresses are not supported (polard binds IPv4): use '*', an IPv4 address or an interface name";
+    if (host.find(';') != std::string::npos)
+      return "a source address (';') is for connecting, not binding";
+    if (port != "*") {
+      unsigned n = 0;
+      const auto [ptr, ec] = std::from_chars(port.data(), port.data() + port.size(), n, 10);
+      if (port.empty() || ec != std::errc() || ptr != port.data() + port.size() || n > 65535)
+        return "port '" + port + "' is not a decimal number in [0, 65535] or '*'";
+    }
+    return "";
+  }
+  if (e.rfind("ipc://", 0) == 0) {
+    const std::string path = e.substr(6);
+    if (path.empty())
+      return "no path: expected ipc://PATH, ipc://@NAME or ipc://*";
+    return "";
+  }
+  if (e.rfind("inproc://", 0) == 0)
+    return e.size() > 9 ? "" : "no name: expected inproc://NAME";
+  return "not a ZeroMQ endpoint polard can bind (tcp://, ipc://, inproc://)";
+}
+
+// The text before GLib reads it: NUL bytes (GLib's strings end at the first, so a NUL in a
+// value cuts it short) and duplicate groups and keys (GLib silently merges groups and keeps
+// a key's last value). Lines are read as GLib reads them: leading blanks skipped, '#'
+// comments, "[group]" headers, "key = value" (a key ends before '=', trailing blanks cut).
+Status check_text(const std::string &text, const std::string &source) {
+  std::map<std::string, int> group_line;
+  std::map<std::pair<std::string, std::string>, int> key_line;
+  std::string group;
+  int line_no = 0;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t eol = std::min(text.find('\n', pos), text.size());
+    std::string line = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    const std::string where = source + ": line " + std::to_string(line_no);
+    std::string key;
+    const std::string stripped = line.substr(std::min(line.find_first_not_of(" \t"), line.size()));
+    const bool header = !stripped.empty() && stripped.front() == '[';
+    if (!header && !stripped.empty() && stripped.front() != '#') {
+      const auto eq = stripped.find('=');
+      key = trim(stripped.substr(0, eq == std::string::npos ? stripped.size() : eq));
+    }
+    if (line.find('\0') != std::string::npos) {
+      std::string what = "a NUL byte";
+      if (!key.empty() && key.find('\0') == std::string::npos)
+        what += " in the value of [" + group + "] " + key;
+      else if (!group.empty())
+        what += " in [" + group + "]";
+      return Status::error(where + ": " + what + "; a config file is text without NUL bytes");
+    }
+    if (header) {
+      const auto close = stripped.find(']');
+      if (close == std::string::npos)
+        continue; // GLib reports it
+      group = stripped.substr(1, close - 1);
+      if (auto [it, fresh] = group_line.emplace(group, line_no); !fresh)
+        return Status::error(where + ": duplicate group [" + group + "] (first at line " + std::to_string(it->second) +
+                             "); each group at most once");
+    } else if (!key.empty()) {
+      if (auto [it, fresh] = key_line.emplace(std::make_pair(group, key), line_no); !fresh)
+        return Status::error(where + ": duplicate key '" + key + "' in [" + group + "] (first at line " +
+                             std::to_string(it->second) + "); each key at most once");
+    }
+  }
+  return {};
 }
 
 Status check_unknown(GKeyFile *file, const std::string &source) {
@@ -208,7 +294,21 @@ const std::vector<std::string> &known_plane_names() {
   return names;
 }
 
+bool valid_serial(const std::string &serial) {
+  return !serial.empty() && serial.size() <= 64 && serial.front() != '.' &&
+         std::all_of(serial.begin(), serial.end(), [](char ch) {
+           return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '-' ||
+                  ch == '_' || ch == '.';
+         });
+}
+
+const char *serial_rule() {
+  return "1-64 characters of ASCII letters, digits, '-', '_' or '.', not starting with '.'";
+}
+
 Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::string &source) {
+  if (auto s = check_text(text, source); !s.ok())
+    return s;
   KeyFilePtr file(g_key_file_new());
   GError *gerror = nullptr;
   if (!g_key_file_load_from_data(file.get(), text.data(), text.size(), G_KEY_FILE_NONE, &gerror)) {
@@ -225,6 +325,8 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
 
   auto &cam = c.camera;
   r.string("camera", "serial", cam.serial, true);
+  if (!cam.serial.empty() && !valid_serial(cam.serial))
+    r.fail("camera", "serial", cam.serial, serial_rule());
   if (auto pf = r.raw("camera", "pixel_format")) {
     if (auto found = find_pixel_format(*pf); found.ok())
       cam.pixel_format = *pf;
@@ -272,8 +374,9 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
     if (endpoints->empty())
       r.fail("publish", "endpoint", "", "one or more ZeroMQ endpoints, e.g. tcp://127.0.0.1:5555");
     for (const auto &e : *endpoints)
-      if (!valid_endpoint(e))
-        r.fail("publish", "endpoint", e, "a ZeroMQ endpoint such as tcp://127.0.0.1:5555 or ipc:///run/polard/x");
+      if (const std::string why = endpoint_syntax_error(e); !why.empty())
+        r.fail("publish", "endpoint", e,
+               "a ZeroMQ endpoint such as tcp://127.0.0.1:5555 or ipc:///run/polard/x (" + why + ")");
     pub.endpoints = *endpoints;
   }
   if (auto planes = r.list("publish", "planes")) {
@@ -297,8 +400,9 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
     r.fail("publish", "preview_downscale", std::to_string(pub.preview_downscale), "0 (off), 2, 4 or 8");
 
   r.string("control", "endpoint", c.control.endpoint);
-  if (!valid_endpoint(c.control.endpoint))
-    r.fail("control", "endpoint", c.control.endpoint, "a ZeroMQ endpoint such as tcp://127.0.0.1:5556");
+  if (const std::string why = endpoint_syntax_error(c.control.endpoint); !why.empty())
+    r.fail("control", "endpoint", c.control.endpoint,
+           "a ZeroMQ endpoint such as tcp://127.0.0.1:5556 (" + why + ")");
   for (const auto &e : pub.endpoints)
     if (e == c.control.endpoint && e.find('*') == std::string::npos) // two wildcards bind two ports
       r.fail("control", "endpoint", e, "an endpoint different from [publish] endpoint");
@@ -312,27 +416,57 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   return c;
 }
 
-Result<DaemonConfig> load_daemon_config(const std::string &path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    return Status::error("cannot open config file '" + path + "'");
+Result<std::string> read_config_file(const std::string &path) {
   constexpr std::size_t kMaxBytes = 1 << 20;
-  std::string text(kMaxBytes + 1, '\0');
-  in.read(text.data(), std::streamsize(text.size()));
-  text.resize(std::size_t(in.gcount()));
-  if (text.size() > kMaxBytes)
+  // O_NONBLOCK: opening a FIFO for reading must not wait for a writer (it is refused below).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0)
+    return Status::error("cannot open config file '" + path + "': " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0)
+    return Status::error("cannot stat config file '" + path + "': " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) {
+    const char *kind = S_ISDIR(st.st_mode)    ? "a directory"
+                       : S_ISFIFO(st.st_mode) ? "a FIFO"
+                       : S_ISCHR(st.st_mode)  ? "a character device"
+                       : S_ISBLK(st.st_mode)  ? "a block device"
+                       : S_ISSOCK(st.st_mode) ? "a socket"
+                                              : "not a regular file";
+    return Status::error("config file '" + path + "' is " + kind + "; accepted: a regular file");
+  }
+  if (std::size_t(st.st_size) > kMaxBytes)
     return Status::error("config file '" + path + "' is larger than 1 MiB");
-  return parse_daemon_config(text, path);
+  std::string text;
+  char buffer[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR)
+      continue;
+    if (n < 0)
+      return Status::error("cannot read config file '" + path + "': " + std::strerror(errno));
+    if (n == 0)
+      break;
+    text.append(buffer, std::size_t(n));
+    if (text.size() > kMaxBytes)
+      return Status::error("config file '" + path + "' is larger than 1 MiB");
+  }
+  return text;
+}
+
+Result<DaemonConfig> load_daemon_config(const std::string &path) {
+  auto text = read_config_file(path);
+  if (!text.ok())
+    return text.status();
+  return parse_daemon_config(*text, path);
 }
 
 Result<std::string> config_path_for_serial(const std::string &serial, const std::string &dir) {
-  const bool ok = !serial.empty() && serial.size() <= 64 && serial.front() != '.' &&
-                  std::all_of(serial.begin(), serial.end(), [](char ch) {
-                    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.';
-                  });
-  if (!ok)
-    return Status::error("serial '" + serial +
-                         "' is not valid: expected 1-64 characters of letters, digits, '-', '_' or '.'");
+  if (!valid_serial(serial))
+    return Status::error("serial '" + serial + "' is not valid: expected " + serial_rule());
   return dir + "/" + serial + ".conf";
 }
 

@@ -59,10 +59,21 @@ struct DaemonConfig {
   std::string log_level = "info";
 };
 
-// Parses key-file text; `source` names it in error messages.
+// Parses key-file text; `source` names it in error messages. Besides the keys' values, the
+// text itself is checked: no NUL bytes, each group and each key at most once (GLib alone
+// would merge the groups and keep a key's last value). Numbers are decimal only.
 Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::string &source);
-// Reads and parses a file (at most 1 MiB).
+// The text of a config file: a regular file only (a directory, FIFO or device is refused;
+// it is opened non-blocking, so a FIFO cannot hang the caller), at most 1 MiB; a file
+// that cannot be opened or read says why (strerror).
+Result<std::string> read_config_file(const std::string &path);
+// read_config_file() then parse_daemon_config().
 Result<DaemonConfig> load_daemon_config(const std::string &path);
+// What a camera serial may be, in [camera] serial and in --serial alike (it names the config
+// file, the systemd instance and the topic prefix "<serial>/polar"): 1-64 characters of
+// ASCII letters, digits, '-', '_' or '.', not starting with '.'. GenICam's
+// DeviceSerialNumber is a string of printable ASCII; real serials are digits and letters.
+bool valid_serial(const std::string &serial);
 // /etc/polard/<serial>.conf, or <dir>/<serial>.conf; the serial is validated (no path tricks).
 Result<std::string> config_path_for_serial(const std::string &serial, const std::string &dir = "/etc/polard");
 

@@ -79,7 +79,7 @@ TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
       {"[camera]\n", "[camera] serial is required"},
       {"[camera]\nserial=A\nfoo=1\n", "unknown key 'foo' in [camera]; accepted keys:"},
       {"[camera]\nserial=A\n[cmaera]\n", "unknown group [cmaera]; accepted groups: camera, control"},
-      {"[camera]\nserial=A\nbuffers=1\n", "[camera] buffers = '1' is invalid: expected an integer in [2, 256]"},
+      {"[camera]\nserial=A\nbuffers=1\n", "[camera] buffers = '1' is invalid: expected a decimal integer in [2, 256]"},
       {"[camera]\nserial=A\nbuffers=eight\n", "buffers = 'eight'"},
       {"[camera]\nserial=A\nexposure_us=nan\n", "exposure_us = 'nan'"},
       {"[camera]\nserial=A\nwidth=1225\n", "an even number"},
@@ -97,6 +97,36 @@ TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
       {"[camera]\nserial=A\n[control]\nendpoint=tcp://127.0.0.1:5555\n", "different from [publish] endpoint"},
       {"[camera]\nserial=A\n[log]\nlevel=loud\n", "one of debug, info"},
       {"this is not a key file", "not a valid key-file"},
+      // issue 22: serial characters, endpoint syntax, numbers, NUL bytes, duplicates
+      {"[camera]\nserial=a/b\n", "[camera] serial = 'a/b' is invalid: expected 1-64 characters of ASCII letters"},
+      {"[camera]\nserial=.hidden\n", "[camera] serial = '.hidden' is invalid"},
+      {"[camera]\nserial=x y\n", "[camera] serial = 'x y' is invalid"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=tcp://nohost:abc\n",
+       "[publish] endpoint = 'tcp://nohost:abc' is invalid: expected a ZeroMQ endpoint such as tcp://127.0.0.1:5555 or "
+       "ipc:///run/polard/x (port 'abc' is not a decimal number in [0, 65535] or '*')"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=tcp://127.0.0.1:5abc\n", "port '5abc' is not a decimal number"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=tcp://127.0.0.1:70000\n", "port '70000' is not a decimal number"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=tcp://127.0.0.1\n", "(no port: expected tcp://HOST:PORT)"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=tcp://:5\n", "(no host: expected tcp://HOST:PORT"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=tcp://[::1]:5\n", "IPv6 addresses are not supported"},
+      {"[camera]\nserial=A\n[publish]\nendpoint=ipc://\n", "(no path: expected ipc://PATH"},
+      {"[camera]\nserial=A\n[control]\nendpoint=tcp://127.0.0.1:x\n",
+       "[control] endpoint = 'tcp://127.0.0.1:x' is invalid: expected a ZeroMQ endpoint such as tcp://127.0.0.1:5556 "
+       "(port 'x' is not"},
+      {"[camera]\nserial=A\nframe_rate=0x10\n",
+       "[camera] frame_rate = '0x10' is invalid: expected a decimal number in [0.01, 1000]"},
+      {"[camera]\nserial=A\nframe_rate=10fps\n", "[camera] frame_rate = '10fps' is invalid: expected a decimal number"},
+      {"[camera]\nserial=A\nexposure_us=+5000\n", "[camera] exposure_us = '+5000' is invalid"},
+      {"[camera]\nserial=A\nexposure_us=inf\n", "[camera] exposure_us = 'inf' is invalid"},
+      {"[camera]\nserial=A\nbuffers=0x10\n", "[camera] buffers = '0x10' is invalid: expected a decimal integer in [2, 256]"},
+      {"[camera]\nserial=A\nbuffers=16 buffers\n", "[camera] buffers = '16 buffers' is invalid"},
+      {"[camera]\nserial=A\n[demosaic]\nthreads=2.5\n", "[demosaic] threads = '2.5' is invalid"},
+      {"[camera]\nserial=A\nserial=B\n",
+       "line 3: duplicate key 'serial' in [camera] (first at line 2); each key at most once"},
+      {"[camera]\nserial=A\n  gain_db = 1\n#c\ngain_db=2\n", "line 5: duplicate key 'gain_db' in [camera] (first at line 3)"},
+      {"[camera]\nserial=A\n[log]\nlevel=info\n[camera]\nbuffers=4\n",
+       "line 5: duplicate group [camera] (first at line 1); each group at most once"},
+      {"[camera]\r\nserial=A\r\n[camera]\r\n", "line 3: duplicate group [camera]"},
   };
   for (const auto &c : cases) {
     auto r = parse_daemon_config(c.text, "bad.conf");
@@ -104,6 +134,42 @@ TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
     EXPECT_NE(r.message().find(c.expected), std::string::npos) << "expected '" << c.expected << "' in: " << r.message();
     EXPECT_EQ(r.message().rfind("bad.conf", 0), 0u) << r.message();
   }
+}
+
+TEST(DaemonConfig, NulBytesAreErrorsNamingTheKey) {
+  using namespace std::string_literals;
+  struct Case {
+    std::string text, expected;
+  } cases[] = {
+      {"[camera]\nserial = AB\0CD\n"s,
+       "bad.conf: line 2: a NUL byte in the value of [camera] serial; a config file is text without NUL bytes"},
+      {"[camera]\nserial = A\n[publish]\nendpoint = tcp://127.0.0.1:1\0\n"s,
+       "bad.conf: line 4: a NUL byte in the value of [publish] endpoint"},
+      {"[camera]\nserial = A\n#\0\n"s, "bad.conf: line 3: a NUL byte in [camera]"},
+      {"\0[camera]\nserial = A\n"s, "bad.conf: line 1: a NUL byte; a config file is text"},
+  };
+  for (const auto &c : cases) {
+    auto r = parse_daemon_config(c.text, "bad.conf");
+    ASSERT_FALSE(r.ok()) << c.expected;
+    EXPECT_NE(r.message().find(c.expected), std::string::npos) << "expected '" << c.expected << "' in: " << r.message();
+  }
+}
+
+TEST(DaemonConfig, ValidSerialsEndpointsAndNumbersStayValid) {
+  auto c = parse_daemon_config("[camera]\nserial = Cam_01.A-2\nexposure_us = 1e4\ngain_db = -1.5\nframe_rate = .5\n"
+                               "buffers = 08\n[publish]\nendpoint = tcp://*:*, tcp://127.0.0.1:0, tcp://lo:6000, "
+                               "ipc://*, ipc://@polar, inproc://x\n[control]\nendpoint = ipc:///tmp/polar-ctl\n"
+                               "# serial = again, in a comment\n[log]\n#level = debug\nlevel = info\n",
+                               "ok.conf");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->camera.serial, "Cam_01.A-2");
+  EXPECT_DOUBLE_EQ(*c->camera.exposure_us, 1e4);
+  EXPECT_DOUBLE_EQ(*c->camera.frame_rate, 0.5);
+  EXPECT_EQ(c->camera.buffers, 8);
+  EXPECT_EQ(c->publish.endpoints.size(), 6u);
+  EXPECT_TRUE(valid_serial("22334455"));
+  EXPECT_FALSE(valid_serial(std::string(65, 'a')));
+  EXPECT_TRUE(valid_serial(std::string(64, 'a')));
 }
 
 TEST(DaemonConfig, EveryDemosaicMethodIsAccepted) {

@@ -1,0 +1,25 @@
+#pragma once
+// The checks of a parsed config against this machine, short of touching the camera: what
+// polard's start-up needs beyond valid key values. polard runs check_daemon_environment()
+// before it starts and `polard --check-config` runs the same function, so a config that
+// passes the check does not fail at start for any of these reasons:
+//   - every tcp endpoint's host is '*', an IPv4 address of this host or the name of one of
+//     its network interfaces (ZeroMQ binds do not look host names up: "localhost" fails);
+//   - every ipc endpoint's directory exists and is writable, and the path fits a socket
+//     address (107 bytes);
+//   - with method = pfadn, the model file (or the shipped default) is read and validated
+//     with the model-file loader (demosaic/pfadn/model_file.h);
+//   - optionally (check_ports), every tcp port is free to bind.
+// The error names the key, the value and what is accepted.
+#include "config/daemon_config.h"
+#include "core/status.h"
+
+namespace polar {
+
+struct EnvironmentCheckOptions {
+  bool check_ports = false; // also bind each tcp endpoint's port (and release it)
+};
+
+Status check_daemon_environment(const DaemonConfig &config, const EnvironmentCheckOptions &options = {});
+
+} // namespace polar
