@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "config/config_checks.h"
 #include "config/daemon_config.h"
 #include "core/log.h"
 #include "kernels/kernel_set.h"
@@ -15,8 +16,8 @@
 namespace {
 
 constexpr const char *kUsage =
-    "usage: polard --config FILE [--check-config] [--log-level LEVEL]\n"
-    "       polard --serial SERIAL [--config-dir DIR] [--check-config] [--log-level LEVEL]\n"
+    "usage: polard --config FILE [--check-config [--check-ports]] [--log-level LEVEL]\n"
+    "       polard --serial SERIAL [--config-dir DIR] [--check-config [--check-ports]] [--log-level LEVEL]\n"
     "\n"
     "Streams one polarization camera: demosaics its frames and publishes intensity, AoLP\n"
     "and DoLP over ZeroMQ; answers polarctl on the control socket.\n"
@@ -24,7 +25,10 @@ constexpr const char *kUsage =
     "  --config FILE      run the camera configured in FILE (GLib key-file; see polard.conf.example)\n"
     "  --serial SERIAL    run the camera configured in DIR/SERIAL.conf\n"
     "  --config-dir DIR   directory of per-serial config files (default /etc/polard)\n"
-    "  --check-config     validate the config and exit (0 = valid)\n"
+    "  --check-config     validate the config and exit (0 = valid): every check start-up makes\n"
+    "                     short of opening the camera (keys and values, serial, endpoint hosts,\n"
+    "                     ipc directories, the PFADN model file)\n"
+    "  --check-ports      with --check-config: also check that the tcp ports are free\n"
     "  --log-level LEVEL  debug | info | warning | error (overrides [log] level)\n"
     "  --version          print the version\n";
 
@@ -38,7 +42,7 @@ int usage_error(const std::string &message) {
 int main(int argc, char **argv) {
   polar::publish::route_protobuf_log();
   std::string config_file, serial, config_dir = "/etc/polard", log_level;
-  bool check_only = false;
+  bool check_only = false, check_ports = false;
   for (int i = 1; i < argc; ++i) {
     const std::string_view arg = argv[i];
     auto value = [&](std::string &out) {
@@ -55,6 +59,8 @@ int main(int argc, char **argv) {
       return 0;
     } else if (arg == "--check-config") {
       check_only = true;
+    } else if (arg == "--check-ports") {
+      check_ports = true;
     } else if (arg == "--config") {
       if (!value(config_file))
         return usage_error("--config needs a FILE");
@@ -71,6 +77,8 @@ int main(int argc, char **argv) {
       return usage_error("unknown argument '" + std::string(arg) + "'");
     }
   }
+  if (check_ports && !check_only)
+    return usage_error("--check-ports goes with --check-config (at start, polard binds the ports itself)");
   if (config_file.empty() == serial.empty())
     return usage_error("give exactly one of --config FILE or --serial SERIAL");
   if (!serial.empty()) {
@@ -88,6 +96,12 @@ int main(int argc, char **argv) {
   if (!serial.empty() && config->camera.serial != serial) {
     std::cerr << "polard: " << config_file << ": [camera] serial = '" << config->camera.serial
               << "' does not match --serial " << serial << "\n";
+    return 1;
+  }
+  // The same checks for --check-config and for a start (config/config_checks.h); a start
+  // then binds the ports itself, so only --check-config --check-ports tries them here.
+  if (auto checked = polar::check_daemon_environment(*config, {.check_ports = check_ports}); !checked.ok()) {
+    std::cerr << "polard: " << checked.message() << "\n";
     return 1;
   }
   if (check_only) {

@@ -85,12 +85,22 @@ void Daemon::block_signals() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
+namespace {
+
+// `prefix` + message, unless the message already starts with it: the publisher's and the
+// control server's messages mostly name their group themselves ("[publish] endpoint=...").
+std::string with_prefix(const std::string &prefix, const std::string &message) {
+  return message.rfind(prefix, 0) == 0 ? message : prefix + " " + message;
+}
+
+} // namespace
+
 Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernels::KernelSet &kernels) {
   std::unique_ptr<Daemon> d(new Daemon(std::move(config)));
   const DaemonConfig &c = d->config_;
   auto publisher = publish::FramePublisher::create(d->context_, c.publish, c.camera.serial);
   if (!publisher.ok())
-    return Status::error("[publish] " + publisher.message());
+    return Status::error(with_prefix("[publish]", publisher.message()));
   d->publisher_ = std::move(*publisher);
 
   camera::SupervisorOptions options;
@@ -105,7 +115,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
 
   auto control = control::ControlServer::start(d->context_, c.control, *d);
   if (!control.ok())
-    return Status::error("[control] " + control.message());
+    return Status::error(with_prefix("[control]", control.message()));
   d->control_ = std::move(*control);
   return d;
 }
