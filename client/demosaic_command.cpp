@@ -1,5 +1,10 @@
 // polarctl demosaic: the offline path (README, "Using it offline") — a raw mosaic file in,
 // float TIFF planes and PNG previews out, with any method, model and mosaic phase.
+// Hostile input is bounded: the input's (and the truth files') declared size is checked
+// against --max-pixels from the header before decoding (core/image_header.h); the outputs
+// are staged under temporary names and renamed into place only when all were written
+// (core/staged_files.h); an option the chosen method does not use is a usage error.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iomanip>
@@ -8,6 +13,7 @@
 #include "commands.h"
 #include "core/mosaic_io.h"
 #include "core/quality_metrics.h"
+#include "core/staged_files.h"
 #include "demosaic/demosaic_factory.h"
 #include "kernels/kernel_set.h"
 #include "option_parser.h"
@@ -22,10 +28,11 @@ int fail(const std::string &message) {
 }
 
 // Scores the result against ground truth written by polar-synth (truth_s0/aolp/dolp.tiff).
-int compare_with_truth(const std::string &dir, const polar::PolarPlanes &planes, const std::string &method) {
-  auto s0 = polar::read_float_tiff(dir + "/truth_s0.tiff");
-  auto aolp = polar::read_float_tiff(dir + "/truth_aolp.tiff");
-  auto dolp = polar::read_float_tiff(dir + "/truth_dolp.tiff");
+int compare_with_truth(const std::string &dir, const polar::PolarPlanes &planes, const std::string &method,
+                       const polar::ImageLimits &limits) {
+  auto s0 = polar::read_float_tiff(dir + "/truth_s0.tiff", limits);
+  auto aolp = polar::read_float_tiff(dir + "/truth_aolp.tiff", limits);
+  auto dolp = polar::read_float_tiff(dir + "/truth_dolp.tiff", limits);
   for (const auto *r : {&s0, &aolp, &dolp})
     if (!r->ok())
       return fail("--truth-dir: " + r->message());
@@ -41,22 +48,39 @@ int compare_with_truth(const std::string &dir, const polar::PolarPlanes &planes,
   return 0;
 }
 
+// Options that only some methods use (the rest apply to every method).
+struct MethodOption {
+  const char *name;
+  const char *methods; // for the message
+  bool (*uses)(const std::string &method);
+};
+const MethodOption kMethodOptions[] = {
+    {"model", "pfadn", [](const std::string &m) { return m == "pfadn"; }},
+    // A classical method runs one frame on one worker (demosaic/per_worker_demosaicer.h).
+    {"threads", "pfadn", [](const std::string &m) { return m == "pfadn"; }},
+};
+
 } // namespace
 
 int demosaic_command(Args args) {
   OptionParser p("polarctl demosaic --input RAW.png|.tiff --output-dir DIR [--method M] [options]",
                  "Demosaics one raw IMX250MZR mosaic offline. Writes intensity.tiff (S0 in [0,2] of full\n"
                  "scale), aolp.tiff (radians, [-pi/2, pi/2)), dolp.tiff ([0,1]) as 32-bit float TIFF,\n"
-                 "and previews intensity.png, aolp.png, dolp.png, composite.png.");
+                 "and previews intensity.png, aolp.png, dolp.png, composite.png. Outputs are written\n"
+                 "under temporary names and renamed into place once all are complete, so a failed run\n"
+                 "leaves none. An option the chosen method does not use is a usage error.");
   p.add_value("input", "FILE", "raw mosaic: 8/16-bit grayscale PNG or TIFF, or 32-bit float TIFF");
   p.add_value("output-dir", "DIR", "where the planes and previews go (created if missing)");
   p.add_value("method", "M", "demosaic method: " + polar::demosaic_method_list(), "bilinear");
-  p.add_value("model", "FILE", "PFADN model file (method pfadn; default: the model shipped with polard)");
+  p.add_value("model", "FILE", "PFADN model file (method pfadn only; default: the model shipped with polard)");
   p.add_value("phase", "P",
               "mosaic phase of the file: top-left 2x2 cell such as 90-45/135-0 (the sensor's own), or dx,dy",
               "90-45/135-0");
   p.add_value("bits", "N", "significant bits of a 16-bit file, e.g. 12 (default: the file's depth)");
-  p.add_value("threads", "N", "worker threads for pfadn (default: all cores)");
+  p.add_value("threads", "N", "worker threads (method pfadn only; default: all cores)");
+  p.add_value("max-pixels", "N",
+              "refuse an input or truth file whose header declares more than N pixels, before decoding it",
+              std::to_string(polar::kDefaultMaxImagePixels));
   p.add_value("truth-dir", "DIR", "also print accuracy against truth_s0/aolp/dolp.tiff in DIR (polar-synth output)");
   p.add_flag("all-planes", "also write s0.tiff, s1.tiff and s2.tiff");
   p.add_flag("no-previews", "skip the PNG previews");
@@ -75,6 +99,12 @@ int demosaic_command(Args args) {
   std::string error;
   polar::DemosaicSettings settings;
   settings.method = *p.value("method");
+  const auto methods = polar::demosaic_methods();
+  if (std::find(methods.begin(), methods.end(), settings.method) != methods.end())
+    for (const auto &o : kMethodOptions)
+      if (p.has(o.name) && !o.uses(settings.method))
+        return p.usage_error("--" + std::string(o.name) + " is used only by --method " + o.methods +
+                             "; --method " + settings.method + " ignores it (drop the option)");
   if (auto model = p.value("model"))
     settings.model = *model;
   if (auto threads = p.integer("threads", 1, 256, error))
@@ -82,6 +112,9 @@ int demosaic_command(Args args) {
   polar::MosaicFileOptions file_options;
   if (auto bits = p.integer("bits", 1, 16, error))
     file_options.bits = int(*bits);
+  if (auto max_pixels = p.integer("max-pixels", 1, 1L << 40, error))
+    file_options.limits.max_pixels = std::uint64_t(*max_pixels);
+  file_options.limits.raise_hint = "--max-pixels N raises it";
   if (!error.empty()) {
     std::cerr << "polarctl demosaic: " << error << "\n";
     return 2;
@@ -114,18 +147,32 @@ int demosaic_command(Args args) {
       {"intensity.tiff", &planes.s0}, {"aolp.tiff", &planes.aolp}, {"dolp.tiff", &planes.dolp}};
   if (p.has("all-planes"))
     outputs.insert(outputs.end(), {{"s0.tiff", &planes.s0}, {"s1.tiff", &planes.s1}, {"s2.tiff", &planes.s2}});
-  for (const auto &[name, plane] : outputs)
-    if (auto s = polar::write_float_tiff(dir + "/" + name, *plane); !s.ok())
+  // Every output is staged first; none gets its name unless all were written (a failure
+  // returns here and `staged` removes its temporary files).
+  polar::StagedFiles staged(dir);
+  for (const auto &[name, plane] : outputs) {
+    auto bytes = polar::encode_float_tiff(*plane);
+    if (!bytes.ok())
+      return fail("could not write '" + dir + "/" + name + "': " + bytes.message());
+    if (auto s = staged.add(name, *bytes); !s.ok())
       return fail(s.message());
-  if (!p.has("no-previews"))
-    if (auto s = write_previews(dir, planes); !s.ok())
-      return fail(s.message());
+  }
+  if (!p.has("no-previews")) {
+    auto previews = encode_previews(planes);
+    if (!previews.ok())
+      return fail(previews.message());
+    for (const auto &[name, bytes] : *previews)
+      if (auto s = staged.add(name, bytes); !s.ok())
+        return fail(s.message());
+  }
+  if (auto s = staged.commit(); !s.ok())
+    return fail(s.message());
 
   std::cout << "demosaiced " << mosaic->width() << "x" << mosaic->height() << " with "
             << (*demosaicer)->description().method << " in " << std::fixed << std::setprecision(1) << ms << " ms -> " << dir
             << "\n";
   if (auto truth = p.value("truth-dir"))
-    return compare_with_truth(*truth, planes, (*demosaicer)->description().method);
+    return compare_with_truth(*truth, planes, (*demosaicer)->description().method, file_options.limits);
   return 0;
 }
 

@@ -7,6 +7,8 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
+#include "core/staged_files.h"
+
 namespace polarctl {
 namespace {
 
@@ -41,19 +43,22 @@ cv::Mat hsv_to_bgr(const cv::Mat &h, const cv::Mat &s, const cv::Mat &v) {
   return bgr;
 }
 
-polar::Status save(const std::string &path, const cv::Mat &m) {
+polar::Status encode(const std::string &name, const cv::Mat &m, EncodedFiles &out) {
+  std::vector<std::uint8_t> bytes;
   try {
-    if (cv::imwrite(path, m))
+    if (cv::imencode(".png", m, bytes)) {
+      out.emplace_back(name, std::move(bytes));
       return {};
+    }
   } catch (const cv::Exception &e) {
-    return polar::Status::error("could not write '" + path + "': " + e.what());
+    return polar::Status::error("could not encode " + name + ": " + e.what());
   }
-  return polar::Status::error("could not write '" + path + "'");
+  return polar::Status::error("could not encode " + name);
 }
 
 } // namespace
 
-polar::Status write_previews(const std::string &dir, const polar::PolarPlanes &planes) {
+polar::Result<EncodedFiles> encode_previews(const polar::PolarPlanes &planes) {
   const cv::Mat value = intensity_u8(planes.s0);
   // OpenCV's 8-bit hue runs 0..180 for 0..360°; AoLP's period is 180°, so map [-pi/2, pi/2) onto a full turn.
   cv::Mat hue;
@@ -64,11 +69,25 @@ polar::Status write_previews(const std::string &dir, const polar::PolarPlanes &p
   cv::Mat dolp_colour;
   cv::applyColorMap(dolp8, dolp_colour, cv::COLORMAP_VIRIDIS);
 
+  EncodedFiles out;
   for (auto [name, image] : {std::pair<const char *, cv::Mat>{"intensity.png", value},
                              {"aolp.png", hsv_to_bgr(hue, full, full)},
                              {"dolp.png", dolp_colour},
                              {"composite.png", hsv_to_bgr(hue, dolp8, value)}})
-    if (auto s = save(dir + "/" + name, image); !s.ok())
+    if (auto s = encode(name, image, out); !s.ok())
+      return s;
+  return out;
+}
+
+// imwrite's PNG writer ignores the result of its final fclose, so a full disk could leave
+// a truncated preview that it reported written: encode in memory, write with every write
+// checked.
+polar::Status write_previews(const std::string &dir, const polar::PolarPlanes &planes) {
+  auto files = encode_previews(planes);
+  if (!files.ok())
+    return files.status();
+  for (const auto &[name, bytes] : *files)
+    if (auto s = polar::write_file_atomically(dir + "/" + name, bytes); !s.ok())
       return s;
   return {};
 }

@@ -1,6 +1,9 @@
 #pragma once
 // Pictures a person can look at: 8-bit colour PNG previews of the polarization planes.
+#include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/polar_planes.h"
 #include "core/status.h"
@@ -10,7 +13,13 @@ namespace polarctl {
 // Writes into `dir`: intensity.png (S0 stretched to its 99.5th percentile), aolp.png
 // (AoLP as HSV hue, -90°..90° around the colour wheel), dolp.png (DoLP 0..1 through the
 // perceptual viridis colormap) and composite.png (hue = AoLP, saturation = DoLP,
-// value = intensity). Returns the first write error.
+// value = intensity). Each is written to a temporary name and renamed into place
+// (core/staged_files.h). Returns the first write error.
 polar::Status write_previews(const std::string &dir, const polar::PolarPlanes &planes);
+
+// The same four previews as PNG bytes, named as above, for a caller that stages its
+// outputs itself (polarctl demosaic).
+using EncodedFiles = std::vector<std::pair<std::string, std::vector<std::uint8_t>>>;
+polar::Result<EncodedFiles> encode_previews(const polar::PolarPlanes &planes);
 
 } // namespace polarctl

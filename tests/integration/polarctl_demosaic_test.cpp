@@ -1,8 +1,13 @@
 // polarctl demosaic as a user runs it: real processes, real files.
+#include <chrono>
+#include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <gtest/gtest.h>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
+#include <sys/mount.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "child_process.h"
@@ -117,6 +122,175 @@ TEST_F(PolarctlDemosaic, BadInputsFailWithReason) {
                              (dir_ / "m").string()});
   EXPECT_EQ(method.exit_code, 1);
   EXPECT_NE(method.out.find("magic"), std::string::npos) << method.out;
+}
+
+// A PNG whose IHDR (CRC included) declares width x height, followed by `tail` bytes that
+// stand in for its data: the shape of the 124 KB file declaring 8000x8000.
+std::string write_declaring_png(const fs::path &path, std::uint32_t width, std::uint32_t height, std::size_t tail) {
+  std::string b = "\x89PNG\r\n\x1a\n";
+  auto be32 = [&b](std::uint32_t v) {
+    for (int s = 24; s >= 0; s -= 8)
+      b += char(v >> s);
+  };
+  be32(13);
+  std::string chunk = "IHDR";
+  for (std::uint32_t v : {width, height})
+    for (int s = 24; s >= 0; s -= 8)
+      chunk += char(v >> s);
+  chunk += std::string("\x10\x00\x00\x00\x00", 5); // 16-bit grayscale
+  std::uint32_t crc = 0xFFFFFFFFu;
+  for (unsigned char c : chunk) {
+    crc ^= c;
+    for (int k = 0; k < 8; ++k)
+      crc = (crc & 1) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+  }
+  b += chunk;
+  be32(crc ^ 0xFFFFFFFFu);
+  b += std::string(tail, '\x55');
+  std::ofstream(path, std::ios::binary) << b;
+  return path.string();
+}
+
+std::vector<std::string> entries(const fs::path &dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto &e : fs::directory_iterator(dir, ec))
+    out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::string joined(const std::vector<std::string> &names) {
+  std::string s;
+  for (const auto &n : names)
+    s += n + " ";
+  return s;
+}
+
+TEST_F(PolarctlDemosaic, HugeDeclaredPngIsRefusedFromItsHeaderAtOnce) {
+  for (auto [w, h] : {std::pair<std::uint32_t, std::uint32_t>{8000, 8000}, {20000, 20000}}) {
+    const std::string name = "declares" + std::to_string(w) + ".png";
+    const std::string input = write_declaring_png(dir_ / name, w, h, 124 * 1024);
+    const fs::path out = dir_ / ("huge-out" + std::to_string(w));
+    const auto start = std::chrono::steady_clock::now();
+    auto r = run_command({binary("client/polarctl"), "demosaic", "--input", input, "--output-dir", out.string()},
+                         std::chrono::seconds(30));
+    const auto took = std::chrono::steady_clock::now() - start;
+    EXPECT_EQ(r.exit_code, 1) << r.out;
+    const std::string size = std::to_string(w) + "x" + std::to_string(h);
+    for (const std::string &part : {input, size, std::string("more than the limit of 33554432 pixels"),
+                                    std::string("--max-pixels N raises it")})
+      EXPECT_NE(r.out.find(part), std::string::npos) << "expected '" << part << "' in:\n" << r.out;
+    EXPECT_LT(took, std::chrono::seconds(5)) << "refused from the header, not after decoding";
+    EXPECT_TRUE(entries(out).empty()) << joined(entries(out));
+  }
+  // Ground truth files are capped the same way.
+  fs::create_directories(dir_ / "huge-truth");
+  for (const char *t : {"truth_s0.tiff", "truth_aolp.tiff", "truth_dolp.tiff"})
+    fs::copy_file(dir_ / "scene" / t, dir_ / "huge-truth" / t, fs::copy_options::overwrite_existing);
+  write_declaring_png(dir_ / "huge-truth/truth_aolp.tiff", 20000, 20000, 1000);
+  auto truth = run_command({binary("client/polarctl"), "demosaic", "--input", (dir_ / "scene/mosaic.png").string(),
+                            "--output-dir", (dir_ / "huge-truth-out").string(), "--no-previews", "--truth-dir",
+                            (dir_ / "huge-truth").string()});
+  EXPECT_EQ(truth.exit_code, 1) << truth.out;
+  EXPECT_NE(truth.out.find("truth_aolp.tiff' declares a 20000x20000 image"), std::string::npos) << truth.out;
+}
+
+TEST_F(PolarctlDemosaic, MaxPixelsSetsTheCap) {
+  const std::string input = (dir_ / "scene/mosaic.png").string(); // 320x256 = 81920 pixels
+  auto below = run_command({binary("client/polarctl"), "demosaic", "--input", input, "--output-dir",
+                            (dir_ / "cap-below").string(), "--max-pixels", "81919"});
+  EXPECT_EQ(below.exit_code, 1) << below.out;
+  EXPECT_NE(below.out.find("320x256 image (81920 pixels), more than the limit of 81919 pixels"), std::string::npos)
+      << below.out;
+  auto at = run_command({binary("client/polarctl"), "demosaic", "--input", input, "--output-dir",
+                         (dir_ / "cap-at").string(), "--max-pixels", "81920", "--no-previews"});
+  EXPECT_EQ(at.exit_code, 0) << at.out;
+  EXPECT_TRUE(fs::exists(dir_ / "cap-at/aolp.tiff"));
+  // A raised cap lets a file through that the default refuses: the 8000x8000 header passes
+  // the check and the decoder then finds the data missing (an ordinary read error).
+  const std::string big = write_declaring_png(dir_ / "raise.png", 8000, 8000, 100);
+  auto raised = run_command({binary("client/polarctl"), "demosaic", "--input", big, "--output-dir",
+                             (dir_ / "cap-raised").string(), "--max-pixels", "64000000"},
+                            std::chrono::seconds(60));
+  EXPECT_EQ(raised.exit_code, 1) << raised.out;
+  EXPECT_EQ(raised.out.find("more than the limit"), std::string::npos) << raised.out;
+  auto bad = run_command({binary("client/polarctl"), "demosaic", "--input", input, "--output-dir",
+                          (dir_ / "cap-bad").string(), "--max-pixels", "0"});
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("--max-pixels"), std::string::npos) << bad.out;
+  auto help = run_command({binary("client/polarctl"), "demosaic", "--help"});
+  EXPECT_NE(help.out.find("--max-pixels"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("33554432"), std::string::npos) << help.out;
+}
+
+// A run whose writes fail leaves nothing that looks finished: no truncated aolp.tiff, no
+// temporary file, and what was in the directory before is untouched.
+void expect_failed_run_leaves_nothing(const fs::path &out, const fs::path &input) {
+  auto r = run_command({binary("client/polarctl"), "demosaic", "--input", input.string(), "--output-dir",
+                        out.string(), "--all-planes"});
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.out.find("could not write '" + out.string() + "/"), std::string::npos) << r.out;
+  EXPECT_EQ(entries(out), (std::vector<std::string>{"before.txt"})) << joined(entries(out));
+}
+
+TEST_F(PolarctlDemosaic, AFailedWriteLeavesNoOutputFile) {
+  // The file size limit makes a write fail part-way, as a full disk does (SIGXFSZ ignored,
+  // so write() returns EFBIG); polarctl inherits both.
+  const fs::path out = dir_ / "fsize-out";
+  fs::create_directories(out);
+  std::ofstream(out / "before.txt") << "x";
+  rlimit old{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  rlimit small = old;
+  small.rlim_cur = 200 * 1024; // the first plane (320 KB) does not fit
+  auto *previous = std::signal(SIGXFSZ, SIG_IGN);
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  expect_failed_run_leaves_nothing(out, dir_ / "scene/mosaic.png");
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous);
+}
+
+TEST_F(PolarctlDemosaic, AFullDiskLeavesNoOutputFile) {
+  // A real full disk: a 600 KB tmpfs holds the first two planes (320 KB each) but not the third.
+  const fs::path mnt = dir_ / "tmpfs";
+  fs::create_directories(mnt);
+  if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=600k") != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs here (" << std::strerror(errno)
+                 << "); AFailedWriteLeavesNoOutputFile covers the case with a file size limit";
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { ::umount2(p.c_str(), MNT_DETACH); }
+  } unmount{mnt};
+  std::ofstream(mnt / "before.txt") << "x";
+  expect_failed_run_leaves_nothing(mnt, dir_ / "scene/mosaic.png");
+  auto r = run_command({binary("client/polarctl"), "demosaic", "--input", (dir_ / "scene/mosaic.png").string(),
+                        "--output-dir", mnt.string(), "--all-planes"});
+  EXPECT_NE(r.out.find("No space left on device"), std::string::npos) << r.out;
+}
+
+TEST_F(PolarctlDemosaic, OptionsTheMethodIgnoresAreUsageErrors) {
+  const std::string input = (dir_ / "scene/mosaic.png").string();
+  const fs::path model = fs::path(POLAR_SOURCE_DIR) / "models/pfadn-default.pfadn";
+  struct Case {
+    std::vector<std::string> args;
+    std::string expected;
+  } cases[] = {
+      {{"--method", "bilinear", "--model", model.string()},
+       "--model is used only by --method pfadn; --method bilinear ignores it"},
+      {{"--model", model.string()}, "--method bilinear ignores it"}, // bilinear is the default
+      {{"--method", "superpixel", "--threads", "4"}, "--threads is used only by --method pfadn"},
+      {{"--method", "bicubic", "--threads", "2", "--model", model.string()}, "--model is used only"},
+  };
+  for (const auto &c : cases) {
+    std::vector<std::string> argv = {binary("client/polarctl"), "demosaic", "--input", input, "--output-dir",
+                                     (dir_ / "ignored").string()};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    auto r = run_command(argv);
+    EXPECT_EQ(r.exit_code, 2) << r.out;
+    EXPECT_NE(r.out.find(c.expected), std::string::npos) << "expected '" << c.expected << "' in:\n" << r.out;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "ignored")) << "a usage error writes nothing";
 }
 
 TEST_F(PolarctlDemosaic, HelpListsOptions) {
