@@ -5,8 +5,11 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "core/image_header.h"
+#include "core/staged_files.h"
 
 #include "frame_subscriber.h"
 #include "json_text.h"
@@ -36,6 +39,10 @@ polar::Result<RawCodes> raw_codes(const polar::v1::FrameHeader &header, const po
     return polar::Status::error("raw plane: " + std::to_string(part.size()) + " bytes do not fit its descriptor (" +
                                 std::to_string(d.width()) + "x" + std::to_string(d.height()) + ", dtype " +
                                 std::to_string(int(d.dtype())) + ")");
+  if (n > polar::kDefaultMaxImagePixels)
+    return polar::Status::error("raw plane: " + std::to_string(d.width()) + "x" + std::to_string(d.height()) +
+                                " is more than the limit of " + std::to_string(polar::kDefaultMaxImagePixels) +
+                                " pixels for a recorded frame (what polarctl demosaic reads by default)");
   if (d.scale() == 0)
     return polar::Status::error("raw plane: descriptor has scale 0 (malformed)");
   RawCodes out;
@@ -85,24 +92,33 @@ polar::Status write_recorded_frame(const std::string &dir, const std::string &na
   std::filesystem::create_directories(frame_dir, ec);
   if (ec)
     return polar::Status::error("cannot create '" + frame_dir + "': " + ec.message());
+  if (raw.width <= 0 || raw.height <= 0 || raw.codes.size() != std::size_t(raw.width) * std::size_t(raw.height))
+    return polar::Status::error("recorded frame '" + frame_dir + "': " + std::to_string(raw.codes.size()) +
+                                " codes do not fill " + std::to_string(raw.width) + "x" + std::to_string(raw.height));
   const cv::Mat mosaic(raw.height, raw.width, CV_16UC1, const_cast<std::uint16_t *>(raw.codes.data()));
+  std::vector<std::uint8_t> png;
   try {
     // Fast compression: recording must keep up with the stream; PNG stays lossless.
-    if (!cv::imwrite(frame_dir + "/mosaic.png", mosaic, {cv::IMWRITE_PNG_COMPRESSION, 1}))
-      return polar::Status::error("could not write '" + frame_dir + "/mosaic.png'");
+    if (!cv::imencode(".png", mosaic, png, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+      return polar::Status::error("could not write '" + frame_dir + "/mosaic.png': OpenCV could not encode it");
   } catch (const cv::Exception &e) {
     return polar::Status::error("could not write '" + frame_dir + "/mosaic.png': " + e.what());
   }
   // training/recorded.py reads "bits" and "phase" ("dx,dy", FrameHeader.mosaic_phase's
   // convention); the full header rides along for offline reprocessing.
-  std::ofstream meta(frame_dir + "/meta.json");
+  std::ostringstream meta;
   meta << "{\n  \"bits\": " << raw.bits << ",\n  \"phase\": \"" << header.mosaic_phase().dx() << ","
        << header.mosaic_phase().dy() << "\",\n  \"topic\": " << json_string(topic)
        << ",\n  \"header\": " << json_of(header, true) << "\n}\n";
-  meta.close();
-  if (!meta)
-    return polar::Status::error("could not write '" + frame_dir + "/meta.json'");
-  return {};
+  const std::string text = meta.str();
+  // Both files appear together or not at all, each complete (core/staged_files.h): a full
+  // disk during a recording leaves no truncated mosaic.png that looks like a frame.
+  polar::StagedFiles files(frame_dir);
+  if (auto s = files.add("mosaic.png", png); !s.ok())
+    return s;
+  if (auto s = files.add("meta.json", {reinterpret_cast<const std::uint8_t *>(text.data()), text.size()}); !s.ok())
+    return s;
+  return files.commit();
 }
 
 } // namespace polarctl

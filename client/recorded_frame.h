@@ -20,6 +20,8 @@ std::string recorded_frame_name(std::uint64_t index);
 
 // Sensor codes of a RAW plane part: round(physical * (2^bits - 1)) with bits = the
 // header's pixel_bits (8 for a U8 plane), so a U16 plane's codes come out unchanged.
+// A plane over the image pixel cap (core/image_header.h, kDefaultMaxImagePixels) is refused,
+// so a recording holds only frames polarctl demosaic reads back with its default cap.
 struct RawCodes {
   int width = 0, height = 0, bits = 0;
   std::vector<std::uint16_t> codes;
@@ -27,7 +29,9 @@ struct RawCodes {
 polar::Result<RawCodes> raw_codes(const polar::v1::FrameHeader &header, const polar::v1::PlaneDescriptor &raw,
                                   const zmq::message_t &part);
 
-// Writes DIR/<name>/mosaic.png and meta.json (the directory is created).
+// Writes DIR/<name>/mosaic.png and meta.json (the directory is created), each to a
+// temporary name renamed into place once both are written (core/staged_files.h): a failed
+// write leaves neither.
 polar::Status write_recorded_frame(const std::string &dir, const std::string &name, const std::string &topic,
                                    const polar::v1::FrameHeader &header, const RawCodes &raw);
 

@@ -1,13 +1,21 @@
 // The pieces of polarctl record's frame layout (client/recorded_frame.h): directory names,
 // JSON strings, and the sensor codes recovered from a RAW plane in each dtype.
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <sys/resource.h>
+#include <unistd.h>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "core/image_header.h"
+#include "core/mosaic_io.h"
 #include "recorded_frame.h"
 
 namespace polarctl {
@@ -100,6 +108,87 @@ TEST(RecordedFrame, MalformedPlanesAreErrorsThatSayWhy) {
     ASSERT_FALSE(bad_bits.ok()) << bits;
     EXPECT_NE(bad_bits.message().find("outside 1..16"), std::string::npos) << bad_bits.message();
   }
+}
+
+// A plane over the image cap is refused, so polarctl record writes nothing that polarctl
+// demosaic refuses with its default --max-pixels.
+TEST(RecordedFrame, PlanesOverTheImageCapAreRefused) {
+  const std::uint32_t w = 8192, h = std::uint32_t(polar::kDefaultMaxImagePixels / 8192) + 2;
+  const std::vector<std::uint8_t> big(std::size_t(w) * h, 7);
+  auto over = raw_codes(header_with_bits(8), raw_descriptor(polar::v1::PLANE_DTYPE_U8, int(w), int(h), 1.0 / 255),
+                        part_of(big));
+  ASSERT_FALSE(over.ok());
+  EXPECT_NE(over.message().find("more than the limit of " + std::to_string(polar::kDefaultMaxImagePixels)),
+            std::string::npos)
+      << over.message();
+  const std::vector<std::uint8_t> at(polar::kDefaultMaxImagePixels, 7);
+  EXPECT_TRUE(raw_codes(header_with_bits(8), raw_descriptor(polar::v1::PLANE_DTYPE_U8, 8192, 4096, 1.0 / 255),
+                        part_of(at))
+                  .ok());
+}
+
+class RecordedFrameFiles : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = std::filesystem::temp_directory_path() /
+           ("polar-recorded-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::filesystem::path dir_;
+};
+
+RawCodes codes_of(int w, int h) {
+  RawCodes raw;
+  raw.width = w;
+  raw.height = h;
+  raw.bits = 12;
+  std::uint32_t x = 12345; // noise, so the PNG does not compress to nothing
+  for (int i = 0; i < w * h; ++i) {
+    x = x * 1664525u + 1013904223u;
+    raw.codes.push_back(std::uint16_t(i < 16 ? i : (x >> 20)));
+  }
+  return raw;
+}
+
+TEST_F(RecordedFrameFiles, WritesMosaicAndMetaThatReadBack) {
+  polar::v1::FrameHeader header = header_with_bits(12);
+  header.mutable_mosaic_phase()->set_dx(1);
+  ASSERT_TRUE(write_recorded_frame(dir_.string(), "frame000001", "PC-1/polar", header, codes_of(64, 32)).ok());
+  const auto frame = dir_ / "frame000001";
+  std::vector<std::string> names;
+  for (const auto &e : std::filesystem::directory_iterator(frame))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"meta.json", "mosaic.png"}));
+  // Read back with the header cap, as polarctl demosaic reads it.
+  auto back = polar::read_mosaic_file((frame / "mosaic.png").string(), {.bits = 12});
+  ASSERT_TRUE(back.ok()) << back.message();
+  EXPECT_EQ(back->width(), 64);
+  EXPECT_FLOAT_EQ(back->at(5, 0), 5.0f / 4095.0f); // at(x, y)
+  std::stringstream meta;
+  meta << std::ifstream(frame / "meta.json").rdbuf();
+  EXPECT_NE(meta.str().find("\"bits\": 12,\n  \"phase\": \"1,0\""), std::string::npos) << meta.str();
+  EXPECT_EQ(meta.str().back(), '\n');
+}
+
+// A write that fails part-way (the file size limit stands in for a full disk) leaves neither
+// file and no temporary one.
+TEST_F(RecordedFrameFiles, AFailedWriteLeavesNoFrameFiles) {
+  rlimit old{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  rlimit small = old;
+  small.rlim_cur = 2048;
+  auto *previous = std::signal(SIGXFSZ, SIG_IGN);
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  const polar::Status s =
+      write_recorded_frame(dir_.string(), "frame000001", "PC-1/polar", header_with_bits(12), codes_of(256, 256));
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("frame000001/mosaic.png"), std::string::npos) << s.message();
+  EXPECT_TRUE(std::filesystem::is_empty(dir_ / "frame000001"));
 }
 
 } // namespace
