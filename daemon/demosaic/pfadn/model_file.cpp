@@ -3,8 +3,12 @@
 #include <array>
 #include <bit>
 #include <cstdio>
+#include <cerrno>
 #include <cstring>
+#include <fcntl.h>
 #include <filesystem>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <fstream>
 #include <system_error>
 
@@ -142,20 +146,38 @@ Result<Model> parse_model(std::span<const std::uint8_t> bytes, const std::string
 }
 
 Result<Model> load_model_file(const std::string &path) {
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (ec)
-    return fail(path, "cannot be read: " + ec.message());
-  if (size > kMaxModelFileBytes)
-    return fail(path, "is " + std::to_string(size) + " bytes, more than the limit of " +
+  // One open file for every check and the read: O_NONBLOCK so that a FIFO or a device named
+  // as the model cannot hang the open, the type and the size cap from fstat of that file,
+  // and no more than that size read from it.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0)
+    return fail(path, std::string("cannot be read: ") + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0)
+    return fail(path, std::string("cannot be read: ") + std::strerror(errno));
+  if (!S_ISREG(st.st_mode))
+    return fail(path, std::string("is not a regular file (it is a ") +
+                          (S_ISDIR(st.st_mode) ? "directory" : S_ISFIFO(st.st_mode) ? "FIFO" : "device or socket") + ")");
+  const auto size = std::size_t(st.st_size);
+  if (std::uint64_t(st.st_size) > kMaxModelFileBytes)
+    return fail(path, "is " + std::to_string(st.st_size) + " bytes, more than the limit of " +
                           std::to_string(kMaxModelFileBytes) + " bytes for a model file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in)
-    return fail(path, "cannot be opened");
   std::vector<std::uint8_t> bytes(size);
-  in.read(reinterpret_cast<char *>(bytes.data()), std::streamsize(size));
-  if (!in || std::size_t(in.gcount()) != size)
-    return fail(path, "could not be read completely");
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::read(fd, bytes.data() + done, size - done);
+    if (n < 0 && errno == EINTR)
+      continue;
+    if (n < 0)
+      return fail(path, std::string("could not be read completely: ") + std::strerror(errno));
+    if (n == 0)
+      return fail(path, "could not be read completely (it shrank while being read)");
+    done += std::size_t(n);
+  }
   return parse_model(bytes, path);
 }
 

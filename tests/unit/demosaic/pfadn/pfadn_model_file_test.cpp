@@ -2,9 +2,11 @@
 // names the problem.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sys/stat.h>
 
 #include "demosaic/pfadn/model_file.h"
 #include "pfadn_test_support.h"
@@ -231,6 +233,45 @@ TEST(PfadnModelFile, RejectsOversizedFilesWithoutReadingThem) {
   ASSERT_FALSE(m.ok());
   EXPECT_NE(m.message().find("limit"), std::string::npos) << m.message();
   std::filesystem::remove(path);
+}
+
+// Declared tensor sizes are capped before anything is allocated for them: a tensor that
+// claims 2^40 elements (with no data) is refused by its shape.
+TEST(PfadnModelFile, RejectsHugeDeclaredTensorsBeforeAllocating) {
+  const Model m = random_model(6);
+  auto with_shape = [&](std::vector<std::uint32_t> shape) {
+    return load_error(edited(m, [&](auto &f) {
+      auto *t = tensor(f, "int.map1.bias");
+      t->clear_shape();
+      for (std::uint32_t d : shape)
+        t->add_shape(d);
+    }));
+  };
+  std::string e = with_shape({1u << 20, 1u << 20});
+  EXPECT_NE(e.find("tensor 'int.map1.bias' is too large"), std::string::npos) << e;
+  e = with_shape({(1u << 20) + 1});
+  EXPECT_NE(e.find("'int.map1.bias' has an invalid dimension 1048577"), std::string::npos) << e;
+  e = with_shape({4, 0});
+  EXPECT_NE(e.find("invalid dimension 0"), std::string::npos) << e;
+}
+
+// A FIFO or a directory given as the model is refused at once, by what it is (a FIFO must not
+// hang the open or the read).
+TEST(PfadnModelFile, RejectsFifosAndDirectories) {
+  const std::string fifo = temp_path("fifo.pfadn");
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const auto start = std::chrono::steady_clock::now();
+  auto m = load_model_file(fifo);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.message().find("'" + fifo + "': is not a regular file (it is a FIFO)"), std::string::npos)
+      << m.message();
+  std::filesystem::remove(fifo);
+  const std::string dir = std::filesystem::path(temp_path("x")).parent_path().string();
+  auto d = load_model_file(dir);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.message().find("is not a regular file (it is a directory)"), std::string::npos) << d.message();
 }
 
 TEST(PfadnModelFile, RefusesToSaveAnInvalidModel) {
