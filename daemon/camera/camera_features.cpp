@@ -20,6 +20,8 @@ constexpr FeatureSpec kFeatures[] = {
     {"PixelFormat", T::Enumeration, true, {"PixelFormat", ""}, ""},
     {"ReverseX", T::Boolean, true, {"ReverseX", ""}, ""},
     {"ReverseY", T::Boolean, true, {"ReverseY", ""}, ""},
+    // Read-only: control.proto's example of a get, and what `polarctl get` users look for.
+    {"DeviceTemperature", T::Float, false, {"DeviceTemperature", ""}, "C", false},
 };
 
 std::string number_text(double v) {
@@ -60,6 +62,18 @@ const FeatureSpec *find_allowed_feature(std::string_view name) {
 std::string allowed_feature_names() {
   std::string names;
   for (const FeatureSpec &spec : kFeatures) {
+    if (!names.empty())
+      names += ", ";
+    names += spec.name;
+  }
+  return names;
+}
+
+std::string writable_feature_names() {
+  std::string names;
+  for (const FeatureSpec &spec : kFeatures) {
+    if (!spec.writable)
+      continue;
     if (!names.empty())
       names += ", ";
     names += spec.name;

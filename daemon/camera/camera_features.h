@@ -26,13 +26,16 @@ struct FeatureSpec {
   // Camera feature names tried in order (older GigE cameras use the *Abs variants).
   std::array<std::string_view, 2> camera_names;
   std::string_view unit;
+  // Read-only features (DeviceTemperature) may be read; a set is refused with ReadOnly.
+  bool writable = true;
 };
 
 std::span<const FeatureSpec> allowed_features();
-// nullptr when `name` is not allow-listed.
+// nullptr when `name` is not allow-listed (to read; a spec says whether it may be written).
 const FeatureSpec *find_allowed_feature(std::string_view name);
-// "ExposureTime, Gain, ..." for error messages.
+// "ExposureTime, Gain, ..." for error messages: every allow-listed name, or only the writable ones.
 std::string allowed_feature_names();
+std::string writable_feature_names();
 
 std::string_view feature_type_name(FeatureType type);
 // Human-readable value: 12, 1500.5, true, "Mono12p".
@@ -49,8 +52,10 @@ struct FeatureBounds {
 enum class FeatureErrorCode {
   UnknownFeature, // not allow-listed, or the camera does not implement it
   InvalidValue,   // wrong type or out of the camera's bounds
-  Busy,           // cannot be done now (no camera connected, too many requests)
+  Busy,           // cannot be done now (too many pending requests)
   CameraError,    // the camera refused or did not answer
+  Unavailable,    // no camera connected (state Idle, Lost or Reopening), or requests are closed
+  ReadOnly,       // a set of a feature that may only be read
 };
 
 struct FeatureError {

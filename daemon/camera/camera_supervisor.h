@@ -97,7 +97,7 @@ public:
   CameraSupervisor &operator=(const CameraSupervisor &) = delete;
 
   void start();
-  // Stops the supervisor (the queue is closed, pending requests are answered Busy) and
+  // Stops the supervisor (the queue is closed, pending requests are answered Unavailable) and
   // releases the camera. Returns within about a second plus teardown_grace.
   void stop();
 

@@ -2,12 +2,17 @@
 
 #include <future>
 #include <memory>
+#include <optional>
 
 namespace polar::camera {
 namespace {
 
 FeatureError busy(std::string feature, std::string message) {
   return {FeatureErrorCode::Busy, std::move(feature), std::move(message)};
+}
+
+FeatureError unavailable(std::string feature, std::string message) {
+  return {FeatureErrorCode::Unavailable, std::move(feature), std::move(message)};
 }
 
 FeatureError unknown_feature(const std::string &name) {
@@ -29,15 +34,18 @@ void FeatureRequests::close() {
   open_ = false;
 }
 
-bool FeatureRequests::enqueue(Request request) {
+std::optional<FeatureError> FeatureRequests::enqueue(Request request, const std::string &feature) {
   {
     std::lock_guard lock(mutex_);
-    if (!open_ || int(queue_.size()) >= max_pending_)
-      return false;
+    if (!open_)
+      return unavailable(feature, "camera '" + serial_ + "': stopped, taking no requests");
+    if (int(queue_.size()) >= max_pending_)
+      return busy(feature, "camera '" + serial_ + "': too many pending requests (" + std::to_string(max_pending_) +
+                               "); try again");
     queue_.push_back(std::move(request));
   }
   hooks_.wake();
-  return true;
+  return std::nullopt;
 }
 
 bool FeatureRequests::pending() const {
@@ -71,9 +79,9 @@ void FeatureRequests::get_features(std::vector<std::string> names,
     specs.push_back(spec);
   }
   auto shared_done = std::make_shared<std::function<void(FeatureResult<NamedFeatureValues>)>>(std::move(done));
-  const bool queued = enqueue([this, specs, shared_done](AravisCamera *camera) {
+  const auto refused = enqueue([this, specs, shared_done](AravisCamera *camera) {
     if (!camera)
-      return (*shared_done)(busy("", hooks_.not_connected_message()));
+      return (*shared_done)(unavailable("", hooks_.not_connected_message()));
     NamedFeatureValues values;
     for (const FeatureSpec *spec : specs) {
       FeatureResult<FeatureValue> v = camera->get_feature(*spec);
@@ -82,23 +90,26 @@ void FeatureRequests::get_features(std::vector<std::string> names,
       values.emplace_back(std::string(spec->name), value_of(v));
     }
     (*shared_done)(std::move(values));
-  });
-  if (!queued)
-    (*shared_done)(busy("", "camera '" + serial_ + "': too many pending requests, or stopped"));
+  }, "");
+  if (refused)
+    (*shared_done)(*refused);
 }
 
 void FeatureRequests::set_feature(std::string name, FeatureValue value, FeatureDone done) {
   const FeatureSpec *spec = find_allowed_feature(name);
   if (!spec)
     return done(unknown_feature(name));
+  if (!spec->writable)
+    return done(FeatureError{FeatureErrorCode::ReadOnly, name,
+                             name + " is read-only; writable: " + writable_feature_names()});
   auto shared_done = std::make_shared<FeatureDone>(std::move(done));
-  const bool queued = enqueue([this, spec, value = std::move(value), shared_done](AravisCamera *camera) {
+  const auto refused = enqueue([this, spec, value = std::move(value), shared_done](AravisCamera *camera) {
     if (!camera)
-      return (*shared_done)(busy(std::string(spec->name), hooks_.not_connected_message()));
+      return (*shared_done)(unavailable(std::string(spec->name), hooks_.not_connected_message()));
     hooks_.set(*spec, value, *shared_done);
-  });
-  if (!queued)
-    (*shared_done)(busy(name, "camera '" + serial_ + "': too many pending requests, or stopped"));
+  }, name);
+  if (refused)
+    (*shared_done)(*refused);
 }
 
 FeatureResult<FeatureValue> FeatureRequests::get_feature(const std::string &name, std::chrono::milliseconds timeout) {

@@ -4,14 +4,16 @@
 //
 // Callers: get_features()/set_feature() check the names against the allow-list at once
 // and queue the rest; `done` is called exactly once, on the supervisor thread or (for
-// requests refused at once: unknown name, queue full, closed) on the caller's.
+// requests refused at once: unknown name (UnknownFeature), a set of a read-only feature
+// (ReadOnly), queue full (Busy), closed (Unavailable)) on the caller's.
 // The supervisor thread: serve() runs every queued request against the camera it has
-// (null while none is connected: answered Busy with not_connected_message()).
+// (null while none is connected: answered Unavailable with not_connected_message()).
 #include <chrono>
 #include <cstddef>
 #include <deque>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,7 +44,7 @@ public:
   FeatureRequests(const FeatureRequests &) = delete;
   FeatureRequests &operator=(const FeatureRequests &) = delete;
 
-  // Requests are refused (Busy) until open() and after close().
+  // Requests are refused (Unavailable) until open() and after close().
   void open();
   void close();
 
@@ -60,7 +62,8 @@ public:
 
 private:
   using Request = std::function<void(AravisCamera *camera)>;
-  bool enqueue(Request request);
+  // The refusal (closed: Unavailable; full: Busy) naming `feature`, or nothing when queued.
+  std::optional<FeatureError> enqueue(Request request, const std::string &feature);
 
   const std::string serial_;
   const int max_pending_;

@@ -48,6 +48,8 @@ control::ControlError to_control_error(const camera::FeatureError &e) {
   case camera::FeatureErrorCode::InvalidValue: code = v1::ERROR_CODE_INVALID_VALUE; break;
   case camera::FeatureErrorCode::Busy: code = v1::ERROR_CODE_BUSY; break;
   case camera::FeatureErrorCode::CameraError: code = v1::ERROR_CODE_UNAVAILABLE; break;
+  case camera::FeatureErrorCode::Unavailable: code = v1::ERROR_CODE_UNAVAILABLE; break;
+  case camera::FeatureErrorCode::ReadOnly: code = v1::ERROR_CODE_READ_ONLY; break;
   }
   return {code, e.message, e.feature};
 }
@@ -58,7 +60,7 @@ v1::Feature wire_feature(const std::string &name, const camera::FeatureValue &va
   *f.mutable_value() = to_wire(value);
   if (const auto *spec = camera::find_allowed_feature(name)) {
     f.set_unit(std::string(spec->unit));
-    f.set_writable(true);
+    f.set_writable(spec->writable);
   }
   return f;
 }

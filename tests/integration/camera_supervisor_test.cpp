@@ -525,7 +525,7 @@ TEST_F(CameraSupervisorTest, ResumesAfterTheCameraIsKilledAndRestarted) {
     // While the camera is away, requests are answered at once.
     auto busy = supervisor.set_feature("ExposureTime", FeatureValue(1000.0), 5s);
     ASSERT_TRUE(is_error(busy));
-    EXPECT_EQ(error_of(busy).code, FeatureErrorCode::Busy);
+    EXPECT_EQ(error_of(busy).code, FeatureErrorCode::Unavailable);
     std::this_thread::sleep_for(500ms); // a failed attempt or two
 
     camera = start_camera(serial, args);
@@ -587,7 +587,7 @@ TEST_F(CameraSupervisorTest, StopsPromptlyWhileTheCameraIsGone) {
   EXPECT_FALSE(next(supervisor, f, 10ms)) << "the queue is closed";
   auto refused = supervisor.set_feature("Gain", FeatureValue(1.0), 1s);
   ASSERT_TRUE(is_error(refused));
-  EXPECT_EQ(error_of(refused).code, FeatureErrorCode::Busy);
+  EXPECT_EQ(error_of(refused).code, FeatureErrorCode::Unavailable);
 }
 
 TEST_F(CameraSupervisorTest, ControlLostEndsTheSessionBeforeTheFrameTimeout) {
@@ -628,7 +628,7 @@ TEST_F(CameraSupervisorTest, NoLogFloodWhileTheCameraIsAbsent) {
   EXPECT_LE(log.size(), 3u);
   auto refused = supervisor.get_feature("Width", 5s);
   ASSERT_TRUE(is_error(refused));
-  EXPECT_EQ(error_of(refused).code, FeatureErrorCode::Busy);
+  EXPECT_EQ(error_of(refused).code, FeatureErrorCode::Unavailable);
   EXPECT_NE(error_of(refused).message.find("not connected"), std::string::npos) << error_of(refused).message;
 }
 

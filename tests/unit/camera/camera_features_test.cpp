@@ -26,7 +26,15 @@ TEST(CameraFeatures, AllowListIsTheDocumentedOne) {
     ASSERT_NE(find_allowed_feature(name), nullptr) << name;
     EXPECT_NE(allowed_feature_names().find(std::string(name)), std::string::npos) << name;
   }
-  EXPECT_EQ(allowed_features().size(), 10u);
+  EXPECT_EQ(allowed_features().size(), 11u);
+  // control.proto names DeviceTemperature as an example of a get: readable, never writable.
+  ASSERT_NE(find_allowed_feature("DeviceTemperature"), nullptr);
+  EXPECT_FALSE(spec("DeviceTemperature").writable);
+  EXPECT_EQ(spec("DeviceTemperature").type, FeatureType::Float);
+  EXPECT_EQ(spec("DeviceTemperature").unit, "C");
+  EXPECT_TRUE(spec("ExposureTime").writable);
+  EXPECT_EQ(writable_feature_names().find("DeviceTemperature"), std::string::npos);
+  EXPECT_NE(allowed_feature_names().find("DeviceTemperature"), std::string::npos);
   EXPECT_EQ(find_allowed_feature("DeviceReset"), nullptr);
   EXPECT_EQ(find_allowed_feature("exposuretime"), nullptr) << "names are case-sensitive, as in GenICam";
   // Geometry features restart the stream; the others do not.

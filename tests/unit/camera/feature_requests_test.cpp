@@ -63,17 +63,32 @@ TEST_F(FeatureRequestsTest, UnknownNamesAreRefusedAtOnceNamingTheAllowList) {
 TEST_F(FeatureRequestsTest, RefusedBeforeOpenAndAfterClose) {
   set("Gain");
   ASSERT_EQ(answers.size(), 1u);
-  expect_error(answers[0], FeatureErrorCode::Busy, "Gain", "camera 'CAM1': too many pending requests, or stopped");
+  expect_error(answers[0], FeatureErrorCode::Unavailable, "Gain", "camera 'CAM1': stopped, taking no requests");
   requests.open();
   set("Gain");
   EXPECT_EQ(answers.size(), 1u) << "queued, not answered yet";
   requests.close();
   set("Gain");
   ASSERT_EQ(answers.size(), 2u);
-  expect_error(answers[1], FeatureErrorCode::Busy, "Gain", "or stopped");
+  expect_error(answers[1], FeatureErrorCode::Unavailable, "Gain", "stopped, taking no requests");
   EXPECT_TRUE(requests.pending()) << "what was queued before close() is still served";
   EXPECT_TRUE(requests.serve(nullptr));
   EXPECT_EQ(answers.size(), 3u);
+}
+
+TEST_F(FeatureRequestsTest, DeviceTemperatureIsReadOnly) {
+  requests.open();
+  set("DeviceTemperature", 30.0);
+  ASSERT_EQ(answers.size(), 1u) << "refused at once";
+  expect_error(answers[0], FeatureErrorCode::ReadOnly, "DeviceTemperature",
+               "DeviceTemperature is read-only; writable: ExposureTime, Gain,");
+  EXPECT_EQ(answers[0].index(), 1u);
+  EXPECT_FALSE(requests.pending());
+  int got = 0;
+  requests.get_features({"DeviceTemperature"}, [&](FeatureResult<NamedFeatureValues>) { ++got; });
+  EXPECT_TRUE(requests.pending()) << "a read is queued for the camera";
+  requests.serve(nullptr);
+  EXPECT_EQ(got, 1);
 }
 
 TEST_F(FeatureRequestsTest, TheQueueIsBoundedAndEachQueuedRequestWakesTheSupervisor) {
@@ -83,11 +98,13 @@ TEST_F(FeatureRequestsTest, TheQueueIsBoundedAndEachQueuedRequestWakesTheSupervi
   EXPECT_EQ(wakes.load(), 2);
   set("Width", std::int64_t(64));
   ASSERT_EQ(answers.size(), 1u) << "the third of at most 2 pending is refused at once";
-  expect_error(answers[0], FeatureErrorCode::Busy, "Width", "too many pending requests");
+  expect_error(answers[0], FeatureErrorCode::Busy, "Width", "camera 'CAM1': too many pending requests (2); try again");
   EXPECT_EQ(wakes.load(), 2);
 }
 
-TEST_F(FeatureRequestsTest, ServedWithoutACameraTheyAreBusyWithTheSupervisorsReason) {
+// control.proto: UNAVAILABLE is "camera not open (state IDLE, LOST or REOPENING)"; BUSY is
+// for what cannot be done in the current state of an open camera (issue 22: this said BUSY).
+TEST_F(FeatureRequestsTest, ServedWithoutACameraTheyAreUnavailableWithTheSupervisorsReason) {
   requests.open();
   set("Gain");
   FeatureResult<NamedFeatureValues> got;
@@ -101,10 +118,10 @@ TEST_F(FeatureRequestsTest, ServedWithoutACameraTheyAreBusyWithTheSupervisorsRea
   EXPECT_FALSE(requests.pending());
   EXPECT_FALSE(requests.serve(nullptr)) << "nothing left to run";
   ASSERT_EQ(answers.size(), 1u);
-  expect_error(answers[0], FeatureErrorCode::Busy, "Gain", "camera 'CAM1' is not connected (state Lost)");
+  expect_error(answers[0], FeatureErrorCode::Unavailable, "Gain", "camera 'CAM1' is not connected (state Lost)");
   EXPECT_EQ(get_answers, 1);
   ASSERT_TRUE(is_error(got));
-  EXPECT_EQ(error_of(got).code, FeatureErrorCode::Busy);
+  EXPECT_EQ(error_of(got).code, FeatureErrorCode::Unavailable);
   EXPECT_EQ(error_of(got).feature, "") << "a get names no single feature";
   EXPECT_EQ(sets.load(), 0) << "no camera: the write hook is never called";
 }
