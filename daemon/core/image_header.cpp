@@ -147,19 +147,25 @@ Result<ImageHeader> parse_image_header(std::span<const std::uint8_t> bytes, cons
       origin);
 }
 
-Result<ImageHeader> probe_image_file(const std::string &path) {
+int open_image_file(const std::string &path, std::string &error) {
   // O_NONBLOCK: a FIFO or device given as an image must not hang the open.
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0)
-    return Status::error("'" + path + "' " +
-                         (errno == ENOENT ? std::string("does not exist")
-                                          : "cannot be opened: " + std::string(std::strerror(errno))));
+  if (fd < 0) {
+    error = "'" + path + "' " +
+            (errno == ENOENT ? std::string("does not exist") : "cannot be opened: " + std::string(std::strerror(errno)));
+    return -1;
+  }
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
     ::close(fd);
-    return Status::error("'" + path + "' does not exist or is not a regular file");
+    error = "'" + path + "' does not exist or is not a regular file";
+    return -1;
   }
-  auto r = parse(
+  return fd;
+}
+
+Result<ImageHeader> probe_image_fd(int fd, const std::string &origin) {
+  return parse(
       [fd](std::uint64_t offset, std::size_t n, std::uint8_t *out) {
         std::size_t done = 0;
         while (done < n) {
@@ -172,19 +178,30 @@ Result<ImageHeader> probe_image_file(const std::string &path) {
         }
         return true;
       },
-      path);
-  ::close(fd);
-  return r;
+      origin);
+}
+
+Result<ImageHeader> check_image_fd(int fd, const std::string &origin, const ImageLimits &limits) {
+  auto h = probe_image_fd(fd, origin);
+  if (h.ok() && h->pixels() > limits.max_pixels)
+    return Status::error("'" + origin + "' declares a " + std::to_string(h->width) + "x" + std::to_string(h->height) +
+                         " image (" + std::to_string(h->pixels()) + " pixels), more than the limit of " +
+                         std::to_string(limits.max_pixels) + " pixels" +
+                         (limits.raise_hint.empty() ? "" : "; " + limits.raise_hint));
+  return h;
+}
+
+Result<ImageHeader> probe_image_file(const std::string &path) {
+  return check_image_file(path, {.max_pixels = UINT64_MAX});
 }
 
 Result<ImageHeader> check_image_file(const std::string &path, const ImageLimits &limits) {
-  auto h = probe_image_file(path);
-  const std::uint64_t max_pixels = limits.max_pixels;
-  const std::string &raise_hint = limits.raise_hint;
-  if (h.ok() && h->pixels() > max_pixels)
-    return Status::error("'" + path + "' declares a " + std::to_string(h->width) + "x" + std::to_string(h->height) +
-                         " image (" + std::to_string(h->pixels()) + " pixels), more than the limit of " +
-                         std::to_string(max_pixels) + " pixels" + (raise_hint.empty() ? "" : "; " + raise_hint));
+  std::string error;
+  const int fd = open_image_file(path, error);
+  if (fd < 0)
+    return Status::error(error);
+  auto h = check_image_fd(fd, path, limits);
+  ::close(fd);
   return h;
 }
 

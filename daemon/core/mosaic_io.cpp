@@ -1,19 +1,30 @@
 #include "core/mosaic_io.h"
 
-#include "core/staged_files.h"
+#include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <unistd.h>
+
+#include "core/staged_files.h"
 
 namespace polar {
 namespace {
 
-// The header is checked before OpenCV sees the file: imread allocates what the header
-// declares (up to OPENCV_IO_MAX_IMAGE_PIXELS, 2^30 by default in OpenCV 4.6, read once when
-// the library loads) before it finds the data missing.
-// `what` says what a file must be when it declares more than one channel.
+// The header is checked before OpenCV sees the file: imread allocates and decodes what the
+// header declares up to OPENCV_IO_MAX_IMAGE_PIXELS (2^30 by default in Debian's OpenCV 4.6,
+// and read when the library loads: a setenv() in main comes too late, tried). The check and
+// the decode use one open file. `single_channel` says what a file must be when it declares
+// more than one channel.
 cv::Mat read_any(const std::string &path, const ImageLimits &limits, const std::string &single_channel,
                  std::string &error) {
-  auto header = check_image_file(path, limits);
+  const int fd = open_image_file(path, error);
+  if (fd < 0)
+    return {};
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  auto header = check_image_fd(fd, path, limits);
   if (!header.ok()) {
     error = header.message();
     return {};
@@ -22,9 +33,13 @@ cv::Mat read_any(const std::string &path, const ImageLimits &limits, const std::
     error = "'" + path + "' has " + std::to_string(header->channels) + " channels; " + single_channel;
     return {};
   }
+  // OpenCV decodes the file that was checked, not whatever the path names by now.
+  const std::string self = "/proc/self/fd/" + std::to_string(fd);
+  std::error_code ec;
+  const std::string source = std::filesystem::exists(self, ec) ? self : path;
   cv::Mat m;
   try {
-    m = cv::imread(path, cv::IMREAD_UNCHANGED);
+    m = cv::imread(source, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception &e) {
     error = "'" + path + "' could not be decoded: " + e.what();
     return {};
