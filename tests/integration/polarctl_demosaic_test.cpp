@@ -235,8 +235,9 @@ void expect_failed_run_leaves_nothing(const fs::path &out, const fs::path &input
 }
 
 TEST_F(PolarctlDemosaic, AFailedWriteLeavesNoOutputFile) {
-  // The file size limit makes a write fail part-way, as a full disk does (SIGXFSZ ignored,
-  // so write() returns EFBIG); polarctl inherits both.
+  // The file size limit makes the first plane's write fail part-way, as a full disk does
+  // (SIGXFSZ ignored, so write() returns EFBIG); polarctl inherits both. It works without
+  // root; AFullDiskLeavesNoOutputFile has planes already staged when the disk fills.
   const fs::path out = dir_ / "fsize-out";
   fs::create_directories(out);
   std::ofstream(out / "before.txt") << "x";
