@@ -103,7 +103,8 @@ Status check_tcp(const std::string &key, const std::string &endpoint, const Envi
 
 Status check_ipc(const std::string &key, const std::string &endpoint) {
   const std::string path = endpoint.substr(6);
-  if (path == "*" || path.front() == '@') // a name ZeroMQ makes up; the abstract namespace
+  // Empty: the syntax check refuses it; '*': a name ZeroMQ makes up; '@': the abstract namespace.
+  if (path.empty() || path == "*" || path.front() == '@')
     return {};
   const auto bad = [&](const std::string &why) {
     return Status::error(key + " = '" + endpoint + "': " + why);
