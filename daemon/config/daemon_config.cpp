@@ -2,19 +2,16 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
-#include <fcntl.h>
 #include <glib.h>
 #include <map>
 #include <memory>
 #include <set>
 #include <sstream>
-#include <sys/stat.h>
-#include <unistd.h>
 
+#include "core/input_file.h"
 #include "core/pixel_format.h"
 #include "demosaic/demosaic_factory.h"
 
@@ -417,44 +414,13 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
 }
 
 Result<std::string> read_config_file(const std::string &path) {
-  constexpr std::size_t kMaxBytes = 1 << 20;
-  // O_NONBLOCK: opening a FIFO for reading must not wait for a writer (it is refused below).
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-  if (fd < 0)
-    return Status::error("cannot open config file '" + path + "': " + std::strerror(errno));
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0)
-    return Status::error("cannot stat config file '" + path + "': " + std::strerror(errno));
-  if (!S_ISREG(st.st_mode)) {
-    const char *kind = S_ISDIR(st.st_mode)    ? "a directory"
-                       : S_ISFIFO(st.st_mode) ? "a FIFO"
-                       : S_ISCHR(st.st_mode)  ? "a character device"
-                       : S_ISBLK(st.st_mode)  ? "a block device"
-                       : S_ISSOCK(st.st_mode) ? "a socket"
-                                              : "not a regular file";
-    return Status::error("config file '" + path + "' is " + kind + "; accepted: a regular file");
-  }
-  if (std::size_t(st.st_size) > kMaxBytes)
-    return Status::error("config file '" + path + "' is larger than 1 MiB");
-  std::string text;
-  char buffer[65536];
-  for (;;) {
-    const ssize_t n = ::read(fd, buffer, sizeof buffer);
-    if (n < 0 && errno == EINTR)
-      continue;
-    if (n < 0)
-      return Status::error("cannot read config file '" + path + "': " + std::strerror(errno));
-    if (n == 0)
-      break;
-    text.append(buffer, std::size_t(n));
-    if (text.size() > kMaxBytes)
-      return Status::error("config file '" + path + "' is larger than 1 MiB");
-  }
-  return text;
+  auto file = InputFile::open(path, "config file");
+  if (!file.ok())
+    return file.status();
+  auto bytes = file->read_all(std::uint64_t(1) << 20);
+  if (!bytes.ok())
+    return bytes.status();
+  return std::string(bytes->begin(), bytes->end());
 }
 
 Result<DaemonConfig> load_daemon_config(const std::string &path) {

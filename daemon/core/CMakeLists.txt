@@ -5,6 +5,7 @@ polar_layer_library(core
     clock.cpp
     log.cpp
     image_header.cpp
+    input_file.cpp
     mosaic_io.cpp
     mosaic_phase.cpp
     pixel_format.cpp

@@ -4,11 +4,11 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <fcntl.h>
 #include <functional>
-#include <sys/stat.h>
 #include <unistd.h>
 #include <vector>
+
+#include "core/input_file.h"
 
 namespace polar {
 namespace {
@@ -147,23 +147,6 @@ Result<ImageHeader> parse_image_header(std::span<const std::uint8_t> bytes, cons
       origin);
 }
 
-int open_image_file(const std::string &path, std::string &error) {
-  // O_NONBLOCK: a FIFO or device given as an image must not hang the open.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0) {
-    error = "'" + path + "' " +
-            (errno == ENOENT ? std::string("does not exist") : "cannot be opened: " + std::string(std::strerror(errno)));
-    return -1;
-  }
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    error = "'" + path + "' does not exist or is not a regular file";
-    return -1;
-  }
-  return fd;
-}
-
 Result<ImageHeader> probe_image_fd(int fd, const std::string &origin) {
   return parse(
       [fd](std::uint64_t offset, std::size_t n, std::uint8_t *out) {
@@ -196,13 +179,10 @@ Result<ImageHeader> probe_image_file(const std::string &path) {
 }
 
 Result<ImageHeader> check_image_file(const std::string &path, const ImageLimits &limits) {
-  std::string error;
-  const int fd = open_image_file(path, error);
-  if (fd < 0)
-    return Status::error(error);
-  auto h = check_image_fd(fd, path, limits);
-  ::close(fd);
-  return h;
+  auto file = InputFile::open(path, "image");
+  if (!file.ok())
+    return file.status();
+  return check_image_fd(file->fd(), path, limits);
 }
 
 } // namespace polar

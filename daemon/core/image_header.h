@@ -46,10 +46,8 @@ struct ImageLimits {
 // names the file, the declared size and the cap (and the raise hint).
 Result<ImageHeader> check_image_file(const std::string &path, const ImageLimits &limits = {});
 
-// The same in steps, for a reader that decodes the very file it checked (through
-// /proc/self/fd/N, core/mosaic_io.cpp): opens `path` read-only without blocking and refuses
-// what is not a regular file (-1, `error` says why); then the check on that descriptor.
-int open_image_file(const std::string &path, std::string &error);
+// The same on a file already open (core/input_file.h), for a reader that decodes the very
+// file it checked (through /proc/self/fd/N, core/mosaic_io.cpp).
 Result<ImageHeader> check_image_fd(int fd, const std::string &origin, const ImageLimits &limits);
 
 } // namespace polar

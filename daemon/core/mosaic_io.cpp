@@ -3,8 +3,8 @@
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <unistd.h>
 
+#include "core/input_file.h"
 #include "core/staged_files.h"
 
 namespace polar {
@@ -17,13 +17,12 @@ namespace {
 // more than one channel.
 cv::Mat read_any(const std::string &path, const ImageLimits &limits, const std::string &single_channel,
                  std::string &error) {
-  const int fd = open_image_file(path, error);
-  if (fd < 0)
+  auto file = InputFile::open(path, "image");
+  if (!file.ok()) {
+    error = file.message();
     return {};
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
+  }
+  const int fd = file->fd();
   auto header = check_image_fd(fd, path, limits);
   if (!header.ok()) {
     error = header.message();

@@ -116,7 +116,8 @@ TEST_F(PolarctlDemosaic, BadInputsFailWithReason) {
   auto missing = run_command({binary("client/polarctl"), "demosaic", "--input", "/nonexistent.png",
                               "--output-dir", (dir_ / "m").string()});
   EXPECT_EQ(missing.exit_code, 1);
-  EXPECT_NE(missing.out.find("does not exist"), std::string::npos) << missing.out;
+  EXPECT_NE(missing.out.find("cannot open image '/nonexistent.png': No such file or directory"), std::string::npos)
+      << missing.out;
   auto method = run_command({binary("client/polarctl"), "demosaic", "--input",
                              (dir_ / "scene/mosaic.png").string(), "--method", "magic", "--output-dir",
                              (dir_ / "m").string()});

@@ -2,16 +2,10 @@
 
 #include <array>
 #include <bit>
-#include <cstdio>
-#include <cerrno>
 #include <cstring>
-#include <fcntl.h>
-#include <filesystem>
-#include <sys/stat.h>
-#include <unistd.h>
-#include <fstream>
-#include <system_error>
 
+#include "core/input_file.h"
+#include "core/staged_files.h"
 #include "polar/v1/model.pb.h"
 
 namespace polar::pfadn {
@@ -146,39 +140,13 @@ Result<Model> parse_model(std::span<const std::uint8_t> bytes, const std::string
 }
 
 Result<Model> load_model_file(const std::string &path) {
-  // One open file for every check and the read: O_NONBLOCK so that a FIFO or a device named
-  // as the model cannot hang the open, the type and the size cap from fstat of that file,
-  // and no more than that size read from it.
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0)
-    return fail(path, std::string("cannot be read: ") + std::strerror(errno));
-  struct Closer {
-    int fd;
-    ~Closer() { ::close(fd); }
-  } closer{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0)
-    return fail(path, std::string("cannot be read: ") + std::strerror(errno));
-  if (!S_ISREG(st.st_mode))
-    return fail(path, std::string("is not a regular file (it is a ") +
-                          (S_ISDIR(st.st_mode) ? "directory" : S_ISFIFO(st.st_mode) ? "FIFO" : "device or socket") + ")");
-  const auto size = std::size_t(st.st_size);
-  if (std::uint64_t(st.st_size) > kMaxModelFileBytes)
-    return fail(path, "is " + std::to_string(st.st_size) + " bytes, more than the limit of " +
-                          std::to_string(kMaxModelFileBytes) + " bytes for a model file");
-  std::vector<std::uint8_t> bytes(size);
-  std::size_t done = 0;
-  while (done < size) {
-    const ssize_t n = ::read(fd, bytes.data() + done, size - done);
-    if (n < 0 && errno == EINTR)
-      continue;
-    if (n < 0)
-      return fail(path, std::string("could not be read completely: ") + std::strerror(errno));
-    if (n == 0)
-      return fail(path, "could not be read completely (it shrank while being read)");
-    done += std::size_t(n);
-  }
-  return parse_model(bytes, path);
+  auto file = InputFile::open(path, "model file");
+  if (!file.ok())
+    return file.status();
+  auto bytes = file->read_all(kMaxModelFileBytes);
+  if (!bytes.ok())
+    return bytes.status();
+  return parse_model(*bytes, path);
 }
 
 Result<std::vector<std::uint8_t>> serialize_model(const Model &model) {
@@ -222,25 +190,7 @@ Status save_model_file(const Model &model, const std::string &path) {
   auto bytes = serialize_model(model);
   if (!bytes)
     return bytes.status();
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out)
-      return Status::error("cannot write model file '" + tmp + "'");
-    out.write(reinterpret_cast<const char *>(bytes->data()), std::streamsize(bytes->size()));
-    out.close();
-    if (!out) {
-      std::remove(tmp.c_str());
-      return Status::error("writing model file '" + tmp + "' failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    return Status::error("cannot move model file into place at '" + path + "': " + ec.message());
-  }
-  return {};
+  return write_file_atomically(path, *bytes);
 }
 
 } // namespace polar::pfadn

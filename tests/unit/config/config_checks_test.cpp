@@ -104,7 +104,7 @@ TEST_F(ConfigChecks, ARegularFileIsRead) {
   auto r = load_daemon_config(write("ok.conf", "[camera]\nserial = A\n"));
   ASSERT_TRUE(r.ok()) << r.message();
   EXPECT_EQ(r->camera.serial, "A");
-  expect_error(load_daemon_config(write("big.conf", std::string((1 << 20) + 1, '#'))).status(), "larger than 1 MiB");
+  expect_error(load_daemon_config(write("big.conf", std::string((1 << 20) + 1, '#'))).status(), "is larger than the limit of 1048576 bytes");
 }
 
 TEST_F(ConfigChecks, HostsMustBeThisMachines) {

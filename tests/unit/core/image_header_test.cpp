@@ -226,10 +226,10 @@ TEST_F(ImageHeader, WrongMagicBigTiffAndBadTiffsAreRefused) {
 
   auto dir = probe_image_file(dir_.string());
   ASSERT_FALSE(dir.ok());
-  EXPECT_NE(dir.message().find("not a regular file"), std::string::npos) << dir.message();
+  EXPECT_NE(dir.message().find("is a directory; accepted: a regular file"), std::string::npos) << dir.message();
   auto missing = probe_image_file((dir_ / "nope.png").string());
   ASSERT_FALSE(missing.ok());
-  EXPECT_NE(missing.message().find("does not exist"), std::string::npos) << missing.message();
+  EXPECT_NE(missing.message().find("No such file or directory"), std::string::npos) << missing.message();
 }
 
 TEST_F(ImageHeader, AgreesWithOpenCvOnFilesItWrites) {

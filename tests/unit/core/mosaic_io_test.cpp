@@ -65,7 +65,8 @@ TEST_F(MosaicIo, FloatTiffRoundTrip) {
 TEST_F(MosaicIo, RejectsBadFilesWithReasons) {
   auto missing = read_mosaic_file(path("nope.png"));
   ASSERT_FALSE(missing.ok());
-  EXPECT_NE(missing.message().find("does not exist"), std::string::npos);
+  EXPECT_NE(missing.message().find("cannot open image"), std::string::npos) << missing.message();
+  EXPECT_NE(missing.message().find("No such file or directory"), std::string::npos);
 
   std::ofstream(path("junk.png")) << "this is not a png";
   auto junk = read_mosaic_file(path("junk.png"));

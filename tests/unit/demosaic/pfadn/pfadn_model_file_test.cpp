@@ -113,7 +113,7 @@ TEST(PfadnModelFile, RejectsForeignEmptyAndMissingFiles) {
   auto missing = load_model_file(temp_path("does_not_exist.pfadn"));
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.message().find("does_not_exist.pfadn"), std::string::npos);
-  EXPECT_NE(missing.message().find("cannot be read"), std::string::npos);
+  EXPECT_NE(missing.message().find("cannot open model file"), std::string::npos) << missing.message();
 }
 
 TEST(PfadnModelFile, RejectsTruncatedFiles) {
@@ -265,13 +265,13 @@ TEST(PfadnModelFile, RejectsFifosAndDirectories) {
   auto m = load_model_file(fifo);
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
   ASSERT_FALSE(m.ok());
-  EXPECT_NE(m.message().find("'" + fifo + "': is not a regular file (it is a FIFO)"), std::string::npos)
+  EXPECT_NE(m.message().find("model file '" + fifo + "' is a FIFO; accepted: a regular file"), std::string::npos)
       << m.message();
   std::filesystem::remove(fifo);
   const std::string dir = std::filesystem::path(temp_path("x")).parent_path().string();
   auto d = load_model_file(dir);
   ASSERT_FALSE(d.ok());
-  EXPECT_NE(d.message().find("is not a regular file (it is a directory)"), std::string::npos) << d.message();
+  EXPECT_NE(d.message().find("is a directory; accepted: a regular file"), std::string::npos) << d.message();
 }
 
 TEST(PfadnModelFile, RefusesToSaveAnInvalidModel) {
