@@ -1,6 +1,18 @@
 #include "kernels/cpu_tier.h"
 
+#include <cpuid.h>
+
 namespace polar::kernels {
+namespace {
+
+// F16C from CPUID leaf 1 (ECX bit 29): clang 14's __builtin_cpu_supports does not know
+// "f16c" (a compile error), so both compilers ask the CPU directly.
+bool has_f16c() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  return __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C) != 0;
+}
+
+} // namespace
 
 std::string_view tier_name(CpuTier tier) {
   switch (tier) {
@@ -25,7 +37,7 @@ CpuTier detected_tier() {
         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
         __builtin_cpu_supports("fma"))
       return CpuTier::Avx512;
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c"))
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && has_f16c())
       return CpuTier::Avx2;
     return CpuTier::Generic;
   }();
