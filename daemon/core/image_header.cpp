@@ -164,14 +164,26 @@ Result<ImageHeader> probe_image_fd(int fd, const std::string &origin) {
       origin);
 }
 
-Result<ImageHeader> check_image_fd(int fd, const std::string &origin, const ImageLimits &limits) {
-  auto h = probe_image_fd(fd, origin);
+namespace {
+
+Result<ImageHeader> apply_limits(Result<ImageHeader> h, const std::string &origin, const ImageLimits &limits) {
   if (h.ok() && h->pixels() > limits.max_pixels)
     return Status::error("'" + origin + "' declares a " + std::to_string(h->width) + "x" + std::to_string(h->height) +
                          " image (" + std::to_string(h->pixels()) + " pixels), more than the limit of " +
                          std::to_string(limits.max_pixels) + " pixels" +
                          (limits.raise_hint.empty() ? "" : "; " + limits.raise_hint));
   return h;
+}
+
+} // namespace
+
+Result<ImageHeader> check_image_fd(int fd, const std::string &origin, const ImageLimits &limits) {
+  return apply_limits(probe_image_fd(fd, origin), origin, limits);
+}
+
+Result<ImageHeader> check_image_header(std::span<const std::uint8_t> bytes, const std::string &origin,
+                                       const ImageLimits &limits) {
+  return apply_limits(parse_image_header(bytes, origin), origin, limits);
 }
 
 Result<ImageHeader> probe_image_file(const std::string &path) {

@@ -50,4 +50,8 @@ Result<ImageHeader> check_image_file(const std::string &path, const ImageLimits 
 // file it checked (through /proc/self/fd/N, core/mosaic_io.cpp).
 Result<ImageHeader> check_image_fd(int fd, const std::string &origin, const ImageLimits &limits);
 
+// The same on a file's bytes held in memory (core/mosaic_io.h decode_mosaic; the fuzz target).
+Result<ImageHeader> check_image_header(std::span<const std::uint8_t> bytes, const std::string &origin,
+                                       const ImageLimits &limits);
+
 } // namespace polar

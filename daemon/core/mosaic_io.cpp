@@ -1,6 +1,7 @@
 #include "core/mosaic_io.h"
 
 #include <filesystem>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -57,13 +58,10 @@ template <typename T> void normalise(const cv::Mat &m, double scale, ImageF &out
   }
 }
 
-} // namespace
+constexpr const char *kSingleChannelMosaic = "a raw mosaic is a single-channel (grayscale) image";
 
-Result<ImageF> read_mosaic_file(const std::string &path, const MosaicFileOptions &options) {
-  std::string error;
-  cv::Mat m = read_any(path, options.limits, "a raw mosaic is a single-channel (grayscale) image", error);
-  if (m.empty())
-    return Status::error(error);
+// The checks of a decoded mosaic and its normalisation, for a file and for bytes alike.
+Result<ImageF> mosaic_from(const cv::Mat &m, const std::string &path, const MosaicFileOptions &options) {
   if (m.channels() != 1)
     return Status::error("'" + path + "' has " + std::to_string(m.channels()) +
                          " channels; a raw mosaic is a single-channel (grayscale) image");
@@ -107,6 +105,38 @@ Result<ImageF> read_mosaic_file(const std::string &path, const MosaicFileOptions
     return Status::error("'" + path + "' has an unsupported sample type; expected 8-bit, 16-bit or 32-bit float");
   }
   return out;
+}
+
+} // namespace
+
+Result<ImageF> read_mosaic_file(const std::string &path, const MosaicFileOptions &options) {
+  std::string error;
+  cv::Mat m = read_any(path, options.limits, kSingleChannelMosaic, error);
+  if (m.empty())
+    return Status::error(error);
+  return mosaic_from(m, path, options);
+}
+
+Result<ImageF> decode_mosaic(std::span<const std::uint8_t> bytes, const std::string &origin,
+                             const MosaicFileOptions &options) {
+  auto header = check_image_header(bytes, origin, options.limits);
+  if (!header.ok())
+    return header.status();
+  if (header->channels != 1)
+    return Status::error("'" + origin + "' has " + std::to_string(header->channels) + " channels; " +
+                         kSingleChannelMosaic);
+  if (bytes.size() > std::size_t(std::numeric_limits<int>::max())) // cv::Mat counts in int
+    return Status::error("'" + origin + "' is " + std::to_string(bytes.size()) + " bytes, more than can be decoded");
+  cv::Mat m;
+  try {
+    const cv::Mat buffer(1, int(bytes.size()), CV_8UC1, const_cast<std::uint8_t *>(bytes.data()));
+    m = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception &e) {
+    return Status::error("'" + origin + "' could not be decoded: " + e.what());
+  }
+  if (m.empty())
+    return Status::error("'" + origin + "' is not an image OpenCV can read (PNG or TIFF expected)");
+  return mosaic_from(m, origin, options);
 }
 
 Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane) {

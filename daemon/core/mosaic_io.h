@@ -30,6 +30,10 @@ struct MosaicFileOptions {
 // The error names the file and what was wrong (missing, unreadable, too large, colour,
 // wrong depth, odd size, values above the declared bits).
 Result<ImageF> read_mosaic_file(const std::string &path, const MosaicFileOptions &options = {});
+// The same checks and decode on a file's bytes held in memory; `origin` names it in
+// messages (fuzz/mosaic_file_fuzz.cpp feeds it arbitrary bytes).
+Result<ImageF> decode_mosaic(std::span<const std::uint8_t> bytes, const std::string &origin,
+                             const MosaicFileOptions &options = {});
 
 // A plane as the bytes of a 32-bit float single-channel TIFF.
 Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane);
