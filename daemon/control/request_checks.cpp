@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -102,6 +103,43 @@ std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &r, const S
     seen.push_back(kind);
   }
   return std::nullopt;
+}
+
+std::variant<v1::Request, RequestRefusal> parse_request(std::span<const std::uint8_t> bytes,
+                                                        std::size_t max_request_bytes,
+                                                        const SnapshotLimits &limits) {
+  auto refuse = [](std::uint64_t id, ControlError e) { return RequestRefusal{id, std::move(e)}; };
+  if (bytes.size() > max_request_bytes)
+    return refuse(0, bad_request("request part of " + std::to_string(bytes.size()) + " bytes is over the limit of " +
+                                     std::to_string(max_request_bytes),
+                                 ""));
+  if (bytes.empty())
+    return refuse(0, bad_request("the Request part is empty; accepted: a polar.v1.Request", ""));
+  // ParseFromArray takes an int: a part over INT_MAX bytes must have been refused above.
+  v1::Request request;
+  if (bytes.size() > std::size_t(std::numeric_limits<int>::max()) ||
+      !request.ParseFromArray(bytes.data(), int(bytes.size())))
+    return refuse(0, bad_request("the Request part (" + std::to_string(bytes.size()) +
+                                     " bytes) is not a polar.v1.Request (protobuf parse failed)",
+                                 ""));
+  const std::uint64_t id = request.request_id();
+  std::optional<ControlError> e;
+  switch (request.body_case()) {
+  case v1::Request::kStatus:
+  case v1::Request::kReloadConfig: break;
+  case v1::Request::kSnapshot: e = check_snapshot(request.snapshot(), limits); break;
+  case v1::Request::kGetFeature: e = check_get_feature(request.get_feature()); break;
+  case v1::Request::kSetFeature: e = check_set_feature(request.set_feature()); break;
+  case v1::Request::BODY_NOT_SET:
+  default:
+    e = ControlError{v1::ERROR_CODE_UNSUPPORTED,
+                     "request body is not set or is a request kind this daemon does not know; accepted: "
+                     "status, snapshot, get_feature, set_feature, reload_config",
+                     "body"};
+  }
+  if (e)
+    return refuse(id, std::move(*e));
+  return request;
 }
 
 } // namespace polar::control

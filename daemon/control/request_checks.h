@@ -6,8 +6,11 @@
 // handler's to decide.
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
+#include <variant>
 
 #include "control/completion.h"
 #include "polar/v1/control.pb.h"
@@ -34,5 +37,21 @@ struct SnapshotLimits {
 };
 // timeout_ms within the limits; planes only kinds the daemon produces, each at most once.
 std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &request, const SnapshotLimits &limits);
+
+// A request refused before the handler sees it: the Error the client receives, and the id
+// to answer it under (0 when the bytes did not parse).
+struct RequestRefusal {
+  std::uint64_t request_id = 0;
+  ControlError error;
+};
+
+// The Request part's bytes -> the parsed Request whose body passed its shape check, or the
+// refusal: over max_request_bytes, empty, not a polar.v1.Request (all BAD_REQUEST, id 0),
+// body not set or unknown (UNSUPPORTED, field "body"), or the first failing check above.
+// Pure (no I/O, no state): what the server runs on every request part after the framing,
+// and what fuzz/control_request_fuzz.cpp feeds arbitrary bytes.
+std::variant<v1::Request, RequestRefusal> parse_request(std::span<const std::uint8_t> bytes,
+                                                        std::size_t max_request_bytes,
+                                                        const SnapshotLimits &limits);
 
 } // namespace polar::control
