@@ -24,6 +24,7 @@ set(POLAR_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(Dependencies)
 include(PolarTarget)
+include(PolarFuzz)
 include(PolarLayers)
 include(GoogleTest)
 enable_testing()
@@ -38,6 +39,9 @@ add_subdirectory(client)
 add_subdirectory(tests)
 add_subdirectory(bench)
 add_subdirectory(training)
+if(POLAR_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 # A layer that links a layer not below it is a configure error (cmake/PolarLayers.cmake).
 polar_check_layer_links()
 

@@ -1,0 +1,14 @@
+# libFuzzer targets (docs/fuzzing.md), built only with -DPOLAR_FUZZ=ON in a clang tree
+# (cmake/PolarFuzz.cmake): `cmake --build build-fuzz --target polar_fuzz` builds them and
+# only the layer libraries they link. One target per parser of outside input; each has a
+# seed corpus in fuzz/corpus/<name>/ (scripts/test.sh runs every one found there).
+add_custom_target(polar_fuzz)
+
+# Control requests: a Request part's bytes -> the checks the control server runs.
+polar_fuzz_target(control_request_fuzz SOURCES control_request_fuzz.cpp LIBS polar_control)
+# Config files: key-file text -> parse_daemon_config (syntax, keys, values).
+polar_fuzz_target(daemon_config_fuzz SOURCES daemon_config_fuzz.cpp LIBS polar_config)
+# Model files: bytes -> parse_model (size, magic, version, protobuf, tensors, CRCs, validate).
+polar_fuzz_target(model_file_fuzz SOURCES model_file_fuzz.cpp LIBS polar_demosaic)
+# Mosaic image files: bytes -> header probe with the pixel cap -> decode -> mosaic checks.
+polar_fuzz_target(mosaic_file_fuzz SOURCES mosaic_file_fuzz.cpp LIBS polar_core)

@@ -1,0 +1,40 @@
+// Config files: arbitrary text through parse_daemon_config(), the parser and value checks
+// that polard's start, --check-config and a reload run on /etc/polard/<serial>.conf
+// (config/daemon_config.h). check_daemon_environment() is left out on purpose: it resolves
+// hosts, looks at directories and loads the model file, none of which is the input's. An
+// accepted config must be one the daemon can use as the header promises.
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+
+#include "config/daemon_config.h"
+
+namespace {
+
+void require(bool condition) {
+  if (!condition)
+    std::abort();
+}
+
+} // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char *>(data), size);
+  auto config = polar::parse_daemon_config(text, "fuzz.conf");
+  if (!config.ok()) {
+    require(!config.message().empty());
+    return 0;
+  }
+  require(polar::valid_serial(config->camera.serial));
+  require(polar::config_path_for_serial(config->camera.serial, "/etc/polard").ok());
+  require(!config->publish.endpoints.empty());
+  require(config->control.max_request_bytes > 0);
+  require(config->queue.depth > 0);
+  // The listing status shows and a reload diffs: every key once, sorted.
+  const auto entries = polar::config_entries(*config);
+  for (std::size_t i = 1; i < entries.size(); ++i)
+    require(entries[i - 1].section < entries[i].section ||
+            (entries[i - 1].section == entries[i].section && entries[i - 1].key < entries[i].key));
+  return 0;
+}
