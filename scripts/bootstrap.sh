@@ -4,8 +4,8 @@
 set -euo pipefail
 
 packages=(
-  # toolchain
-  g++ cmake make pkg-config git
+  # toolchain (clang and its libFuzzer runtime: the fuzz build, docs/fuzzing.md)
+  g++ cmake make pkg-config git clang libclang-rt-14-dev
   # camera stack (aravis-0.8.pc requires libusb-1.0)
   libaravis-dev libusb-1.0-0-dev libglib2.0-dev
   # image processing, linear algebra, model files
