@@ -1,11 +1,14 @@
 // polard: one polarization camera, from its config file to published Stokes products.
 //   polard --config FILE
 //   polard --serial S [--config-dir DIR]      (DIR/S.conf, default /etc/polard)
+//   polard --camera-worker                    (internal: the camera worker polard starts
+//                                              itself, its socket on fd 3; docs/camera-worker.md)
 #include <cstring>
 #include <iostream>
 #include <string>
 #include <string_view>
 
+#include "camera/camera_worker.h"
 #include "config/config_checks.h"
 #include "config/daemon_config.h"
 #include "core/log.h"
@@ -40,6 +43,10 @@ int usage_error(const std::string &message) {
 } // namespace
 
 int main(int argc, char **argv) {
+  // The camera worker is polard itself, started by polard with its socket on fd 3: it
+  // does nothing of the daemon's start-up (docs/camera-worker.md).
+  if (argc == 2 && std::string_view(argv[1]) == "--camera-worker")
+    return polar::camera::run_camera_worker();
   polar::publish::route_protobuf_log();
   std::string config_file, serial, config_dir = "/etc/polard", log_level;
   bool check_only = false, check_ports = false;

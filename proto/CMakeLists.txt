@@ -1,5 +1,6 @@
 # Wire schemas (polar.v1): compiled once into polar_proto, used by daemon, client and tests.
 set(POLAR_PROTO_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/camera_worker.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/control.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/frame.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/polar/v1/model.proto)

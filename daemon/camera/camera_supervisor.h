@@ -1,93 +1,32 @@
 #pragma once
 // Keeps one camera streaming for the life of the daemon: opens it, streams into a
-// bounded FrameQueue, detects loss, tears the dead session down, rediscovers, reopens,
-// re-applies the config and resumes — forever, with exponential backoff, without a
-// process restart.
-//
-// Threads
-//  - The supervisor thread ("polar-camera") owns every Aravis object of the live
-//    session and is the only one that calls into Aravis for it: it takes buffers from
-//    the stream's output queue (never doing work on Aravis' stream thread), copies good
-//    frames into the FrameQueue, checks for loss, and executes feature requests, which
-//    other threads queue through get_features()/set_feature().
-//  - The teardown thread ("polar-cam-down") destroys sessions handed to it: a camera
-//    that vanished takes seconds to release (GVCP retries), which must block neither
-//    the supervisor (it is already looking for the camera again) nor the daemon's
-//    control or watchdog threads.
-//  - Consumers call next_frame() (or queue().pop()) from any thread; status() and
-//    state() are non-blocking and may be called from any thread.
-//
-// Loss is detected by Aravis' control-lost signal (GigE heartbeat; fires ~6 s after a
-// camera vanishes) or by no good frame for lost_after_s (never less than 3 frame
-// periods), whichever comes first. Logging: one line per state change that matters,
-// one per backoff step, a failed attempt only when its reason differs from the last;
-// nothing per frame and no repeated lines while a camera stays away.
+// bounded FrameQueue, detects loss, reconnects with backoff — without a process restart.
+// Where Aravis runs is SupervisorOptions::isolation:
+//  - Thread (default): in this process, on the supervisor's threads (CameraRunner,
+//    camera_runner.h, describes the loop, its threads, loss and logging).
+//  - Process: in a child process, `polard --camera-worker` (camera_worker.h), supervised
+//    by WorkerHost (worker_host.h): a hostile stream packet that makes Aravis abort kills
+//    only the child, which is restarted; frames come through shared memory and every
+//    message of the child is validated (docs/camera-worker.md).
+// The API is the same either way; the consumer cannot tell them apart except by the
+// Process-only counters (worker_crashes, worker_restarts, frames_rejected).
 #include <chrono>
-#include <condition_variable>
-#include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
-#include <optional>
 #include <string>
-#include <string_view>
-#include <thread>
-#include <utility>
 #include <vector>
 
-#include "camera/aravis_camera.h"
 #include "camera/camera_features.h"
-#include "camera/camera_log.h"
-#include "camera/camera_state.h"
+#include "camera/camera_options.h"
 #include "camera/feature_requests.h"
 #include "camera/frame_queue.h"
 #include "camera/raw_frame.h"
-#include "camera/reconnect_backoff.h"
 #include "config/daemon_config.h"
 
 namespace polar::camera {
 
-struct SupervisorOptions {
-  int queue_capacity = 4; // frames waiting for the consumer
-  DropPolicy drop_policy = DropPolicy::DropOldest;
-  // Longest wait for a buffer before requests and loss are checked again.
-  std::chrono::milliseconds poll_interval{50};
-  std::chrono::duration<double> initial_backoff{0.25}; // doubles up to reconnect_max_backoff_s
-  // stop() waits this long for pending teardowns, then leaves them to process exit.
-  std::chrono::milliseconds teardown_grace{3000};
-  int max_pending_requests = 16; // more are answered Busy at once
-  LogFn log;
-  // Every accepted state transition, on the supervisor thread (e.g. for sd_notify STATUS=).
-  CameraSession::Observer on_state_change;
-};
-
-struct CameraCounters {
-  std::uint64_t frames_good = 0;       // delivered to the queue
-  std::uint64_t frames_incomplete = 0; // missing packets
-  std::uint64_t frames_timeout = 0;    // did not complete in time
-  std::uint64_t frames_mismatch = 0;   // complete but not of the configured size/format
-  std::uint64_t frames_other = 0;      // aborted, wrong packet id, ...
-  std::uint64_t frames_dropped = 0;    // good, but the queue was full (see DropPolicy)
-  std::uint64_t stream_underruns = 0;  // Aravis had no free buffer for a frame
-  std::uint64_t losses = 0;            // sessions lost while streaming
-  std::uint64_t reconnects = 0;        // sessions that streamed again after a loss
-  std::uint64_t open_failures = 0;     // attempts to open the camera that failed
-  std::uint64_t pending_teardowns = 0; // lost sessions not yet released
-};
-
-struct CameraStatus {
-  CameraState state = CameraState::Idle;
-  double state_seconds = 0.0; // time in the current state
-  CameraCounters counters;
-  std::string last_error;     // most recent failure (loss reason, open error), empty if none
-  std::uint64_t session = 0;  // sessions opened so far
-  double last_outage_s = 0.0; // last good frame before the last loss -> first good frame after it
-  // Of the current (or last) session:
-  std::optional<CameraInfo> info;
-  std::optional<FrameGeometry> geometry;
-  double exposure_us = 0.0, gain_db = 0.0, frame_rate = 0.0;
-  std::optional<double> temperature_c;
-};
+class CameraRunner;
+class WorkerHost;
 
 class CameraSupervisor {
 public:
@@ -98,99 +37,43 @@ public:
 
   void start();
   // Stops the supervisor (the queue is closed, pending requests are answered Unavailable) and
-  // releases the camera. Returns within about a second plus teardown_grace.
+  // releases the camera. Returns within about a second plus teardown_grace (Process: plus
+  // up to 2 s for the worker to exit, then it is killed).
   void stop();
 
   // The consumer API: the next good frame, oldest first, waiting up to `timeout`.
   // `frame`'s previous storage is recycled (see FrameQueue). False on timeout or stop.
-  bool next_frame(RawFrame &frame, std::chrono::milliseconds timeout) { return queue_.pop(frame, timeout); }
-  FrameQueue &queue() { return queue_; }
+  bool next_frame(RawFrame &frame, std::chrono::milliseconds timeout) { return queue().pop(frame, timeout); }
+  FrameQueue &queue();
 
-  CameraState state() const { return session_.state(); }
+  CameraState state() const;
   CameraStatus status() const;
 
-  // Feature requests, executed on the supervisor thread (see camera/feature_requests.h);
-  // `done` is called exactly once, on that thread or (for requests refused at once) on the
-  // caller's. Names must be allow-listed (allowed_features()); get is all-or-nothing.
-  void get_features(std::vector<std::string> names, std::function<void(FeatureResult<NamedFeatureValues>)> done) {
-    requests_.get_features(std::move(names), std::move(done));
-  }
+  // Feature requests, executed by the camera loop (see camera/feature_requests.h);
+  // `done` is called exactly once, on the loop's thread (Process: polard's thread that
+  // reads the worker) or (for requests refused at once) on the caller's. Names must be
+  // allow-listed (allowed_features()); get is all-or-nothing. Process: pending requests
+  // of a worker that dies are answered Unavailable.
+  void get_features(std::vector<std::string> names, std::function<void(FeatureResult<NamedFeatureValues>)> done);
   // Geometry features stop acquisition, change the value and restart it.
-  void set_feature(std::string name, FeatureValue value, FeatureDone done) {
-    requests_.set_feature(std::move(name), std::move(value), std::move(done));
-  }
+  void set_feature(std::string name, FeatureValue value, FeatureDone done);
   // Blocking forms for callers that may wait (tests, tools); Busy after `timeout`.
-  FeatureResult<FeatureValue> get_feature(const std::string &name, std::chrono::milliseconds timeout) {
-    return requests_.get_feature(name, timeout);
-  }
+  FeatureResult<FeatureValue> get_feature(const std::string &name, std::chrono::milliseconds timeout);
   FeatureResult<FeatureValue> set_feature(const std::string &name, FeatureValue value,
-                                          std::chrono::milliseconds timeout) {
-    return requests_.set_feature(name, std::move(value), timeout);
-  }
+                                          std::chrono::milliseconds timeout);
   // Replaces the config (reload): the camera is closed and reopened with it (not counted
   // as a loss). Config keys that are set are applied; features it leaves unset keep the
   // camera's current values. The serial cannot change (a different one is logged as an
   // error and ignored).
   void reconfigure(CameraConfig config);
 
+  // Process isolation: the running worker's pid (0 while none runs); 0 in Thread isolation.
+  pid_t worker_pid() const;
+
 private:
-  struct Teardown;
-
-  void run();
-  void try_open(const char *why);
-  void start_stream();
-  void pump();
-  void wait_before_retry();
-  void first_frame_of_session(std::chrono::steady_clock::time_point now);
-  void lose(const std::string &reason);
-  void reload();
-  void hand_to_teardown(std::unique_ptr<AravisCamera> camera);
-  void move_to(CameraState to, std::string_view reason);
-  // Writes a feature of the open camera (FeatureRequestHooks::set).
-  void do_set_feature(const FeatureSpec &spec, const FeatureValue &value, const FeatureDone &done);
-  void publish_session_status();
-  void note_failure(const std::string &message, bool loss);
-  // Logs a failed attempt unless it failed like the previous one.
-  void report_attempt(const std::string &summary, const std::string &message);
-  double lost_after_seconds() const;
-  std::string not_connected_message() const;
-
-  const std::string serial_; // config_.serial, readable from any thread
-  CameraConfig config_;      // supervisor thread (replaced via pending_config_)
-  const SupervisorOptions options_;
-  const LogFn log_;
-  CameraSession session_;
-  FrameQueue queue_;
-  ReconnectBackoff backoff_;
-  FeatureRequests requests_;
-
-  // Supervisor thread only.
-  std::unique_ptr<AravisCamera> camera_;
-  RawFrame spare_; // storage the next frame is copied into
-  std::uint64_t sequence_ = 0;
-  std::uint64_t session_id_ = 0;
-  std::chrono::steady_clock::time_point last_good_, last_stats_, last_temperature_;
-  std::chrono::steady_clock::time_point outage_start_;
-  bool session_streamed_ = false; // the current session delivered a good frame
-  bool had_loss_ = false;         // a streaming session was lost; reconnect not yet counted
-  bool outage_ = false;           // no good frame since the last loss or failed attempt
-  bool retry_now_ = false;        // reopen without backoff (config reloaded)
-  std::string last_attempt_summary_;
-  std::string opened_description_;
-  double last_logged_delay_ = -1.0;
-  StreamStatistics stream_base_; // statistics of sessions already torn down
-  std::uint64_t underruns_base_ = 0;
-
-  // Shared with other threads.
-  mutable std::mutex mutex_;
-  std::condition_variable wake_;
-  bool stop_requested_ = false;
-  std::optional<CameraConfig> pending_config_;
-  CameraCounters counters_;
-  CameraStatus session_status_; // info/geometry/settings/last_error/outage, under mutex_
-  std::thread thread_;
-  std::shared_ptr<Teardown> teardown_;
-  std::thread teardown_thread_;
+  const std::string serial_;
+  std::unique_ptr<CameraRunner> runner_; // Thread
+  std::unique_ptr<WorkerHost> host_;     // Process
 };
 
 } // namespace polar::camera
