@@ -137,6 +137,30 @@ bool process_owns_udp_socket(const std::string &ipv4, std::uint16_t port) {
   return false;
 }
 
+// The port of the process's one UDP socket bound to `ipv4` other than `except_port`:
+// ArvGvFakeCamera's GVSP socket, which it binds to an ephemeral port and does not report.
+std::optional<std::uint16_t> other_udp_port(const std::string &ipv4, std::uint16_t except_port) {
+  const sockaddr_in want = udp_address(ipv4, except_port);
+  std::optional<std::uint16_t> found;
+  const int max_fd = std::min(::getdtablesize(), 65536);
+  for (int fd = 0; fd < max_fd; ++fd) {
+    sockaddr_in a{};
+    socklen_t len = sizeof a;
+    if (::getsockname(fd, reinterpret_cast<sockaddr *>(&a), &len) != 0 || a.sin_family != AF_INET)
+      continue;
+    int type = 0;
+    socklen_t type_len = sizeof type;
+    if (::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 || type != SOCK_DGRAM)
+      continue;
+    if (a.sin_addr.s_addr != want.sin_addr.s_addr || a.sin_port == want.sin_port)
+      continue;
+    if (found)
+      return std::nullopt; // more than one: we cannot tell which one streams
+    found = ntohs(a.sin_port);
+  }
+  return found;
+}
+
 int default_render_threads() {
   const unsigned n = std::thread::hardware_concurrency();
   return int(std::clamp(n, 1u, 8u));
@@ -194,6 +218,8 @@ Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &o
     return Status::error("ArvGvFakeCamera did not load the GenICam XML from " + xml_file->path());
 
   self->initialise_registers();
+  if (const auto gvsp_port = other_udp_port(*ipv4, kGvcpPort); gvsp_port && !options.hide_stream_source_port)
+    self->write_register(reg::kStreamChannelSourcePort, *gvsp_port);
   arv_fake_camera_set_fill_pattern(self->camera_, &FakeCamera::fill_pattern_callback, self.get());
   return self;
 }

@@ -181,6 +181,11 @@ const std::vector<OptionSpec> &option_specs() {
        [](FakeCameraOptions &o, std::string_view v) {
          return set_integer<std::uint32_t>("frame-id-jump-size", v, 1, kMaxJump, o.frame_id_jump_size);
        }},
+      {"no-stream-source-port", false,
+       [](FakeCameraOptions &o, std::string_view) -> Status {
+         o.hide_stream_source_port = true;
+         return {};
+       }},
       {"render-threads", true,
        [](FakeCameraOptions &o, std::string_view v) { return set_integer<int>("render-threads", v, 1, 256, o.render_threads); }},
       {"stats", true,
@@ -297,6 +302,7 @@ std::string fake_camera_usage() {
        "  --stall-seconds S       length of that stall, in (0, 3600]\n"
        "  --frame-id-jump N       after N frames skip --frame-id-jump-size (default 1000) frame ids once\n"
        "  --frame-id-jump-size K  ids skipped by that jump, in [1, 30000]\n"
+       "  --no-stream-source-port leave register SCSP0 (stream source port) at 0, like cameras without it\n"
        "  --render-threads N      threads rendering each frame (default: CPU count, at most 8)\n"
        "  --stats S               print frame statistics every S seconds\n"
        "  --help                  this text\n"

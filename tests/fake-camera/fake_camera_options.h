@@ -29,6 +29,9 @@ struct FakeCameraOptions {
   // Fault injection: after `frame_id_jump_after` frames, skip `frame_id_jump_size` ids once.
   std::optional<std::uint64_t> frame_id_jump_after;
   std::uint32_t frame_id_jump_size = 1000;
+  // Leave the stream source port register (SCSP0) at 0, as cameras that do not implement it
+  // do: receivers cannot pin their stream socket to the camera.
+  bool hide_stream_source_port = false;
   int render_threads = 0; // 0: automatic
   double stats_interval_s = 0.0; // 0: no periodic statistics line
   bool help = false;

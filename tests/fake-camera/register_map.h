@@ -28,6 +28,10 @@ inline constexpr std::uint32_t kFramePeriodUs = 0x138;
 inline constexpr std::uint32_t kCurrentIpAddress = 0x24;
 inline constexpr std::uint32_t kDeviceVersion = 0x88;
 inline constexpr std::uint32_t kManufacturerInfo = 0xa8;
+// SCSP0, "stream channel source port" (GigE Vision 2.0): the UDP port the camera sends its
+// stream from. ArvGvFakeCamera does not fill it in; we do, so that receivers can pin the
+// stream socket to the camera's address and port as they would with a real camera.
+inline constexpr std::uint32_t kStreamChannelSourcePort = 0xd1c;
 
 // Ours, in memory the fake camera stores but ignores.
 inline constexpr std::uint32_t kVendorName = 0x8000;       // string, 32 bytes
