@@ -12,6 +12,7 @@
 #include <mutex>
 #include <set>
 
+#include "camera/stream_socket_pin.h"
 #include "core/clock.h"
 
 namespace polar::camera {
@@ -501,6 +502,11 @@ Status AravisCamera::start_streaming(int buffers) {
   payload_ = arv_camera_get_payload(cam, e.out());
   if (e || payload_ == 0)
     return Status::error("cannot read PayloadSize of camera '" + info_.serial + "'; " + e.message());
+  // A camera that tells its stream source port gets a stream socket that accepts nothing
+  // else (stream_socket_pin.h); that needs Aravis' plain UDP socket, not its packet socket.
+  const std::optional<std::uint16_t> source_port = stream_source_port();
+  if (source_port)
+    arv_camera_gv_set_stream_options(cam, ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
   ArvStream *stream = arv_camera_create_stream(cam, nullptr, nullptr, e.out());
   if (!stream || e) {
     if (stream)
@@ -513,6 +519,16 @@ Status AravisCamera::start_streaming(int buffers) {
     // time out. AUTO sizes it to the payload (capped by net.core.rmem_max).
     g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, nullptr);
     warn_if_socket_buffer_small(payload_, log_);
+    const std::uint16_t local_port = arv_gv_stream_get_port(ARV_GV_STREAM(stream));
+    Status pinned = source_port ? pin_stream_socket(local_port, info_.address, *source_port)
+                                : Status::error("the camera does not report its stream source port (GigE Vision "
+                                                "register SCSP0)");
+    if (pinned)
+      log_(LogLevel::Debug, "camera '" + info_.serial + "': stream port " + std::to_string(local_port) +
+                                " accepts packets from " + info_.address + ":" + std::to_string(*source_port) + " only");
+    else
+      log_(LogLevel::Warning, "camera '" + info_.serial + "': " + pinned.message() + "; stream port " +
+                                  std::to_string(local_port) + " accepts packets from any sender");
   }
   for (int i = 0; i < std::max(buffers, 1); ++i)
     arv_stream_push_buffer(stream, arv_buffer_new_allocate(payload_));
@@ -522,6 +538,18 @@ Status AravisCamera::start_streaming(int buffers) {
     return Status::error("camera '" + info_.serial + "' did not start acquisition; " + e.message());
   }
   return {};
+}
+
+std::optional<std::uint16_t> AravisCamera::stream_source_port() {
+  ArvDevice *device = arv_camera_get_device(camera_.get());
+  if (!ARV_IS_GV_DEVICE(device))
+    return std::nullopt;
+  GErrorSlot e;
+  guint32 value = 0;
+  if (!arv_device_read_register(device, kStreamChannelSourcePortRegister, &value, e.out()) || e)
+    return std::nullopt;
+  const auto port = std::uint16_t(value & 0xFFFF);
+  return port ? std::optional<std::uint16_t>(port) : std::nullopt;
 }
 
 void AravisCamera::stop_streaming() {

@@ -115,6 +115,8 @@ private:
   Status apply_setting(const char *key, const FeatureSpec &spec, const FeatureValue &value);
   Status configure_packet_size(int packet_size);
   Status refresh_geometry();
+  // GigE Vision: the UDP port the camera streams from (register SCSP0), if it says.
+  std::optional<std::uint16_t> stream_source_port();
   void refresh_settings();
   void read_info();
   // The first of spec.camera_names the camera implements, or nullptr.
