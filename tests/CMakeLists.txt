@@ -5,7 +5,8 @@
 # tier, with models imported from the authors' files; the demosaic tests score methods
 # on synthetic scenes. Integration tests start real processes (label "integration").
 # Helpers shared by tests (child processes, the live daemon fixture, test data).
-add_library(polar_test_support STATIC support/child_process.cpp support/live_daemon.cpp)
+add_library(polar_test_support STATIC support/child_process.cpp support/live_daemon.cpp support/private_network.cpp
+            support/process_sockets.cpp)
 polar_strict(polar_test_support)
 target_include_directories(polar_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(polar_test_support PRIVATE POLAR_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -37,6 +38,14 @@ endforeach()
 file(GLOB POLAR_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 foreach(t ${POLAR_INTEGRATION_TESTS})
   polar_add_gtest(${t} LABEL integration LIBS polar_camera polar_model_import polar_scene polar_test_support cppzmq)
+endforeach()
+
+# Fault injection (tests/faults/): hostile packets, clients and files against real processes,
+# each test in a private network namespace of its own (skipped where none can be made), so
+# they take no loopback lock.
+file(GLOB POLAR_FAULT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/faults/*_test.cpp)
+foreach(t ${POLAR_FAULT_TESTS})
+  polar_add_gtest(${t} LABEL faults LIBS polar_camera polar_scene polar_test_support cppzmq)
 endforeach()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fake-camera/CMakeLists.txt)
