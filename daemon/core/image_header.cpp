@@ -87,16 +87,23 @@ Result<ImageHeader> parse_tiff(const ReadAt &read, const std::string &origin, bo
   h.format = "TIFF";
   h.channels = 1;        // SamplesPerPixel's default
   h.bits_per_sample = 1; // BitsPerSample's default
-  bool have_width = false, have_height = false;
+  bool have_width = false, have_height = false, have_bits = false, have_samples = false;
   for (std::uint32_t i = 0; i < count; ++i) {
     const std::uint8_t *e = &entries[std::size_t(i) * 12];
     const std::uint32_t tag = u16(e), type = u16(e + 2), n = u32(e + 4);
     if (tag != 256 && tag != 257 && tag != 258 && tag != 277)
       continue;
+    const char *name = tag == 256 ? "ImageWidth" : tag == 257 ? "ImageLength" : tag == 258 ? "BitsPerSample" : "SamplesPerPixel";
+    // A tag given twice would let this probe and the decoder read different sizes (libtiff
+    // keeps the first ImageWidth, this loop the last: a file declaring 8 wide here decoded
+    // 4136 wide, past the pixel cap; fuzz/corpus/mosaic_file_fuzz/regression-tiff-two-widths).
+    bool &seen = tag == 256 ? have_width : tag == 257 ? have_height : tag == 258 ? have_bits : have_samples;
+    if (seen)
+      return bad(origin, std::string("is not a valid TIFF file: its first IFD has the ") + name + " tag twice");
+    seen = true;
     // The first value: SHORT (3) or LONG (4). It is inline when all values fit in 4 bytes,
     // else at the offset the entry holds (BitsPerSample of a multi-sample image).
     const std::size_t size = type == 3 ? 2 : type == 4 ? 4 : 0;
-    const char *name = tag == 256 ? "ImageWidth" : tag == 257 ? "ImageLength" : tag == 258 ? "BitsPerSample" : "SamplesPerPixel";
     if (size == 0 || n == 0)
       return bad(origin, std::string("is not a valid TIFF file: its ") + name + " tag has type " +
                              std::to_string(type) + " and " + std::to_string(n) + " values (SHORT or LONG expected)");
@@ -107,8 +114,8 @@ Result<ImageHeader> parse_tiff(const ReadAt &read, const std::string &origin, bo
       return bad(origin, std::string("is a truncated TIFF file: the value of its ") + name + " tag lies outside it");
     const std::uint32_t v = size == 2 ? u16(value) : u32(value);
     switch (tag) {
-    case 256: h.width = v; have_width = true; break;
-    case 257: h.height = v; have_height = true; break;
+    case 256: h.width = v; break;
+    case 257: h.height = v; break;
     case 258: h.bits_per_sample = int(v); break;
     default: h.channels = int(v); break;
     }
