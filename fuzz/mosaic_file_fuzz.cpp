@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <span>
 
+#include <opencv2/core/utils/logger.hpp>
+
 #include "core/mosaic_io.h"
 
 namespace {
@@ -20,6 +22,13 @@ void require(bool condition) {
 constexpr std::uint64_t kMaxPixels = std::uint64_t(1) << 20;
 
 } // namespace
+
+// OpenCV logs a warning for each odd TIFF it is given; at thousands a second that drowns
+// the fuzzer's own output. Errors still show.
+extern "C" int LLVMFuzzerInitialize(int *, char ***) {
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size) {
   const std::span<const std::uint8_t> bytes(data, size);

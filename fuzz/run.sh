@@ -43,7 +43,9 @@ run_one() {
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$dir/log" | tail -1)
   cov=$(grep -o 'cov: [0-9]* ft: [0-9]*' "$dir/log" | tail -1)
   if [[ $rc -ne 0 ]]; then
-    { echo "FAIL $t: exit $rc after ${execs:-?} executions; log $dir/log, input(s):" "$dir"/{crash,leak,timeout,oom}-* 2>/dev/null
+    local inputs
+    inputs=$(find "$dir" -maxdepth 1 -type f \( -name 'crash-*' -o -name 'leak-*' -o -name 'timeout-*' -o -name 'oom-*' \) | tr '\n' ' ')
+    { echo "FAIL $t: exit $rc after ${execs:-?} executions; log $dir/log; input: ${inputs:-none saved}"
       grep -m1 -E 'ERROR: |SUMMARY: ' "$dir/log"; } >"$dir/result"
     return 1
   fi
