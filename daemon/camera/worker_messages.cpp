@@ -12,10 +12,16 @@ Status refuse(const std::string &what) { return Status::error("camera worker mes
 
 std::string num(std::uint64_t v) { return std::to_string(v); }
 
+// Text from the worker, capped; control characters become '?' so that a line cannot
+// forge another log line (newlines) or terminal escapes.
 Result<std::string> checked_text(const std::string &text, const char *field) {
   if (text.size() > kMaxWorkerTextBytes)
     return refuse(std::string(field) + " is " + num(text.size()) + " bytes; at most " + num(kMaxWorkerTextBytes));
-  return text;
+  std::string out = text;
+  for (char &c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      c = '?';
+  return out;
 }
 
 Result<CameraState> checked_state(std::uint32_t value, const char *field) {

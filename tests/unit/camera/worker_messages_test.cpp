@@ -130,6 +130,14 @@ TEST(WorkerMessages, RefusesOutOfRangeFieldsOfTheOtherMessages) {
   m.mutable_log()->set_level(1);
   m.mutable_log()->set_text(std::string(4097, 'y'));
   EXPECT_REFUSED(m, "log text is 4097 bytes");
+  // Control characters cannot forge a second log line.
+  m.mutable_log()->set_text("camera lost\n<3>polard: forged\x1b[2J");
+  Result<WorkerMessage> line = decode_worker_message(bytes_of(m));
+  ASSERT_TRUE(line) << line.message();
+  EXPECT_EQ(std::get<WorkerLog>(*line).text, "camera lost?<3>polard: forged?[2J");
+  // Not UTF-8: accepted as bytes (protobuf logs nothing), shown as they are.
+  m.mutable_log()->set_text("\xff\xfe");
+  EXPECT_TRUE(decode_worker_message(bytes_of(m)).ok());
 
   m.Clear();
   m.mutable_reply()->set_id(1);
