@@ -15,6 +15,7 @@ polar_layer_library(camera
     frame_ring.cpp
     reconnect_backoff.cpp
     stream_socket_pin.cpp
+    worker_capabilities.cpp
     worker_channel.cpp
     worker_host.cpp
     worker_messages.cpp

@@ -216,7 +216,9 @@ struct LogCapture {
     return [this](LogLevel, const std::string &line) {
       std::lock_guard lock(mutex);
       lines.push_back(line);
-      std::fprintf(stderr, "[camera log] %s\n", line.c_str());
+      static const auto t0 = Clock::now();
+      std::fprintf(stderr, "[camera log %7.3f] %s\n", std::chrono::duration<double>(Clock::now() - t0).count(),
+                   line.c_str());
     };
   }
   std::size_t size() {
