@@ -327,7 +327,14 @@ protected:
     ASSERT_TRUE(first_after.has_value());
     const double resume_s = std::chrono::duration<double>(*first_after - attack_end).count();
     std::cout << "first frame " << resume_s << " s after the last datagram\n";
-    EXPECT_LT(resume_s, 2.0) << "streaming resumed only " << resume_s << " s after the last datagram";
+    daemon_->wait_for_output("\x01", 100ms); // collects what polard logged, for the messages below
+    // Pinned, nothing reaches Aravis: frames never stop. Unpinned, a datagram can kill the
+    // camera worker; its successor must wait until the camera drops the dead worker's control
+    // channel (GevHeartbeatTimeout, 3 s here) before it can open it (docs/camera-worker.md).
+    const double resume_bound_s = GetParam() == Pinning::Pinned ? 2.0 : 6.0;
+    EXPECT_LT(resume_s, resume_bound_s) << "streaming resumed only " << resume_s
+                                        << " s after the last datagram; polard said:\n"
+                                        << daemon_->output();
 
     std::set<std::uint64_t> ids;
     std::uint64_t missing = 0, last_sequence = 0;
