@@ -330,6 +330,40 @@ TEST_F(CameraWorkerTest, FeaturesGeometryAndReloadsGoThroughTheWorker) {
   EXPECT_EQ(supervisor.status().counters.worker_crashes, 0u);
 }
 
+// The camera going away is the worker's business (its own reconnect loop), not a crash.
+TEST_F(CameraWorkerTest, TheWorkerReconnectsToARestartedCamera) {
+  const std::string serial = unique_serial("WC");
+  const std::vector<std::string> args = {"--fps", "20"};
+  auto camera = start_camera(serial, args);
+  REQUIRE_CAMERA(camera);
+  LogCapture log;
+  CameraConfig config = small_config(serial);
+  config.reconnect_max_backoff_s = 1.0;
+  CameraSupervisor supervisor(config, worker_options(log.fn()));
+  supervisor.start();
+  FrameLog frames;
+  ASSERT_TRUE(frames.frames_after(supervisor, 0, 5, 20s));
+  const pid_t worker = supervisor.worker_pid();
+  camera->kill9();
+  camera.reset();
+  ASSERT_TRUE(wait_until([&] { return supervisor.state() != CameraState::Streaming; }, 10s));
+  auto v = supervisor.get_feature("ExposureTime", 5s);
+  ASSERT_TRUE(is_error(v));
+  EXPECT_EQ(error_of(v).code, FeatureErrorCode::Unavailable) << error_of(v).message;
+  camera = start_camera(serial, args);
+  REQUIRE_CAMERA(camera);
+  // A restarted fake camera numbers its frames from the start again: a new session.
+  frames.ids.clear();
+  ASSERT_TRUE(frames.frames_after(supervisor, frames.last_session, 5, 20s));
+  const CameraStatus st = supervisor.status();
+  EXPECT_EQ(supervisor.worker_pid(), worker) << "the same worker reconnected";
+  EXPECT_EQ(st.counters.worker_crashes, 0u);
+  EXPECT_EQ(st.counters.losses, 1u);
+  EXPECT_EQ(st.counters.reconnects, 1u);
+  EXPECT_EQ(st.session, 2u);
+  EXPECT_GT(st.counters.open_failures, 0u);
+}
+
 TEST_F(CameraWorkerTest, NoWorkerCommandIsAnErrorNotACrashLoopOfTheDaemon) {
   LogCapture log;
   SupervisorOptions o = worker_options(log.fn());
