@@ -6,7 +6,7 @@ if(NOT POLAR_SYSTEM_PYTHON)
   message(STATUS "training tests: /usr/bin/python3 not found; not registered")
   return()
 endif()
-foreach(module network_semantics model_file synthetic loss training engine_agreement default_model)
+foreach(module network_semantics model_file synthetic loss training engine_agreement default_model recorded)
   add_test(NAME training.${module}
            COMMAND ${POLAR_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_module.py ${module}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

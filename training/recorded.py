@@ -21,7 +21,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from .image_header import DEFAULT_MAX_PIXELS, ImageHeaderError, check_image_file
 from .synthetic import SENSOR_CELL
+
+MAX_META_BYTES = 64 << 10
 
 
 class RecordedDataError(Exception):
@@ -32,7 +35,10 @@ def parse_phase(text):
     """'dx,dy' or a top-left cell such as '90-45/135-0' -> (dx, dy)."""
     text = str(text).strip()
     if "," in text:
-        dx, dy = (int(t) for t in text.split(","))
+        try:
+            dx, dy = (int(t) for t in text.split(","))
+        except ValueError:
+            raise RecordedDataError("phase '%s': 'dx,dy' with dx, dy 0 or 1" % text)
         if dx not in (0, 1) or dy not in (0, 1):
             raise RecordedDataError("phase '%s': dx, dy must be 0 or 1" % text)
         return dx, dy
@@ -48,8 +54,17 @@ def parse_phase(text):
     raise RecordedDataError("phase '%s' is not an IMX250MZR cell" % text)
 
 
-def read_mosaic(path, bits=0):
-    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+def _checked_imread(path, what, max_pixels):
+    """cv2.imread of a file whose header declares at most max_pixels (image_header.py)."""
+    try:
+        check_image_file(path, max_pixels, what)
+    except ImageHeaderError as e:
+        raise RecordedDataError(str(e))
+    return cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+
+
+def read_mosaic(path, bits=0, max_pixels=DEFAULT_MAX_PIXELS):
+    img = _checked_imread(path, "mosaic", max_pixels)
     if img is None or img.ndim != 2:
         raise RecordedDataError("%s is not a single-channel image" % path)
     if img.dtype == np.uint8:
@@ -64,21 +79,38 @@ def read_mosaic(path, bits=0):
     raise RecordedDataError("%s has unsupported pixel type %s" % (path, img.dtype))
 
 
-def _read_float(path):
-    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+def _read_float(path, max_pixels=DEFAULT_MAX_PIXELS):
+    img = _checked_imread(path, "truth plane", max_pixels)
     if img is None or img.dtype != np.float32 or img.ndim != 2:
         raise RecordedDataError("%s is missing or not a 32-bit float single-channel TIFF" % path)
     return img
+
+
+def _read_meta(path):
+    """meta.json: a regular file of at most MAX_META_BYTES holding a JSON object."""
+    try:
+        if not path.is_file():
+            raise RecordedDataError("%s is not a regular file" % path)
+        if path.stat().st_size > MAX_META_BYTES:
+            raise RecordedDataError("%s is %d bytes, more than the limit of %d" % (path, path.stat().st_size, MAX_META_BYTES))
+        meta = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise RecordedDataError("%s: %s" % (path, e))
+    if not isinstance(meta, dict):
+        raise RecordedDataError("%s is not a JSON object" % path)
+    return meta
 
 
 class RecordedFrame:
     def __init__(self, directory):
         self.dir = Path(directory)
         self.name = self.dir.name
-        meta = {}
-        if (self.dir / "meta.json").is_file():
-            meta = json.loads((self.dir / "meta.json").read_text())
-        self.bits = int(meta.get("bits", 0))
+        meta = _read_meta(self.dir / "meta.json") if (self.dir / "meta.json").exists() else {}
+        bits = meta.get("bits", 0)
+        if not isinstance(bits, int) or isinstance(bits, bool) or not 0 <= bits <= 16:
+            raise RecordedDataError("%s: \"bits\" is %r; accepted: an integer 1..16 (or absent: full 16-bit scale)"
+                                    % (self.dir / "meta.json", bits))
+        self.bits = bits
         self.phase = parse_phase(meta.get("phase", "0,0"))
         for candidate in ("mosaic.png", "mosaic.tiff", "mosaic.tif"):
             if (self.dir / candidate).is_file():
