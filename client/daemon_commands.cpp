@@ -2,9 +2,9 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <span>
 #include <opencv2/imgcodecs.hpp>
 
 #include "commands.h"
@@ -12,6 +12,7 @@
 #include "daemon_target.h"
 #include "json_text.h"
 #include "core/mosaic_io.h"
+#include "core/staged_files.h"
 #include "option_parser.h"
 #include "preview_images.h"
 
@@ -112,6 +113,16 @@ int snapshot_command(Args args) {
     std::cerr << "polarctl: cannot create '" << dir << "': " << ec.message() << "\n";
     return 1;
   }
+  // Every file is staged first and renamed into place only when all were written, so a
+  // failed run (a full disk, a bad plane) leaves nothing that looks like a finished snapshot.
+  polar::StagedFiles staged(dir);
+  auto stage = [&](const std::string &name, std::span<const std::uint8_t> bytes) {
+    if (auto s = staged.add(name, bytes); !s.ok()) {
+      std::cerr << "polarctl: " << s.message() << "\n";
+      return false;
+    }
+    return true;
+  };
   polar::PolarPlanes planes;
   for (int i = 0; i < header.planes_size(); ++i) {
     const auto &d = header.planes(i);
@@ -125,10 +136,13 @@ int snapshot_command(Args args) {
     }
     if (d.kind() == polar::v1::PLANE_KIND_RAW && d.dtype() == polar::v1::PLANE_DTYPE_U16) {
       cv::Mat raw(h, w, CV_16UC1, const_cast<void *>(part.data()));
-      if (!cv::imwrite(dir + "/raw.png", raw)) {
-        std::cerr << "polarctl: could not write " << dir << "/raw.png\n";
+      std::vector<std::uint8_t> png;
+      if (!cv::imencode(".png", raw, png)) {
+        std::cerr << "polarctl: could not encode " << dir << "/raw.png\n";
         return 1;
       }
+      if (!stage("raw.png", png))
+        return 1;
       continue;
     }
     if (d.dtype() != polar::v1::PLANE_DTYPE_F32)
@@ -144,18 +158,33 @@ int snapshot_command(Args args) {
     case polar::v1::PLANE_KIND_S2: name = "s2"; planes.s2 = plane; break;
     default: break;
     }
-    if (name)
-      if (auto s = polar::write_float_tiff(dir + "/" + name + ".tiff", plane); !s.ok()) {
-        std::cerr << "polarctl: " << s.message() << "\n";
-        return 1;
-      }
-  }
-  if (!planes.s0.empty() && !planes.aolp.empty() && !planes.dolp.empty())
-    if (auto s = write_previews(dir, planes); !s.ok()) {
-      std::cerr << "polarctl: " << s.message() << "\n";
+    if (!name)
+      continue;
+    auto tiff = polar::encode_float_tiff(plane);
+    if (!tiff.ok()) {
+      std::cerr << "polarctl: could not write '" << dir << "/" << name << ".tiff': " << tiff.message() << "\n";
       return 1;
     }
-  std::ofstream(dir + "/metadata.json") << json_of(header);
+    if (!stage(std::string(name) + ".tiff", *tiff))
+      return 1;
+  }
+  if (!planes.s0.empty() && !planes.aolp.empty() && !planes.dolp.empty()) {
+    auto previews = encode_previews(planes);
+    if (!previews.ok()) {
+      std::cerr << "polarctl: " << previews.message() << "\n";
+      return 1;
+    }
+    for (const auto &[name, bytes] : *previews)
+      if (!stage(name, bytes))
+        return 1;
+  }
+  const std::string metadata = json_of(header);
+  if (!stage("metadata.json", std::span(reinterpret_cast<const std::uint8_t *>(metadata.data()), metadata.size())))
+    return 1;
+  if (auto s = staged.commit(); !s.ok()) {
+    std::cerr << "polarctl: " << s.message() << "\n";
+    return 1;
+  }
   std::cout << "snapshot of frame " << header.frame_id() << " (" << header.roi().width() << "x"
             << header.roi().height() << " " << header.pixel_format() << ") -> " << dir << "\n";
   return 0;

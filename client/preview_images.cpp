@@ -7,7 +7,6 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "core/staged_files.h"
 
 namespace polarctl {
 namespace {
@@ -77,19 +76,6 @@ polar::Result<EncodedFiles> encode_previews(const polar::PolarPlanes &planes) {
     if (auto s = encode(name, image, out); !s.ok())
       return s;
   return out;
-}
-
-// imwrite's PNG writer ignores the result of its final fclose, so a full disk could leave
-// a truncated preview that it reported written: encode in memory, write with every write
-// checked.
-polar::Status write_previews(const std::string &dir, const polar::PolarPlanes &planes) {
-  auto files = encode_previews(planes);
-  if (!files.ok())
-    return files.status();
-  for (const auto &[name, bytes] : *files)
-    if (auto s = polar::write_file_atomically(dir + "/" + name, bytes); !s.ok())
-      return s;
-  return {};
 }
 
 } // namespace polarctl

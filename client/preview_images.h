@@ -10,15 +10,11 @@
 
 namespace polarctl {
 
-// Writes into `dir`: intensity.png (S0 stretched to its 99.5th percentile), aolp.png
-// (AoLP as HSV hue, -90°..90° around the colour wheel), dolp.png (DoLP 0..1 through the
-// perceptual viridis colormap) and composite.png (hue = AoLP, saturation = DoLP,
-// value = intensity). Each is written to a temporary name and renamed into place
-// (core/staged_files.h). Returns the first write error.
-polar::Status write_previews(const std::string &dir, const polar::PolarPlanes &planes);
-
-// The same four previews as PNG bytes, named as above, for a caller that stages its
-// outputs itself (polarctl demosaic).
+// intensity.png (S0 stretched to its 99.5th percentile), aolp.png (AoLP as HSV hue,
+// -90°..90° around the colour wheel), dolp.png (DoLP 0..1 through the perceptual viridis
+// colormap) and composite.png (hue = AoLP, saturation = DoLP, value = intensity), as PNG
+// bytes, for a caller that stages its outputs (core/staged_files.h: polarctl demosaic and
+// snapshot).
 using EncodedFiles = std::vector<std::pair<std::string, std::vector<std::uint8_t>>>;
 polar::Result<EncodedFiles> encode_previews(const polar::PolarPlanes &planes);
 
