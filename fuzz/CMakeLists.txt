@@ -12,3 +12,5 @@ polar_fuzz_target(daemon_config_fuzz SOURCES daemon_config_fuzz.cpp LIBS polar_c
 polar_fuzz_target(model_file_fuzz SOURCES model_file_fuzz.cpp LIBS polar_demosaic)
 # Mosaic image files: bytes -> header probe with the pixel cap -> decode -> mosaic checks.
 polar_fuzz_target(mosaic_file_fuzz SOURCES mosaic_file_fuzz.cpp LIBS polar_core)
+# Camera worker messages: datagrams from the (hostile) worker -> decode_worker_message + FrameAcceptor.
+polar_fuzz_target(camera_worker_message_fuzz SOURCES camera_worker_message_fuzz.cpp LIBS polar_camera)
