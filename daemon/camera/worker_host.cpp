@@ -317,21 +317,22 @@ bool WorkerHost::spawn() {
     ::_exit(127);
   }
   pair->second.reset();
-  CameraConfig config;
+  Status started;
   {
+    // Start goes first, before any other thread can send a request on the new socket.
     std::lock_guard lock(mutex_);
+    started = send_datagram(pair->first.get(), encode_start(config_, options_, kRingSlots), -1, false);
     socket_ = std::move(pair->first);
     pid_ = pid;
-    config = config_;
   }
+  if (!started) // the worker then exits (no start message); serve_worker() reaps it
+    log_(LogLevel::Error, "camera '" + serial_ + "': cannot start the camera worker: " + started.message());
   acceptor_.reset();
   ring_.reset();
   streamed_since_start_ = false;
   last_worker_session_ = 0;
   last_heard_ = Clock::now();
   log_(LogLevel::Info, "camera '" + serial_ + "': camera worker started (pid " + std::to_string(pid) + ")");
-  if (Status st = send(encode_start(config, options_, kRingSlots)); !st)
-    log_(LogLevel::Error, "camera '" + serial_ + "': cannot start the camera worker: " + st.message());
   return true; // a worker that cannot start says so by exiting; serve_worker() reaps it
 }
 

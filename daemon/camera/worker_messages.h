@@ -28,11 +28,14 @@ namespace polar::camera {
 inline constexpr std::size_t kMaxWorkerMessageBytes = 64 * 1024;
 // Longest log line / error message / string kept from the worker.
 inline constexpr std::size_t kMaxWorkerTextBytes = 4096;
-// Largest width or height a frame may announce (pixel_format.h decodes up to 65536).
-inline constexpr int kMaxWorkerFrameSide = 65536;
-// Largest ring the parent maps: slots and bytes per slot.
+// Largest width or height a frame may announce (the largest polarization sensors are
+// 2448x2048 and 4096x3000).
+inline constexpr int kMaxWorkerFrameSide = 16384;
+// Largest ring the parent maps: slots and bytes per slot. A slot bounds what one frame may
+// make polard allocate (128 MiB: 5x a 4096x3000 16-bit frame); polard holds at most
+// queue_capacity + 1 such frames.
 inline constexpr std::uint32_t kMaxWorkerRingSlots = 64;
-inline constexpr std::uint64_t kMaxWorkerSlotBytes = std::uint64_t(1) << 30;
+inline constexpr std::uint64_t kMaxWorkerSlotBytes = std::uint64_t(128) << 20;
 // GigE Vision 1.x block ids: 1..65535, wrapping to 1.
 inline constexpr std::uint64_t kFrameIdPeriod = 65535;
 

@@ -286,8 +286,10 @@ TEST_F(CameraWorkerTest, FeaturesGeometryAndReloadsGoThroughTheWorker) {
   ASSERT_FALSE(is_error(v)) << error_of(v).message;
   EXPECT_DOUBLE_EQ(std::get<double>(value_of(v)), 8000.0);
   RawFrame f;
+  // Frames already exposed when the value changed may carry the new value (the loop stamps
+  // the setting in force, in both isolations), so their pixels are checked only after the
+  // geometry change below, which restarts the stream.
   ASSERT_TRUE(wait_until([&] { return supervisor.next_frame(f, 1s) && f.exposure_us == 8000.0; }, 10s));
-  frames.check(f);
 
   // Refusals come back with their codes.
   v = supervisor.set_feature("ExposureTime", FeatureValue(5e6), 10s);
@@ -317,6 +319,7 @@ TEST_F(CameraWorkerTest, FeaturesGeometryAndReloadsGoThroughTheWorker) {
   ASSERT_FALSE(is_error(v)) << error_of(v).message;
   ASSERT_TRUE(wait_until([&] { return supervisor.next_frame(f, 1s) && f.geometry.width == 256; }, 10s));
   frames.check(f);
+  EXPECT_DOUBLE_EQ(f.exposure_us, 8000.0);
   EXPECT_EQ(f.data.size(), image_bytes(*f.geometry.format, 256, 240));
 
   // A reload reopens the camera with the new config.

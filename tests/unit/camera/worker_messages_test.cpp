@@ -80,14 +80,14 @@ TEST(WorkerMessages, RefusesFramesThatDoNotAddUp) {
   EXPECT_REFUSED(m, "pixel_format 'RGB8' is not one of");
 
   m = frame_message();
-  m.mutable_frame()->mutable_geometry()->set_width(70000);
-  EXPECT_REFUSED(m, "geometry width=70000 is outside 2..65536");
+  m.mutable_frame()->mutable_geometry()->set_width(16386);
+  EXPECT_REFUSED(m, "geometry width=16386 is outside 2..16384");
   m = frame_message();
   m.mutable_frame()->mutable_geometry()->set_height(0);
-  EXPECT_REFUSED(m, "geometry height=0 is outside 2..65536");
+  EXPECT_REFUSED(m, "geometry height=0 is outside 2..16384");
   m = frame_message();
   m.mutable_frame()->mutable_geometry()->set_offset_x(-1);
-  EXPECT_REFUSED(m, "geometry offset_x=-1 is outside 0..65536");
+  EXPECT_REFUSED(m, "geometry offset_x=-1 is outside 0..16384");
   m = frame_message();
   m.mutable_frame()->mutable_geometry()->set_width(321);
   EXPECT_REFUSED(m, "321x240 has an odd side");
@@ -104,8 +104,8 @@ TEST(WorkerMessages, RefusesOutOfRangeFieldsOfTheOtherMessages) {
   m.mutable_ring()->set_slots(65);
   EXPECT_REFUSED(m, "ring slots=65 is outside 1..64");
   m.mutable_ring()->set_slots(4);
-  m.mutable_ring()->set_slot_bytes((std::uint64_t(1) << 30) + 1);
-  EXPECT_REFUSED(m, "ring slot_bytes=1073741825 is outside");
+  m.mutable_ring()->set_slot_bytes((std::uint64_t(128) << 20) + 1);
+  EXPECT_REFUSED(m, "ring slot_bytes=134217729 is outside 1..134217728");
 
   m.Clear();
   m.mutable_state()->set_from_state(1);
