@@ -1,6 +1,9 @@
 #pragma once
 // The daemon side of the control socket: what the ControlServer calls for each request
 // that passed the shape checks (control/request_checks.h).
+#include <chrono>
+#include <string>
+
 #include "control/completion.h"
 #include "polar/v1/control.pb.h"
 
@@ -24,6 +27,13 @@ public:
   // Complete with the next complete frame after this call. done.snapshot_planes() says
   // which planes the client wants; the request's timeout is done.deadline().
   virtual void snapshot(Completion<SnapshotFrame> done) = 0;
+  // The Error a snapshot that got no frame before its deadline is answered with, `timeout`
+  // being its timeout: by default TIMEOUT; the daemon says UNAVAILABLE, naming the camera
+  // state, when the camera was not streaming at the deadline.
+  virtual ControlError snapshot_expired(std::chrono::milliseconds timeout) {
+    return {v1::ERROR_CODE_TIMEOUT,
+            "no complete frame arrived before snapshot.timeout_ms (" + std::to_string(timeout.count()) + " ms)", ""};
+  }
 };
 
 } // namespace polar::control

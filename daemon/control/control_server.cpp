@@ -6,10 +6,15 @@
 #include <cerrno>
 #include <cstring>
 #include <exception>
+#include <malloc.h>
+#include <span>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
+#include <variant>
 #include <vector>
 
+#include "control/charged_message.h"
 #include "control/reply_mailbox.h"
 #include "control/request_checks.h"
 #include "core/log.h"
@@ -24,6 +29,8 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMaxRequestParts = 16;
 // Requests read per loop iteration before completions and deadlines get their turn.
 constexpr int kRequestsPerIteration = 64;
+// What a reply other than a snapshot is assumed to cost when a request is admitted.
+constexpr std::size_t kStatusEstimateBytes = 4096;
 
 const std::vector<v1::PlaneKind> kDefaultSnapshotPlanes = {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY,
                                                           v1::PLANE_KIND_AOLP, v1::PLANE_KIND_DOLP,
@@ -46,6 +53,17 @@ bool receive_part(zmq::socket_t &socket, zmq::message_t &part) {
   }
 }
 
+// A routing id as the log shows it.
+std::string client_name(const std::string &id) {
+  static const char *hex = "0123456789abcdef";
+  std::string out = "0x";
+  for (unsigned char c : id) {
+    out += hex[c >> 4];
+    out += hex[c & 15];
+  }
+  return out;
+}
+
 } // namespace
 
 struct ControlServer::Impl {
@@ -53,27 +71,35 @@ struct ControlServer::Impl {
     std::vector<zmq::message_t> envelope;
     std::uint64_t request_id = 0;
     Clock::time_point deadline;
+    std::chrono::milliseconds timeout{0};
     bool snapshot = false;
   };
 
   Impl(zmq::context_t &context, ControlHandler &h, ControlServerOptions o, std::size_t max_bytes)
       : socket(context, zmq::socket_type::router), handler(h), options(o), max_request_bytes(max_bytes),
-        mailbox(std::make_shared<ReplyMailbox>()) {}
+        mailbox(std::make_shared<ReplyMailbox>()), budget(std::make_shared<ReplyBudget>(o.reply_limits)) {}
 
   zmq::socket_t socket;
   ControlHandler &handler;
   ControlServerOptions options;
   std::size_t max_request_bytes;
   std::shared_ptr<ReplyMailbox> mailbox;
+  // Shared with every reply part ZeroMQ holds, whose free callbacks may run after the server is gone.
+  std::shared_ptr<ReplyBudget> budget;
   std::atomic<bool> stop{false};
 
-  std::atomic<std::uint64_t> n_requests{0}, n_errors{0}, n_bad{0}, n_busy{0}, n_timeouts{0}, n_snapshots{0};
+  std::atomic<std::uint64_t> n_requests{0}, n_errors{0}, n_bad{0}, n_busy{0}, n_timeouts{0}, n_snapshots{0},
+      n_refused{0}, n_discarded{0}, n_cut_off{0}, n_undeliverable{0}, n_trims{0};
 
   // Server thread only.
   std::uint64_t next_token = 1;
   std::unordered_map<std::uint64_t, Pending> pending;
   int pending_snapshots = 0;
   int pending_other = 0;
+  std::unordered_set<std::string> cut_off;    // clients whose requests are discarded until they read
+  std::size_t last_snapshot_bytes = 0;        // what the next snapshot will likely cost
+  std::size_t trim_mark = 0;                  // most reply bytes held since the last trim
+  std::optional<Clock::time_point> trim_again; // a second trim, for what departing clients free later
 
   void run();
   bool read_request();
@@ -81,13 +107,20 @@ struct ControlServer::Impl {
   void dispatch(std::vector<zmq::message_t> envelope, const v1::Request &request);
   template <typename T, typename Call>
   void start_async(std::vector<zmq::message_t> envelope, std::uint64_t request_id, bool snapshot,
-                   Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call);
+                   Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call,
+                   std::chrono::milliseconds timeout = {});
+  void fill_control_stats(v1::ControlStats &stats) const;
   void deliver_outcomes();
   void expire(Clock::time_point now);
   void forget(std::unordered_map<std::uint64_t, Pending>::iterator it);
   void send_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id, const ControlError &e);
   void send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
                   const std::vector<publish::EncodedPlane> &planes = {});
+  // BUSY when replies already held leave no room for one of `bytes` for this client.
+  std::optional<ControlError> over_reply_limit(const std::vector<zmq::message_t> &envelope, std::size_t bytes) const;
+  ControlError limit_error(Admission a, const std::string &client) const;
+  void discard(const std::string &client, const std::string &why);
+  void give_back_memory();
   std::chrono::milliseconds wait_time(Clock::time_point now) const;
 };
 
@@ -96,7 +129,8 @@ Result<std::unique_ptr<ControlServer>> ControlServer::start(zmq::context_t &cont
   if (config.max_request_bytes < 1)
     return Status::error("[control] max_request_bytes=" + std::to_string(config.max_request_bytes) +
                          " is not accepted; accepted: a positive number of bytes (default 65536)");
-  if (options.max_pending_snapshots < 1 || options.max_pending_requests < 1 || options.reply_hwm < 1 ||
+  if (options.max_pending_snapshots < 1 || options.max_pending_requests < 1 || options.reply_hwm < 0 ||
+      options.reply_limits.global_bytes < 1 || options.reply_limits.client_bytes < 1 ||
       options.poll_interval.count() < 1 || options.request_timeout.count() < 1 ||
       options.default_snapshot_timeout.count() < 1 || options.max_snapshot_timeout < options.default_snapshot_timeout)
     return Status::error("control server options: limits, timeouts and poll interval must be positive");
@@ -110,6 +144,8 @@ Result<std::unique_ptr<ControlServer>> ControlServer::start(zmq::context_t &cont
     // libzmq disconnects a peer that sends a larger part (tcp/ipc; inproc is checked below).
     impl->socket.set(zmq::sockopt::maxmsgsize, std::int64_t(config.max_request_bytes));
     impl->socket.set(zmq::sockopt::sndhwm, options.reply_hwm);
+    // A reply ZeroMQ cannot queue (peer gone, or past reply_hwm) is an error here, not a silent drop.
+    impl->socket.set(zmq::sockopt::router_mandatory, 1);
     impl->socket.set(zmq::sockopt::rcvhwm, 64);
   } catch (const zmq::error_t &e) {
     return Status::error(std::string("control server: cannot configure the ROUTER socket: ") + e.what());
@@ -146,6 +182,15 @@ ControlServerCounters ControlServer::counters() const {
   c.busy = impl_->n_busy.load(std::memory_order_relaxed);
   c.timeouts = impl_->n_timeouts.load(std::memory_order_relaxed);
   c.snapshots = impl_->n_snapshots.load(std::memory_order_relaxed);
+  c.replies_refused = impl_->n_refused.load(std::memory_order_relaxed);
+  c.requests_discarded = impl_->n_discarded.load(std::memory_order_relaxed);
+  c.clients_cut_off = impl_->n_cut_off.load(std::memory_order_relaxed);
+  c.replies_undeliverable = impl_->n_undeliverable.load(std::memory_order_relaxed);
+  c.memory_trims = impl_->n_trims.load(std::memory_order_relaxed);
+  const ReplyBudgetCounters b = impl_->budget->counters();
+  c.reply_bytes_held = b.held_bytes;
+  c.peak_reply_bytes_held = b.peak_held_bytes;
+  c.clients_holding = b.clients_holding;
   return c;
 }
 
@@ -177,6 +222,7 @@ void ControlServer::Impl::run() {
         }
       deliver_outcomes();
       expire(Clock::now());
+      give_back_memory();
     } catch (const zmq::error_t &e) {
       if (e.num() == ETERM)
         break;
@@ -239,33 +285,31 @@ void ControlServer::Impl::handle(std::vector<zmq::message_t> &parts, bool too_ma
                       error(v1::ERROR_CODE_BAD_REQUEST,
                             "expected exactly 1 Request part after the envelope, got " + std::to_string(n_body) +
                                 "; accepted: [empty][Request] (or [Request])"));
+  // The byte step is pure (request_checks.h) so the fuzz target runs the same code.
   const zmq::message_t &bytes = parts[body];
-  if (bytes.size() > max_request_bytes)
-    return send_error(std::move(envelope), 0,
-                      error(v1::ERROR_CODE_BAD_REQUEST,
-                            "request part of " + std::to_string(bytes.size()) + " bytes is over the limit of " +
-                                std::to_string(max_request_bytes)));
-  if (bytes.size() == 0)
-    return send_error(std::move(envelope), 0,
-                      error(v1::ERROR_CODE_BAD_REQUEST, "the Request part is empty; accepted: a polar.v1.Request"));
-  v1::Request request;
-  if (!request.ParseFromArray(bytes.data(), int(bytes.size())))
-    return send_error(std::move(envelope), 0,
-                      error(v1::ERROR_CODE_BAD_REQUEST,
-                            "the Request part (" + std::to_string(bytes.size()) +
-                                " bytes) is not a polar.v1.Request (protobuf parse failed)"));
+  auto parsed = parse_request(std::span<const std::uint8_t>(bytes.data<std::uint8_t>(), bytes.size()),
+                              max_request_bytes,
+                              {options.default_snapshot_timeout, options.max_snapshot_timeout});
+  if (auto *refusal = std::get_if<RequestRefusal>(&parsed))
+    return send_error(std::move(envelope), refusal->request_id, refusal->error);
+  const v1::Request &request = std::get<v1::Request>(parsed);
   dispatch(std::move(envelope), request);
 }
 
 void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v1::Request &request) {
   const std::uint64_t id = request.request_id();
   const auto now = Clock::now();
+  // A client whose unread replies fill its share is told so before any work is done.
+  const bool snapshot_request = request.body_case() == v1::Request::kSnapshot;
+  if (auto busy = over_reply_limit(envelope, snapshot_request ? last_snapshot_bytes : kStatusEstimateBytes))
+    return send_error(std::move(envelope), id, *busy);
   switch (request.body_case()) {
   case v1::Request::kStatus: {
     v1::Reply reply;
     reply.set_request_id(id);
     try {
       *reply.mutable_status() = handler.status();
+      fill_control_stats(*reply.mutable_status()->mutable_control());
     } catch (const std::exception &e) {
       return send_error(std::move(envelope), id,
                         error(v1::ERROR_CODE_INTERNAL, std::string("status failed: ") + e.what()));
@@ -275,8 +319,6 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
     return send_reply(std::move(envelope), reply);
   }
   case v1::Request::kSnapshot: {
-    if (auto e = check_snapshot(request.snapshot(), {options.default_snapshot_timeout, options.max_snapshot_timeout}))
-      return send_error(std::move(envelope), id, *e);
     if (pending_snapshots >= options.max_pending_snapshots)
       return send_error(std::move(envelope), id,
                         error(v1::ERROR_CODE_BUSY, std::to_string(pending_snapshots) +
@@ -291,17 +333,14 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
     if (planes.empty())
       planes = kDefaultSnapshotPlanes;
     return start_async<SnapshotFrame>(std::move(envelope), id, true, now + timeout, std::move(planes),
-                                      [this](Completion<SnapshotFrame> c) { handler.snapshot(std::move(c)); });
+                                      [this](Completion<SnapshotFrame> c) { handler.snapshot(std::move(c)); },
+                                      timeout);
   }
   case v1::Request::kGetFeature:
-    if (auto e = check_get_feature(request.get_feature()))
-      return send_error(std::move(envelope), id, *e);
     return start_async<v1::GetFeatureReply>(
         std::move(envelope), id, false, now + options.request_timeout, {},
         [&](Completion<v1::GetFeatureReply> c) { handler.get_features(request.get_feature(), std::move(c)); });
   case v1::Request::kSetFeature:
-    if (auto e = check_set_feature(request.set_feature()))
-      return send_error(std::move(envelope), id, *e);
     return start_async<v1::SetFeatureReply>(
         std::move(envelope), id, false, now + options.request_timeout, {},
         [&](Completion<v1::SetFeatureReply> c) { handler.set_feature(request.set_feature(), std::move(c)); });
@@ -310,18 +349,15 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
         std::move(envelope), id, false, now + options.request_timeout, {},
         [&](Completion<v1::ReloadConfigReply> c) { handler.reload_config(request.reload_config(), std::move(c)); });
   case v1::Request::BODY_NOT_SET:
-  default:
-    return send_error(std::move(envelope), id,
-                      error(v1::ERROR_CODE_UNSUPPORTED,
-                            "request body is not set or is a request kind this daemon does not know; accepted: "
-                            "status, snapshot, get_feature, set_feature, reload_config",
-                            "body"));
+  default: // parse_request refused these already
+    return send_error(std::move(envelope), id, error(v1::ERROR_CODE_INTERNAL, "request body not handled", "body"));
   }
 }
 
 template <typename T, typename Call>
 void ControlServer::Impl::start_async(std::vector<zmq::message_t> envelope, std::uint64_t request_id, bool snapshot,
-                                      Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call) {
+                                      Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call,
+                                      std::chrono::milliseconds timeout) {
   if (!snapshot && pending_other >= options.max_pending_requests)
     return send_error(std::move(envelope), request_id,
                       error(v1::ERROR_CODE_BUSY, std::to_string(pending_other) +
@@ -329,7 +365,7 @@ void ControlServer::Impl::start_async(std::vector<zmq::message_t> envelope, std:
                                                      std::to_string(options.max_pending_requests) + "; retry later"));
   const std::uint64_t token = next_token++;
   // Registered before the handler runs: it may answer from inside the call.
-  pending.emplace(token, Pending{std::move(envelope), request_id, deadline, snapshot});
+  pending.emplace(token, Pending{std::move(envelope), request_id, deadline, timeout, snapshot});
   ++(snapshot ? pending_snapshots : pending_other);
   std::string failure;
   try {
@@ -388,10 +424,18 @@ void ControlServer::Impl::expire(Clock::time_point now) {
     auto envelope = std::move(it->second.envelope);
     const std::uint64_t id = it->second.request_id;
     const bool snapshot = it->second.snapshot;
+    const auto timeout = it->second.timeout;
     forget(it);
-    send_error(std::move(envelope), id,
-               error(v1::ERROR_CODE_TIMEOUT, snapshot ? "no complete frame arrived before snapshot.timeout_ms"
-                                                      : "the daemon did not answer in time"));
+    ControlError e = error(v1::ERROR_CODE_TIMEOUT, "the daemon did not answer in time");
+    if (snapshot) {
+      try {
+        e = handler.snapshot_expired(timeout);
+      } catch (const std::exception &x) {
+        e = error(v1::ERROR_CODE_TIMEOUT, std::string("no complete frame arrived before snapshot.timeout_ms (") +
+                                              x.what() + ")");
+      }
+    }
+    send_error(std::move(envelope), id, e);
     it = next;
   }
 }
@@ -419,29 +463,134 @@ void ControlServer::Impl::send_error(std::vector<zmq::message_t> envelope, std::
 void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
                                      const std::vector<publish::EncodedPlane> &planes) {
   std::string bytes;
-  if (!reply.SerializeToString(&bytes))
+  if (!reply.SerializeToString(&bytes)) {
+    log_warning("control", "request " + std::to_string(reply.request_id()) + ": the reply does not serialize");
     return;
-  // ROUTER never blocks: a vanished client's reply, or one beyond reply_hwm for a client
-  // that does not read, is dropped by ZeroMQ.
+  }
+  const std::string client = envelope.empty() ? std::string() : envelope.front().to_string();
+  // What ZeroMQ will hold: every part (the envelope's too) with its overhead.
+  std::size_t cost = bytes.size() + (envelope.size() + 1 + planes.size()) * kMessageOverheadBytes;
+  for (const auto &p : planes)
+    cost += p.bytes;
+  const bool is_error = reply.has_error();
+  if (reply.has_snapshot())
+    last_snapshot_bytes = cost;
+  const Admission admission = budget->admit(client, cost, is_error);
+  if (admission != Admission::Accept) {
+    if (is_error)
+      return discard(client, "its unread replies fill even the room kept for errors");
+    n_refused.fetch_add(1, std::memory_order_relaxed);
+    ControlError e = limit_error(admission, client);
+    e.message = "reply of " + std::to_string(cost) + " bytes not queued: " + e.message;
+    return send_error(std::move(envelope), reply.request_id(), e);
+  }
+  const ReplyCharge charge{budget, client, 0};
+  auto charged = [&](std::size_t n) {
+    ReplyCharge c = charge;
+    c.bytes = n + kMessageOverheadBytes;
+    return c;
+  };
   const auto more = zmq::send_flags::sndmore | zmq::send_flags::dontwait;
   try {
-    // The pipe learns that the client has read its replies from commands (one per
-    // reply_hwm/2 replies read), which send() and recv() process only now and then; a client
-    // that asks again as soon as it has its answer could look reply_hwm replies behind and
-    // have the next one dropped (seen under load). Reading ZMQ_EVENTS processes them now.
+    // The pipe learns that the client has read its replies from commands, which send() and
+    // recv() process only now and then; reading ZMQ_EVENTS processes them now, so a client
+    // that reads is not seen as further behind than it is.
     (void)socket.get(zmq::sockopt::events);
-    for (auto &part : envelope)
-      socket.send(part, more);
-    zmq::message_t reply_part(bytes.data(), bytes.size());
-    socket.send(reply_part, planes.empty() ? zmq::send_flags::dontwait : more);
-    for (std::size_t i = 0; i < planes.size(); ++i) {
-      zmq::message_t part = publish::zero_copy_message(planes[i]);
-      socket.send(part, i + 1 < planes.size() ? more : zmq::send_flags::dontwait);
+    std::vector<zmq::message_t> parts;
+    parts.reserve(envelope.size() + 1 + planes.size());
+    for (auto &part : envelope) {
+      const std::size_t n = part.size();
+      parts.push_back(charged_message(charged(n), part.to_string()));
+    }
+    parts.push_back(charged_message(charged(bytes.size()), std::move(bytes)));
+    for (const auto &p : planes)
+      parts.push_back(p.bytes == 0 ? charged_message(charged(0), std::string())
+                                   : charged_message(charged(p.bytes), p.owner, p.data, p.bytes));
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const bool last = i + 1 == parts.size();
+      if (!socket.send(parts[i], last ? zmq::send_flags::dontwait : more)) {
+        // Only the first part can fail this way (ROUTER queues a message whole or not at
+        // all): the client is reply_hwm messages behind. The parts left free their charges.
+        return discard(client, "it is " + std::to_string(options.reply_hwm) + " replies behind (reply_hwm)");
+      }
     }
   } catch (const zmq::error_t &e) {
     if (e.num() == ETERM)
       throw;
+    if (e.num() == EHOSTUNREACH) { // the client left before its reply: nobody to tell
+      n_undeliverable.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    log_warning("control", "reply to client " + client_name(client) + " not sent: " + e.what());
+    n_undeliverable.fetch_add(1, std::memory_order_relaxed);
+    return;
   }
+  cut_off.erase(client);
+}
+
+ControlError ControlServer::Impl::limit_error(Admission a, const std::string &client) const {
+  const ReplyLimits &l = budget->limits();
+  if (a == Admission::OverClient)
+    return error(v1::ERROR_CODE_BUSY, "replies this client has not read hold " + std::to_string(budget->held(client)) +
+                                          " bytes, the limit per client is " + std::to_string(l.client_bytes) +
+                                          " bytes; read the replies, then retry");
+  return error(v1::ERROR_CODE_BUSY, "replies control clients have not read hold " +
+                                        std::to_string(budget->held_total()) + " bytes, the limit for all clients is " +
+                                        std::to_string(l.global_bytes) + " bytes; retry later");
+}
+
+std::optional<ControlError> ControlServer::Impl::over_reply_limit(const std::vector<zmq::message_t> &envelope,
+                                                                  std::size_t bytes) const {
+  const std::string client = envelope.empty() ? std::string() : envelope.front().to_string();
+  const Admission a = budget->admit(client, bytes, false);
+  if (a == Admission::Accept)
+    return std::nullopt;
+  return limit_error(a, client);
+}
+
+void ControlServer::Impl::discard(const std::string &client, const std::string &why) {
+  n_discarded.fetch_add(1, std::memory_order_relaxed);
+  if (cut_off.insert(client).second) {
+    n_cut_off.fetch_add(1, std::memory_order_relaxed);
+    log_warning("control", "client " + client_name(client) + " is cut off: " + why + " (" +
+                               std::to_string(budget->held(client)) +
+                               " bytes held); its requests are discarded unanswered until it reads");
+  }
+}
+
+void ControlServer::Impl::give_back_memory() {
+  const std::size_t held = budget->held_total();
+  trim_mark = std::max(trim_mark, held);
+  if (!cut_off.empty())
+    std::erase_if(cut_off, [&](const std::string &c) { return budget->held(c) == 0; });
+  const auto now = Clock::now();
+  const bool again = trim_again && now >= *trim_again;
+  if (!again && (trim_mark < options.trim_after_bytes || held > trim_mark / 8))
+    return;
+  // glibc keeps freed heap for reuse; after a large release, hand it back. ZeroMQ frees a
+  // departed client's connection state a little after its replies: trim once more later.
+  ::malloc_trim(0);
+  n_trims.fetch_add(1, std::memory_order_relaxed);
+  trim_mark = held;
+  trim_again = again ? std::nullopt : std::optional<Clock::time_point>(now + std::chrono::seconds(1));
+}
+
+void ControlServer::Impl::fill_control_stats(v1::ControlStats &stats) const {
+  const ReplyBudgetCounters b = budget->counters();
+  stats.set_requests(n_requests.load(std::memory_order_relaxed));
+  stats.set_errors(n_errors.load(std::memory_order_relaxed));
+  stats.set_busy(n_busy.load(std::memory_order_relaxed));
+  stats.set_timeouts(n_timeouts.load(std::memory_order_relaxed));
+  stats.set_replies_refused(n_refused.load(std::memory_order_relaxed));
+  stats.set_requests_discarded(n_discarded.load(std::memory_order_relaxed));
+  stats.set_clients_cut_off(n_cut_off.load(std::memory_order_relaxed));
+  stats.set_replies_undeliverable(n_undeliverable.load(std::memory_order_relaxed));
+  stats.set_reply_bytes_held(b.held_bytes);
+  stats.set_peak_reply_bytes_held(b.peak_held_bytes);
+  stats.set_clients_holding(std::uint32_t(b.clients_holding));
+  stats.set_reply_bytes_limit(budget->limits().global_bytes);
+  stats.set_client_reply_bytes_limit(budget->limits().client_bytes);
+  stats.set_memory_trims(n_trims.load(std::memory_order_relaxed));
 }
 
 } // namespace polar::control

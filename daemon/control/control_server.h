@@ -15,6 +15,14 @@
 // reply. Pending requests are bounded (BUSY beyond the limit) and answered with TIMEOUT at
 // their deadline, so a slow handler never stalls other clients. Destroying the server
 // stops the thread promptly; completions that outlive it are ignored.
+//
+// Back-pressure (proto/README.md §4): every reply part is charged to a ReplyBudget until
+// ZeroMQ frees it (control/charged_message.h). A reply that would take its client over
+// reply_limits.client_bytes, or all clients over reply_limits.global_bytes, is replaced by
+// a BUSY error naming the limit and what is held; a client that has filled even the room
+// kept for those errors is cut off: its requests are discarded (counted, logged once) until
+// it reads. ROUTER_MANDATORY makes any reply ZeroMQ cannot queue an error the server sees
+// and counts, never a silent drop.
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -26,6 +34,7 @@
 #include "config/daemon_config.h"
 #include "control/completion.h"
 #include "control/control_handler.h"
+#include "control/reply_budget.h"
 #include "core/status.h"
 
 namespace polar::control {
@@ -37,7 +46,14 @@ struct ControlServerOptions {
   std::chrono::milliseconds default_snapshot_timeout{2000};
   std::chrono::milliseconds max_snapshot_timeout{30000};
   std::chrono::milliseconds poll_interval{100}; // upper bound of one wait; wake-ups are immediate
-  int reply_hwm = 16; // replies queued per client that does not read before ZeroMQ drops them
+  // Messages ZeroMQ may queue per client (ZMQ_SNDHWM); 0: no count limit, the byte limits
+  // below bound what a client that does not read can hold. A reply over it is not queued:
+  // the client is cut off and counted, as for the byte limits.
+  int reply_hwm = 0;
+  ReplyLimits reply_limits;
+  // After reply bytes held fell from at least this much to an eighth of it, free heap is
+  // given back to the system (malloc_trim), so memory returns when clients leave.
+  std::size_t trim_after_bytes = std::size_t(16) << 20;
 };
 
 struct ControlServerCounters {
@@ -47,6 +63,14 @@ struct ControlServerCounters {
   std::uint64_t busy = 0;         // ... of which BUSY
   std::uint64_t timeouts = 0;     // ... of which TIMEOUT
   std::uint64_t snapshots = 0;    // snapshots served
+  std::uint64_t replies_refused = 0;      // replies replaced by BUSY: a reply byte limit (in busy too)
+  std::uint64_t requests_discarded = 0;   // unanswered: their client was cut off
+  std::uint64_t clients_cut_off = 0;      // times a client was cut off (once per episode)
+  std::uint64_t replies_undeliverable = 0; // the client had gone when its reply was sent
+  std::uint64_t reply_bytes_held = 0;     // reply bytes ZeroMQ holds for clients now
+  std::uint64_t peak_reply_bytes_held = 0;
+  std::uint64_t clients_holding = 0;      // clients with replies ZeroMQ still holds
+  std::uint64_t memory_trims = 0;         // heap given back after reply bytes were released
 };
 
 class ControlServer {

@@ -43,6 +43,7 @@ public:
   std::atomic<bool> drop_snapshots{false};
   std::atomic<bool> throw_in_snapshot{false};
   std::atomic<bool> snapshot_at_once{false}; // answer with an empty-planes error at once
+  std::atomic<bool> camera_away{false};      // snapshot_expired says UNAVAILABLE
 
   v1::StatusReply status() override {
     if (throw_in_status)
@@ -90,6 +91,13 @@ public:
     std::lock_guard lock(mutex_);
     snapshots_.push_back(std::move(done));
     cv_.notify_all();
+  }
+
+  ControlError snapshot_expired(std::chrono::milliseconds timeout) override {
+    if (camera_away)
+      return ControlError{v1::ERROR_CODE_UNAVAILABLE,
+                          "no frame within " + std::to_string(timeout.count()) + " ms: the camera is Reopening", {}};
+    return ControlHandler::snapshot_expired(timeout);
   }
 
   // Waits until `n` snapshots are pending in the handler.
@@ -200,6 +208,26 @@ protected:
     EXPECT_EQ(r->request_id(), id);
     ASSERT_TRUE(r->has_status()) << r->DebugString();
     EXPECT_EQ(r->status().daemon_version(), "test-1");
+  }
+
+  // Waits until the server has read `n` requests.
+  bool wait_requests(std::uint64_t n, std::chrono::milliseconds timeout = 5000ms) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (server->counters().requests < n)
+      if (std::chrono::steady_clock::now() > end)
+        return false;
+      else
+        std::this_thread::sleep_for(5ms);
+    return true;
+  }
+  bool wait_bytes_held(std::uint64_t n, std::chrono::milliseconds timeout = 3000ms) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (server->counters().reply_bytes_held != n)
+      if (std::chrono::steady_clock::now() > end)
+        return false;
+      else
+        std::this_thread::sleep_for(5ms);
+    return true;
   }
 
   zmq::context_t ctx;
@@ -597,6 +625,155 @@ TEST_F(ControlServerTest, ShutdownIsPromptWithPendingRequestsAndLateCompletionsA
   EXPECT_TRUE(pending->expired());
   (*pending)(make_snapshot_frame(4, 2, 1)); // no server any more: nothing happens
   EXPECT_FALSE(client.reply(100ms).has_value());
+}
+
+TEST_F(ControlServerTest, TenThousandPipelinedRequestsFromOneSocketAreAllAnswered) {
+  start();
+  Client client(ctx, server->endpoint());
+  constexpr std::uint64_t kRequests = 10000;
+  for (std::uint64_t id = 1; id <= kRequests; ++id)
+    client.send(status_request(id));
+  std::vector<bool> seen(kRequests + 1, false);
+  std::uint64_t replies = 0, errors = 0;
+  while (replies < kRequests) {
+    auto r = client.reply(5000ms);
+    if (!r)
+      break;
+    ASSERT_GE(r->request_id(), 1u);
+    ASSERT_LE(r->request_id(), kRequests);
+    EXPECT_FALSE(seen[r->request_id()]) << "request " << r->request_id() << " answered twice";
+    seen[r->request_id()] = true;
+    ++replies;
+    errors += r->has_error();
+  }
+  EXPECT_EQ(replies, kRequests) << "every request is answered (a reply or an error), none vanish";
+  EXPECT_EQ(errors, 0u) << "10,000 status replies fit in the default per-client limit";
+  const auto c = server->counters();
+  EXPECT_EQ(c.requests_discarded, 0u);
+  EXPECT_EQ(c.replies_undeliverable, 0u);
+  EXPECT_GT(c.peak_reply_bytes_held, 0u);
+  EXPECT_TRUE(wait_bytes_held(0)) << "all read: nothing held";
+}
+
+// inproc: what the client has not read stays in the server's pipe, so the test controls
+// exactly what is held (tcp would add kernel buffers in between).
+TEST_F(ControlServerTest, AClientThatDoesNotReadGetsBusyNamingItsLimitThenIsCutOffAndCounted) {
+  ControlServerOptions options;
+  options.reply_limits.client_bytes = 20000;
+  options.reply_limits.client_error_bytes = 4000;
+  start(options, "inproc://backpressure-client");
+  Client reader(ctx, server->endpoint()), idle(ctx, server->endpoint());
+  constexpr std::uint64_t kRequests = 80;
+  for (std::uint64_t id = 1; id <= kRequests; ++id)
+    idle.send(status_request(id));
+  ASSERT_TRUE(wait_requests(kRequests));
+  // While it holds its share, another client is served as usual.
+  expect_status_works(reader, 1000);
+  auto held = server->counters();
+  EXPECT_LE(held.reply_bytes_held, 20000u + 4000u + 4000u) << "its replies, its BUSY errors, the reader's reply";
+  EXPECT_GT(held.requests_discarded, 0u);
+  EXPECT_EQ(held.clients_cut_off, 1u);
+
+  std::uint64_t statuses = 0, busy = 0, last_status = 0;
+  std::vector<bool> seen(kRequests + 1, false);
+  while (auto r = idle.reply(300ms)) {
+    ASSERT_LE(r->request_id(), kRequests);
+    seen[r->request_id()] = true;
+    if (r->has_status()) {
+      ++statuses;
+      last_status = r->request_id();
+      EXPECT_EQ(busy, 0u) << "replies come in order: statuses, then BUSY";
+    } else {
+      ASSERT_TRUE(r->has_error());
+      EXPECT_EQ(r->error().code(), v1::ERROR_CODE_BUSY);
+      EXPECT_NE(r->error().message().find("the limit per client is 20000 bytes"), std::string::npos)
+          << r->error().message();
+      ++busy;
+    }
+  }
+  EXPECT_GT(statuses, 5u);
+  EXPECT_GT(busy, 0u) << "the first request over the limit is told so";
+  EXPECT_GT(last_status, 0u);
+  const auto c = server->counters();
+  EXPECT_EQ(statuses + busy + c.requests_discarded, kRequests) << "answered, refused or counted: none vanish";
+  EXPECT_EQ(c.replies_refused + (busy - c.replies_refused), busy);
+  // Having read, it is served again.
+  expect_status_works(idle, 5000);
+  EXPECT_TRUE(wait_bytes_held(0));
+  EXPECT_EQ(server->counters().clients_holding, 0u);
+}
+
+TEST_F(ControlServerTest, TheGlobalLimitRefusesSnapshotsWithBusyAndClientsThatLeaveGiveTheirBytesBack) {
+  ControlServerOptions options;
+  options.reply_limits.global_bytes = 200000;
+  options.reply_limits.client_bytes = 190000;
+  start(options, "inproc://backpressure-global");
+  auto idle = std::make_unique<Client>(ctx, server->endpoint());
+  Client other(ctx, server->endpoint());
+  // 64x64: six planes of about 90 KB together; the idle client takes two and stops reading.
+  for (std::uint64_t id = 1; id <= 2; ++id) {
+    idle->send(snapshot_request(id));
+    ASSERT_TRUE(handler.wait_snapshots(1));
+    (*handler.take_snapshot())(make_snapshot_frame(64, 64, unsigned(id)));
+    ASSERT_TRUE(wait_requests(id));
+  }
+  std::this_thread::sleep_for(100ms);
+  const auto held = server->counters().reply_bytes_held;
+  EXPECT_GT(held, 150000u);
+  EXPECT_LE(held, 200000u);
+  // Another client's snapshot would go over the limit for all: BUSY at once, naming it.
+  other.send(snapshot_request(10));
+  auto r = other.reply();
+  ASSERT_TRUE(r.has_value());
+  ASSERT_TRUE(r->has_error()) << r->DebugString();
+  EXPECT_EQ(r->error().code(), v1::ERROR_CODE_BUSY);
+  EXPECT_NE(r->error().message().find("the limit for all clients is 200000 bytes"), std::string::npos)
+      << r->error().message();
+  // Status (small) still fits.
+  expect_status_works(other, 11);
+  // The idle client leaves without reading: its bytes are given back.
+  idle.reset();
+  EXPECT_TRUE(wait_bytes_held(0)) << server->counters().reply_bytes_held << " bytes still held";
+  other.send(snapshot_request(12));
+  ASSERT_TRUE(handler.wait_snapshots(1));
+  (*handler.take_snapshot())(make_snapshot_frame(64, 64, 12));
+  auto parts = other.receive_parts();
+  ASSERT_TRUE(parts.has_value());
+  ASSERT_TRUE(r->ParseFromArray((*parts)[0].data(), int((*parts)[0].size())));
+  EXPECT_TRUE(r->has_snapshot()) << r->DebugString();
+}
+
+TEST_F(ControlServerTest, ASnapshotThatExpiresIsAnsweredWithTheHandlersReason) {
+  start();
+  handler.camera_away = true;
+  Client client(ctx, server->endpoint());
+  client.send(snapshot_request(81, 150));
+  ASSERT_TRUE(handler.wait_snapshots(1));
+  const auto t0 = std::chrono::steady_clock::now();
+  auto r = client.reply();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 100ms) << "answered at the deadline, not before";
+  ASSERT_TRUE(r->has_error());
+  EXPECT_EQ(r->error().code(), v1::ERROR_CODE_UNAVAILABLE);
+  EXPECT_NE(r->error().message().find("within 150 ms: the camera is Reopening"), std::string::npos)
+      << r->error().message();
+}
+
+TEST_F(ControlServerTest, StatusCarriesTheControlCounters) {
+  ControlServerOptions options;
+  options.reply_limits.global_bytes = 123456789;
+  start(options);
+  Client client(ctx, server->endpoint());
+  client.send(status_request(1));
+  ASSERT_TRUE(client.reply().has_value());
+  client.send(status_request(2));
+  auto r = client.reply();
+  ASSERT_TRUE(r.has_value() && r->has_status());
+  const auto &c = r->status().control();
+  EXPECT_EQ(c.requests(), 2u);
+  EXPECT_EQ(c.reply_bytes_limit(), 123456789u);
+  EXPECT_EQ(c.client_reply_bytes_limit(), options.reply_limits.client_bytes);
+  EXPECT_GT(c.peak_reply_bytes_held(), 0u);
 }
 
 TEST_F(ControlServerTest, StartFailuresNameTheEndpoint) {
