@@ -1,6 +1,7 @@
 #include "service/daemon.h"
 
 #include <csignal>
+#include <malloc.h>
 #include <pthread.h>
 
 #include "camera/drop_counters.h"
@@ -11,6 +12,7 @@ namespace polar {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr int kMmapThresholdBytes = 256 * 1024;
 
 v1::CameraState wire_state(camera::CameraState s) { return v1::CameraState(int(s) + 1); }
 
@@ -98,6 +100,11 @@ std::string with_prefix(const std::string &prefix, const std::string &message) {
 } // namespace
 
 Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernels::KernelSet &kernels) {
+  // Frames, planes and snapshot replies are large and short-lived; a fixed mmap threshold
+  // (glibc otherwise raises it to 32 MiB after the first such free) gives each of them its
+  // own mapping, returned to the system when freed, instead of heap that stays with the
+  // process after clients that held replies leave.
+  ::mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes);
   std::unique_ptr<Daemon> d(new Daemon(std::move(config)));
   const DaemonConfig &c = d->config_;
   auto publisher = publish::FramePublisher::create(d->context_, c.publish, c.camera.serial);
@@ -256,6 +263,8 @@ v1::StatusReply Daemon::status() {
   }
   for (const auto &t : publisher_->topics())
     r.add_topics(t);
+  // The control server adds its own counters to these.
+  r.mutable_control()->set_snapshots_waited(snapshots_waited_);
   return r;
 }
 
@@ -349,13 +358,25 @@ void Daemon::reload_config(const v1::ReloadConfigRequest &request, control::Comp
   done(std::move(reply));
 }
 
+// A snapshot waits for the next frame whatever the camera's state: a camera that is
+// reconnecting may well be back within the request's timeout (the supervisor reopens it),
+// and the client asked to wait that long. Only at the deadline does the state matter.
 void Daemon::snapshot(control::Completion<control::SnapshotFrame> done) {
   if (camera_->state() != camera::CameraState::Streaming)
-    return done(control::ControlError{v1::ERROR_CODE_UNAVAILABLE,
-                                      std::string("no frames: the camera is ") +
-                                          std::string(camera::camera_state_name(camera_->state())),
-                                      ""});
+    ++snapshots_waited_;
   pipeline_->request_snapshot(std::move(done));
+}
+
+control::ControlError Daemon::snapshot_expired(std::chrono::milliseconds timeout) {
+  const auto cam = camera_->status();
+  const std::string waited = std::to_string(timeout.count()) + " ms (snapshot.timeout_ms)";
+  if (cam.state != camera::CameraState::Streaming)
+    return {v1::ERROR_CODE_UNAVAILABLE,
+            "no frame within " + waited + ": the camera is " + std::string(camera::camera_state_name(cam.state)) +
+                (cam.last_error.empty() ? std::string() : " (" + cam.last_error + ")"),
+            ""};
+  return {v1::ERROR_CODE_TIMEOUT, "no complete frame arrived within " + waited + " although the camera is Streaming",
+          ""};
 }
 
 } // namespace polar

@@ -6,6 +6,7 @@
 // sd_notify STATUS= and WATCHDOG=1 (only while the pipeline threads check in); the camera
 // supervisor, pipeline and control server have their own (see their headers).
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -45,6 +46,7 @@ public:
   void reload_config(const v1::ReloadConfigRequest &request,
                      control::Completion<v1::ReloadConfigReply> done) override;
   void snapshot(control::Completion<control::SnapshotFrame> done) override;
+  control::ControlError snapshot_expired(std::chrono::milliseconds timeout) override;
 
 private:
   explicit Daemon(DaemonConfig config);
@@ -61,6 +63,7 @@ private:
   std::unique_ptr<FramePipeline> pipeline_;
   std::unique_ptr<control::ControlServer> control_;
   SystemdNotifier systemd_;
+  std::uint64_t snapshots_waited_ = 0; // control server thread only
 };
 
 } // namespace polar
