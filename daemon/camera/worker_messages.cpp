@@ -174,6 +174,9 @@ Result<WorkerMessage> decode_frame(const pb::Frame &f) {
     return g.status();
   if (f.frame_id() == 0)
     return refuse("frame_id 0 (block ids start at 1)");
+  // polard numbers sessions as the dead workers' sessions plus this one's: keep that sum sane.
+  if (f.session() == 0 || f.session() > kMaxWorkerSession)
+    return refuse("frame session=" + num(f.session()) + " is outside 1.." + num(kMaxWorkerSession));
   const std::uint64_t expected = image_bytes(*g->format, g->width, g->height);
   if (f.bytes() != expected)
     return refuse("frame bytes=" + num(f.bytes()) + ", but " + std::to_string(g->width) + "x" +
@@ -223,6 +226,8 @@ Result<WorkerMessage> decode_status(const pb::StatusMsg &s) {
   if (!last_error)
     return last_error.status();
   st.last_error = *last_error;
+  if (s.session() > kMaxWorkerSession)
+    return refuse("status session=" + num(s.session()) + " is outside 0.." + num(kMaxWorkerSession));
   st.session = s.session();
   st.last_outage_s = s.last_outage_s();
   if (s.has_info()) {

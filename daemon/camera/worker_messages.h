@@ -36,6 +36,8 @@ inline constexpr int kMaxWorkerFrameSide = 16384;
 // queue_capacity + 1 such frames.
 inline constexpr std::uint32_t kMaxWorkerRingSlots = 64;
 inline constexpr std::uint64_t kMaxWorkerSlotBytes = std::uint64_t(128) << 20;
+// Largest camera session number a worker may report (it counts its opens from 1).
+inline constexpr std::uint64_t kMaxWorkerSession = std::uint64_t(1) << 32;
 // GigE Vision 1.x block ids: 1..65535, wrapping to 1.
 inline constexpr std::uint64_t kFrameIdPeriod = 65535;
 
@@ -83,6 +85,7 @@ using WorkerMessage = std::variant<WorkerFrame, WorkerRing, WorkerStateChange, W
 // over kMaxWorkerMessageBytes, not a FromWorker message, no body, a state/level/error code
 // out of range, text over kMaxWorkerTextBytes, a frame with an unknown pixel format, a
 // width/height/offset out of range, an odd width or height (the mosaic is 2x2), frame id 0,
+// a session of 0 or over kMaxWorkerSession,
 // `bytes` other than image_bytes() of the geometry, a ring with 0 or too many slots or
 // slots too small or too big.
 Result<WorkerMessage> decode_worker_message(std::span<const std::uint8_t> bytes);

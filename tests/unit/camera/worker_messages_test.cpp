@@ -94,6 +94,12 @@ TEST(WorkerMessages, RefusesFramesThatDoNotAddUp) {
 
   m = frame_message(0);
   EXPECT_REFUSED(m, "frame_id 0");
+
+  m = frame_message();
+  m.mutable_frame()->set_session(0);
+  EXPECT_REFUSED(m, "frame session=0 is outside 1..4294967296");
+  m.mutable_frame()->set_session(~std::uint64_t(0));
+  EXPECT_REFUSED(m, "frame session=18446744073709551615 is outside");
 }
 
 TEST(WorkerMessages, RefusesOutOfRangeFieldsOfTheOtherMessages) {
@@ -115,6 +121,10 @@ TEST(WorkerMessages, RefusesOutOfRangeFieldsOfTheOtherMessages) {
   m.Clear();
   m.mutable_status()->set_state(5);
   EXPECT_REFUSED(m, "status state=5 is not a camera state");
+  m.mutable_status()->set_state(2);
+  m.mutable_status()->set_session((std::uint64_t(1) << 32) + 1);
+  EXPECT_REFUSED(m, "status session=4294967297 is outside 0..4294967296");
+  m.mutable_status()->set_session(1);
   m.mutable_status()->set_state(2);
   m.mutable_status()->mutable_geometry()->set_pixel_format("Mono12p");
   m.mutable_status()->mutable_geometry()->set_width(7);
