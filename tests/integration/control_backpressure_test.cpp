@@ -232,8 +232,13 @@ TEST_F(ControlBackpressureTest, TenThousandPipelinedRequestsFromOneSocketAreEach
     duplicates += !answered.insert(r->request_id()).second;
     errors += r->has_error();
   }
+  auto st = status(s, kRequests + 1);
+  ASSERT_TRUE(st.has_value());
   std::cout << "[figures] 10000 pipelined status requests: " << answered.size() << " answered (" << errors
-            << " errors), " << kRequests - answered.size() << " lost, " << duplicates << " duplicates" << std::endl;
+            << " errors), " << kRequests - answered.size() << " lost, " << duplicates
+            << " duplicates; reply bytes held at most " << st->control().peak_reply_bytes_held() << ", discarded "
+            << st->control().requests_discarded() << "; one status reply " << st->ByteSizeLong() << " bytes" << std::endl;
+  EXPECT_EQ(st->control().requests_discarded(), 0u);
   EXPECT_EQ(answered.size(), kRequests) << "lost: " << kRequests - answered.size();
   EXPECT_EQ(duplicates, 0u);
   EXPECT_EQ(*answered.begin(), 1u);
