@@ -15,7 +15,7 @@
 namespace polar::control {
 
 struct ReplyLimits {
-  std::size_t global_bytes = std::size_t(128) << 20; // all clients together
+  std::size_t global_bytes = std::size_t(96) << 20; // all clients together
   std::size_t client_bytes = std::size_t(64) << 20;  // one client (routing id)
   // Room above each limit for the small BUSY errors that say a limit was reached; a client
   // that has filled even that is cut off (its requests are discarded, counted) until it reads.

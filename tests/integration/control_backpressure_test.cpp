@@ -30,7 +30,7 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-// polard's documented bound (proto/README.md §4): reply bytes for all clients 128 MiB plus
+// polard's documented bound (proto/README.md §4): reply bytes for all clients 96 MiB plus
 // 8 MiB for errors, plus the frames those replies keep alive; the issue asks for <= 200 MB.
 constexpr double kBoundMB = 200;
 constexpr double kReturnMB = 20;
