@@ -113,9 +113,18 @@ struct ControlServer::Impl {
   void deliver_outcomes();
   void expire(Clock::time_point now);
   void forget(std::unordered_map<std::uint64_t, Pending>::iterator it);
-  void send_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id, const ControlError &e);
+  // Both return whether the reply (or the BUSY that replaced it) was queued; one that was
+  // not is counted as discarded or undeliverable, and not as an answer.
+  bool queue_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id, const ControlError &e);
+  bool queue_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
+                   const std::vector<publish::EncodedPlane> &planes = {});
+  void send_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id, const ControlError &e) {
+    (void)queue_error(std::move(envelope), request_id, e);
+  }
   void send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
-                  const std::vector<publish::EncodedPlane> &planes = {});
+                  const std::vector<publish::EncodedPlane> &planes = {}) {
+    (void)queue_reply(std::move(envelope), reply, planes);
+  }
   // BUSY when replies already held leave no room for one of `bytes` for this client.
   std::optional<ControlError> over_reply_limit(const std::vector<zmq::message_t> &envelope, std::size_t bytes) const;
   ControlError limit_error(Admission a, const std::string &client) const;
@@ -401,11 +410,6 @@ void ControlServer::Impl::deliver_outcomes() {
     auto envelope = std::move(it->second.envelope);
     o.reply.set_request_id(it->second.request_id);
     forget(it);
-    if (o.reply.has_error()) {
-      n_errors.fetch_add(1, std::memory_order_relaxed);
-      if (o.reply.error().code() == v1::ERROR_CODE_TIMEOUT)
-        n_timeouts.fetch_add(1, std::memory_order_relaxed);
-    }
     if (o.reply.has_snapshot()) {
       const std::uint64_t n = n_snapshots.fetch_add(1, std::memory_order_relaxed) + 1;
       o.reply.mutable_snapshot()->mutable_header()->set_sequence(n);
@@ -440,15 +444,8 @@ void ControlServer::Impl::expire(Clock::time_point now) {
   }
 }
 
-void ControlServer::Impl::send_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id,
+bool ControlServer::Impl::queue_error(std::vector<zmq::message_t> envelope, std::uint64_t request_id,
                                      const ControlError &e) {
-  n_errors.fetch_add(1, std::memory_order_relaxed);
-  if (e.code == v1::ERROR_CODE_BAD_REQUEST)
-    n_bad.fetch_add(1, std::memory_order_relaxed);
-  else if (e.code == v1::ERROR_CODE_BUSY)
-    n_busy.fetch_add(1, std::memory_order_relaxed);
-  else if (e.code == v1::ERROR_CODE_TIMEOUT)
-    n_timeouts.fetch_add(1, std::memory_order_relaxed);
   // Clients cause these at will: debug level only, so a noisy client cannot flood the log.
   log_debug("control", "request " + std::to_string(request_id) + ": " + v1::ErrorCode_Name(e.code) + ": " + e.message);
   v1::Reply reply;
@@ -457,15 +454,15 @@ void ControlServer::Impl::send_error(std::vector<zmq::message_t> envelope, std::
   err->set_code(e.code);
   err->set_message(e.message);
   err->set_field(e.field);
-  send_reply(std::move(envelope), reply);
+  return queue_reply(std::move(envelope), reply);
 }
 
-void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
+bool ControlServer::Impl::queue_reply(std::vector<zmq::message_t> envelope, const v1::Reply &reply,
                                      const std::vector<publish::EncodedPlane> &planes) {
   std::string bytes;
   if (!reply.SerializeToString(&bytes)) {
     log_warning("control", "request " + std::to_string(reply.request_id()) + ": the reply does not serialize");
-    return;
+    return false;
   }
   const std::string client = envelope.empty() ? std::string() : envelope.front().to_string();
   // What ZeroMQ will hold: every part (the envelope's too) with its overhead.
@@ -477,12 +474,16 @@ void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const
     last_snapshot_bytes = cost;
   const Admission admission = budget->admit(client, cost, is_error);
   if (admission != Admission::Accept) {
-    if (is_error)
-      return discard(client, "its unread replies fill even the room kept for errors");
-    n_refused.fetch_add(1, std::memory_order_relaxed);
+    if (is_error) {
+      discard(client, "its unread replies fill even the room kept for errors");
+      return false;
+    }
     ControlError e = limit_error(admission, client);
     e.message = "reply of " + std::to_string(cost) + " bytes not queued: " + e.message;
-    return send_error(std::move(envelope), reply.request_id(), e);
+    const bool queued = queue_error(std::move(envelope), reply.request_id(), e);
+    if (queued)
+      n_refused.fetch_add(1, std::memory_order_relaxed);
+    return queued;
   }
   const ReplyCharge charge{budget, client, 0};
   auto charged = [&](std::size_t n) {
@@ -511,21 +512,30 @@ void ControlServer::Impl::send_reply(std::vector<zmq::message_t> envelope, const
       if (!socket.send(parts[i], last ? zmq::send_flags::dontwait : more)) {
         // Only the first part can fail this way (ROUTER queues a message whole or not at
         // all): the client is reply_hwm messages behind. The parts left free their charges.
-        return discard(client, "it is " + std::to_string(options.reply_hwm) + " replies behind (reply_hwm)");
+        discard(client, "it is " + std::to_string(options.reply_hwm) + " replies behind (reply_hwm)");
+        return false;
       }
     }
   } catch (const zmq::error_t &e) {
     if (e.num() == ETERM)
       throw;
-    if (e.num() == EHOSTUNREACH) { // the client left before its reply: nobody to tell
-      n_undeliverable.fetch_add(1, std::memory_order_relaxed);
-      return;
-    }
-    log_warning("control", "reply to client " + client_name(client) + " not sent: " + e.what());
+    if (e.num() != EHOSTUNREACH) // EHOSTUNREACH: the client left before its reply, nobody to tell
+      log_warning("control", "reply to client " + client_name(client) + " not sent: " + e.what());
     n_undeliverable.fetch_add(1, std::memory_order_relaxed);
-    return;
+    return false;
   }
   cut_off.erase(client);
+  if (is_error) {
+    n_errors.fetch_add(1, std::memory_order_relaxed);
+    const auto code = reply.error().code();
+    if (code == v1::ERROR_CODE_BAD_REQUEST)
+      n_bad.fetch_add(1, std::memory_order_relaxed);
+    else if (code == v1::ERROR_CODE_BUSY)
+      n_busy.fetch_add(1, std::memory_order_relaxed);
+    else if (code == v1::ERROR_CODE_TIMEOUT)
+      n_timeouts.fetch_add(1, std::memory_order_relaxed);
+  }
+  return true;
 }
 
 ControlError ControlServer::Impl::limit_error(Admission a, const std::string &client) const {

@@ -696,7 +696,7 @@ TEST_F(ControlServerTest, AClientThatDoesNotReadGetsBusyNamingItsLimitThenIsCutO
   EXPECT_GT(last_status, 0u);
   const auto c = server->counters();
   EXPECT_EQ(statuses + busy + c.requests_discarded, kRequests) << "answered, refused or counted: none vanish";
-  EXPECT_EQ(c.replies_refused + (busy - c.replies_refused), busy);
+  EXPECT_EQ(c.busy, busy) << "each BUSY the client read is counted";
   // Having read, it is served again.
   expect_status_works(idle, 5000);
   EXPECT_TRUE(wait_bytes_held(0));
