@@ -158,10 +158,15 @@ TEST_F(CameraWorkerTest, StreamsBitExactFramesFromTheWorker) {
   EXPECT_FALSE(process_exists(worker)) << "stop() reaps the worker";
 }
 
+const std::vector<std::uint8_t> kCraftedDatagram = {0x00, 0x00, 0x00, 0x00, 0x82, 0x00, 0x00, 0x00, 0x00, 0x00,
+                                                    0x00, 0x00, 0x00, 0x00, 0x00, 0x05, 0xd5, 0x03, 0x3c, 0x2a};
+
 // Issue 22: one 20-byte extended-ID GVSP datagram made Aravis allocate 57 GB and abort.
+// The camera hides its stream source port (SCSP0), so the stream socket cannot be pinned
+// to it (stream_socket_pin.h) and the datagram reaches Aravis, in the worker.
 TEST_F(CameraWorkerTest, TheCraftedGvspDatagramKillsOnlyTheWorker) {
   const std::string serial = unique_serial("WD");
-  auto camera = start_camera(serial, {"--fps", "20"});
+  auto camera = start_camera(serial, {"--fps", "20", "--no-stream-source-port"});
   REQUIRE_CAMERA(camera);
   LogCapture log;
   CameraSupervisor supervisor(small_config(serial), worker_options(log.fn()));
@@ -172,10 +177,8 @@ TEST_F(CameraWorkerTest, TheCraftedGvspDatagramKillsOnlyTheWorker) {
   const std::vector<int> ports = udp_ports_of(worker);
   ASSERT_FALSE(ports.empty()) << "the worker has no UDP socket";
 
-  const std::vector<std::uint8_t> crafted = {0x00, 0x00, 0x00, 0x00, 0x82, 0x00, 0x00, 0x00, 0x00, 0x00,
-                                             0x00, 0x00, 0x00, 0x00, 0x00, 0x05, 0xd5, 0x03, 0x3c, 0x2a};
   for (int port : ports)
-    send_udp(port, crafted);
+    send_udp(port, kCraftedDatagram);
   const auto sent = Clock::now();
   ASSERT_TRUE(wait_until([&] { return supervisor.status().counters.worker_crashes >= 1; }, 10s))
       << "the datagram to ports " << ::testing::PrintToString(ports) << " did not end the worker";
@@ -196,6 +199,29 @@ TEST_F(CameraWorkerTest, TheCraftedGvspDatagramKillsOnlyTheWorker) {
   EXPECT_NE(st.last_error.find("camera worker (pid " + std::to_string(worker) + ")"), std::string::npos)
       << st.last_error;
   EXPECT_NE(supervisor.worker_pid(), worker);
+}
+
+// A camera that reports SCSP0 gets a pinned stream socket: the datagram from another port
+// never reaches Aravis, and the worker streams on.
+TEST_F(CameraWorkerTest, ThePinnedStreamDropsTheCraftedDatagram) {
+  const std::string serial = unique_serial("WP");
+  auto camera = start_camera(serial, {"--fps", "20"});
+  REQUIRE_CAMERA(camera);
+  LogCapture log;
+  CameraSupervisor supervisor(small_config(serial), worker_options(log.fn()));
+  supervisor.start();
+  FrameLog frames;
+  ASSERT_TRUE(frames.frames_after(supervisor, 0, 5, 20s));
+  const pid_t worker = supervisor.worker_pid();
+  const std::vector<int> ports = udp_ports_of(worker);
+  ASSERT_FALSE(ports.empty());
+  for (int i = 0; i < 10; ++i)
+    for (int port : ports)
+      send_udp(port, kCraftedDatagram);
+  ASSERT_TRUE(frames.frames_after(supervisor, 0, 20, 20s));
+  EXPECT_EQ(supervisor.worker_pid(), worker);
+  EXPECT_EQ(supervisor.status().counters.worker_crashes, 0u);
+  EXPECT_EQ(supervisor.status().counters.losses, 0u);
 }
 
 TEST_F(CameraWorkerTest, AKilledWorkerIsRestartedAndCountedAndItsRequestsAnswered) {
