@@ -34,8 +34,10 @@ endif()
 
 # fuzzer-no-link: coverage counters everywhere, libFuzzer's main only in the targets.
 # -fno-sanitize-recover: a UBSan finding is a crash the fuzzer stops on and saves.
+# -gline-tables-only (after the build type's -g, so it wins): stack traces keep file and
+# line, and the objects are smaller (the build is about as fast).
 add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
-                    -fno-omit-frame-pointer)
+                    -fno-omit-frame-pointer -gline-tables-only)
 add_link_options(-fsanitize=address,undefined)
 
 # polar_fuzz_target(NAME SOURCES file... [LIBS target...])
