@@ -339,6 +339,39 @@ Result<WorkerMessage> decode_worker_message(std::span<const std::uint8_t> bytes)
   }
 }
 
+namespace {
+
+bool value_has_type(const FeatureValue &v, FeatureType type) {
+  switch (type) {
+  case FeatureType::Integer:
+    return std::holds_alternative<std::int64_t>(v);
+  case FeatureType::Float:
+    return std::holds_alternative<double>(v);
+  case FeatureType::Boolean:
+    return std::holds_alternative<bool>(v);
+  case FeatureType::Enumeration:
+    return std::holds_alternative<std::string>(v);
+  }
+  return false;
+}
+
+} // namespace
+
+std::string reply_mismatch(const std::vector<std::string> &asked, const NamedFeatureValues &values) {
+  if (values.size() != asked.size())
+    return std::to_string(values.size()) + " values for " + std::to_string(asked.size()) + " names";
+  for (std::size_t i = 0; i < asked.size(); ++i) {
+    if (values[i].first != asked[i])
+      return "value " + std::to_string(i) + " is named '" + values[i].first.substr(0, 64) + "', asked '" + asked[i] + "'";
+    const FeatureSpec *spec = find_allowed_feature(asked[i]);
+    if (!spec)
+      return "'" + asked[i] + "' is not an allow-listed feature";
+    if (!value_has_type(values[i].second, spec->type))
+      return asked[i] + " is not of type " + std::string(feature_type_name(spec->type));
+  }
+  return {};
+}
+
 bool frame_id_ahead(std::uint64_t last, std::uint64_t id) {
   if (last <= kFrameIdPeriod && id <= kFrameIdPeriod && last >= 1 && id >= 1) {
     const std::uint64_t d = (id + kFrameIdPeriod - last) % kFrameIdPeriod;

@@ -129,6 +129,11 @@ private:
   bool new_session_ = false;
 };
 
+// Why a worker's successful answer to a feature request does not answer it, or empty: it
+// must carry one value per name asked, in order, each named as asked and of the type of
+// that allow-listed feature (camera_features.h).
+std::string reply_mismatch(const std::vector<std::string> &asked, const NamedFeatureValues &values);
+
 // Whether `id` is ahead of `last` (see FrameAcceptor::accept).
 bool frame_id_ahead(std::uint64_t last, std::uint64_t id);
 

@@ -238,6 +238,17 @@ TEST(FrameAcceptor, FrameIdAheadRule) {
   EXPECT_FALSE(frame_id_ahead(70001, 70000));
 }
 
+TEST(WorkerMessages, ARepliedValueMustAnswerWhatWasAsked) {
+  const std::vector<std::string> asked = {"ExposureTime", "Width"};
+  EXPECT_EQ(reply_mismatch(asked, {{"ExposureTime", 5000.0}, {"Width", std::int64_t(64)}}), "");
+  EXPECT_EQ(reply_mismatch(asked, {{"ExposureTime", 5000.0}}), "1 values for 2 names");
+  EXPECT_EQ(reply_mismatch(asked, {{"Width", std::int64_t(64)}, {"ExposureTime", 5000.0}}),
+            "value 0 is named 'Width', asked 'ExposureTime'");
+  EXPECT_EQ(reply_mismatch(asked, {{"ExposureTime", std::string("5000")}, {"Width", std::int64_t(64)}}),
+            "ExposureTime is not of type " + std::string(feature_type_name(FeatureType::Float)));
+  EXPECT_EQ(reply_mismatch({"NoSuch"}, {{"NoSuch", 1.0}}), "'NoSuch' is not an allow-listed feature");
+}
+
 TEST(WorkerMessages, RoundTrips) {
   CameraStatus st;
   st.state = CameraState::Streaming;
