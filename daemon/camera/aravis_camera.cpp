@@ -11,7 +11,6 @@
 #include <fstream>
 #include <mutex>
 #include <set>
-#include <thread>
 
 #include "camera/stream_socket_pin.h"
 #include "core/clock.h"
@@ -127,24 +126,13 @@ AravisCamera::~AravisCamera() {
   stop_streaming();
   if (control_lost_handler_ != 0)
     g_signal_handler_disconnect(arv_camera_get_device(camera_.get()), control_lost_handler_);
-  // The heartbeat thread emits control-lost holding a reference to the device; if ours were
-  // dropped first, its emission would drop the last one and finalise the device on the
-  // heartbeat thread, which then joins itself (GLib-ERROR "Resource deadlock avoided" in
-  // g_thread_join, abort: seen twice in about 20 runs of ResumesAfterTheCameraIsKilledAndRestarted
-  // under load). The emission ends microseconds after our handler; let it, before releasing.
-  if (const std::int64_t at = control_lost_at_ns_.load(std::memory_order_acquire); at != 0)
-    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(at)) +
-                                  std::chrono::milliseconds(200));
   // Finalising the device joins its heartbeat thread and leaves control (GVCP writes that
   // time out, with retries, when the camera is gone).
   camera_.reset();
 }
 
 void AravisCamera::on_control_lost(void *, void *self) {
-  auto *camera = static_cast<AravisCamera *>(self);
-  camera->control_lost_at_ns_.store(std::chrono::steady_clock::now().time_since_epoch().count(),
-                                    std::memory_order_release);
-  camera->control_lost_.store(true, std::memory_order_release);
+  static_cast<AravisCamera *>(self)->control_lost_.store(true, std::memory_order_release);
 }
 
 Result<std::unique_ptr<AravisCamera>> AravisCamera::open(const CameraConfig &config, const LogFn &log) {

@@ -127,8 +127,6 @@ private:
   // Declared before the Aravis handles: the heartbeat thread that sets it is joined when
   // the device is finalised, in ~AravisCamera, before this member goes away.
   std::atomic<bool> control_lost_{false};
-  // When the control-lost handler ran (steady clock, ns): see ~AravisCamera.
-  std::atomic<std::int64_t> control_lost_at_ns_{0};
   bool lost_ = false;
   GObjectPtr<ArvCamera> camera_; // released in the destructor, after the stream
   GObjectPtr<ArvStream> stream_;
