@@ -601,6 +601,7 @@ void ControlServer::Impl::fill_control_stats(v1::ControlStats &stats) const {
   stats.set_reply_bytes_limit(budget->limits().global_bytes);
   stats.set_client_reply_bytes_limit(budget->limits().client_bytes);
   stats.set_memory_trims(n_trims.load(std::memory_order_relaxed));
+  stats.set_snapshots(n_snapshots.load(std::memory_order_relaxed));
 }
 
 } // namespace polar::control

@@ -127,21 +127,30 @@ TEST_F(ControlBackpressureTest, SixtySnapshotClientsThatNeverReadStayWithinTheBo
   const pid_t pid = daemon_->pid();
   zmq::socket_t reader = dealer(ctx_, control);
   // Warm up: a daemon that has served snapshots to clients that read them, a little late:
-  // each of 4 clients gets a frame of its own and reads after the last one, so the frame
-  // pool (pipeline max_in_flight + 2 frames kept for reuse) is full and the allocator warm.
+  // each of 6 clients gets a frame of its own (asked after the previous one was served)
+  // and reads after the last one, so the frame pool (pipeline max_in_flight + 2 frames kept
+  // for reuse) is full and the allocator warm: the baseline is a daemon in service.
   {
     std::vector<zmq::socket_t> readers;
-    for (int c = 0; c < 4; ++c)
+    for (int c = 0; c < 6; ++c)
       readers.push_back(dealer(ctx_, control));
-    for (std::uint64_t round = 0; round < 3; ++round) {
-      for (std::uint64_t c = 0; c < 4; ++c) {
-        send_request(readers[c], snapshot_request(1 + round * 4 + c, 5000));
-        std::this_thread::sleep_for(80ms); // > 2 frames at 30 fps
+    std::uint64_t sid = 1;
+    for (int round = 0; round < 2; ++round) {
+      for (auto &r : readers) {
+        auto before = status(reader, ++sid);
+        ASSERT_TRUE(before.has_value());
+        send_request(r, snapshot_request(++sid, 5000));
+        for (auto end = Clock::now() + 10s; Clock::now() < end;) {
+          auto now = status(reader, ++sid);
+          ASSERT_TRUE(now.has_value());
+          if (now->control().snapshots() > before->control().snapshots())
+            break;
+          std::this_thread::sleep_for(5ms);
+        }
       }
-      std::this_thread::sleep_for(200ms);
-      for (std::uint64_t c = 0; c < 4; ++c) {
-        auto r = receive_reply(readers[c], 10s);
-        ASSERT_TRUE(r && r->has_snapshot()) << (r ? r->DebugString() : "no reply");
+      for (auto &r : readers) {
+        auto reply = receive_reply(r, 10s);
+        ASSERT_TRUE(reply && reply->has_snapshot()) << (reply ? reply->DebugString() : "no reply");
       }
     }
   }
@@ -164,7 +173,7 @@ TEST_F(ControlBackpressureTest, SixtySnapshotClientsThatNeverReadStayWithinTheBo
   // once) and as many snapshots as the camera's frames allow are served to clients that
   // will not read them: what grew polard to 2.44 GB before replies were bounded.
   double peak = baseline;
-  std::uint64_t held_peak = 0, id = 100;
+  std::uint64_t held_peak = 0, id = 100000;
   auto sample = [&] {
     peak = std::max(peak, rss_mb(pid));
     if (auto s = status(reader, ++id))
