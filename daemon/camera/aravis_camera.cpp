@@ -571,6 +571,7 @@ BufferOutcome AravisCamera::next_buffer(RawFrame &frame, std::chrono::microsecon
   ArvBuffer *buffer = arv_stream_timeout_pop_buffer(stream, guint64(std::max<std::int64_t>(timeout.count(), 0)));
   if (!buffer)
     return BufferOutcome::None;
+  last_buffer_frame_id_ = arv_buffer_get_frame_id(buffer);
   // Whatever happens below, the buffer goes back to the stream's pool.
   struct Requeue {
     ArvStream *stream;

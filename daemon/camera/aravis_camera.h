@@ -86,6 +86,8 @@ public:
   // it to the stream at once; a good one is first copied into `frame` (data and
   // metadata except sequence/session).
   BufferOutcome next_buffer(RawFrame &frame, std::chrono::microseconds timeout);
+  // The frame id of the last buffer next_buffer() took, whatever its outcome (0: none).
+  std::uint64_t last_buffer_frame_id() const { return last_buffer_frame_id_; }
   StreamStatistics stream_statistics() const;
 
   // Set by Aravis' heartbeat thread when the GigE Vision control privilege is gone.
@@ -135,6 +137,7 @@ private:
   FrameGeometry geometry_;
   std::int64_t pixel_format_code_ = 0; // PFNC code the buffers must carry
   std::uint64_t payload_ = 0;
+  std::uint64_t last_buffer_frame_id_ = 0;
   double exposure_us_ = 0.0, gain_db_ = 0.0, frame_rate_ = 0.0;
 };
 

@@ -51,6 +51,7 @@ struct CameraCounters {
   std::uint64_t frames_mismatch = 0;   // complete but not of the configured size/format
   std::uint64_t frames_other = 0;      // aborted, wrong packet id, ...
   std::uint64_t frames_dropped = 0;    // good, but the queue was full (see DropPolicy)
+  std::uint64_t frames_missing = 0;    // ids the camera skipped: sent, never arrived (camera/frame_ids.h)
   std::uint64_t stream_underruns = 0;  // Aravis had no free buffer for a frame
   std::uint64_t losses = 0;            // sessions lost while streaming
   std::uint64_t reconnects = 0;        // sessions that streamed again after a loss

@@ -324,8 +324,12 @@ void CameraRunner::pump() {
       camera_->next_buffer(spare_, std::chrono::duration_cast<std::chrono::microseconds>(options_.poll_interval));
   const auto now = Clock::now();
   if (outcome != BufferOutcome::None) {
+    const std::uint64_t missing = frame_id_gaps_.next(camera_->last_buffer_frame_id(), session_id_,
+                                                      seconds_between(last_buffer_, now), camera_->frame_rate());
+    last_buffer_ = now;
     // Counted before the frame is queued, so a consumer that sees the frame sees it counted.
     std::lock_guard lock(mutex_);
+    counters_.frames_missing += missing;
     switch (outcome) {
     case BufferOutcome::Good:
       ++counters_.frames_good;

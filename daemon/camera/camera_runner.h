@@ -42,6 +42,7 @@
 #include "camera/camera_options.h"
 #include "camera/camera_state.h"
 #include "camera/feature_requests.h"
+#include "camera/frame_ids.h"
 #include "camera/frame_queue.h"
 #include "camera/raw_frame.h"
 #include "camera/reconnect_backoff.h"
@@ -129,7 +130,8 @@ private:
   RawFrame spare_; // storage the next frame is copied into
   std::uint64_t sequence_ = 0;
   std::uint64_t session_id_ = 0;
-  std::chrono::steady_clock::time_point last_good_, last_stats_, last_temperature_;
+  std::chrono::steady_clock::time_point last_good_, last_stats_, last_temperature_, last_buffer_;
+  FrameIdGaps frame_id_gaps_; // frames the camera sent that never arrived
   std::chrono::steady_clock::time_point outage_start_;
   bool session_streamed_ = false; // the current session delivered a good frame
   bool had_loss_ = false;         // a streaming session was lost; reconnect not yet counted

@@ -8,6 +8,8 @@ void fill_camera_drops(const CameraCounters &counters, v1::DropCounters &drops) 
   drops.set_buffer_underruns(counters.stream_underruns);
   drops.set_buffer_errors(counters.frames_mismatch + counters.frames_other);
   drops.set_queue_full(counters.frames_dropped);
+  drops.set_frame_id_gaps(counters.frames_missing);
+  drops.set_rejected_frames(counters.frames_rejected);
 }
 
 } // namespace polar::camera

@@ -42,6 +42,7 @@ void add(CameraCounters &to, const CameraCounters &c) {
   to.frames_mismatch += c.frames_mismatch;
   to.frames_other += c.frames_other;
   to.frames_dropped += c.frames_dropped;
+  to.frames_missing += c.frames_missing;
   to.stream_underruns += c.stream_underruns;
   to.losses += c.losses;
   to.reconnects += c.reconnects;
@@ -108,6 +109,7 @@ CameraStatus WorkerHost::status() const {
   c.worker_crashes = own_.worker_crashes;
   c.worker_restarts = own_.worker_restarts;
   c.frames_rejected = own_.frames_rejected;
+  c.frames_missing += own_.frames_missing;
   c.frames_dropped += queue_.dropped();
   s.counters = c;
   s.session = sessions_base_ + worker_status_.session;
@@ -427,6 +429,15 @@ void WorkerHost::handle_frame(const WorkerFrame &f, const FrameVerdict &verdict)
     std::lock_guard lock(mutex_);
     spare_.session = sessions_base_ + f.session;
     ++own_.frames_good;
+    // A worker counts the frames its camera skipped; those skipped while no worker ran show
+    // as the gap between the last worker's last frame and this one's first.
+    // A new worker's first frame may come before its first status: the rate of the last one.
+    if (worker_status_.frame_rate > 0)
+      frame_rate_seen_ = worker_status_.frame_rate;
+    const std::uint64_t missing = worker_gaps_.next(f.frame_id, own_.worker_restarts,
+                                                    seconds_between(last_frame_, now), frame_rate_seen_);
+    if (!streamed_since_start_)
+      own_.frames_missing += missing;
   }
   last_frame_ = now;
   if (!streamed_since_start_) {

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "camera/camera_options.h"
+#include "camera/frame_ids.h"
 #include "camera/frame_queue.h"
 #include "camera/frame_ring.h"
 #include "camera/reconnect_backoff.h"
@@ -98,7 +99,9 @@ private:
   CameraStatus worker_status_;   // the running worker's last status
   CameraCounters base_;          // counts of workers that are gone
   std::uint64_t sessions_base_ = 0;
-  CameraCounters own_;           // worker_crashes, worker_restarts, frames_rejected, frames_good, losses, reconnects
+  FrameIdGaps worker_gaps_;       // frames skipped between one worker's last frame and the next's first
+  double frame_rate_seen_ = 0.0;  // the camera's frame rate as a worker last reported it
+  CameraCounters own_;           // worker_crashes, worker_restarts, frames_rejected, frames_good, frames_missing, losses, reconnects
   std::string last_error_;
   double last_outage_s_ = 0.0;
   std::thread thread_;

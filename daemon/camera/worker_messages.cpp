@@ -217,6 +217,7 @@ Result<WorkerMessage> decode_status(const pb::StatusMsg &s) {
   st.counters.frames_mismatch = c.frames_mismatch();
   st.counters.frames_other = c.frames_other();
   st.counters.frames_dropped = c.frames_dropped();
+  st.counters.frames_missing = c.frames_missing();
   st.counters.stream_underruns = c.stream_underruns();
   st.counters.losses = c.losses();
   st.counters.reconnects = c.reconnects();
@@ -372,14 +373,6 @@ std::string reply_mismatch(const std::vector<std::string> &asked, const NamedFea
   return {};
 }
 
-bool frame_id_ahead(std::uint64_t last, std::uint64_t id) {
-  if (last <= kFrameIdPeriod && id <= kFrameIdPeriod && last >= 1 && id >= 1) {
-    const std::uint64_t d = (id + kFrameIdPeriod - last) % kFrameIdPeriod;
-    return d >= 1 && d < (kFrameIdPeriod + 1) / 2;
-  }
-  return id > last;
-}
-
 void FrameAcceptor::reset() {
   ring_.reset();
   session_ = 0;
@@ -461,6 +454,7 @@ std::string encode_status(const CameraStatus &st) {
   c.set_frames_mismatch(st.counters.frames_mismatch);
   c.set_frames_other(st.counters.frames_other);
   c.set_frames_dropped(st.counters.frames_dropped);
+  c.set_frames_missing(st.counters.frames_missing);
   c.set_stream_underruns(st.counters.stream_underruns);
   c.set_losses(st.counters.losses);
   c.set_reconnects(st.counters.reconnects);

@@ -18,6 +18,7 @@
 #include "camera/camera_features.h"
 #include "camera/camera_options.h"
 #include "camera/feature_requests.h"
+#include "camera/frame_ids.h"
 #include "camera/raw_frame.h"
 #include "config/daemon_config.h"
 #include "core/status.h"
@@ -38,8 +39,6 @@ inline constexpr std::uint32_t kMaxWorkerRingSlots = 64;
 inline constexpr std::uint64_t kMaxWorkerSlotBytes = std::uint64_t(128) << 20;
 // Largest camera session number a worker may report (it counts its opens from 1).
 inline constexpr std::uint64_t kMaxWorkerSession = std::uint64_t(1) << 32;
-// GigE Vision 1.x block ids: 1..65535, wrapping to 1.
-inline constexpr std::uint64_t kFrameIdPeriod = 65535;
 
 // ------------------------------------------------------------ worker -> parent
 
@@ -133,9 +132,6 @@ private:
 // must carry one value per name asked, in order, each named as asked and of the type of
 // that allow-listed feature (camera_features.h).
 std::string reply_mismatch(const std::vector<std::string> &asked, const NamedFeatureValues &values);
-
-// Whether `id` is ahead of `last` (see FrameAcceptor::accept).
-bool frame_id_ahead(std::uint64_t last, std::uint64_t id);
 
 // ------------------------------------------------------------ encoders (both sides)
 

@@ -17,10 +17,11 @@ TEST(DropCounters, EachCameraCounterLandsInItsWireField) {
   c.frames_dropped = 13;
   c.stream_underruns = 17;
   c.losses = 19; // sessions, not frames: not a drop counter
+  c.frames_missing = 31;
+  c.frames_rejected = 37;
   v1::DropCounters d;
   d.set_processing_errors(23); // the pipeline's and the publisher's fields stay theirs
   d.set_publish_errors(29);
-  d.set_frame_id_gaps(31);
   fill_camera_drops(c, d);
   EXPECT_EQ(d.incomplete_buffers(), 3u);
   EXPECT_EQ(d.buffer_timeouts(), 5u);
@@ -29,7 +30,8 @@ TEST(DropCounters, EachCameraCounterLandsInItsWireField) {
   EXPECT_EQ(d.buffer_underruns(), 17u);
   EXPECT_EQ(d.processing_errors(), 23u);
   EXPECT_EQ(d.publish_errors(), 29u);
-  EXPECT_EQ(d.frame_id_gaps(), 31u);
+  EXPECT_EQ(d.frame_id_gaps(), 31u) << "frames the camera sent that never arrived";
+  EXPECT_EQ(d.rejected_frames(), 37u);
 }
 
 TEST(DropCounters, ZeroCountersAreZeroFields) {
