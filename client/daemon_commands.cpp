@@ -54,11 +54,12 @@ int status_command(Args args) {
             << "state       " << polar::v1::CameraState_Name(s.state()).substr(13)
             << (s.last_error().empty() ? "" : "  (last error: " + s.last_error() + ")") << "\n"
             << "frames      " << s.frames_received() << " received, " << s.frames_published() << " published, "
-            << s.reconnects() << " reconnects\n"
+            << s.reconnects() << " reconnects, " << s.worker_crashes() << " camera worker crashes\n"
             << "rates       " << s.fps_in() << " fps in, " << s.fps_out() << " fps out\n"
             << "drops       incomplete " << d.incomplete_buffers() << ", timeouts " << d.buffer_timeouts()
-            << ", underruns " << d.buffer_underruns() << ", queue full " << d.queue_full() << ", processing "
-            << d.processing_errors() << ", publish " << d.publish_errors() << "\n"
+            << ", underruns " << d.buffer_underruns() << ", errors " << d.buffer_errors() << ", never arrived "
+            << d.frame_id_gaps() << ", rejected " << d.rejected_frames() << ", queue full " << d.queue_full()
+            << ", processing " << d.processing_errors() << ", publish " << d.publish_errors() << "\n"
             << "latency     p50 " << ms(s.latency().p50_ns()) << ", p90 " << ms(s.latency().p90_ns()) << ", p99 "
             << ms(s.latency().p99_ns()) << " (" << s.latency().samples() << " frames)\n"
             << "queue       " << s.queue_depth() << " / " << s.queue_capacity() << "\n"

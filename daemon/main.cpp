@@ -9,6 +9,7 @@
 #include <string_view>
 
 #include "camera/camera_worker.h"
+#include "camera/worker_capabilities.h"
 #include "config/config_checks.h"
 #include "config/daemon_config.h"
 #include "core/log.h"
@@ -126,6 +127,10 @@ int main(int argc, char **argv) {
   if (!kernels.override_note.empty())
     polar::log_warning("polard", "kernels: " + kernels.override_note);
 
+  // Only the camera worker opens the packet socket CAP_NET_RAW is granted for; polard keeps
+  // it for the workers it starts, out of its own effective set (before any thread exists).
+  if (auto s = polar::camera::drop_effective_net_raw(); !s.ok())
+    polar::log_warning("polard", "capabilities: " + s.message());
   polar::Daemon::block_signals();
   auto daemon = polar::Daemon::create(std::move(*config), kernels);
   if (!daemon.ok()) {

@@ -115,6 +115,10 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
   camera::SupervisorOptions options;
   options.queue_capacity = c.queue.depth;
   options.drop_policy = c.queue.drop_policy;
+  // Aravis parses what arrives on the stream port from anyone: it runs in a disposable
+  // child, restarted when a packet makes it abort (docs/camera-worker.md).
+  options.isolation = camera::Isolation::Process;
+  options.worker_command = {"/proc/self/exe", "--camera-worker"};
   d->camera_ = std::make_unique<camera::CameraSupervisor>(c.camera, options);
 
   auto pipeline = FramePipeline::create(c, kernels, *d->camera_, *d->publisher_);
@@ -222,6 +226,8 @@ v1::StatusReply Daemon::status() {
   r.set_state_since_ns(realtime_ns() - std::uint64_t(cam.state_seconds * 1e9));
   r.set_last_error(cam.last_error);
   r.set_reconnects(cam.counters.reconnects);
+  r.set_worker_crashes(cam.counters.worker_crashes);
+  r.set_worker_restarts(cam.counters.worker_restarts);
   r.set_uptime_s(std::chrono::duration<double>(Clock::now() - started_).count());
   r.set_daemon_version(POLAR_VERSION);
   auto *info = r.mutable_camera();
