@@ -390,7 +390,8 @@ TEST_F(CameraWorkerTest, TheWorkerReconnectsToARestartedCamera) {
   EXPECT_EQ(st.counters.losses, 1u);
   EXPECT_EQ(st.counters.reconnects, 1u);
   EXPECT_EQ(st.session, 2u);
-  EXPECT_GT(st.counters.open_failures, 0u);
+  // (Whether an open failed meanwhile depends on timing: a camera back within the worker's
+  // discovery wait is opened at the first attempt.)
 }
 
 TEST_F(CameraWorkerTest, NoWorkerCommandIsAnErrorNotACrashLoopOfTheDaemon) {
