@@ -39,6 +39,8 @@ struct SupervisorOptions {
   // Process isolation: the worker's argv (the daemon: {"/proc/self/exe", "--camera-worker"};
   // tests: the built polard). The worker's socket is its fd 3.
   std::vector<std::string> worker_command;
+  // The worker's argv[0] (what ps shows); empty: worker_command[0].
+  std::string worker_process_name;
   // Process isolation: a worker silent (no status, frame or log) this long is killed and
   // restarted. It sends status every 200 ms, also while it is reopening the camera.
   std::chrono::milliseconds worker_silence_limit{10000};

@@ -134,6 +134,8 @@ int run_camera_worker(int socket_fd) {
   sigemptyset(&none);
   pthread_sigmask(SIG_SETMASK, &none, nullptr);
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  // Started through /proc/self/exe, the process would be called "exe" in ps and top.
+  ::prctl(PR_SET_NAME, "polard-camera", 0, 0, 0);
   ::signal(SIGPIPE, SIG_IGN);
 
   Channel channel(socket_fd);

@@ -265,9 +265,12 @@ bool WorkerHost::spawn() {
     log_(LogLevel::Error, pair.message());
     return false;
   }
+  const std::string &path = options_.worker_command.front();
   std::vector<char *> argv;
   for (const auto &a : options_.worker_command)
     argv.push_back(const_cast<char *>(a.c_str()));
+  if (!options_.worker_process_name.empty())
+    argv.front() = const_cast<char *>(options_.worker_process_name.c_str());
   argv.push_back(nullptr);
   const int child_end = pair->second.get();
   const pid_t pid = ::fork();
@@ -287,7 +290,7 @@ bool WorkerHost::spawn() {
     sigemptyset(&none);
     ::sigprocmask(SIG_SETMASK, &none, nullptr);
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    ::execv(argv[0], argv.data());
+    ::execv(path.c_str(), argv.data());
     ::_exit(127);
   }
   pair->second.reset();

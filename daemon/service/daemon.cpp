@@ -119,6 +119,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
   // child, restarted when a packet makes it abort (docs/camera-worker.md).
   options.isolation = camera::Isolation::Process;
   options.worker_command = {"/proc/self/exe", "--camera-worker"};
+  options.worker_process_name = "polard";
   d->camera_ = std::make_unique<camera::CameraSupervisor>(c.camera, options);
 
   auto pipeline = FramePipeline::create(c, kernels, *d->camera_, *d->publisher_);
