@@ -7,20 +7,12 @@
 #include <cstdio>
 #include <deque>
 
+#include "core/clock.h"
+
 namespace polar::camera {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double seconds_between(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
-
-std::string seconds_text(double s) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.2f s", s);
-  return text;
-}
 
 // Open errors put their stable summary before "; " (see AravisCamera::open).
 std::string summary_of(const std::string &message) { return message.substr(0, message.find("; ")); }

@@ -11,21 +11,12 @@
 #include <cstring>
 
 #include "camera/camera_worker.h"
+#include "core/clock.h"
 
 namespace polar::camera {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double seconds_between(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
-
-std::string seconds_text(double s) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.2f s", s);
-  return text;
-}
 
 std::string exit_text(int status) {
   if (WIFSIGNALED(status))

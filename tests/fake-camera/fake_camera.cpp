@@ -13,6 +13,7 @@
 #include <sys/socket.h>
 #include <thread>
 #include <unistd.h>
+#include <vector>
 
 #include "frame_index.h"
 #include "register_map.h"
@@ -119,8 +120,9 @@ bool udp_port_free(const std::string &ipv4, std::uint16_t port) {
 // Whether this process holds a UDP socket bound to ipv4:port. ArvGvFakeCamera reports
 // itself running even when its GVCP bind failed (it then answers discovery broadcasts
 // while another camera answers the control traffic), so we look for the socket.
-bool process_owns_udp_socket(const std::string &ipv4, std::uint16_t port) {
-  const sockaddr_in want = udp_address(ipv4, port);
+// The local addresses of this process's IPv4 UDP sockets.
+std::vector<sockaddr_in> own_udp_sockets() {
+  std::vector<sockaddr_in> sockets;
   const int max_fd = std::min(::getdtablesize(), 65536);
   for (int fd = 0; fd < max_fd; ++fd) {
     sockaddr_in a{};
@@ -129,11 +131,17 @@ bool process_owns_udp_socket(const std::string &ipv4, std::uint16_t port) {
       continue;
     int type = 0;
     socklen_t type_len = sizeof type;
-    if (::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 || type != SOCK_DGRAM)
-      continue;
+    if (::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &type_len) == 0 && type == SOCK_DGRAM)
+      sockets.push_back(a);
+  }
+  return sockets;
+}
+
+bool process_owns_udp_socket(const std::string &ipv4, std::uint16_t port) {
+  const sockaddr_in want = udp_address(ipv4, port);
+  for (const sockaddr_in &a : own_udp_sockets())
     if (a.sin_port == want.sin_port && a.sin_addr.s_addr == want.sin_addr.s_addr)
       return true;
-  }
   return false;
 }
 
@@ -142,16 +150,7 @@ bool process_owns_udp_socket(const std::string &ipv4, std::uint16_t port) {
 std::optional<std::uint16_t> other_udp_port(const std::string &ipv4, std::uint16_t except_port) {
   const sockaddr_in want = udp_address(ipv4, except_port);
   std::optional<std::uint16_t> found;
-  const int max_fd = std::min(::getdtablesize(), 65536);
-  for (int fd = 0; fd < max_fd; ++fd) {
-    sockaddr_in a{};
-    socklen_t len = sizeof a;
-    if (::getsockname(fd, reinterpret_cast<sockaddr *>(&a), &len) != 0 || a.sin_family != AF_INET)
-      continue;
-    int type = 0;
-    socklen_t type_len = sizeof type;
-    if (::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &type_len) != 0 || type != SOCK_DGRAM)
-      continue;
+  for (const sockaddr_in &a : own_udp_sockets()) {
     if (a.sin_addr.s_addr != want.sin_addr.s_addr || a.sin_port == want.sin_port)
       continue;
     if (found)
