@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <google/protobuf/util/json_util.h>
@@ -11,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <sstream>
+#include <sys/mount.h>
 #include <sys/socket.h>
 #include <thread>
 #include <unistd.h>
@@ -249,6 +251,31 @@ TEST_F(PolarctlDaemonTest, RecordWritesTheCamerasRawMosaicsInTheTrainingLayout) 
   auto again = polarctl({"record", "--endpoint", control, "-o", out.string(), "--frames", "1"});
   EXPECT_EQ(again.exit_code, 1) << again.out;
   EXPECT_NE(again.out.find("not empty"), std::string::npos) << again.out;
+}
+
+// A snapshot that cannot be written whole leaves nothing that looks like one: a 600 KB tmpfs
+// holds raw.png and the first plane (320 KB) but not the second.
+TEST_F(PolarctlDaemonTest, ASnapshotOnAFullDiskLeavesNoSnapshotFile) {
+  const fs::path mnt = dir_ / "tmpfs";
+  fs::create_directories(mnt);
+  if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=600k") != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs here (" << std::strerror(errno) << ")";
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { ::umount2(p.c_str(), MNT_DETACH); }
+  } unmount{mnt};
+  const std::string serial = unique_serial("F");
+  ASSERT_NO_FATAL_FAILURE(start_camera(serial));
+  const std::string control = start_daemon(serial, "intensity,aolp,dolp");
+  ASSERT_FALSE(control.empty());
+  std::ofstream(mnt / "before.txt") << "x";
+  auto snap = polarctl({"snapshot", "--endpoint", control, "-o", mnt.string()});
+  EXPECT_EQ(snap.exit_code, 1) << snap.out;
+  EXPECT_NE(snap.out.find("No space left on device"), std::string::npos) << snap.out;
+  std::vector<std::string> left;
+  for (const auto &e : fs::directory_iterator(mnt))
+    left.push_back(e.path().filename().string());
+  EXPECT_EQ(left, std::vector<std::string>{"before.txt"}) << "a failed snapshot left files behind";
 }
 
 // status (table and --json) and snapshot as a user runs them: the snapshot's float TIFFs
