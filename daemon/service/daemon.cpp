@@ -5,6 +5,7 @@
 #include <pthread.h>
 
 #include "camera/drop_counters.h"
+#include "config/config_checks.h"
 #include "core/clock.h"
 #include "core/log.h"
 
@@ -311,6 +312,12 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
   auto fresh = load_daemon_config(source);
   if (!fresh.ok()) {
     error = fresh.message();
+    return reply;
+  }
+  // The checks of a start too (config/config_checks.h; our own ports are in use, so not
+  // those): a reload must not accept a config the next start of polard would refuse.
+  if (auto checked = check_daemon_environment(*fresh); !checked.ok()) {
+    error = checked.message() + " (the running config is kept)";
     return reply;
   }
   std::lock_guard lock(config_mutex_);

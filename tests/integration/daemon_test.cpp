@@ -387,6 +387,47 @@ TEST_F(DaemonTest, BadConfigsFailWithClearErrors) {
   EXPECT_EQ(check.exit_code, 0) << check.out;
 }
 
+// A reload runs the checks a start runs: a config the next start would refuse (here a
+// model file that is not there) is refused at once, naming it, and the running one is kept;
+// a good one is applied.
+TEST_F(DaemonTest, AReloadRefusesAConfigTheNextStartWouldRefuse) {
+  const std::string serial = unique_serial("R");
+  start_camera(serial);
+  const std::string config = write_config(serial);
+  const Endpoints ep = start_daemon(config);
+  ASSERT_FALSE(ep.control.empty());
+  const std::string original = [&] {
+    std::ifstream in(config);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }();
+  auto reload = [&] {
+    v1::Request r;
+    r.set_request_id(7);
+    r.mutable_reload_config();
+    return control(ep.control, r);
+  };
+
+  {
+    // A missing model file: the [demosaic] group is already in the file, so say it there.
+    std::string text = original;
+    const auto at = text.find("method = bilinear");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, std::string("method = bilinear").size(), "method = pfadn\nmodel = /nonexistent.pfadn");
+    std::ofstream(config) << text;
+  }
+  const v1::Reply refused = reload();
+  ASSERT_TRUE(refused.has_error()) << refused.DebugString();
+  EXPECT_EQ(refused.error().code(), v1::ERROR_CODE_INVALID_VALUE);
+  EXPECT_NE(refused.error().message().find("/nonexistent.pfadn"), std::string::npos) << refused.error().message();
+  EXPECT_NE(refused.error().message().find("running config is kept"), std::string::npos) << refused.error().message();
+  EXPECT_EQ(status(ep.control).demosaic().method(), "bilinear");
+
+  std::ofstream(config) << original << "[log]\nlevel = debug\n";
+  const v1::Reply applied = reload();
+  ASSERT_TRUE(applied.has_reload_config()) << applied.DebugString();
+  EXPECT_TRUE(applied.reload_config().applied());
+}
+
 TEST_F(DaemonTest, MalformedControlRequestsGetErrorsAndTheDaemonKeepsRunning) {
   const std::string serial = unique_serial("M");
   start_camera(serial);
