@@ -5,6 +5,7 @@
 // what is accepted.
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/status.h"
@@ -49,6 +50,16 @@ struct ControlConfig {
   int max_request_bytes = 65536;
 };
 
+// [security]: CURVE on both sockets (docs/security.md, README "Remote access").
+// server_secret_key and authorized_keys are set together or not at all; the files are
+// read and checked by the security layer (security/security_files.h), not here.
+struct SecurityConfig {
+  std::string server_secret_key; // a zcert .key_secret file; its public file drops "_secret"
+  std::string authorized_keys;   // a file or a directory of files (security/authorized_keys.h)
+  bool allow_insecure_remote = false; // serve a non-loopback endpoint without CURVE
+  bool curve() const { return !server_secret_key.empty(); }
+};
+
 struct DaemonConfig {
   std::string source; // file it came from, for messages
   CameraConfig camera;
@@ -56,6 +67,7 @@ struct DaemonConfig {
   FrameQueueConfig queue;
   PublishConfig publish;
   ControlConfig control;
+  SecurityConfig security;
   std::string log_level = "info";
 };
 
@@ -84,6 +96,14 @@ struct ConfigEntry {
 // Every effective key (defaults included), sorted by section then key; unset optional
 // camera settings are left out. Used for status and to tell what a reload changes.
 std::vector<ConfigEntry> config_entries(const DaemonConfig &config);
+
+// Whether a ZeroMQ endpoint can be reached only from this machine: ipc:// and inproc://,
+// and tcp:// whose host is 127.0.0.0/8, ::1 (also "[::1]") or "localhost". '*', 0.0.0.0,
+// an interface name or any other address is non-loopback (and so is anything unparsable).
+bool endpoint_is_loopback(std::string_view endpoint);
+// Whether the config serves a non-loopback endpoint ([publish] or [control]) without CURVE
+// while allow_insecure_remote = true: polard then warns at every start and status says so.
+bool insecure_remote(const DaemonConfig &config);
 
 // The accepted plane names, in wire order.
 const std::vector<std::string> &known_plane_names();
