@@ -223,7 +223,13 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
                       {"ERROR_CODE_UNKNOWN_FEATURE", 2}, {"ERROR_CODE_INVALID_VALUE", 3},
                       {"ERROR_CODE_BUSY", 4}, {"ERROR_CODE_TIMEOUT", 5}, {"ERROR_CODE_INTERNAL", 6},
                       {"ERROR_CODE_UNSUPPORTED", 7}, {"ERROR_CODE_UNAVAILABLE", 8},
-                      {"ERROR_CODE_READ_ONLY", 9}});
+                      {"ERROR_CODE_READ_ONLY", 9}, {"ERROR_CODE_PERMISSION_DENIED", 10}});
+  expect_field_numbers(pv::StatusReply::descriptor(),
+                       {{"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36}});
+  expect_field_numbers(pv::SecurityStats::descriptor(),
+                       {{"mechanism", 1}, {"insecure_remote", 2}, {"authorized_keys", 3}, {"subscribe_denied", 4},
+                        {"control_denied", 5}, {"requests_denied", 6}, {"subscribers", 7}});
+  expect_field_numbers(pv::Subscriber::descriptor(), {{"key_name", 1}, {"role", 2}, {"peer_address", 3}});
   expect_enum_values(pv::CameraState_descriptor(),
                      {{"CAMERA_STATE_UNSPECIFIED", 0}, {"CAMERA_STATE_IDLE", 1}, {"CAMERA_STATE_OPENED", 2},
                       {"CAMERA_STATE_STREAMING", 3}, {"CAMERA_STATE_LOST", 4},
