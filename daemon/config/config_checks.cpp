@@ -135,6 +135,20 @@ Status check_endpoint(const std::string &key, const std::string &endpoint, const
 
 } // namespace
 
+Status check_remote_access(const DaemonConfig &config) {
+  if (config.security.curve() || config.security.allow_insecure_remote)
+    return {};
+  const auto remote = first_remote_endpoint(config);
+  if (!remote)
+    return {};
+  return Status::error(config.source + ": [" + remote->first + "] endpoint=" + remote->second +
+                       " can be reached from other machines and [security] server_secret_key is not set: anyone "
+                       "there could read every frame (and, on [control], change the camera). Generate keys with "
+                       "`polarctl keygen /etc/polard/keys/server`, set [security] server_secret_key and "
+                       "authorized_keys (README, 'Remote access'), or set [security] allow_insecure_remote = true "
+                       "to serve without authentication.");
+}
+
 Status check_daemon_environment(const DaemonConfig &config, const EnvironmentCheckOptions &options) {
   const std::string &source = config.source;
   for (const auto &e : config.publish.endpoints)
@@ -142,6 +156,8 @@ Status check_daemon_environment(const DaemonConfig &config, const EnvironmentChe
       return Status::error(source + ": " + s.message());
   if (auto s = check_endpoint("[control] endpoint", config.control.endpoint, options); !s.ok())
     return Status::error(source + ": " + s.message());
+  if (auto s = check_remote_access(config); !s.ok())
+    return s;
   if (config.demosaic.method == "pfadn") {
     const std::string path = config.demosaic.model.empty() ? default_model_path() : config.demosaic.model;
     auto model = pfadn::load_model_file(path);

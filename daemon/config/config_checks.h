@@ -9,6 +9,9 @@
 //     address (107 bytes);
 //   - with method = pfadn, the model file (or the shipped default) is read and validated
 //     with the model-file loader (demosaic/pfadn/model_file.h);
+//   - an endpoint that is not loopback (endpoint_is_loopback(): '*', 0.0.0.0, an interface
+//     address) is served only with CURVE ([security] server_secret_key) or with
+//     [security] allow_insecure_remote = true (check_remote_access());
 //   - optionally (check_ports), every tcp port is free to bind.
 // The error names the key, the value and what is accepted.
 #include "config/daemon_config.h"
@@ -19,6 +22,10 @@ namespace polar {
 struct EnvironmentCheckOptions {
   bool check_ports = false; // also bind each tcp endpoint's port (and release it)
 };
+
+// The non-loopback rule alone: refuses a [publish] or [control] endpoint that other machines
+// can reach when CURVE is off and allow_insecure_remote is not set, saying how to fix it.
+Status check_remote_access(const DaemonConfig &config);
 
 Status check_daemon_environment(const DaemonConfig &config, const EnvironmentCheckOptions &options = {});
 

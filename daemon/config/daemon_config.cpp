@@ -1,12 +1,14 @@
 #include "config/daemon_config.h"
 
 #include <algorithm>
+#include <arpa/inet.h>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstring>
 #include <glib.h>
 #include <map>
+#include <netinet/in.h>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -37,6 +39,7 @@ const std::map<std::string, std::set<std::string>> &schema() {
       {"publish", {"endpoint", "planes", "dtype", "send_hwm", "preview_downscale"}},
       {"control", {"endpoint", "max_request_bytes"}},
       {"log", {"level"}},
+      {"security", {"server_secret_key", "authorized_keys", "allow_insecure_remote"}},
   };
   return s;
 }
@@ -284,7 +287,47 @@ Status check_unknown(GKeyFile *file, const std::string &source) {
   return {};
 }
 
+// The tcp host of an endpoint ("tcp://HOST:PORT"), brackets kept; nullopt when it is not tcp.
+std::optional<std::string_view> tcp_host(std::string_view endpoint) {
+  constexpr std::string_view scheme = "tcp://";
+  if (endpoint.substr(0, scheme.size()) != scheme)
+    return std::nullopt;
+  std::string_view address = endpoint.substr(scheme.size());
+  const auto colon = address.rfind(':');
+  return colon == std::string_view::npos ? address : address.substr(0, colon);
+}
+
+// A numeric IPv4 address in 127.0.0.0/8, read as ZeroMQ reads a bind address (getaddrinfo
+// with AI_NUMERICHOST, that is inet_aton: "127.1" is 127.0.0.1).
+bool ipv4_loopback(std::string_view host) {
+  in_addr address{};
+  return ::inet_aton(std::string(host).c_str(), &address) != 0 && (ntohl(address.s_addr) >> 24) == 127;
+}
+
 } // namespace
+
+bool endpoint_is_loopback(std::string_view endpoint) {
+  if (endpoint.substr(0, 6) == "ipc://" || endpoint.substr(0, 9) == "inproc://")
+    return true;
+  const auto host = tcp_host(endpoint);
+  if (!host)
+    return false;
+  // "lo" is the loopback interface's name: ZeroMQ binds its address, 127.0.0.1.
+  return *host == "localhost" || *host == "lo" || *host == "::1" || *host == "[::1]" || ipv4_loopback(*host);
+}
+
+std::optional<std::pair<std::string, std::string>> first_remote_endpoint(const DaemonConfig &config) {
+  for (const auto &e : config.publish.endpoints)
+    if (!endpoint_is_loopback(e))
+      return std::make_pair(std::string("publish"), e);
+  if (!endpoint_is_loopback(config.control.endpoint))
+    return std::make_pair(std::string("control"), config.control.endpoint);
+  return std::nullopt;
+}
+
+bool insecure_remote(const DaemonConfig &config) {
+  return !config.security.curve() && config.security.allow_insecure_remote && first_remote_endpoint(config);
+}
 
 const std::vector<std::string> &known_plane_names() {
   static const std::vector<std::string> names = {"intensity", "aolp", "dolp", "s1", "s2", "raw"};
@@ -408,6 +451,19 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   r.choice<std::string>("log", "level", c.log_level,
                         {{"debug", "debug"}, {"info", "info"}, {"warning", "warning"}, {"error", "error"}});
 
+  // [security]: the files themselves are read by the security layer (load_security), at
+  // start, by --check-config and on reload; here only what the text alone can tell.
+  auto &sec = c.security;
+  r.string("security", "server_secret_key", sec.server_secret_key, false);
+  r.string("security", "authorized_keys", sec.authorized_keys, false);
+  r.boolean("security", "allow_insecure_remote", sec.allow_insecure_remote);
+  if (sec.server_secret_key.empty() != sec.authorized_keys.empty())
+    r.set_error(source + ": [security] " +
+                (sec.server_secret_key.empty() ? "authorized_keys is set without server_secret_key"
+                                               : "server_secret_key is set without authorized_keys") +
+                ": set both [security] server_secret_key (the server's .key_secret file) and "
+                "[security] authorized_keys (the client keys it accepts) to turn CURVE on, or neither");
+
   if (!r.error().empty())
     return Status::error(r.error());
   return c;
@@ -479,6 +535,11 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
   add("control", "endpoint", c.control.endpoint);
   add("control", "max_request_bytes", std::to_string(c.control.max_request_bytes));
   add("log", "level", c.log_level);
+  if (c.security.curve()) {
+    add("security", "server_secret_key", c.security.server_secret_key);
+    add("security", "authorized_keys", c.security.authorized_keys);
+  }
+  add("security", "allow_insecure_remote", flag(c.security.allow_insecure_remote));
   std::stable_sort(out.begin(), out.end(), [](const ConfigEntry &a, const ConfigEntry &b) {
     return a.section != b.section ? a.section < b.section : a.key < b.key;
   });

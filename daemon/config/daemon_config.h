@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "core/status.h"
@@ -98,11 +99,15 @@ struct ConfigEntry {
 std::vector<ConfigEntry> config_entries(const DaemonConfig &config);
 
 // Whether a ZeroMQ endpoint can be reached only from this machine: ipc:// and inproc://,
-// and tcp:// whose host is 127.0.0.0/8, ::1 (also "[::1]") or "localhost". '*', 0.0.0.0,
-// an interface name or any other address is non-loopback (and so is anything unparsable).
+// and tcp:// whose host is a numeric IPv4 address in 127.0.0.0/8 (read as ZeroMQ reads it:
+// "127.1" too), ::1 (also "[::1]"), "localhost" or "lo" (the loopback interface). '*',
+// 0.0.0.0, any other interface name or address is non-loopback, and so is anything else.
 bool endpoint_is_loopback(std::string_view endpoint);
-// Whether the config serves a non-loopback endpoint ([publish] or [control]) without CURVE
-// while allow_insecure_remote = true: polard then warns at every start and status says so.
+// The first endpoint of [publish], then [control], that is not loopback: its group
+// ("publish" or "control") and the endpoint.
+std::optional<std::pair<std::string, std::string>> first_remote_endpoint(const DaemonConfig &config);
+// Whether the config serves a non-loopback endpoint without CURVE because
+// allow_insecure_remote = true: polard then warns at every start and status says so.
 bool insecure_remote(const DaemonConfig &config);
 
 // The accepted plane names, in wire order.

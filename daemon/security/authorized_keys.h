@@ -4,7 +4,9 @@
 // with '.' and not ending with '~', read in name order). One key per line:
 //   # role       public key (Z85, 40 characters)            name
 //   control      Yne@$w-vo<fVvi]a<NY6T1ed:M$fCG*[IaLV{hID   lab-script
-// '#' starts a comment (anywhere on a line); blank lines are ignored; role is
+// A line whose first non-blank character is '#' is a comment, and so is the rest of a line
+// after its three fields from a '#' on (not inside a field: Z85 keys may hold '#'); blank
+// lines are ignored; fields are separated by blanks (spaces, tabs); role is
 // subscribe|read|control; name is 1-64 of [A-Za-z0-9._@-], unique; a key at most once.
 // Errors are "FILE:LINE: ..." naming what is wrong and what is accepted. A world-writable
 // file or directory is refused (anyone could add a key).

@@ -75,7 +75,6 @@ private:
   ZapAuthenticator(zmq::context_t &context, AuthorizedKeys keys);
   void serve();
 
-  zmq::context_t &context_;
   std::unique_ptr<State> state_;
   std::thread thread_;
 };

@@ -126,9 +126,12 @@ TEST_F(ConfigChecks, HostsMustBeThisMachines) {
   }
   expect_error(check_daemon_environment(parsed("[camera]\nserial = A\n[control]\nendpoint = tcp://nohost:1\n")),
                "t.conf: [control] endpoint = 'tcp://nohost:1': host 'nohost'");
+  // '*' and 0.0.0.0 are reachable from other machines: without CURVE only with
+  // allow_insecure_remote (the rule itself: RemoteEndpointsNeedCurveOrTheInsecureFlag).
   for (const char *good : {"tcp://*:*", "tcp://127.0.0.1:*", "tcp://127.1:*", "tcp://0.0.0.0:0", "tcp://lo:*"})
     EXPECT_TRUE(check_daemon_environment(parsed(std::string("[camera]\nserial = A\n[publish]\nendpoint = ") + good +
-                                                "\n[control]\nendpoint = tcp://127.0.0.1:*\n"))
+                                                "\n[control]\nendpoint = tcp://127.0.0.1:*\n"
+                                                "[security]\nallow_insecure_remote = true\n"))
                     .ok())
         << good;
 }
