@@ -31,6 +31,10 @@ def _open_regular_file(path, what):
     return fd
 
 
+# The tags the probe reads: the size, and the tiles that decoders allocate by.
+_SIZE_TAGS = {256: "ImageWidth", 257: "ImageLength", 322: "TileWidth", 323: "TileLength"}
+
+
 def _tiff_size(fd, head, origin):
     order = "<" if head[:2] == b"II" else ">"
     if struct.unpack(order + "H", head[2:4])[0] == 43:
@@ -49,9 +53,9 @@ def _tiff_size(fd, head, origin):
     for i in range(count):
         entry = data[12 * i:12 * i + 12]
         tag, kind, n = struct.unpack(order + "HHI", entry[:8])
-        if tag not in (256, 257):
+        if tag not in _SIZE_TAGS:
             continue
-        name = {256: "ImageWidth", 257: "ImageLength"}[tag]
+        name = _SIZE_TAGS[tag]
         if tag in found:
             raise ImageHeaderError("%s: its TIFF directory gives %s twice" % (origin, name))
         if kind == 3:  # SHORT: the value sits in the first two bytes of the field
@@ -61,7 +65,19 @@ def _tiff_size(fd, head, origin):
         else:
             raise ImageHeaderError("%s: TIFF tag %s has type %d, not SHORT or LONG" % (origin, name, kind))
         found[tag] = value
-    return found.get(256, 0), found.get(257, 0)
+    width, height = found.get(256, 0), found.get(257, 0)
+    # Decoders size their buffers by the tile (OpenCV: 4 bytes a pixel of it), so a tile larger
+    # than the image rounded up to TIFF's tile unit of 16 only serves a huge allocation.
+    if 322 in found or 323 in found:
+        tile_width, tile_length = found.get(322, 0), found.get(323, 0)
+        if tile_width == 0 or tile_length == 0:
+            raise ImageHeaderError("%s: a tiled TIFF needs nonzero TileWidth and TileLength" % origin)
+        most_width, most_length = (width + 15) // 16 * 16, (height + 15) // 16 * 16
+        if tile_width > most_width or tile_length > most_length:
+            raise ImageHeaderError("%s: its TIFF tiles are %dx%d for a %dx%d image (a tile may be at most %dx%d, "
+                                   "the image rounded up to a multiple of 16)"
+                                   % (origin, tile_width, tile_length, width, height, most_width, most_length))
+    return width, height
 
 
 def probe_image_header(path, what="image"):

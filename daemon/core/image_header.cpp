@@ -87,17 +87,32 @@ Result<ImageHeader> parse_tiff(const ReadAt &read, const std::string &origin, bo
   h.format = "TIFF";
   h.channels = 1;        // SamplesPerPixel's default
   h.bits_per_sample = 1; // BitsPerSample's default
-  bool have_width = false, have_height = false, have_bits = false, have_samples = false;
+  struct SizeTag {
+    std::uint32_t tag;
+    const char *name;
+    bool seen = false;
+    std::uint32_t value = 0;
+  };
+  std::array<SizeTag, 6> tags = {{{256, "ImageWidth"},
+                                  {257, "ImageLength"},
+                                  {258, "BitsPerSample"},
+                                  {277, "SamplesPerPixel"},
+                                  {322, "TileWidth"},
+                                  {323, "TileLength"}}};
   for (std::uint32_t i = 0; i < count; ++i) {
     const std::uint8_t *e = &entries[std::size_t(i) * 12];
     const std::uint32_t tag = u16(e), type = u16(e + 2), n = u32(e + 4);
-    if (tag != 256 && tag != 257 && tag != 258 && tag != 277)
+    SizeTag *t = nullptr;
+    for (SizeTag &candidate : tags)
+      if (candidate.tag == tag)
+        t = &candidate;
+    if (!t)
       continue;
-    const char *name = tag == 256 ? "ImageWidth" : tag == 257 ? "ImageLength" : tag == 258 ? "BitsPerSample" : "SamplesPerPixel";
+    const char *name = t->name;
     // A tag given twice would let this probe and the decoder read different sizes (libtiff
     // keeps the first ImageWidth, this loop the last: a file declaring 8 wide here decoded
     // 4136 wide, past the pixel cap; fuzz/corpus/mosaic_file_fuzz/regression-tiff-two-widths).
-    bool &seen = tag == 256 ? have_width : tag == 257 ? have_height : tag == 258 ? have_bits : have_samples;
+    bool &seen = t->seen;
     if (seen)
       return bad(origin, std::string("is not a valid TIFF file: its first IFD has the ") + name + " tag twice");
     seen = true;
@@ -112,16 +127,33 @@ Result<ImageHeader> parse_tiff(const ReadAt &read, const std::string &origin, bo
       std::memcpy(value, e + 8, size);
     else if (!read(u32(e + 8), size, value))
       return bad(origin, std::string("is a truncated TIFF file: the value of its ") + name + " tag lies outside it");
-    const std::uint32_t v = size == 2 ? u16(value) : u32(value);
-    switch (tag) {
-    case 256: h.width = v; break;
-    case 257: h.height = v; break;
-    case 258: h.bits_per_sample = int(v); break;
-    default: h.channels = int(v); break;
-    }
+    t->value = size == 2 ? u16(value) : u32(value);
   }
-  if (!have_width || !have_height || h.width == 0 || h.height == 0)
+  const SizeTag &width = tags[0], &height = tags[1], &bits = tags[2], &samples = tags[3], &tile_width = tags[4],
+                &tile_length = tags[5];
+  if (!width.seen || !height.seen || width.value == 0 || height.value == 0)
     return bad(origin, "is not a valid TIFF file: its first IFD declares no nonzero ImageWidth and ImageLength");
+  h.width = width.value;
+  h.height = height.value;
+  if (bits.seen)
+    h.bits_per_sample = int(bits.value);
+  if (samples.seen)
+    h.channels = int(samples.value);
+  // Decoders size their buffers by the tile, not the image: OpenCV reads each tile into a
+  // 4-byte-per-pixel buffer, so an 8x8 image declaring 27168x27168 tiles took 2.95 GB
+  // (fuzz/corpus/mosaic_file_fuzz/regression-tiff-huge-tiles). TIFF tiles are multiples of
+  // 16, so a tile larger than the image rounded up to 16 only serves such an allocation.
+  if (tile_width.seen || tile_length.seen) {
+    const auto round16 = [](std::uint64_t v) { return (v + 15) / 16 * 16; };
+    if (!tile_width.seen || !tile_length.seen || tile_width.value == 0 || tile_length.value == 0)
+      return bad(origin, "is not a valid TIFF file: a tiled image needs nonzero TileWidth and TileLength");
+    if (tile_width.value > round16(h.width) || tile_length.value > round16(h.height))
+      return bad(origin, "is not a TIFF file polard reads: its tiles are " + std::to_string(tile_width.value) + "x" +
+                             std::to_string(tile_length.value) + " for a " + std::to_string(h.width) + "x" +
+                             std::to_string(h.height) + " image (a tile may be at most " +
+                             std::to_string(round16(h.width)) + "x" + std::to_string(round16(h.height)) +
+                             ", the image rounded up to a multiple of 16)");
+  }
   return h;
 }
 

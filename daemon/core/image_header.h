@@ -4,6 +4,8 @@
 // image files from outside (polarctl demosaic, recorded frames, ground truth) check the
 // declared size against a pixel cap with this before handing the file to a decoder, so a
 // small file that declares a huge image is refused before it costs memory or time.
+// A TIFF's tiles are checked too (at most the image rounded up to 16 each way): decoders
+// size their buffers by the tile.
 #include <cstdint>
 #include <span>
 #include <string>

@@ -31,6 +31,13 @@ def tiff_with_two_widths():
     return b"II*\x00" + struct.pack("<I", 8) + ifd + b"\0"
 
 
+def tiff_with_huge_tiles():
+    """An 8x8 TIFF declaring 27168x27168 tiles (OpenCV allocated 2.95 GB for it)."""
+    entries = [(256, 3, 1, 8), (257, 3, 1, 8), (258, 3, 1, 8), (322, 4, 1, 27168), (323, 4, 1, 27168)]
+    ifd = struct.pack("<H", len(entries)) + b"".join(struct.pack("<HHII", *e) for e in entries) + b"\0\0\0\0"
+    return b"II*\x00" + struct.pack("<I", 8) + ifd + b"\0"
+
+
 class RecordedFramesFromOutside(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.TemporaryDirectory()
@@ -67,6 +74,13 @@ class RecordedFramesFromOutside(unittest.TestCase):
         with self.assertRaises(recorded.RecordedDataError) as e:
             recorded.RecordedFrame(self.frame).load()
         self.assertIn("ImageWidth twice", str(e.exception))
+
+    def test_a_tiff_with_tiles_larger_than_the_image_is_refused(self):
+        path = self.frame / "mosaic.tiff"
+        path.write_bytes(tiff_with_huge_tiles())
+        with self.assertRaises(recorded.RecordedDataError) as e:
+            recorded.RecordedFrame(self.frame).load()
+        self.assertIn("tiles are 27168x27168 for a 8x8 image", str(e.exception))
 
     def test_a_fifo_is_refused_without_blocking(self):
         path = self.frame / "mosaic.png"

@@ -39,6 +39,23 @@ TEST(ImageHeaderRegression, TiffWithTwoImageWidthTagsIsRefusedBeforeDecoding) {
   EXPECT_NE(m.message().find("tag twice"), std::string::npos) << m.message();
 }
 
+// An 8x8 8-bit TIFF declaring 27168x27168 tiles: OpenCV sizes its read buffer by the
+// tile (4 bytes a pixel), so decoding it allocated 2.95 GB (found by the CI smoke run of
+// mosaic_file_fuzz). The probe refuses tiles larger than the image rounded up to 16.
+TEST(ImageHeaderRegression, TiffWithTilesLargerThanTheImageIsRefusedBeforeDecoding) {
+  const Bytes file = mosaic_fuzz_file("regression-tiff-huge-tiles");
+  auto h = check_image_header(file, "huge-tiles.tiff", {.max_pixels = 1u << 20});
+  ASSERT_FALSE(h.ok()) << "probe read " << h->width << "x" << h->height;
+  EXPECT_NE(h.message().find("its tiles are 27168x27168 for a 8x8 image"), std::string::npos) << h.message();
+  EXPECT_NE(h.message().find("at most 16x16"), std::string::npos) << h.message();
+
+  MosaicFileOptions options;
+  options.limits.max_pixels = 1u << 20;
+  auto m = decode_mosaic(file, "huge-tiles.tiff", options);
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.message().find("tiles are 27168x27168"), std::string::npos) << m.message();
+}
+
 // Each of the four tags the probe reads, given twice in a hand-made IFD, is refused by name.
 TEST(ImageHeaderRegression, AnyRepeatedSizeTagIsRefused) {
   const struct {
@@ -64,6 +81,40 @@ TEST(ImageHeaderRegression, AnyRepeatedSizeTagIsRefused) {
     ASSERT_FALSE(h.ok()) << t.name;
     EXPECT_NE(h.message().find(std::string(t.name) + " tag twice"), std::string::npos) << h.message();
   }
+}
+
+// Tiles up to the image rounded up to a multiple of 16 (TIFF's tile unit) are what tiled
+// writers produce and pass; one more unit, or a tile size given only one way, is refused.
+TEST(ImageHeaderRegression, TilesAreBoundedByTheImageRoundedUpTo16) {
+  auto tiff = [](std::uint16_t tile_width, std::uint16_t tile_length, bool both) {
+    const std::uint8_t entries = both ? 6 : 5;
+    Bytes b = {'I', 'I', 42, 0, 8, 0, 0, 0, entries, 0};
+    auto entry = [&](std::uint16_t tag, std::uint16_t value) {
+      for (std::uint8_t v : {std::uint8_t(tag), std::uint8_t(tag >> 8), std::uint8_t(3), std::uint8_t(0),
+                             std::uint8_t(1), std::uint8_t(0), std::uint8_t(0), std::uint8_t(0),
+                             std::uint8_t(value), std::uint8_t(value >> 8), std::uint8_t(0), std::uint8_t(0)})
+        b.push_back(v);
+    };
+    entry(256, 40);
+    entry(257, 24);
+    entry(258, 16);
+    entry(277, 1);
+    entry(322, tile_width);
+    if (both)
+      entry(323, tile_length);
+    b.insert(b.end(), 4, 0);
+    return b;
+  };
+  EXPECT_TRUE(parse_image_header(tiff(48, 32, true), "t.tiff").ok());
+  EXPECT_TRUE(parse_image_header(tiff(16, 16, true), "t.tiff").ok());
+  auto wide = parse_image_header(tiff(64, 32, true), "t.tiff");
+  ASSERT_FALSE(wide.ok());
+  EXPECT_NE(wide.message().find("tiles are 64x32 for a 40x24 image (a tile may be at most 48x32"), std::string::npos)
+      << wide.message();
+  EXPECT_FALSE(parse_image_header(tiff(48, 48, true), "t.tiff").ok());
+  auto half = parse_image_header(tiff(16, 0, false), "t.tiff");
+  ASSERT_FALSE(half.ok());
+  EXPECT_NE(half.message().find("needs nonzero TileWidth and TileLength"), std::string::npos) << half.message();
 }
 
 } // namespace
