@@ -7,7 +7,9 @@
 # the tree's corpus is only read), with fuzz/dict/<target>.dict if there is one, leak
 # detection on, and writes WORK_DIR/<target>/log and any crash/leak/timeout input as
 # WORK_DIR/<target>/crash-* etc. Prints one line per target (executions, exec/s,
-# coverage) and exits 1 if any target failed.
+# coverage) and exits 1 if any target failed. POLAR_FUZZ_SEED=N fixes libFuzzer's random
+# seed (the smoke run of scripts/test.sh does, so that CI replays the same mutations);
+# unset, each run draws its own, which is what a long run wants.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 [[ $# -ge 4 ]] || { echo "usage: fuzz/run.sh BUILD_DIR WORK_DIR (--seconds N | --runs N) [TARGET...]" >&2; exit 2; }
@@ -31,12 +33,13 @@ run_one() {
     echo "FAIL $t: $bin is not built (cmake --build $build --target polar_fuzz)" >"$dir/result"
     return 1
   fi
-  local dict=()
+  local dict=() seed=()
   [[ -f fuzz/dict/$t.dict ]] && dict=(-dict="fuzz/dict/$t.dict")
+  [[ -n ${POLAR_FUZZ_SEED:-} ]] && seed=(-seed="$POLAR_FUZZ_SEED")
   # -timeout: one input taking longer is a finding; -rss_limit_mb: so is more memory.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:allocator_may_return_null=1 \
     nice -n "${POLAR_FUZZ_NICE:-10}" "$bin" "${limit[@]}" -detect_leaks=1 -timeout=25 -rss_limit_mb=2560 \
-    -print_final_stats=1 -artifact_prefix="$dir/" "${dict[@]}" "$dir/corpus" "fuzz/corpus/$t" >"$dir/log" 2>&1
+    -print_final_stats=1 -artifact_prefix="$dir/" "${dict[@]}" "${seed[@]}" "$dir/corpus" "fuzz/corpus/$t" >"$dir/log" 2>&1
   local rc=$?
   local execs rate cov
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$dir/log" | tail -1)

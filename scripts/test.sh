@@ -40,7 +40,9 @@ else
     || { cat build-fuzz-configure.log; exit 1; }
   cmake --build build-fuzz -j"$jobs" --target polar_fuzz || exit 1
   rm -rf build-fuzz/smoke
-  POLAR_FUZZ_NICE=0 fuzz/run.sh build-fuzz build-fuzz/smoke --seconds "${POLAR_FUZZ_SECONDS:-30}"
+  # A fixed seed: CI replays the same mutations on the same tree; new ground is the long run's.
+  POLAR_FUZZ_NICE=0 POLAR_FUZZ_SEED=${POLAR_FUZZ_SEED:-1} \
+    fuzz/run.sh build-fuzz build-fuzz/smoke --seconds "${POLAR_FUZZ_SECONDS:-30}"
   fuzz_status=$?
 fi
 
