@@ -20,7 +20,7 @@ status=$?
 echo "== unit tests under ASan+UBSan (build-asan/)"
 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPOLAR_SANITIZE=ON >build-asan-configure.log 2>&1 \
   || { cat build-asan-configure.log; exit 1; }
-cmake --build build-asan -j"$jobs" || exit 1
+cmake --build build-asan -j"$jobs" --target polar_unit_tests || exit 1
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1:strict_string_checks=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 ctest --test-dir build-asan --output-on-failure -j"$jobs" -L unit --timeout 1800

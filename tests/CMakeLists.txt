@@ -34,7 +34,13 @@ foreach(t ${POLAR_UNIT_TESTS})
                         "(tests/unit/<layer>/, one of the POLAR_UNIT_LIBS_* of tests/CMakeLists.txt)")
   endif()
   polar_add_gtest(${t} LABEL unit LIBS ${POLAR_UNIT_LIBS_${folder}} polar_test_support)
+  get_filename_component(name ${t} NAME_WE)
+  list(APPEND POLAR_UNIT_TEST_TARGETS ${name})
 endforeach()
+# What the unit tests need and nothing else (the sanitizer build of scripts/test.sh builds
+# only this): the test programs, and the tool scene_test runs.
+add_custom_target(polar_unit_tests)
+add_dependencies(polar_unit_tests ${POLAR_UNIT_TEST_TARGETS} polar-synth)
 
 file(GLOB POLAR_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 foreach(t ${POLAR_INTEGRATION_TESTS})
