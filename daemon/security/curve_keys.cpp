@@ -228,18 +228,19 @@ Result<CurveKeyPair> load_secret_certificate(const std::string &path) {
   struct stat st {};
   if (::fstat(file->fd(), &st) != 0)
     return Status::error(file->name() + ": " + std::strerror(errno));
-  if (st.st_mode & 007)
-    return Status::error(file->name() + " has mode " + octal_mode(st.st_mode) +
-                         ": a secret key must not be readable or writable by others (run `chmod 600 " + path + "`)");
   auto text = read_certificate(*file);
   if (!text.ok())
     return text.status();
   auto keys = parse_certificate(*text, path);
   if (!keys.ok())
     return keys;
+  // What the file is first: chmod would not make a public certificate a secret one.
   if (keys->secret_z85.empty())
     return Status::error(path + ": no secret-key: this is a public certificate (.key); the secret one is the "
                                 ".key_secret file");
+  if (st.st_mode & 007)
+    return Status::error(file->name() + " has mode " + octal_mode(st.st_mode) +
+                         ": a secret key must not be readable or writable by others (run `chmod 600 " + path + "`)");
   return keys;
 }
 

@@ -12,18 +12,22 @@ void DenialLog::forget_quiet_keys(Clock::time_point now) {
 }
 
 std::optional<std::uint64_t> DenialLog::note(const std::string &key, Clock::time_point now) {
-  auto it = entries_.find(key);
-  if (it == entries_.end()) {
-    if (entries_.size() >= max_keys_)
-      forget_quiet_keys(now);
-    const std::string &slot = entries_.size() >= max_keys_ ? std::string(kOtherKeys) : key;
-    it = entries_.find(slot);
-    if (it == entries_.end()) {
-      entries_.emplace(slot, Entry{now, 0});
-      return 0;
-    }
+  if (auto it = entries_.find(key); it != entries_.end())
+    return note_entry(it->second, now);
+  if (entries_.size() >= max_keys_)
+    forget_quiet_keys(now);
+  if (entries_.size() < max_keys_) {
+    entries_.emplace(key, Entry{now, 0});
+    return 0;
   }
-  Entry &entry = it->second;
+  if (!other_keys_) {
+    other_keys_ = Entry{now, 0};
+    return 0;
+  }
+  return note_entry(*other_keys_, now);
+}
+
+std::optional<std::uint64_t> DenialLog::note_entry(Entry &entry, Clock::time_point now) {
   if (now - entry.last_logged < window_) {
     ++entry.suppressed;
     return std::nullopt;

@@ -20,13 +20,13 @@ namespace polar::security {
 class DenialLog {
 public:
   using Clock = std::chrono::steady_clock;
-  explicit DenialLog(Clock::duration window = std::chrono::minutes(1), std::size_t max_keys = 1024);
+  explicit DenialLog(Clock::duration window = std::chrono::minutes(1), std::size_t max_keys = 256);
 
   // A refusal of `key` at `now`: the number of refusals of that key not logged since its
   // last line when a line is due now (0 for the first), nullopt when this one is not logged.
   std::optional<std::uint64_t> note(const std::string &key, Clock::time_point now);
-  std::size_t tracked_keys() const { return entries_.size(); }
-  static constexpr const char *kOtherKeys = "(other keys)";
+  // Keys with an entry of their own, plus one for the shared entry once it is used.
+  std::size_t tracked_keys() const { return entries_.size() + (other_keys_ ? 1 : 0); }
 
 private:
   struct Entry {
@@ -34,10 +34,12 @@ private:
     std::uint64_t suppressed = 0;
   };
   void forget_quiet_keys(Clock::time_point now);
+  std::optional<std::uint64_t> note_entry(Entry &entry, Clock::time_point now);
 
   Clock::duration window_;
   std::size_t max_keys_;
   std::unordered_map<std::string, Entry> entries_;
+  std::optional<Entry> other_keys_; // shared by new keys while entries_ is full
 };
 
 } // namespace polar::security

@@ -1,7 +1,7 @@
 #include "security/zap_authenticator.h"
 
 #include <array>
-#include <cstdio>
+#include <atomic>
 #include <deque>
 #include <mutex>
 #include <zmq.h>
@@ -40,6 +40,7 @@ struct ZapAuthenticator::State {
   zmq::socket_t zap;          // the ZAP handler's REP socket, used by the thread only
   zmq::socket_t stop_receive; // the thread's end of the stop signal
   zmq::socket_t stop_send;    // the destructor's end
+  std::string stop_endpoint;
 
   mutable std::mutex mutex; // guards everything below
   std::shared_ptr<const AuthorizedKeys> keys;
@@ -58,13 +59,19 @@ Result<std::unique_ptr<ZapAuthenticator>> ZapAuthenticator::start(zmq::context_t
     // Our replies must never wait: libzmq's side is always there to read them.
     state.zap.set(zmq::sockopt::linger, 0);
     state.zap.bind(kZapEndpoint);
-    char name[64];
-    std::snprintf(name, sizeof name, "inproc://polar-zap-stop-%p", static_cast<void *>(self.get()));
-    state.stop_receive.bind(name);
-    state.stop_send.connect(name);
   } catch (const zmq::error_t &e) {
     return Status::error(std::string("cannot start the ZAP handler on ") + kZapEndpoint + ": " + e.what() +
                          (e.num() == EADDRINUSE ? " (another handler is bound in this ZeroMQ context)" : ""));
+  }
+  try {
+    // A name never used before in this process: a closed socket's inproc name is freed
+    // later, on libzmq's reaper thread.
+    static std::atomic<unsigned> instances{0};
+    state.stop_endpoint = "inproc://polar-zap-stop-" + std::to_string(++instances);
+    state.stop_receive.bind(state.stop_endpoint);
+    state.stop_send.connect(state.stop_endpoint);
+  } catch (const zmq::error_t &e) {
+    return Status::error(std::string("cannot start the ZAP handler's stop signal: ") + e.what());
   }
   // The thread start is the barrier that hands the sockets over.
   self->thread_ = std::thread([raw = self.get()] { raw->serve(); });
@@ -84,6 +91,13 @@ ZapAuthenticator::~ZapAuthenticator() {
       log_error(kComponent, std::string("ZAP handler stop signal failed: ") + e.what());
     }
     thread_.join();
+  }
+  // Unbind now: closing alone frees the endpoint later, on libzmq's reaper thread, and a
+  // handler started right after in this context would find it taken.
+  try {
+    state_->zap.unbind(kZapEndpoint);
+  } catch (const zmq::error_t &) {
+    // never bound (start() failed): nothing to free
   }
 }
 

@@ -136,6 +136,36 @@ TEST_F(ConfigChecks, HostsMustBeThisMachines) {
         << good;
 }
 
+// Issue 15: an endpoint other machines can reach is served with CURVE or, on purpose,
+// with allow_insecure_remote; the refusal says what it exposes and both ways out.
+TEST_F(ConfigChecks, RemoteEndpointsNeedCurveOrTheInsecureFlag) {
+  const std::string base = "[camera]\nserial = A\n";
+  expect_error(check_daemon_environment(parsed(base + "[publish]\nendpoint = tcp://127.0.0.1:*, tcp://*:5555\n")),
+               "t.conf: [publish] endpoint=tcp://*:5555 can be reached from other machines and [security] "
+               "server_secret_key is not set: anyone there could read every frame (and, on [control], change the "
+               "camera). Generate keys with `polarctl keygen /etc/polard/keys/server`, set [security] "
+               "server_secret_key and authorized_keys (README, 'Remote access'), or set [security] "
+               "allow_insecure_remote = true to serve without authentication.");
+  expect_error(check_daemon_environment(parsed(base + "[control]\nendpoint = tcp://0.0.0.0:*\n")),
+               "t.conf: [control] endpoint=tcp://0.0.0.0:* can be reached from other machines");
+  EXPECT_EQ(check_remote_access(parsed(base + "[control]\nendpoint = tcp://0.0.0.0:*\n")).message(),
+            check_daemon_environment(parsed(base + "[control]\nendpoint = tcp://0.0.0.0:*\n")).message());
+  // An interface address of this host is as reachable as '*'.
+  expect_error(check_remote_access(parsed(base + "[publish]\nendpoint = tcp://192.0.2.7:5555\n")),
+               "[publish] endpoint=tcp://192.0.2.7:5555 can be reached from other machines");
+  EXPECT_TRUE(check_daemon_environment(parsed(base + "[publish]\nendpoint = tcp://*:*\n[security]\n"
+                                                     "allow_insecure_remote = true\n"))
+                  .ok());
+  EXPECT_TRUE(check_daemon_environment(parsed(base + "[publish]\nendpoint = tcp://*:*\n[control]\nendpoint = "
+                                                     "tcp://*:*\n[security]\nserver_secret_key = /k.key_secret\n"
+                                                     "authorized_keys = /a\n"))
+                  .ok())
+      << "with CURVE (the files are the security layer's to check)";
+  EXPECT_TRUE(check_remote_access(parsed(base + "[publish]\nendpoint = ipc://" + (dir_ / "p").string() +
+                                         ", tcp://127.0.0.1:*\n[control]\nendpoint = tcp://lo:*\n"))
+                  .ok());
+}
+
 TEST_F(ConfigChecks, IpcDirectoriesMustExist) {
   const std::string base = "[camera]\nserial = A\n[control]\nendpoint = tcp://127.0.0.1:*\n[publish]\nendpoint = ";
   expect_error(check_daemon_environment(parsed(base + "ipc://" + (dir_ / "no" / "pub.sock").string() + "\n")),

@@ -1,5 +1,6 @@
 #include "config/daemon_config.h"
 
+#include <algorithm>
 #include <gtest/gtest.h>
 
 #include "demosaic/demosaic_factory.h"
@@ -242,6 +243,106 @@ TEST(DaemonConfig, EntriesListEffectiveKeysSorted) {
   auto again = parse_daemon_config(text, "roundtrip.conf");
   ASSERT_TRUE(again.ok()) << again.message() << "\n" << text;
   EXPECT_EQ(config_entries(*again), entries);
+}
+
+} // namespace
+} // namespace polar
+
+// Issue 15: the [security] group and which endpoints other machines can reach.
+namespace polar {
+namespace {
+
+TEST(DaemonConfigSecurity, TheGroupIsReadAndItsTwoFilesGoTogether) {
+  auto off = parse_daemon_config("[camera]\nserial=A\n", "t.conf");
+  ASSERT_TRUE(off.ok()) << off.message();
+  EXPECT_FALSE(off->security.curve());
+  EXPECT_FALSE(off->security.allow_insecure_remote);
+
+  auto on = parse_daemon_config("[camera]\nserial=A\n[security]\nserver_secret_key = /etc/polard/keys/server.key_secret\n"
+                                "authorized_keys = /etc/polard/authorized_keys\nallow_insecure_remote = false\n",
+                                "t.conf");
+  ASSERT_TRUE(on.ok()) << on.message();
+  EXPECT_TRUE(on->security.curve());
+  EXPECT_EQ(on->security.server_secret_key, "/etc/polard/keys/server.key_secret");
+  EXPECT_EQ(on->security.authorized_keys, "/etc/polard/authorized_keys");
+
+  const struct {
+    std::string text, expected;
+  } cases[] = {
+      {"[security]\nserver_secret_key = /k.key_secret\n",
+       "t.conf: [security] server_secret_key is set without authorized_keys: set both [security] server_secret_key "
+       "(the server's .key_secret file) and [security] authorized_keys (the client keys it accepts) to turn CURVE "
+       "on, or neither"},
+      {"[security]\nauthorized_keys = /etc/polard/authorized_keys\n",
+       "t.conf: [security] authorized_keys is set without server_secret_key: set both"},
+      {"[security]\nallow_insecure_remote = maybe\n",
+       "t.conf: [security] allow_insecure_remote = 'maybe' is invalid: expected true or false"},
+      {"[security]\ncurve = on\n",
+       "t.conf: unknown key 'curve' in [security]; accepted keys: allow_insecure_remote, authorized_keys, "
+       "server_secret_key"},
+  };
+  for (const auto &c : cases) {
+    auto r = parse_daemon_config("[camera]\nserial=A\n" + c.text, "t.conf");
+    ASSERT_FALSE(r.ok()) << c.text;
+    EXPECT_NE(r.message().find(c.expected), std::string::npos) << "expected '" << c.expected << "' in: " << r.message();
+  }
+}
+
+TEST(DaemonConfigSecurity, LoopbackEndpointsAreTheOnesOnlyThisMachineReaches) {
+  const struct {
+    const char *endpoint;
+    bool loopback;
+  } cases[] = {
+      {"tcp://127.0.0.1:5555", true}, {"tcp://127.0.0.1:*", true},  {"tcp://127.255.3.4:1", true},
+      {"tcp://127.1:5", true},        {"tcp://localhost:5", true},  {"tcp://[::1]:5", true},
+      {"tcp://::1:5", true},          {"tcp://lo:*", true},         {"ipc:///run/polard/pub", true},
+      {"ipc://@polar", true},         {"ipc://*", true},            {"inproc://frames", true},
+      {"tcp://*:5555", false},        {"tcp://0.0.0.0:5555", false}, {"tcp://192.168.1.20:5555", false},
+      {"tcp://eth0:5555", false},     {"tcp://128.0.0.1:5", false}, {"tcp://1270.0.0.1:5", false},
+      {"tcp://127.0.0.1.5:5", false}, {"tcp://[::]:5", false},      {"tcp://camera-pc:5", false},
+      {"tcp://lo0:5", false},         {"tcp://:5", false},          {"udp://127.0.0.1:5", false},
+      {"pgm://127.0.0.1;239.192.1.1:5", false}, {"", false},
+  };
+  for (const auto &c : cases)
+    EXPECT_EQ(endpoint_is_loopback(c.endpoint), c.loopback) << c.endpoint;
+}
+
+TEST(DaemonConfigSecurity, InsecureRemoteIsTheFlagInEffectWithARemoteEndpoint) {
+  auto parsed = [](const std::string &text) {
+    auto r = parse_daemon_config("[camera]\nserial=A\n" + text, "t.conf");
+    EXPECT_TRUE(r.ok()) << r.message();
+    return r.ok() ? *r : DaemonConfig{};
+  };
+  const auto local = parsed("[security]\nallow_insecure_remote = true\n");
+  EXPECT_FALSE(first_remote_endpoint(local));
+  EXPECT_FALSE(insecure_remote(local)) << "the flag alone, every endpoint local";
+  const auto remote = parsed("[publish]\nendpoint = ipc:///tmp/p, tcp://*:5555\n[security]\nallow_insecure_remote = yes\n");
+  ASSERT_TRUE(first_remote_endpoint(remote));
+  EXPECT_EQ(*first_remote_endpoint(remote), std::make_pair(std::string("publish"), std::string("tcp://*:5555")));
+  EXPECT_TRUE(insecure_remote(remote));
+  const auto control = parsed("[control]\nendpoint = tcp://0.0.0.0:5556\n");
+  EXPECT_EQ(first_remote_endpoint(control)->first, "control");
+  EXPECT_FALSE(insecure_remote(control)) << "without the flag it is refused, not insecure (config_checks)";
+  const auto curve = parsed("[control]\nendpoint = tcp://0.0.0.0:5556\n[security]\nallow_insecure_remote = true\n"
+                            "server_secret_key = /k.key_secret\nauthorized_keys = /a\n");
+  EXPECT_FALSE(insecure_remote(curve)) << "CURVE on: authenticated";
+}
+
+TEST(DaemonConfigSecurity, EntriesListTheSecurityKeysWhenSet) {
+  auto on = parse_daemon_config("[camera]\nserial=A\n[security]\nserver_secret_key = /k.key_secret\n"
+                                "authorized_keys = /a\n",
+                                "t.conf");
+  ASSERT_TRUE(on.ok()) << on.message();
+  const auto entries = config_entries(*on);
+  EXPECT_NE(std::find(entries.begin(), entries.end(), ConfigEntry{"security", "server_secret_key", "/k.key_secret"}),
+            entries.end());
+  EXPECT_NE(std::find(entries.begin(), entries.end(), ConfigEntry{"security", "authorized_keys", "/a"}), entries.end());
+  EXPECT_NE(std::find(entries.begin(), entries.end(), ConfigEntry{"security", "allow_insecure_remote", "false"}),
+            entries.end());
+  auto off = parse_daemon_config("[camera]\nserial=A\n", "t.conf");
+  ASSERT_TRUE(off.ok());
+  for (const auto &e : config_entries(*off))
+    EXPECT_FALSE(e.section == "security" && e.key != "allow_insecure_remote") << e.key;
 }
 
 } // namespace
