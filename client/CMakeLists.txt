@@ -5,6 +5,7 @@ polar_layer_library(client
     command_model.cpp
     config_summary.cpp
     control_client.cpp
+    curve_client.cpp
     daemon_commands.cpp
     daemon_target.cpp
     demosaic_command.cpp
@@ -12,7 +13,11 @@ polar_layer_library(client
     feature_commands.cpp
     feature_value.cpp
     frame_subscriber.cpp
+    handshake_monitor.cpp
+    handshake_probe.cpp
     json_text.cpp
+    key_file_choice.cpp
+    keygen_command.cpp
     monitor_command.cpp
     monitor_line.cpp
     option_parser.cpp
@@ -20,6 +25,8 @@ polar_layer_library(client
     publish_endpoint.cpp
     record_command.cpp
     recorded_frame.cpp
+    refusal_messages.cpp
+    security_lines.cpp
     sequence_gaps.cpp
     stop_signal.cpp
   LIBS cppzmq opencv_core opencv_imgcodecs opencv_imgproc)

@@ -15,6 +15,7 @@
 #include "core/staged_files.h"
 #include "option_parser.h"
 #include "preview_images.h"
+#include "security_lines.h"
 
 namespace polarctl {
 namespace {
@@ -29,7 +30,8 @@ std::string ms(std::uint64_t ns) {
 
 int status_command(Args args) {
   OptionParser p("polarctl status (--endpoint URL | --serial S) [--json]",
-                 "Shows the state of a running polard: camera, rates, drops, latency, demosaic.");
+                 "Shows the state of a running polard: camera, rates, drops, latency, demosaic, security\n"
+                 "(mechanism, authorised keys, refusals, subscribers by key name).");
   add_target_options(p);
   p.add_flag("json", "print the full StatusReply as JSON");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
@@ -71,6 +73,8 @@ int status_command(Args args) {
   std::cout << "uptime      " << s.uptime_s() << " s, polard " << s.daemon_version() << "\n";
   for (const auto &t : s.topics())
     std::cout << "topic       " << t << " on " << s.config().publish_endpoint() << "\n";
+  for (const auto &line : security_lines(s.security()))
+    std::cout << line << "\n";
   return 0;
 }
 

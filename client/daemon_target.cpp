@@ -1,8 +1,12 @@
 #include "daemon_target.h"
 
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 
 #include "control_client.h"
+#include "key_file_choice.h"
+#include "refusal_messages.h"
 
 namespace polarctl {
 
@@ -11,6 +15,12 @@ void add_target_options(OptionParser &p) {
   p.add_value("serial", "S", "camera serial: the endpoint is read from DIR/S.conf");
   p.add_value("config-dir", "DIR", "directory of polard's config files", "/etc/polard");
   p.add_value("timeout", "MS", "how long to wait for each answer of polard", "5000");
+  p.add_value("server-key", "FILE",
+              "polard's public CURVE key (.key) when it uses CURVE; with --serial: the .key next to the "
+              "config's [security] server_secret_key");
+  p.add_value("client-key", "FILE",
+              "this client's secret CURVE key (.key_secret, mode 600); default $POLARCTL_CLIENT_KEY, "
+              "else ~/.config/polarctl/client.key_secret if it exists");
 }
 
 std::optional<DaemonTarget> parse_target(const OptionParser &p) {
@@ -20,13 +30,42 @@ std::optional<DaemonTarget> parse_target(const OptionParser &p) {
     p.usage_error(error);
     return std::nullopt;
   }
-  auto endpoint = resolve_endpoint(p.value("endpoint").value_or(""), p.value("serial").value_or(""),
-                                   p.value("config-dir").value_or("/etc/polard"));
-  if (!endpoint.ok()) {
-    p.usage_error(endpoint.message());
+  auto daemon = resolve_daemon(p.value("endpoint").value_or(""), p.value("serial").value_or(""),
+                               p.value("config-dir").value_or("/etc/polard"));
+  if (!daemon.ok()) {
+    p.usage_error(daemon.message());
     return std::nullopt;
   }
-  return DaemonTarget{*endpoint, std::chrono::milliseconds(ms.value_or(5000))};
+  KeyFileInputs inputs;
+  inputs.server_key_option = p.value("server-key").value_or("");
+  inputs.client_key_option = p.value("client-key").value_or("");
+  inputs.config_server_secret_key = daemon->server_secret_key;
+  inputs.config_path = daemon->config_path;
+  if (const char *env = std::getenv("POLARCTL_CLIENT_KEY"))
+    inputs.client_key_env = env;
+  inputs.home_default = default_client_key_path();
+  std::error_code ec;
+  inputs.home_default_exists = !inputs.home_default.empty() && std::filesystem::exists(inputs.home_default, ec);
+  for (const std::string name : {"server-key", "client-key"})
+    if (p.has(name) && p.value(name)->empty()) {
+      p.usage_error("--" + name + " needs a FILE, not an empty value");
+      return std::nullopt;
+    }
+  auto files = choose_key_files(inputs);
+  if (!files.ok()) {
+    p.usage_error(files.message());
+    return std::nullopt;
+  }
+  DaemonTarget target{daemon->control_endpoint, std::chrono::milliseconds(ms.value_or(5000)), std::nullopt};
+  if (*files) {
+    auto curve = load_curve_client(**files);
+    if (!curve.ok()) {
+      p.usage_error(curve.message());
+      return std::nullopt;
+    }
+    target.curve = std::move(*curve);
+  }
+  return target;
 }
 
 polar::v1::Request new_request(std::string_view command) {
@@ -43,22 +82,29 @@ polar::v1::Request status_request(std::string_view command) {
   return request;
 }
 
-int report_refusal(const polar::v1::Reply &reply, std::string_view command) {
-  std::cerr << "polarctl " << command << ": polard refused: "
-            << polar::v1::ErrorCode_Name(reply.error().code()).substr(sizeof("ERROR_CODE_") - 1) << ": "
-            << reply.error().message() << "\n";
+std::string refusal_text(const polar::v1::Reply &reply, std::string_view command, const std::string &endpoint) {
+  const std::string prefix = "polarctl " + std::string(command) + ": ";
+  if (reply.error().code() == polar::v1::ERROR_CODE_PERMISSION_DENIED)
+    return prefix + permission_denied_message(endpoint, reply.error().message());
+  return prefix + "polard refused: " +
+         polar::v1::ErrorCode_Name(reply.error().code()).substr(sizeof("ERROR_CODE_") - 1) + ": " +
+         reply.error().message();
+}
+
+int report_refusal(const polar::v1::Reply &reply, std::string_view command, const std::string &endpoint) {
+  std::cerr << refusal_text(reply, command, endpoint) << "\n";
   return 1;
 }
 
 std::optional<ControlReply> ask_daemon(const DaemonTarget &target, const polar::v1::Request &request,
                                        std::string_view command, std::optional<std::chrono::milliseconds> timeout) {
-  auto reply = exchange(target.control_endpoint, request, timeout.value_or(target.timeout));
+  auto reply = exchange(target.control_endpoint, request, timeout.value_or(target.timeout), target.curve_client());
   if (!reply.ok()) {
     std::cerr << "polarctl " << command << ": " << reply.message() << "\n";
     return std::nullopt;
   }
   if (reply->reply.has_error()) {
-    report_refusal(reply->reply, command);
+    report_refusal(reply->reply, command, target.control_endpoint);
     return std::nullopt;
   }
   return std::move(*reply);

@@ -3,6 +3,9 @@
 #include <cerrno>
 #include <zmq_addon.hpp>
 
+#include "handshake_probe.h"
+#include "refusal_messages.h"
+
 namespace polarctl {
 
 std::size_t dtype_size(polar::v1::PlaneDtype dtype) {
@@ -18,12 +21,21 @@ FrameSubscriber::FrameSubscriber(const std::string &endpoint, const std::string 
     : endpoint_(endpoint), topic_(topic), socket_(context_, zmq::socket_type::sub) {}
 
 polar::Result<std::unique_ptr<FrameSubscriber>> FrameSubscriber::open(const std::string &endpoint,
-                                                                      const std::string &topic, int receive_hwm) {
+                                                                      const std::string &topic, int receive_hwm,
+                                                                      const CurveClient *curve) {
   try {
     std::unique_ptr<FrameSubscriber> s(new FrameSubscriber(endpoint, topic));
     s->socket_.set(zmq::sockopt::linger, 0);
     s->socket_.set(zmq::sockopt::rcvhwm, receive_hwm);
     s->socket_.set(zmq::sockopt::subscribe, topic);
+    if (curve) {
+      s->curve_ = *curve;
+      make_curve_client(s->socket_, *curve);
+    }
+    auto monitor = HandshakeMonitor::attach(s->context_, s->socket_); // before connect: sees the first handshake
+    if (!monitor.ok())
+      return monitor.status();
+    s->monitor_ = std::move(*monitor);
     s->socket_.connect(endpoint);
     return s;
   } catch (const zmq::error_t &e) {
@@ -39,9 +51,15 @@ polar::Result<PublishedFrame> FrameSubscriber::next(std::chrono::milliseconds ti
       break;
     std::vector<zmq::message_t> parts;
     try {
-      socket_.set(zmq::sockopt::rcvtimeo, int(left.count()));
-      if (!zmq::recv_multipart(socket_, std::back_inserter(parts)))
-        break;
+      zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}, {monitor_->events().handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::poll(items, 2, left);
+      if (items[1].revents & ZMQ_POLLIN)
+        if (auto failure = monitor_->take_failure())
+          return polar::Status::error(handshake_refusal_message(
+              endpoint_, settle_failure(*failure, endpoint_, zmq::socket_type::sub, curve_.has_value()), curve_ ? &*curve_ : nullptr));
+      if (!(items[0].revents & ZMQ_POLLIN) ||
+          !zmq::recv_multipart(socket_, std::back_inserter(parts), zmq::recv_flags::dontwait))
+        continue;
     } catch (const zmq::error_t &e) {
       if (e.num() == EINTR)
         return polar::Status::error("interrupted");

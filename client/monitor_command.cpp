@@ -39,14 +39,14 @@ int monitor_command(Args args) {
   auto next = std::chrono::steady_clock::now();
   std::optional<polar::v1::StatusReply> previous;
   for (long lines = 0; count == 0 || lines < count; ++lines) {
-    auto reply = exchange(target->control_endpoint, status_request("monitor"), target->timeout);
+    auto reply = exchange(target->control_endpoint, status_request("monitor"), target->timeout, target->curve_client());
     if (stop.requested())
       break;
     if (!reply.ok() || reply->reply.has_error()) {
       const std::string why = reply.ok() ? reply->reply.error().message() : reply.message();
       if (!previous) { // nothing to monitor: say so and fail
         if (reply.ok())
-          return report_refusal(reply->reply, "monitor");
+          return report_refusal(reply->reply, "monitor", target->control_endpoint);
         std::cerr << "polarctl monitor: " << why << "\n";
         return 1;
       }

@@ -23,6 +23,7 @@ constexpr Command kCommands[] = {
     {"record", polarctl::record_command, "record N raw mosaics + metadata from the stream to a directory"},
     {"demosaic", polarctl::demosaic_command, "demosaic a raw mosaic file offline (planes + previews)"},
     {"model", polarctl::model_command, "PFADN model files: import-keras, info"},
+    {"keygen", polarctl::keygen_command, "CURVE key pair for polard or a client (PREFIX.key, PREFIX.key_secret)"},
 };
 
 int usage(std::ostream &out, int status) {

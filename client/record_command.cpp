@@ -118,7 +118,7 @@ int record_command(Args args) {
     std::cerr << "polarctl record: cannot create '" << dir << "': " << ec.message() << "\n";
     return 1;
   }
-  auto subscriber = FrameSubscriber::open(endpoint, topic, kReceiveHwm);
+  auto subscriber = FrameSubscriber::open(endpoint, topic, kReceiveHwm, target->curve_client());
   if (!subscriber.ok()) {
     std::cerr << "polarctl record: " << subscriber.message() << "\n";
     return 1;
