@@ -48,3 +48,13 @@ if(POLAR_CLIENT_PYTHON)
     LABELS integration RESOURCE_LOCK gvcp_loopback SKIP_RETURN_CODE 77 TIMEOUT 300
     ENVIRONMENT "POLAR_BUILD_DIR=${PROJECT_BINARY_DIR};POLAR_PROTO_PYTHON_DIR=${PROJECT_BINARY_DIR}/proto/python;PYTHONDONTWRITEBYTECODE=1")
 endif()
+# CURVE in the Python clients (client/python/polar_curve.py) against pyzmq servers in the
+# test's own process: no polard, no fake camera, no loopback lock.
+if(POLAR_CLIENT_PYTHON)
+  add_test(NAME client.python_curve
+           COMMAND ${POLAR_CLIENT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/tests/test_polar_curve.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(client.python_curve PROPERTIES
+    LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 120
+    ENVIRONMENT "POLAR_BUILD_DIR=${PROJECT_BINARY_DIR};POLAR_PROTO_PYTHON_DIR=${PROJECT_BINARY_DIR}/proto/python;PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -19,6 +19,12 @@ are skipped, as the wire format asks.
 publish endpoint and camera serial, so `Subscriber.from_control("tcp://127.0.0.1:5556")`
 needs nothing else.
 
+A polard with [security] (CURVE, README "Remote access") needs keys:
+`Subscriber(..., server_key="server.key", client_key="me.key_secret")` (also for
+from_control and discover); the client key defaults to $POLARCTL_CLIENT_KEY, else
+~/.config/polarctl/client.key_secret. A refused handshake raises PolarWireError at once
+with polarctl's message (polar_curve.py, which must sit beside this file).
+
 The generated protobuf modules (polar/v1/frame_pb2.py, control_pb2.py) are found in this
 order: the `proto_python` argument, $POLAR_PROTO_PYTHON_DIR, $POLAR_BUILD_DIR/proto/python,
 build/proto/python of this checkout (all made by the CMake target polar_proto_python);
@@ -31,18 +37,19 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from collections import namedtuple
 from pathlib import Path
 
 import numpy as np
 import zmq
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # polar_curve.py sits beside this file
+import polar_curve  # noqa: E402
+from polar_curve import PolarWireError  # noqa: E402,F401  (raised by this module too)
+
 REPO = Path(__file__).resolve().parents[2]
 _generated = None  # temporary directory of protoc output, kept for the process' lifetime
-
-
-class PolarWireError(Exception):
-    """A problem with the endpoint, the daemon or a message, with what to do about it."""
 
 
 def _importable(directory):
@@ -142,27 +149,43 @@ class GapDetector:
         return Gap(topic, "backwards", seq, header.sequence, 0)
 
 
-def discover(control_endpoint, timeout=5.0, proto_python=None):
+def discover(control_endpoint, timeout=5.0, proto_python=None, server_key=None, client_key=None):
     """Asks polard (control socket, status request) -> (publish_endpoint, serial, plane names)."""
     frame_pb2, control_pb2 = load_protos(proto_python)
-    ctx = zmq.Context.instance()
+    curve = polar_curve.load_curve(server_key, client_key)
+    ctx = zmq.Context()
     sock = ctx.socket(zmq.DEALER)
     sock.setsockopt(zmq.LINGER, 0)
-    sock.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
+    polar_curve.make_curve_client(sock, curve)
+    watch = polar_curve.HandshakeWatch(ctx, sock, control_endpoint, curve)
     try:
         sock.connect(control_endpoint)
         request = control_pb2.Request(request_id=1, client="polar_subscriber.py")
         request.status.SetInParent()
         sock.send_multipart([b"", request.SerializeToString()])
-        try:
-            parts = sock.recv_multipart()
-        except zmq.Again:
-            raise PolarWireError("no answer from polard at %s within %g s: is it running, is the endpoint "
-                                 "its [control] endpoint?" % (control_endpoint, timeout))
+        poller = zmq.Poller()
+        poller.register(sock, zmq.POLLIN)
+        poller.register(watch.socket, zmq.POLLIN)
+        deadline = time.monotonic() + timeout
+        while True:
+            left = deadline - time.monotonic()
+            ready = dict(poller.poll(int(left * 1000) + 1)) if left > 0 else {}
+            if not ready:
+                raise PolarWireError("no answer from polard at %s within %g s: is it running, is the endpoint "
+                                     "its [control] endpoint?" % (control_endpoint, timeout))
+            if watch.socket in ready:
+                watch.check()
+            if sock in ready:
+                parts = sock.recv_multipart()
+                break
     finally:
+        watch.close()
         sock.close()
+        ctx.term()
     reply = control_pb2.Reply.FromString(parts[-1])
     if reply.HasField("error"):
+        if reply.error.code == control_pb2.ERROR_CODE_PERMISSION_DENIED:
+            raise PolarWireError("polard at %s did not accept this key (%s)" % (control_endpoint, reply.error.message))
         raise PolarWireError("polard refused the status request: %s" % reply.error.message)
     status = reply.status
     serial = status.camera.serial or next(
@@ -185,10 +208,12 @@ class Subscriber:
     and `lost` counts the messages lost in them. `malformed` counts messages skipped because
     their parts disagree with their header."""
 
-    def __init__(self, endpoint, serial, stream="polar", timeout=10.0, receive_hwm=4, proto_python=None):
+    def __init__(self, endpoint, serial, stream="polar", timeout=10.0, receive_hwm=4, proto_python=None,
+                 server_key=None, client_key=None):
         if "/" in serial or not serial:
             raise PolarWireError("serial %r: give the camera serial (non-empty, no '/')" % serial)
         self.pb, _ = load_protos(proto_python)
+        curve = polar_curve.load_curve(server_key, client_key)
         self.endpoint = endpoint
         self.topic = "%s/%s" % (serial, stream)
         self.timeout = timeout
@@ -201,6 +226,8 @@ class Subscriber:
         self._sock.setsockopt(zmq.LINGER, 0)
         self._sock.setsockopt(zmq.RCVHWM, receive_hwm)  # frames are large; overflow shows as gaps
         self._sock.setsockopt(zmq.SUBSCRIBE, self.topic.encode())
+        polar_curve.make_curve_client(self._sock, curve)
+        self._watch = polar_curve.HandshakeWatch(self._ctx, self._sock, endpoint, curve)  # before connect
         try:
             self._sock.connect(endpoint)
         except zmq.ZMQError as e:
@@ -210,7 +237,8 @@ class Subscriber:
     @classmethod
     def from_control(cls, control_endpoint, **kwargs):
         """Finds the publish endpoint and serial from polard's status (see discover)."""
-        endpoint, serial, _ = discover(control_endpoint, proto_python=kwargs.get("proto_python"))
+        endpoint, serial, _ = discover(control_endpoint, proto_python=kwargs.get("proto_python"),
+                                       server_key=kwargs.get("server_key"), client_key=kwargs.get("client_key"))
         return cls(endpoint, serial, **kwargs)
 
     @property
@@ -222,10 +250,21 @@ class Subscriber:
         timeout = self.timeout if timeout == -1 else timeout
         poller = zmq.Poller()
         poller.register(self._sock, zmq.POLLIN)
+        poller.register(self._watch.socket, zmq.POLLIN)
+        deadline = None if timeout is None else time.monotonic() + timeout
         while True:
-            if not poller.poll(None if timeout is None else int(timeout * 1000)):
+            if deadline is None:
+                ready = dict(poller.poll())
+            else:
+                left = deadline - time.monotonic()
+                ready = dict(poller.poll(int(left * 1000) + 1)) if left > 0 else {}
+            if not ready:
                 raise TimeoutError("no frame on %s from %s within %g s (is polard streaming? "
                                    "polarctl status shows it)" % (self.topic, self.endpoint, timeout))
+            if self._watch.socket in ready:
+                self._watch.check()  # raises PolarWireError on a refused handshake
+            if self._sock not in ready:
+                continue
             parts = self._sock.recv_multipart(copy=False)
             # Byte-prefix subscription: "S/polar" also matches "S/polarX"; keep the exact topic.
             if bytes(parts[0].buffer) != self.topic.encode():
@@ -257,6 +296,9 @@ class Subscriber:
             yield self.receive()
 
     def close(self):
+        if getattr(self, "_watch", None) is not None:
+            self._watch.close()
+            self._watch = None
         if self._sock is not None:
             self._sock.close()
             self._sock = None
@@ -278,12 +320,14 @@ def main():
     p.add_argument("--serial", help="camera serial, with --endpoint")
     p.add_argument("--count", type=int, default=10, help="frames to receive (0: until Ctrl-C)")
     p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for each frame")
+    polar_curve.add_key_arguments(p)
     a = p.parse_args()
     if a.endpoint and not a.serial:
         p.error("--endpoint needs --serial")
+    keys = dict(server_key=a.server_key, client_key=a.client_key)
     try:
-        sub = (Subscriber.from_control(a.control, timeout=a.timeout) if a.control
-               else Subscriber(a.endpoint, a.serial, timeout=a.timeout))
+        sub = (Subscriber.from_control(a.control, timeout=a.timeout, **keys) if a.control
+               else Subscriber(a.endpoint, a.serial, timeout=a.timeout, **keys))
         with sub:
             n = 0
             for header, planes in sub:

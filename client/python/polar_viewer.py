@@ -4,6 +4,7 @@
     polar_viewer.py --control tcp://127.0.0.1:5556              # window; q or Esc quits
     polar_viewer.py --endpoint tcp://127.0.0.1:5555 --serial S  # publish endpoint directly
     polar_viewer.py --control URL --frames 5 --no-window --output view.png   # headless (tests)
+    polar_viewer.py --control URL --server-key server.key --client-key me.key_secret  # polard with CURVE
 
 Hue is the angle of linear polarization (a full turn of hue per 180° of AoLP, so red is
 0 and -90/+90 degrees meet), saturation the degree of linear polarization (grey where the
@@ -52,6 +53,7 @@ def main():
     p.add_argument("--output", metavar="PNG", help="write the last composite to this file")
     p.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for each frame")
     p.add_argument("--proto-python", metavar="DIR", help="folder holding polar/v1/frame_pb2.py")
+    polar_subscriber.polar_curve.add_key_arguments(p)
     a = p.parse_args()
     if a.endpoint and not a.serial:
         p.error("--endpoint needs --serial")
@@ -70,9 +72,9 @@ def main():
     image = None
     shown = 0
     try:
-        sub = (polar_subscriber.Subscriber.from_control(a.control, timeout=a.timeout, proto_python=a.proto_python)
-               if a.control else
-               polar_subscriber.Subscriber(a.endpoint, a.serial, timeout=a.timeout, proto_python=a.proto_python))
+        options = dict(timeout=a.timeout, proto_python=a.proto_python, server_key=a.server_key, client_key=a.client_key)
+        sub = (polar_subscriber.Subscriber.from_control(a.control, **options) if a.control else
+               polar_subscriber.Subscriber(a.endpoint, a.serial, **options))
         with sub:
             for header, planes in sub:
                 if sub.last_gap:
