@@ -15,6 +15,7 @@
 #include "core/log.h"
 #include "kernels/kernel_set.h"
 #include "publish/protobuf_log.h"
+#include "security/security_files.h"
 #include "service/daemon.h"
 
 namespace {
@@ -110,6 +111,12 @@ int main(int argc, char **argv) {
   // then binds the ports itself, so only --check-config --check-ports tries them here.
   if (auto checked = polar::check_daemon_environment(*config, {.check_ports = check_ports}); !checked.ok()) {
     std::cerr << "polard: " << checked.message() << "\n";
+    return 1;
+  }
+  // The [security] files (the server's secret key, the authorised keys): parsed and their
+  // permissions checked as a start and a reload check them (security/security_files.h).
+  if (auto security = polar::security::load_security(config->security); !security.ok()) {
+    std::cerr << "polard: " << config_file << ": " << security.message() << "\n";
     return 1;
   }
   if (check_only) {

@@ -14,3 +14,6 @@ polar_fuzz_target(model_file_fuzz SOURCES model_file_fuzz.cpp LIBS polar_demosai
 polar_fuzz_target(mosaic_file_fuzz SOURCES mosaic_file_fuzz.cpp LIBS polar_core)
 # Camera worker messages: datagrams from the (hostile) worker -> decode_worker_message + FrameAcceptor.
 polar_fuzz_target(camera_worker_message_fuzz SOURCES camera_worker_message_fuzz.cpp LIBS polar_camera)
+# Security inputs: byte 0 picks an authorised keys file (parse_authorized_keys: roles, Z85
+# keys, names, duplicates) or a CURVE key file (parse_certificate: zcert text, key pairs).
+polar_fuzz_target(authorized_keys_fuzz SOURCES authorized_keys_fuzz.cpp LIBS polar_security)
