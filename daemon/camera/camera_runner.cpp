@@ -140,11 +140,7 @@ std::string CameraRunner::not_connected_message() const {
 }
 
 void CameraRunner::reconfigure(CameraConfig config) {
-  if (config.serial != serial_) {
-    log_(LogLevel::Error, "[camera] serial=" + config.serial + ": a reload cannot change the camera (running for '" +
-                              serial_ + "'); keeping '" + serial_ + "' (restart polard for another camera)");
-    config.serial = serial_;
-  }
+  config.serial = serial_; // CameraSupervisor::reconfigure logged a different one
   {
     std::lock_guard lock(mutex_);
     pending_config_ = std::move(config);

@@ -7,7 +7,8 @@
 
 namespace polar::camera {
 
-CameraSupervisor::CameraSupervisor(CameraConfig config, SupervisorOptions options) : serial_(config.serial) {
+CameraSupervisor::CameraSupervisor(CameraConfig config, SupervisorOptions options)
+    : serial_(config.serial), log_(log_or_default(options.log)) {
   if (options.isolation == Isolation::Process)
     host_ = std::make_unique<WorkerHost>(std::move(config), std::move(options));
   else
@@ -64,6 +65,11 @@ FeatureResult<FeatureValue> CameraSupervisor::set_feature(const std::string &nam
 }
 
 void CameraSupervisor::reconfigure(CameraConfig config) {
+  if (config.serial != serial_) {
+    log_(LogLevel::Error, "[camera] serial=" + config.serial + ": a reload cannot change the camera (running for '" +
+                              serial_ + "'); keeping '" + serial_ + "' (restart polard for another camera)");
+    config.serial = serial_;
+  }
   runner_ ? runner_->reconfigure(std::move(config)) : host_->reconfigure(std::move(config));
 }
 

@@ -72,6 +72,7 @@ public:
 
 private:
   const std::string serial_;
+  const LogFn log_;
   std::unique_ptr<CameraRunner> runner_; // Thread
   std::unique_ptr<WorkerHost> host_;     // Process
 };

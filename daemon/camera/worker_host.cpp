@@ -194,11 +194,7 @@ void WorkerHost::set_feature(std::string name, FeatureValue value, FeatureDone d
 }
 
 void WorkerHost::reconfigure(CameraConfig config) {
-  if (config.serial != serial_) {
-    log_(LogLevel::Error, "[camera] serial=" + config.serial + ": a reload cannot change the camera (running for '" +
-                              serial_ + "'); keeping '" + serial_ + "' (restart polard for another camera)");
-    config.serial = serial_;
-  }
+  config.serial = serial_; // CameraSupervisor::reconfigure logged a different one
   std::lock_guard lock(mutex_);
   config_ = config;
   if (socket_)
