@@ -1,4 +1,4 @@
-# control: the ZeroMQ ROUTER control socket (request checks, completions, the loop).
+# control: the ZeroMQ ROUTER control socket (request checks and roles, completions, the loop).
 polar_layer_library(control
   SOURCES
     charged_message.cpp
@@ -7,4 +7,5 @@ polar_layer_library(control
     event_fd.cpp
     reply_budget.cpp
     reply_mailbox.cpp
-    request_checks.cpp)
+    request_checks.cpp
+    request_roles.cpp)

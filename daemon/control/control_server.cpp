@@ -17,6 +17,7 @@
 #include "control/charged_message.h"
 #include "control/reply_mailbox.h"
 #include "control/request_checks.h"
+#include "control/request_roles.h"
 #include "core/log.h"
 #include "publish/plane_encoding.h"
 
@@ -105,6 +106,8 @@ struct ControlServer::Impl {
   bool read_request();
   void handle(std::vector<zmq::message_t> &parts, bool too_many_parts);
   void dispatch(std::vector<zmq::message_t> envelope, const v1::Request &request);
+  // PERMISSION_DENIED when CURVE is on and the key that sent `request_part` lacks the role.
+  std::optional<ControlError> role_check(const zmq::message_t &request_part, v1::Request::BodyCase kind) const;
   template <typename T, typename Call>
   void start_async(std::vector<zmq::message_t> envelope, std::uint64_t request_id, bool snapshot,
                    Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call,
@@ -158,6 +161,14 @@ Result<std::unique_ptr<ControlServer>> ControlServer::start(zmq::context_t &cont
     impl->socket.set(zmq::sockopt::rcvhwm, 64);
   } catch (const zmq::error_t &e) {
     return Status::error(std::string("control server: cannot configure the ROUTER socket: ") + e.what());
+  }
+  if (options.security) {
+    if (!options.security->authenticator)
+      return Status::error("control server: CURVE needs the ZAP authenticator, which is not running");
+    // Before the bind: a connection accepted earlier would use the NULL mechanism.
+    if (auto curve = security::make_curve_server(impl->socket, options.security->server, security::kControlZapDomain);
+        !curve.ok())
+      return Status::error("control server: " + curve.message());
   }
   try {
     impl->socket.bind(config.endpoint);
@@ -302,7 +313,23 @@ void ControlServer::Impl::handle(std::vector<zmq::message_t> &parts, bool too_ma
   if (auto *refusal = std::get_if<RequestRefusal>(&parsed))
     return send_error(std::move(envelope), refusal->request_id, refusal->error);
   const v1::Request &request = std::get<v1::Request>(parsed);
+  if (auto refusal = role_check(bytes, request.body_case()))
+    return send_error(std::move(envelope), request.request_id(), *refusal);
   dispatch(std::move(envelope), request);
+}
+
+std::optional<ControlError> ControlServer::Impl::role_check(const zmq::message_t &request_part,
+                                                            v1::Request::BodyCase kind) const {
+  if (!options.security)
+    return std::nullopt;
+  // The ZAP handler's user id (the client's Z85 public key) is metadata of every part the
+  // client sent; ROUTER's own routing id part has none, so it is read from the Request.
+  const char *user_id = zmq_msg_gets(request_part.handle(), "User-Id");
+  const std::string key = user_id ? user_id : "";
+  auto refusal = role_refusal(kind, key, options.security->authenticator->lookup(key));
+  if (refusal)
+    options.security->authenticator->note_request_denied(key, request_kind_name(kind), role_needed(kind));
+  return refusal;
 }
 
 void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v1::Request &request) {

@@ -23,9 +23,16 @@
 // kept for those errors is cut off: its requests are discarded (counted, logged once) until
 // it reads. ROUTER_MANDATORY makes any reply ZeroMQ cannot queue an error the server sees
 // and counts, never a silent drop.
+//
+// CURVE (proto/README.md §5): with ControlServerOptions::security the ROUTER is a CURVE
+// server in ZAP domain "polar-control" (the authenticator must already serve ZAP in the
+// same context), and every request's key (its User-Id) is looked up in the authenticator's
+// current table before the handler is called: a key whose role is not enough
+// (control/request_roles.h) is answered PERMISSION_DENIED and counted there.
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -36,8 +43,15 @@
 #include "control/control_handler.h"
 #include "control/reply_budget.h"
 #include "core/status.h"
+#include "security/curve_keys.h"
+#include "security/zap_authenticator.h"
 
 namespace polar::control {
+
+struct ControlSecurity {
+  security::CurveKeyPair server;                       // the server's public and secret key
+  security::ZapAuthenticator *authenticator = nullptr; // must outlive the server
+};
 
 struct ControlServerOptions {
   int max_pending_snapshots = 4;  // more concurrent snapshots are answered BUSY
@@ -54,6 +68,8 @@ struct ControlServerOptions {
   // After reply bytes held fell from at least this much to an eighth of it, free heap is
   // given back to the system (malloc_trim), so memory returns when clients leave.
   std::size_t trim_after_bytes = std::size_t(16) << 20;
+  // Unset: the NULL mechanism (anyone who can connect may make any request).
+  std::optional<ControlSecurity> security;
 };
 
 struct ControlServerCounters {
