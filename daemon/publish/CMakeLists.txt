@@ -1,4 +1,5 @@
-# publish: ZeroMQ PUB of the frame streams, plane encoding, protobuf's log routed to ours.
+# publish: ZeroMQ PUB of the frame streams (CURVE, subscriber tracking), plane encoding,
+# protobuf's log routed to ours.
 # libzmq comes through cppzmq's own imported target (plain include directory), not
 # PkgConfig::ZMQ: libzmq.pc's "-isystem /usr/include/mit-krb5" landed in the include
 # directories on the first configure and in the compile options on every later one, so
@@ -8,4 +9,5 @@ polar_layer_library(publish
     frame_publisher.cpp
     plane_encoding.cpp
     protobuf_log.cpp
+    subscriber_tracker.cpp
   LIBS polar_proto cppzmq)

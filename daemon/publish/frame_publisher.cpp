@@ -13,7 +13,9 @@ zmq::message_t copy_message(const std::string &bytes) { return zmq::message_t(by
 } // namespace
 
 FramePublisher::FramePublisher(zmq::context_t &context, PublisherOptions options)
-    : options_(options), socket_(context, zmq::socket_type::pub), start_ns_(realtime_ns()) {}
+    : options_(std::move(options)), socket_(context, zmq::socket_type::pub), start_ns_(realtime_ns()) {
+  options_.security.reset(); // create() uses it; no copy of the secret key stays here
+}
 
 FramePublisher::~FramePublisher() = default;
 
@@ -58,6 +60,21 @@ Result<std::unique_ptr<FramePublisher>> FramePublisher::create(zmq::context_t &c
   } catch (const zmq::error_t &e) {
     return Status::error(std::string("cannot configure the PUB socket: ") + e.what());
   }
+  security::ZapAuthenticator *authenticator = nullptr;
+  if (options.security) {
+    authenticator = options.security->authenticator;
+    if (!authenticator)
+      return Status::error("publisher: CURVE needs the ZAP authenticator, which is not running");
+    // Before the bind: a connection accepted earlier would use the NULL mechanism.
+    if (auto curve = security::make_curve_server(pub->socket_, options.security->server, security::kPublishZapDomain);
+        !curve.ok())
+      return Status::error("publisher: " + curve.message());
+  }
+  // Before the bind too, so that no connection goes unseen.
+  auto tracker = SubscriberTracker::start(context, pub->socket_, authenticator);
+  if (!tracker.ok())
+    return tracker.status();
+  pub->tracker_ = std::move(*tracker);
   for (const auto &endpoint : config.endpoints) {
     try {
       pub->socket_.bind(endpoint);

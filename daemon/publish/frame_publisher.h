@@ -17,6 +17,11 @@
 // keep receiving); libzmq does not report those drops, receivers see them as sequence
 // gaps. What the publisher can see — a message ZeroMQ refused, or a frame that could not
 // be encoded — counts as publish_errors.
+//
+// CURVE (proto/README.md §5): with PublisherOptions::security the socket is a CURVE server
+// in ZAP domain "polar-publish" before it binds (the authenticator must already serve ZAP
+// in the same context). Its connections are tracked either way (publish/subscriber_tracker.h):
+// subscribers() for status, disconnect_unauthorised() after a reload removed keys.
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -31,13 +36,23 @@
 #include "core/status.h"
 #include "polar/v1/frame.pb.h"
 #include "publish/plane_encoding.h"
+#include "publish/subscriber_tracker.h"
+#include "security/curve_keys.h"
+#include "security/zap_authenticator.h"
 
 namespace polar::publish {
+
+struct PublishSecurity {
+  security::CurveKeyPair server;                       // the server's public and secret key
+  security::ZapAuthenticator *authenticator = nullptr; // must outlive the publisher
+};
 
 struct PublisherOptions {
   // A message whose planes add up to more is refused (counted as a publish error): a
   // 2448x2048 frame with all six F32 planes is ~120 MB.
   std::size_t max_message_bytes = std::size_t(512) << 20;
+  // Unset: the NULL mechanism (anyone who can connect receives every frame).
+  std::optional<PublishSecurity> security;
 };
 
 // One frame to publish.
@@ -84,6 +99,10 @@ public:
   const std::vector<v1::PlaneKind> &planes() const { return planes_; }
   PlaneDtype dtype() const { return dtype_; }
   PublisherCounters counters() const;
+  // Connected subscribers, by key name where known. Any thread.
+  std::vector<ConnectedSubscriber> subscribers() const { return tracker_->subscribers(); }
+  // Cuts off subscribers whose key is no longer authorised (after a reload); how many. Any thread.
+  std::size_t disconnect_unauthorised() { return tracker_->disconnect_unauthorised(); }
 
 private:
   struct Stream {
@@ -100,6 +119,7 @@ private:
 
   PublisherOptions options_;
   zmq::socket_t socket_;
+  std::unique_ptr<SubscriberTracker> tracker_; // after socket_: destroyed before it
   std::vector<std::string> endpoints_;
   std::vector<std::string> topics_;
   std::vector<v1::PlaneKind> planes_;

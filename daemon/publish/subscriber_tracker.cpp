@@ -1,0 +1,256 @@
+#include "publish/subscriber_tracker.h"
+
+#include <algorithm>
+#include <arpa/inet.h>
+#include <cerrno>
+#include <cstring>
+#include <netinet/in.h>
+#include <set>
+#include <sys/socket.h>
+
+#include "core/log.h"
+
+namespace polar::publish {
+namespace {
+
+constexpr std::uint64_t kEvents = ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED;
+// Handshakes kept per address while they cannot be paired; older ones are dropped first.
+constexpr std::size_t kMaxWaitingKeysPerAddress = 256;
+constexpr int kPollMs = 100;
+
+struct SocketAddress {
+  std::string ip;       // no port
+  std::string with_port;
+};
+
+std::optional<SocketAddress> address_text(const sockaddr_storage &a) {
+  char text[INET6_ADDRSTRLEN] = {};
+  if (a.ss_family == AF_INET) {
+    const auto &in = reinterpret_cast<const sockaddr_in &>(a);
+    if (!inet_ntop(AF_INET, &in.sin_addr, text, sizeof text))
+      return std::nullopt;
+    return SocketAddress{text, std::string(text) + ":" + std::to_string(ntohs(in.sin_port))};
+  }
+  if (a.ss_family == AF_INET6) {
+    const auto &in6 = reinterpret_cast<const sockaddr_in6 &>(a);
+    if (!inet_ntop(AF_INET6, &in6.sin6_addr, text, sizeof text))
+      return std::nullopt;
+    return SocketAddress{text, "[" + std::string(text) + "]:" + std::to_string(ntohs(in6.sin6_port))};
+  }
+  return std::nullopt; // ipc:// and the like: no address to pair by
+}
+
+std::optional<SocketAddress> peer_of(int fd) {
+  sockaddr_storage a{};
+  socklen_t n = sizeof a;
+  if (::getpeername(fd, reinterpret_cast<sockaddr *>(&a), &n) != 0)
+    return std::nullopt;
+  return address_text(a);
+}
+
+std::optional<SocketAddress> local_of(int fd) {
+  sockaddr_storage a{};
+  socklen_t n = sizeof a;
+  if (::getsockname(fd, reinterpret_cast<sockaddr *>(&a), &n) != 0)
+    return std::nullopt;
+  return address_text(a);
+}
+
+std::string monitor_endpoint(const void *tracker) {
+  static std::atomic<std::uint64_t> next{1};
+  char self[32];
+  std::snprintf(self, sizeof self, "%p", tracker);
+  return "inproc://polar-subscriber-monitor-" + std::to_string(next.fetch_add(1)) + "-" + self;
+}
+
+} // namespace
+
+SubscriberTracker::SubscriberTracker(zmq::context_t &context, zmq::socket_t &socket,
+                                     security::ZapAuthenticator *authenticator)
+    : monitored_(socket), authenticator_(authenticator), events_(context, zmq::socket_type::pair) {}
+
+Result<std::unique_ptr<SubscriberTracker>> SubscriberTracker::start(zmq::context_t &context, zmq::socket_t &socket,
+                                                                    security::ZapAuthenticator *authenticator) {
+  std::unique_ptr<SubscriberTracker> t(new SubscriberTracker(context, socket, authenticator));
+  const std::string endpoint = monitor_endpoint(t.get());
+  if (zmq_socket_monitor(socket.handle(), endpoint.c_str(), int(kEvents)) != 0)
+    return Status::error(std::string("cannot monitor the PUB socket's connections: ") + zmq_strerror(zmq_errno()));
+  try {
+    t->events_.set(zmq::sockopt::linger, 0);
+    // libzmq's monitor writes with a blocking send from its I/O thread: never let the pipe fill.
+    t->events_.set(zmq::sockopt::rcvhwm, 0);
+    t->events_.connect(endpoint);
+  } catch (const zmq::error_t &e) {
+    zmq_socket_monitor(socket.handle(), nullptr, 0);
+    return Status::error(std::string("cannot read the PUB socket's monitor: ") + e.what());
+  }
+  // The PAIR moves to the tracker thread here (a thread start is the barrier ZeroMQ asks for).
+  t->thread_ = std::thread([raw = t.get()] { raw->run(); });
+  return t;
+}
+
+SubscriberTracker::~SubscriberTracker() {
+  // Stops libzmq's writes first, so none can wait for a reader that is gone.
+  zmq_socket_monitor(monitored_.handle(), nullptr, 0);
+  stop_.store(true, std::memory_order_release);
+  if (thread_.joinable())
+    thread_.join();
+}
+
+void SubscriberTracker::run() {
+  zmq::pollitem_t item{events_.handle(), 0, ZMQ_POLLIN, 0};
+  while (!stop_.load(std::memory_order_acquire)) {
+    try {
+      zmq::poll(&item, 1, std::chrono::milliseconds(kPollMs));
+      // Every event waiting, then the handshakes: a connection's ACCEPTED is in the pipe
+      // before its ZAP request is made, so its handshake never comes before it.
+      std::lock_guard lock(mutex_);
+      for (;;) {
+        zmq::message_t head, endpoint;
+        if (!events_.recv(head, zmq::recv_flags::dontwait))
+          break;
+        if (head.more())
+          (void)events_.recv(endpoint, zmq::recv_flags::none); // the second part follows at once
+        if (head.size() < 6)
+          continue;
+        std::uint16_t event = 0;
+        std::uint32_t value = 0;
+        std::memcpy(&event, head.data(), sizeof event);
+        std::memcpy(&value, static_cast<const char *>(head.data()) + sizeof event, sizeof value);
+        on_event(event, value);
+      }
+      pair_handshakes();
+    } catch (const zmq::error_t &e) {
+      if (e.num() == ETERM)
+        return;
+      if (e.num() != EINTR)
+        log_warning("publish", std::string("subscriber monitor: ") + e.what());
+    }
+  }
+}
+
+void SubscriberTracker::on_event(std::uint16_t event, std::uint32_t value) {
+  const int fd = int(value);
+  if (event == ZMQ_EVENT_ACCEPTED) {
+    // Read now, while the descriptor is the new connection's (it is checked again before a cut-off).
+    Connection c;
+    c.fd = fd;
+    if (auto peer = peer_of(fd)) {
+      c.peer_ip = peer->ip;
+      c.peer = peer->with_port;
+    }
+    if (auto local = local_of(fd))
+      c.local = local->with_port;
+    std::erase_if(connections_, [&](const Connection &x) { return x.fd == fd; });
+    connections_.push_back(std::move(c));
+  } else if (event == ZMQ_EVENT_DISCONNECTED) {
+    auto it = std::find_if(connections_.begin(), connections_.end(), [&](const Connection &x) { return x.fd == fd; });
+    if (it == connections_.end())
+      return;
+    const std::string ip = it->peer_ip;
+    connections_.erase(it);
+    pair_address(ip);
+  }
+  // HANDSHAKE_SUCCEEDED names no connection; it only makes the loop take handshakes now.
+}
+
+void SubscriberTracker::pair_handshakes() {
+  if (!authenticator_)
+    return;
+  std::set<std::string> touched;
+  for (auto &h : authenticator_->take_accepted_handshakes()) {
+    if (h.domain != security::kPublishZapDomain)
+      continue;
+    auto &waiting = waiting_keys_[h.peer_address];
+    waiting.push_back(std::move(h.public_z85));
+    if (waiting.size() > kMaxWaitingKeysPerAddress)
+      waiting.pop_front();
+    touched.insert(h.peer_address);
+  }
+  for (const auto &ip : touched)
+    pair_address(ip);
+}
+
+void SubscriberTracker::pair_address(const std::string &ip) {
+  auto w = waiting_keys_.find(ip);
+  if (w == waiting_keys_.end())
+    return;
+  std::vector<Connection *> unpaired;
+  for (auto &c : connections_)
+    if (c.peer_ip == ip && c.key.empty())
+      unpaired.push_back(&c);
+  auto &waiting = w->second;
+  if (unpaired.empty()) { // the connections these handshakes were for have gone
+    waiting_keys_.erase(w);
+    return;
+  }
+  const bool one_key = std::all_of(waiting.begin(), waiting.end(), [&](const std::string &k) { return k == waiting.front(); });
+  if (one_key && waiting.size() == unpaired.size()) {
+    const auto entry = authenticator_->lookup(waiting.front());
+    for (Connection *c : unpaired) {
+      c->key = waiting.front();
+      c->candidates.clear();
+      if (entry) {
+        c->key_name = entry->name;
+        c->role = entry->role;
+      }
+    }
+    waiting_keys_.erase(w);
+    return;
+  }
+  // Not paired yet (a handshake still under way, or refused and about to disconnect), or
+  // not to be paired: every waiting key may be any of these connections'.
+  std::vector<std::string> candidates(waiting.begin(), waiting.end());
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+  for (Connection *c : unpaired)
+    c->candidates = candidates;
+}
+
+std::vector<ConnectedSubscriber> SubscriberTracker::subscribers() const {
+  std::lock_guard lock(mutex_);
+  std::vector<ConnectedSubscriber> out;
+  out.reserve(connections_.size());
+  for (const auto &c : connections_) {
+    ConnectedSubscriber s{c.peer, c.key_name, c.role};
+    // A reload may have renamed the key or changed its role; a removed key keeps its old name.
+    if (authenticator_ && !c.key.empty())
+      if (const auto entry = authenticator_->lookup(c.key)) {
+        s.key_name = entry->name;
+        s.role = entry->role;
+      }
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+std::size_t SubscriberTracker::disconnect_unauthorised() {
+  if (!authenticator_)
+    return 0;
+  std::lock_guard lock(mutex_);
+  pair_handshakes(); // handshakes accepted under the old table are candidates too
+  std::size_t cut = 0;
+  for (auto &c : connections_) {
+    std::vector<std::string> keys = c.key.empty() ? c.candidates : std::vector<std::string>{c.key};
+    const auto removed = std::find_if(keys.begin(), keys.end(),
+                                      [&](const std::string &k) { return !authenticator_->lookup(k); });
+    if (removed == keys.end())
+      continue;
+    // The descriptor may already be another socket's if libzmq closed this connection and
+    // its DISCONNECTED is not read yet: only the same local and peer address is this one.
+    const auto peer = peer_of(c.fd);
+    const auto local = local_of(c.fd);
+    if (!peer || !local || peer->with_port != c.peer || local->with_port != c.local)
+      continue;
+    if (::shutdown(c.fd, SHUT_RDWR) != 0) {
+      log_warning("publish", "cannot cut off subscriber " + c.peer + ": " + std::strerror(errno));
+      continue;
+    }
+    log_info("publish", "cut off subscriber " + c.peer + (c.key_name.empty() ? "" : " ('" + c.key_name + "')") +
+                            ": its key " + removed->substr(0, 8) + "\u2026 is no longer authorised");
+    ++cut;
+  }
+  return cut;
+}
+
+} // namespace polar::publish

@@ -1,0 +1,199 @@
+// The subscriber list and the cut-off of removed keys (publish/subscriber_tracker.h), with
+// the real FramePublisher, the real ZAP authenticator and CURVE subscribers over
+// tcp://127.0.0.1: connections appear with their peer address (and key, one at a time),
+// disappear when they go; after replace_keys a removed key's subscriber is cut off and its
+// reconnect refused while another key's stream goes on; two keys from one address at once
+// cannot be told apart, and revoking one of them still never lets it receive again.
+#include <chrono>
+#include <map>
+#include <memory>
+#include <optional>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "publish/frame_publisher.h"
+#include "random_frames.h"
+#include "security/zap_authenticator.h"
+#include "zmq_receive.h"
+
+namespace {
+
+using namespace polar;
+using namespace polar::publish;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+security::CurveKeyPair keys() {
+  char pub[41] = {}, sec[41] = {};
+  EXPECT_EQ(zmq_curve_keypair(pub, sec), 0);
+  return {pub, sec};
+}
+
+PublishedFrame small_frame(std::mt19937 &rng) {
+  auto planes = std::make_shared<PolarPlanes>();
+  test::fill_physical_planes(*planes, 8, 6, rng);
+  PublishedFrame f;
+  f.source.planes = planes;
+  f.source.pixel_bits = 12;
+  return f;
+}
+
+PublishConfig loopback_config() {
+  PublishConfig c;
+  c.endpoints = {"tcp://127.0.0.1:*"};
+  c.planes = {"intensity"};
+  c.dtype = PlaneDtype::F32;
+  c.send_hwm = 1000;
+  return c;
+}
+
+class SubscriberTrackerTest : public ::testing::Test {
+protected:
+  void SetUp() override {
+    server_ = keys();
+    for (const char *name : {"viewer", "leaver"})
+      clients_[name] = keys();
+  }
+
+  security::AuthorizedKeys table(const std::vector<std::string> &names) {
+    security::AuthorizedKeys t;
+    for (const auto &n : names)
+      EXPECT_TRUE(t.add({clients_.at(n).public_z85, security::Role::Subscribe, n, "test"}).ok());
+    return t;
+  }
+
+  void start(bool curve, const std::vector<std::string> &names = {}) {
+    PublisherOptions options;
+    if (curve) {
+      auto zap = security::ZapAuthenticator::start(ctx_, table(names));
+      ASSERT_TRUE(zap.ok()) << zap.message();
+      zap_ = std::move(*zap);
+      options.security = PublishSecurity{server_, zap_.get()};
+    }
+    auto pub = FramePublisher::create(ctx_, loopback_config(), "SN1", options);
+    ASSERT_TRUE(pub.ok()) << pub.message();
+    pub_ = std::move(*pub);
+  }
+
+  zmq::socket_t subscriber(const std::optional<std::string> &name) {
+    zmq::socket_t s(ctx_, zmq::socket_type::sub);
+    s.set(zmq::sockopt::linger, 0);
+    s.set(zmq::sockopt::reconnect_ivl, 50);
+    if (name) {
+      s.set(zmq::sockopt::curve_serverkey, server_.public_z85);
+      s.set(zmq::sockopt::curve_publickey, clients_.at(*name).public_z85);
+      s.set(zmq::sockopt::curve_secretkey, clients_.at(*name).secret_z85);
+    }
+    s.set(zmq::sockopt::subscribe, "SN1/polar");
+    s.connect(pub_->endpoints().front());
+    return s;
+  }
+
+  // Publishes a frame every 10 ms until `done` says so or `timeout` passes.
+  template <typename Done> bool publish_until(Done done, std::chrono::milliseconds timeout = 5s) {
+    for (auto until = Clock::now() + timeout; Clock::now() < until;) {
+      EXPECT_TRUE(pub_->publish(small_frame(rng_)).ok());
+      if (done())
+        return true;
+      std::this_thread::sleep_for(10ms);
+    }
+    return false;
+  }
+
+  static bool received(zmq::socket_t &sub) {
+    bool any = false;
+    while (test::receive(sub, 0ms))
+      any = true;
+    return any;
+  }
+
+  std::vector<std::string> names() const {
+    std::vector<std::string> out;
+    for (const auto &s : pub_->subscribers())
+      out.push_back(s.key_name);
+    return out;
+  }
+
+  // Destroyed in reverse: the publisher (and its tracker) before the authenticator.
+  zmq::context_t ctx_;
+  security::CurveKeyPair server_;
+  std::map<std::string, security::CurveKeyPair> clients_;
+  std::unique_ptr<security::ZapAuthenticator> zap_;
+  std::unique_ptr<FramePublisher> pub_;
+  std::mt19937 rng_{15};
+};
+
+TEST_F(SubscriberTrackerTest, WithoutCurveConnectionsAreListedByAddressUntilTheyGo) {
+  start(false);
+  EXPECT_TRUE(pub_->subscribers().empty());
+  {
+    zmq::socket_t sub = subscriber(std::nullopt);
+    ASSERT_TRUE(publish_until([&] { return pub_->subscribers().size() == 1; }));
+    const auto s = pub_->subscribers().front();
+    EXPECT_EQ(s.peer_address.rfind("127.0.0.1:", 0), 0u) << s.peer_address;
+    EXPECT_TRUE(s.key_name.empty());
+    EXPECT_FALSE(s.role.has_value());
+    EXPECT_EQ(pub_->disconnect_unauthorised(), 0u); // nothing to check without keys
+  }
+  EXPECT_TRUE(publish_until([&] { return pub_->subscribers().empty(); })) << "a closed subscriber is still listed";
+}
+
+TEST_F(SubscriberTrackerTest, ARemovedKeyIsCutOffAndRefusedWhileAnotherKeepsReceiving) {
+  start(true, {"viewer", "leaver"});
+  zmq::socket_t viewer = subscriber("viewer");
+  ASSERT_TRUE(publish_until([&] { return names() == std::vector<std::string>{"viewer"}; }));
+  zmq::socket_t leaver = subscriber("leaver");
+  ASSERT_TRUE(publish_until([&] { return names() == std::vector<std::string>{"viewer", "leaver"}; }));
+  EXPECT_EQ(pub_->subscribers().back().role, security::Role::Subscribe);
+  ASSERT_TRUE(publish_until([&] { return received(leaver); }));
+  (void)received(viewer);
+
+  const auto refused_before = zap_->counters().subscribe_denied;
+  zap_->replace_keys(table({"viewer"}));
+  EXPECT_EQ(pub_->disconnect_unauthorised(), 1u);
+  ASSERT_TRUE(publish_until([&] { return names() == std::vector<std::string>{"viewer"}; }))
+      << "the removed key's connection is still listed";
+  // Its reconnects meet the new table; what it had queued drains, then nothing comes.
+  ASSERT_TRUE(publish_until([&] { return zap_->counters().subscribe_denied > refused_before; }));
+  (void)received(leaver);
+  bool leaked = false;
+  publish_until([&] { return (leaked = received(leaver)); }, 500ms);
+  EXPECT_FALSE(leaked) << "a removed key received a frame after the cut-off";
+  EXPECT_TRUE(publish_until([&] { return received(viewer); })) << "the kept key's stream stopped";
+  EXPECT_EQ(pub_->disconnect_unauthorised(), 0u);
+}
+
+TEST_F(SubscriberTrackerTest, TwoKeysFromOneAddressAtOnceAreNotGuessedAndRevokingStillWorks) {
+  start(true, {"viewer", "leaver"});
+  // Both connect before the tracker sees either handshake: the connections cannot be told apart.
+  zmq::socket_t viewer = subscriber("viewer");
+  zmq::socket_t leaver = subscriber("leaver");
+  ASSERT_TRUE(publish_until([&] { return received(viewer) && pub_->subscribers().size() == 2; }));
+  ASSERT_TRUE(publish_until([&] { return received(leaver); }));
+  for (const auto &s : pub_->subscribers()) {
+    // A name shown is the right one only if it was not a guess: with both keys waiting, none is.
+    EXPECT_TRUE(s.key_name.empty() || s.key_name == "viewer" || s.key_name == "leaver");
+  }
+  zap_->replace_keys(table({"viewer"}));
+  // A candidate key removed cuts the connection off: both may go, never fewer than the leaver.
+  EXPECT_GE(pub_->disconnect_unauthorised(), 1u);
+  ASSERT_TRUE(publish_until([&] { return pub_->subscribers().size() == 1; }, 5s))
+      << "the leaver's connection should be gone and the viewer's back";
+  (void)received(leaver);
+  bool leaked = false;
+  publish_until([&] { return (leaked = received(leaver)); }, 500ms);
+  EXPECT_FALSE(leaked) << "a removed key received a frame after the cut-off";
+  // The viewer, cut off too if it was a candidate, reconnects with its key and receives again.
+  (void)received(viewer);
+  EXPECT_TRUE(publish_until([&] { return received(viewer); })) << "the kept key never received again";
+  EXPECT_TRUE(publish_until([&] { return names() == std::vector<std::string>{"viewer"}; }))
+      << "after the reconnect the viewer's key should be known";
+}
+
+} // namespace
