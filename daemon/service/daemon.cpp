@@ -8,6 +8,7 @@
 #include "config/config_checks.h"
 #include "core/clock.h"
 #include "core/log.h"
+#include "security/security_files.h"
 
 namespace polar {
 namespace {
@@ -98,6 +99,35 @@ std::string with_prefix(const std::string &prefix, const std::string &message) {
   return message.rfind(prefix, 0) == 0 ? message : prefix + " " + message;
 }
 
+// "[publish] endpoint=tcp://*:5555 and [control] endpoint=tcp://0.0.0.0:5556": the endpoints
+// other machines can reach.
+std::string remote_endpoints(const DaemonConfig &c) {
+  std::vector<std::string> remote;
+  for (const auto &e : c.publish.endpoints)
+    if (!endpoint_is_loopback(e))
+      remote.push_back("[publish] endpoint=" + e);
+  if (!endpoint_is_loopback(c.control.endpoint))
+    remote.push_back("[control] endpoint=" + c.control.endpoint);
+  std::string text;
+  for (std::size_t i = 0; i < remote.size(); ++i)
+    text += (i == 0 ? "" : i + 1 == remote.size() ? " and " : ", ") + remote[i];
+  return text;
+}
+
+// What a reload changes in the authorised keys, by name, for the log.
+std::string key_changes(const security::AuthorizedKeys &before, const security::AuthorizedKeys &after) {
+  auto names_missing = [](const security::AuthorizedKeys &from, const security::AuthorizedKeys &in) {
+    std::string names;
+    for (const auto &k : from.keys())
+      if (!in.find(k.public_z85))
+        names += (names.empty() ? "" : ", ") + k.name;
+    return names;
+  };
+  const std::string added = names_missing(after, before), removed = names_missing(before, after);
+  return std::to_string(after.size()) + " keys" + (added.empty() ? "" : "; added " + added) +
+         (removed.empty() ? "" : "; removed " + removed);
+}
+
 } // namespace
 
 Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernels::KernelSet &kernels) {
@@ -108,7 +138,24 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
   ::mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes);
   std::unique_ptr<Daemon> d(new Daemon(std::move(config)));
   const DaemonConfig &c = d->config_;
-  auto publisher = publish::FramePublisher::create(d->context_, c.publish, c.camera.serial);
+  // CURVE: the ZAP handler serves before either socket binds (without one libzmq would let
+  // every key in).
+  auto loaded = security::load_security(c.security);
+  if (!loaded.ok())
+    return Status::error(with_prefix("[security]", loaded.message()));
+  publish::PublisherOptions publisher_options;
+  control::ControlServerOptions control_options;
+  if (*loaded) {
+    auto authenticator = security::ZapAuthenticator::start(d->context_, (*loaded)->keys);
+    if (!authenticator.ok())
+      return Status::error(with_prefix("[security]", authenticator.message()));
+    d->authenticator_ = std::move(*authenticator);
+    d->authorized_keys_ = (*loaded)->keys;
+    d->server_public_key_ = (*loaded)->server.public_z85;
+    publisher_options.security = publish::PublishSecurity{(*loaded)->server, d->authenticator_.get()};
+    control_options.security = control::ControlSecurity{(*loaded)->server, d->authenticator_.get()};
+  }
+  auto publisher = publish::FramePublisher::create(d->context_, c.publish, c.camera.serial, publisher_options);
   if (!publisher.ok())
     return Status::error(with_prefix("[publish]", publisher.message()));
   d->publisher_ = std::move(*publisher);
@@ -128,7 +175,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
     return pipeline.status();
   d->pipeline_ = std::move(*pipeline);
 
-  auto control = control::ControlServer::start(d->context_, c.control, *d);
+  auto control = control::ControlServer::start(d->context_, c.control, *d, control_options);
   if (!control.ok())
     return Status::error(with_prefix("[control]", control.message()));
   d->control_ = std::move(*control);
@@ -156,8 +203,15 @@ int Daemon::run() {
     std::lock_guard lock(config_mutex_);
     return config_;
   }();
+  if (insecure_remote(c))
+    log_warning("polard", "serving " + remote_endpoints(c) +
+                              " without authentication ([security] allow_insecure_remote = true): anyone who can "
+                              "reach them can read every frame and change the camera (README, 'Remote access')");
   log_info("polard", "serving camera " + c.camera.serial + ": publishing on " + publish_endpoint() +
-                         ", control on " + control_endpoint() + ", demosaic " + c.demosaic.method + " (" +
+                         ", control on " + control_endpoint() +
+                         (authenticator_ ? " (CURVE, " + std::to_string(authenticator_->key_count()) + " authorised keys)"
+                                         : std::string()) +
+                         ", demosaic " + c.demosaic.method + " (" +
                          pipeline_->status().demosaic.kernel_tier() + " kernels, " +
                          std::to_string(pipeline_->status().demosaic.threads()) + " threads)");
   systemd_.ready(status_line());
@@ -273,7 +327,30 @@ v1::StatusReply Daemon::status() {
     r.add_topics(t);
   // The control server adds its own counters to these.
   r.mutable_control()->set_snapshots_waited(snapshots_waited_);
+  fill_security_stats(*r.mutable_security());
   return r;
+}
+
+void Daemon::fill_security_stats(v1::SecurityStats &stats) const {
+  stats.set_mechanism(authenticator_ ? "curve" : "null");
+  {
+    std::lock_guard lock(config_mutex_);
+    stats.set_insecure_remote(!authenticator_ && insecure_remote(config_));
+  }
+  if (authenticator_) {
+    const auto n = authenticator_->counters();
+    stats.set_authorized_keys(std::uint32_t(authenticator_->key_count()));
+    stats.set_subscribe_denied(n.subscribe_denied);
+    stats.set_control_denied(n.control_denied);
+    stats.set_requests_denied(n.requests_denied);
+  }
+  for (const auto &s : publisher_->subscribers()) {
+    auto *out = stats.add_subscribers();
+    out->set_peer_address(s.peer_address);
+    out->set_key_name(s.key_name);
+    if (s.role)
+      out->set_role(std::string(security::role_name(*s.role)));
+  }
 }
 
 void Daemon::get_features(const v1::GetFeatureRequest &request, control::Completion<v1::GetFeatureReply> done) {
@@ -320,6 +397,20 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
     error = checked.message() + " (the running config is kept)";
     return reply;
   }
+  // The [security] files are read every time: the authorised keys may have changed with
+  // the path the same. A bad file refuses the whole reload and the running table stays.
+  auto security_files = security::load_security(fresh->security);
+  if (!security_files.ok()) {
+    error = with_prefix("[security]", security_files.message()) + " (the running config is kept)";
+    return reply;
+  }
+  // With CURVE running and still configured, the new table takes effect now; turning CURVE
+  // on or off, or another server key, waits for the next start (the sockets have one mechanism).
+  const bool keys_apply = authenticator_ && *security_files;
+  if (keys_apply && (*security_files)->server.public_z85 != server_public_key_)
+    reply.add_warnings("[security] server_secret_key " + fresh->security.server_secret_key +
+                       " holds another key than the one polard serves with; it takes effect at the next start "
+                       "of polard");
   std::lock_guard lock(config_mutex_);
   const auto before = config_entries(config_);
   const auto after = config_entries(*fresh);
@@ -341,6 +432,8 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
     reply.add_changed_keys(k.section + "." + k.key);
     if (k.section == "camera" && k.key != "serial")
       camera_changed = true;
+    else if (k.section == "security" && k.key == "authorized_keys" && keys_apply)
+      continue; // re-read below, as on every reload
     else if (k.section != "log")
       needs_restart = true;
   }
@@ -360,6 +453,15 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
     config_.camera = cam;
   }
   config_.log_level = fresh->log_level;
+  if (keys_apply) {
+    const std::string changes = key_changes(authorized_keys_, (*security_files)->keys);
+    authorized_keys_ = (*security_files)->keys;
+    authenticator_->replace_keys(std::move((*security_files)->keys));
+    config_.security.authorized_keys = fresh->security.authorized_keys;
+    const std::size_t cut = publisher_->disconnect_unauthorised();
+    log_info("polard", "authorised keys re-read from " + config_.security.authorized_keys + ": " + changes +
+                           (cut ? "; " + std::to_string(cut) + " subscribers cut off" : std::string()));
+  }
   reply.set_applied(true);
   return reply;
 }

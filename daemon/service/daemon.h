@@ -2,6 +2,12 @@
 // polard for one camera: binds the publish and control sockets, runs the camera
 // supervisor and the frame pipeline, answers the control socket, and talks to systemd.
 //
+// Security (proto/README.md §5): with [security] server_secret_key set, the ZAP
+// authenticator starts before either socket binds and lives until both are closed; both
+// sockets are CURVE servers, requests are checked against their key's role, and every
+// reload re-reads the authorised keys (a bad file refuses the reload) and cuts off the
+// subscribers whose key it removed.
+//
 // Threads: the caller's thread runs run() — signals (SIGTERM/SIGINT stop, SIGHUP reload),
 // sd_notify STATUS= and WATCHDOG=1 (only while the pipeline threads check in); the camera
 // supervisor, pipeline and control server have their own (see their headers).
@@ -18,6 +24,7 @@
 #include "kernels/kernel_set.h"
 #include "pipeline/frame_pipeline.h"
 #include "publish/frame_publisher.h"
+#include "security/zap_authenticator.h"
 #include "service/systemd_notifier.h"
 
 namespace polar {
@@ -53,11 +60,17 @@ private:
   std::string status_line() const;
   v1::ConfigSummary config_summary(const DaemonConfig &config) const;
   v1::ReloadConfigReply reload(bool dry_run, std::string &error);
+  void fill_security_stats(v1::SecurityStats &stats) const;
 
   mutable std::mutex config_mutex_;
   DaemonConfig config_;
   const std::chrono::steady_clock::time_point started_;
   zmq::context_t context_{1};
+  // After the context, before the sockets: destroyed after both are closed (ZAP must answer
+  // every handshake while a CURVE socket is open). Null with CURVE off.
+  std::unique_ptr<security::ZapAuthenticator> authenticator_;
+  std::string server_public_key_; // the key CURVE runs with (a reload cannot change it)
+  security::AuthorizedKeys authorized_keys_; // the table in effect, for what a reload changes (config_mutex_)
   std::unique_ptr<publish::FramePublisher> publisher_;
   std::unique_ptr<camera::CameraSupervisor> camera_;
   std::unique_ptr<FramePipeline> pipeline_;
