@@ -232,5 +232,26 @@ TEST_F(CurveKeys, PyzmqLoadCertificateReadsOurFiles) {
   EXPECT_EQ(r.out, std::string(kClientPublic) + " " + kClientSecret + " " + kClientPublic + " None\n");
 }
 
+// And the reverse: files pyzmq's zmq.auth.create_certificates writes load here.
+TEST_F(CurveKeys, PyzmqCreateCertificatesFilesLoad) {
+  if (test::run_command({"/usr/bin/python3", "-c", "import zmq.auth"}).exit_code != 0)
+    GTEST_SKIP() << "/usr/bin/python3 has no pyzmq (python3-zmq)";
+  auto r = test::run_command({"/usr/bin/python3", "-c",
+                              "import zmq.auth, sys\n"
+                              "p, s = zmq.auth.create_certificates(sys.argv[1], 'made')\n"
+                              "pub, sec = zmq.auth.load_certificate(s)\n"
+                              "print(pub.decode() + ' ' + sec.decode(), end='')\n",
+                              dir_.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::string secret_path = (dir_ / "made.key_secret").string();
+  ASSERT_EQ(::chmod(secret_path.c_str(), 0600), 0); // pyzmq leaves the umask's mode
+  auto secret = load_secret_certificate(secret_path);
+  ASSERT_TRUE(secret.ok()) << secret.message();
+  EXPECT_EQ(secret->public_z85 + " " + secret->secret_z85, r.out);
+  auto pub = load_public_certificate(public_certificate_path(secret_path));
+  ASSERT_TRUE(pub.ok()) << pub.message();
+  EXPECT_EQ(pub->public_z85, secret->public_z85);
+}
+
 } // namespace
 } // namespace polar::security
