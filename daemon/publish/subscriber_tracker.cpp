@@ -1,12 +1,13 @@
 #include "publish/subscriber_tracker.h"
 
 #include <algorithm>
-#include <arpa/inet.h>
+#include <netdb.h>
 #include <cerrno>
 #include <cstring>
 #include <netinet/in.h>
 #include <set>
 #include <sys/socket.h>
+#include <sys/stat.h>
 
 #include "core/log.h"
 
@@ -19,41 +20,44 @@ constexpr std::size_t kMaxWaitingKeysPerAddress = 256;
 constexpr int kPollMs = 100;
 
 struct SocketAddress {
-  std::string ip;       // no port
-  std::string with_port;
+  std::string zap;  // as the ZAP request names the peer
+  std::string text; // for people: "IP:port", "[IPv6]:port", "pid P (uid U)" for IPC
 };
 
-std::optional<SocketAddress> address_text(const sockaddr_storage &a) {
-  char text[INET6_ADDRSTRLEN] = {};
-  if (a.ss_family == AF_INET) {
-    const auto &in = reinterpret_cast<const sockaddr_in &>(a);
-    if (!inet_ntop(AF_INET, &in.sin_addr, text, sizeof text))
-      return std::nullopt;
-    return SocketAddress{text, std::string(text) + ":" + std::to_string(ntohs(in.sin_port))};
-  }
-  if (a.ss_family == AF_INET6) {
-    const auto &in6 = reinterpret_cast<const sockaddr_in6 &>(a);
-    if (!inet_ntop(AF_INET6, &in6.sin6_addr, text, sizeof text))
-      return std::nullopt;
-    return SocketAddress{text, "[" + std::string(text) + "]:" + std::to_string(ntohs(in6.sin6_port))};
-  }
-  return std::nullopt; // ipc:// and the like: no address to pair by
-}
-
+// The peer as libzmq 4.3 writes it into ZAP requests (stream_engine_base.cpp,
+// get_peer_address: getnameinfo NI_NUMERICHOST, and for a UNIX socket ":uid:gid:pid"
+// from SO_PEERCRED), so that both sides name a connection alike.
 std::optional<SocketAddress> peer_of(int fd) {
   sockaddr_storage a{};
   socklen_t n = sizeof a;
   if (::getpeername(fd, reinterpret_cast<sockaddr *>(&a), &n) != 0)
     return std::nullopt;
-  return address_text(a);
+  char host[NI_MAXHOST] = {}, port[NI_MAXSERV] = {};
+  if (::getnameinfo(reinterpret_cast<sockaddr *>(&a), n, host, sizeof host, port, sizeof port,
+                    NI_NUMERICHOST | NI_NUMERICSERV) != 0)
+    return SocketAddress{};
+  SocketAddress out{host, host};
+  if (a.ss_family == AF_INET)
+    out.text = std::string(host) + ":" + port;
+  else if (a.ss_family == AF_INET6)
+    out.text = "[" + std::string(host) + "]:" + port;
+  else if (a.ss_family == AF_UNIX) {
+    ucred cred{};
+    socklen_t size = sizeof cred;
+    if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &size) == 0) {
+      out.zap += ":" + std::to_string(cred.uid) + ":" + std::to_string(cred.gid) + ":" + std::to_string(cred.pid);
+      out.text = "pid " + std::to_string(cred.pid) + " (uid " + std::to_string(cred.uid) + ")";
+    }
+  }
+  return out;
 }
 
-std::optional<SocketAddress> local_of(int fd) {
-  sockaddr_storage a{};
-  socklen_t n = sizeof a;
-  if (::getsockname(fd, reinterpret_cast<sockaddr *>(&a), &n) != 0)
+// Which socket a descriptor is: sockfs numbers every socket anew (TCP and IPC alike).
+std::optional<ino_t> socket_inode(int fd) {
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISSOCK(st.st_mode))
     return std::nullopt;
-  return address_text(a);
+  return st.st_ino;
 }
 
 std::string monitor_endpoint(const void *tracker) {
@@ -136,11 +140,10 @@ void SubscriberTracker::on_event(std::uint16_t event, std::uint32_t value) {
     Connection c;
     c.fd = fd;
     if (auto peer = peer_of(fd)) {
-      c.peer_ip = peer->ip;
-      c.peer = peer->with_port;
+      c.peer_ip = peer->zap;
+      c.peer = peer->text;
     }
-    if (auto local = local_of(fd))
-      c.local = local->with_port;
+    c.inode = socket_inode(fd);
     std::erase_if(connections_, [&](const Connection &x) { return x.fd == fd; });
     connections_.push_back(std::move(c));
   } else if (event == ZMQ_EVENT_DISCONNECTED) {
@@ -237,10 +240,8 @@ std::size_t SubscriberTracker::disconnect_unauthorised() {
     if (removed == keys.end())
       continue;
     // The descriptor may already be another socket's if libzmq closed this connection and
-    // its DISCONNECTED is not read yet: only the same local and peer address is this one.
-    const auto peer = peer_of(c.fd);
-    const auto local = local_of(c.fd);
-    if (!peer || !local || peer->with_port != c.peer || local->with_port != c.local)
+    // its DISCONNECTED is not read yet: only the same socket is this connection.
+    if (!c.inode || socket_inode(c.fd) != c.inode)
       continue;
     if (::shutdown(c.fd, SHUT_RDWR) != 0) {
       log_warning("publish", "cannot cut off subscriber " + c.peer + ": " + std::strerror(errno));

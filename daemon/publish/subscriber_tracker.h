@@ -16,7 +16,7 @@
 // and are let in again).
 //
 // Cut-off: shutdown(2) on the connection's socket, after checking that the descriptor
-// still is that connection (same local and peer address), so that libzmq sees the peer
+// still is that connection (the same socket inode), so that libzmq sees the peer
 // go, closes it, and the subscriber's reconnect meets the ZAP handler's new table.
 //
 // Thread model: a thread of its own reads the monitor; subscribers() and
@@ -33,6 +33,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include <sys/types.h>
 #include <zmq.hpp>
 
 #include "core/status.h"
@@ -42,7 +43,7 @@
 namespace polar::publish {
 
 struct ConnectedSubscriber {
-  std::string peer_address; // "IP:port" (IPv6 as "[addr]:port"); empty if it could not be read
+  std::string peer_address; // "IP:port", "[IPv6]:port", IPC "pid P (uid U)"; empty if it could not be read
   std::string key_name;     // the authorised key's name; empty: NULL mechanism or not known
   std::optional<security::Role> role; // with key_name
 };
@@ -69,9 +70,9 @@ public:
 private:
   struct Connection {
     int fd = -1;
-    std::string peer_ip;   // as ZAP names it: the address without the port
-    std::string peer;      // "IP:port"
-    std::string local;     // our end, "IP:port": with `peer`, identifies the connection's fd
+    std::string peer_ip;   // as ZAP names it: the address without the port (IPC: ":uid:gid:pid")
+    std::string peer;      // ConnectedSubscriber::peer_address
+    std::optional<ino_t> inode; // the socket's: tells whether `fd` still is this connection
     std::string key;       // the client's Z85 public key; empty: not known (yet)
     std::string key_name;
     std::optional<security::Role> role;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
@@ -44,9 +45,9 @@ PublishedFrame small_frame(std::mt19937 &rng) {
   return f;
 }
 
-PublishConfig loopback_config() {
+PublishConfig loopback_config(const std::string &endpoint = "tcp://127.0.0.1:*") {
   PublishConfig c;
-  c.endpoints = {"tcp://127.0.0.1:*"};
+  c.endpoints = {endpoint};
   c.planes = {"intensity"};
   c.dtype = PlaneDtype::F32;
   c.send_hwm = 1000;
@@ -68,7 +69,7 @@ protected:
     return t;
   }
 
-  void start(bool curve, const std::vector<std::string> &names = {}) {
+  void start(bool curve, const std::vector<std::string> &names = {}, const std::string &endpoint = "tcp://127.0.0.1:*") {
     PublisherOptions options;
     if (curve) {
       auto zap = security::ZapAuthenticator::start(ctx_, table(names));
@@ -76,7 +77,7 @@ protected:
       zap_ = std::move(*zap);
       options.security = PublishSecurity{server_, zap_.get()};
     }
-    auto pub = FramePublisher::create(ctx_, loopback_config(), "SN1", options);
+    auto pub = FramePublisher::create(ctx_, loopback_config(endpoint), "SN1", options);
     ASSERT_TRUE(pub.ok()) << pub.message();
     pub_ = std::move(*pub);
   }
@@ -194,6 +195,27 @@ TEST_F(SubscriberTrackerTest, TwoKeysFromOneAddressAtOnceAreNotGuessedAndRevokin
   EXPECT_TRUE(publish_until([&] { return received(viewer); })) << "the kept key never received again";
   EXPECT_TRUE(publish_until([&] { return names() == std::vector<std::string>{"viewer"}; }))
       << "after the reconnect the viewer's key should be known";
+}
+
+// IPC: ZAP names the peer ":uid:gid:pid", and so does the tracker, so keys pair and a
+// removed key is cut off there too.
+TEST_F(SubscriberTrackerTest, OverIpcKeysAreKnownAndARemovedOneIsCutOff) {
+  const std::string path = "/tmp/polar-tracker-test-" + std::to_string(::getpid()) + ".ipc";
+  start(true, {"viewer", "leaver"}, "ipc://" + path);
+  zmq::socket_t leaver = subscriber("leaver");
+  ASSERT_TRUE(publish_until([&] { return names() == std::vector<std::string>{"leaver"}; }));
+  EXPECT_EQ(pub_->subscribers().front().peer_address.rfind("pid " + std::to_string(::getpid()) + " (uid ", 0), 0u)
+      << pub_->subscribers().front().peer_address;
+  ASSERT_TRUE(publish_until([&] { return received(leaver); }));
+  zap_->replace_keys(table({"viewer"}));
+  EXPECT_EQ(pub_->disconnect_unauthorised(), 1u);
+  ASSERT_TRUE(publish_until([&] { return pub_->subscribers().empty(); }, 5s)) << "the removed key is still connected";
+  (void)received(leaver);
+  bool leaked = false;
+  publish_until([&] { return (leaked = received(leaver)); }, 500ms);
+  EXPECT_FALSE(leaked) << "a removed key received a frame after the cut-off";
+  pub_.reset();
+  ::unlink(path.c_str());
 }
 
 } // namespace
