@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <iostream>
 #include <map>
 #include <optional>
 #include <string>
@@ -281,8 +282,14 @@ TEST_F(RemoteAccessTest, ARemovedKeyLosesAccessAtReloadAndOtherSubscribersKeepTh
   ASSERT_TRUE(first.has_value()) << daemon_->output();
   ASSERT_TRUE(wait_for_subscriber(ep.control, "viewer-2")) << daemon_->output();
   zmq::socket_t leaving = subscriber(ep.publish, "alice-laptop");
-  ASSERT_TRUE(next_frame(leaving, 10s).has_value()) << daemon_->output();
   ASSERT_TRUE(wait_for_subscriber(ep.control, "alice-laptop")) << daemon_->output();
+  // Streaming to her right up to the reload: five frames in a row first.
+  std::uint64_t last_before_reload = 0;
+  for (int n = 0; n < 5; ++n) {
+    auto h = next_frame(leaving, 10s);
+    ASSERT_TRUE(h.has_value()) << daemon_->output();
+    last_before_reload = h->sequence();
+  }
   zmq::socket_t alice = dealer(ep.control, "alice-laptop");
   auto before = ask(alice, status_request());
   ASSERT_TRUE(before && before->has_status());
@@ -298,6 +305,11 @@ TEST_F(RemoteAccessTest, ARemovedKeyLosesAccessAtReloadAndOtherSubscribersKeepTh
   ASSERT_TRUE(reloaded && reloaded->has_reload_config()) << (reloaded ? reloaded->DebugString() : "no reply");
   EXPECT_TRUE(reloaded->reload_config().applied());
 
+  // What had been published when the reload was answered: the cut-off is part of the reload.
+  auto after_reload = ask(lab, status_request());
+  ASSERT_TRUE(after_reload && after_reload->has_status());
+  const std::uint64_t published_at_reload = after_reload->status().frames_published();
+
   // Her open control connection is refused at its next request...
   const std::string prefix = keys_.at("alice-laptop").public_z85.substr(0, 8);
   expect_denied(ask(alice, status_request()), "role read needed for status; key " + prefix + "\u2026 is no longer authorised");
@@ -305,9 +317,20 @@ TEST_F(RemoteAccessTest, ARemovedKeyLosesAccessAtReloadAndOtherSubscribersKeepTh
   // (at 10 fps, a subscriber still connected would never be quiet for 1.5 s).
   const auto cut_deadline = std::chrono::steady_clock::now() + 10s;
   bool quiet = false;
-  while (!quiet && std::chrono::steady_clock::now() < cut_deadline)
-    quiet = !next_frame(leaving, 1500ms).has_value();
+  std::uint64_t last_to_leaving = 0;
+  while (!quiet && std::chrono::steady_clock::now() < cut_deadline) {
+    auto h = next_frame(leaving, 1500ms);
+    quiet = !h.has_value();
+    if (h)
+      last_to_leaving = std::max(last_to_leaving, h->sequence());
+  }
   EXPECT_TRUE(quiet) << "the removed key's subscriber still receives frames\n" << daemon_->output();
+  // Frames already in the sockets' buffers when the connection was shut down may still
+  // arrive; frames published later may not.
+  std::cout << "removed key: last frame before the reload " << last_before_reload << ", frames published when the "
+            << "reload was answered " << published_at_reload << ", last frame received after it "
+            << (last_to_leaving ? std::to_string(last_to_leaving) : std::string("none")) << "\n";
+  EXPECT_LE(last_to_leaving, published_at_reload + 1) << "the removed key kept receiving after the reload";
 
   // The other subscriber received every frame, before, during and after the reload.
   std::uint64_t last = first->sequence();
