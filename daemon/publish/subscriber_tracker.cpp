@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstring>
 #include <netinet/in.h>
+#include <pthread.h>
 #include <set>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -102,6 +103,7 @@ SubscriberTracker::~SubscriberTracker() {
 }
 
 void SubscriberTracker::run() {
+  pthread_setname_np(pthread_self(), "polar-subs");
   zmq::pollitem_t item{events_.handle(), 0, ZMQ_POLLIN, 0};
   while (!stop_.load(std::memory_order_acquire)) {
     try {
