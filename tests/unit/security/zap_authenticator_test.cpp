@@ -3,6 +3,7 @@
 // requests for the replies the handshakes do not show.
 #include "security/zap_authenticator.h"
 
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <gtest/gtest.h>
@@ -260,6 +261,50 @@ TEST_F(ZapAuthenticatorTest, RequestDenialsAreCountedForKnownAndRemovedKeys) {
   (*auth)->note_request_denied(server_.public_z85, "set_feature", Role::Control);
   EXPECT_EQ((*auth)->counters().requests_denied, 3u);
   EXPECT_EQ((*auth)->counters().control_denied, 0u);
+}
+
+// Every member is safe from any thread: reloads and status reads while handshakes run.
+TEST_F(ZapAuthenticatorTest, ReloadsAndReadsFromOtherThreadsDuringHandshakes) {
+  auto other = generate_key_pair();
+  ASSERT_TRUE(other.ok());
+  auto auth = ZapAuthenticator::start(daemon_context_, table({{known_.public_z85, Role::Read}}));
+  ASSERT_TRUE(auth.ok()) << auth.message();
+  ZapAuthenticator &zap = **auth;
+  std::atomic<bool> stop{false};
+  std::atomic<int> reloads{0};
+  std::thread reloader([&] {
+    for (int i = 0; !stop; ++i, ++reloads)
+      zap.replace_keys(i % 2 ? table({{known_.public_z85, Role::Read}})
+                             : table({{other->public_z85, Role::Control}, {known_.public_z85, Role::Control}}));
+  });
+  std::thread reader([&] {
+    while (!stop) {
+      EXPECT_TRUE(zap.lookup(known_.public_z85).has_value()) << "in every table";
+      EXPECT_GE(zap.key_count(), 1u);
+      (void)zap.counters();
+      (void)zap.take_accepted_handshakes();
+      zap.note_request_denied(other->public_z85, "set_feature", Role::Control);
+    }
+  });
+  std::string endpoint;
+  zmq::socket_t router = server_socket(zmq::socket_type::router, kControlZapDomain, endpoint);
+  constexpr int kClients = 20;
+  for (int i = 0; i < kClients; ++i) {
+    zmq::socket_t dealer = client_socket(zmq::socket_type::dealer, known_, endpoint);
+    dealer.send(zmq::buffer("request " + std::to_string(i)), zmq::send_flags::none);
+    zmq::message_t identity, request;
+    ASSERT_TRUE(router.recv(identity)) << "client " << i;
+    ASSERT_TRUE(router.recv(request));
+    EXPECT_EQ(request.to_string(), "request " + std::to_string(i));
+    EXPECT_STREQ(request.gets("User-Id"), known_.public_z85.c_str());
+  }
+  stop = true;
+  reloader.join();
+  reader.join();
+  EXPECT_GT(reloads.load(), 0);
+  EXPECT_EQ(zap.counters().accepted, std::uint64_t(kClients));
+  EXPECT_EQ(zap.counters().control_denied, 0u);
+  EXPECT_GT(zap.counters().requests_denied, 0u);
 }
 
 TEST_F(ZapAuthenticatorTest, OneHandlerPerContext) {
