@@ -108,8 +108,13 @@ void SubscriberTracker::run() {
   while (!stop_.load(std::memory_order_acquire)) {
     try {
       zmq::poll(&item, 1, std::chrono::milliseconds(kPollMs));
-      // Every event waiting, then the handshakes: a connection's ACCEPTED is in the pipe
-      // before its ZAP request is made, so its handshake never comes before it.
+      // The handshakes first, then every event waiting: a connection's ACCEPTED is written
+      // to the monitor before its ZAP request is made, so each handshake taken here finds
+      // its connection among the events read after it. (The other order let a connection's
+      // handshake be paired with another connection of its address whose ACCEPTED came first.)
+      std::vector<security::AcceptedHandshake> handshakes;
+      if (authenticator_)
+        handshakes = authenticator_->take_accepted_handshakes();
       std::lock_guard lock(mutex_);
       for (;;) {
         zmq::message_t head, endpoint;
@@ -125,7 +130,10 @@ void SubscriberTracker::run() {
         std::memcpy(&value, static_cast<const char *>(head.data()) + sizeof event, sizeof value);
         on_event(event, value);
       }
-      pair_handshakes();
+      pair_handshakes(std::move(handshakes));
+      // Also what a reload's disconnect_unauthorised() could not see yet: a handshake the
+      // old table accepted just before it was replaced.
+      cut_unauthorised();
     } catch (const zmq::error_t &e) {
       if (e.num() == ETERM)
         return;
@@ -159,11 +167,9 @@ void SubscriberTracker::on_event(std::uint16_t event, std::uint32_t value) {
   // HANDSHAKE_SUCCEEDED names no connection; it only makes the loop take handshakes now.
 }
 
-void SubscriberTracker::pair_handshakes() {
-  if (!authenticator_)
-    return;
+void SubscriberTracker::pair_handshakes(std::vector<security::AcceptedHandshake> handshakes) {
   std::set<std::string> touched;
-  for (auto &h : authenticator_->take_accepted_handshakes()) {
+  for (auto &h : handshakes) {
     if (h.domain != security::kPublishZapDomain)
       continue;
     auto &waiting = waiting_keys_[h.peer_address];
@@ -185,7 +191,16 @@ void SubscriberTracker::pair_address(const std::string &ip) {
     if (c.peer_ip == ip && c.key.empty())
       unpaired.push_back(&c);
   auto &waiting = w->second;
-  if (unpaired.empty()) { // the connections these handshakes were for have gone
+  if (unpaired.empty()) {
+    // The connection of such a handshake has gone already, or another connection of this
+    // address was paired with a handshake that was not its own (one that had gone, while
+    // its own was still under way). Which cannot be told: each key becomes a candidate of
+    // every connection of the address, so that removing it still cuts the right one off.
+    for (auto &c : connections_)
+      if (c.peer_ip == ip)
+        for (const auto &k : waiting)
+          if (k != c.key && std::find(c.candidates.begin(), c.candidates.end(), k) == c.candidates.end())
+            c.candidates.push_back(k);
     waiting_keys_.erase(w);
     return;
   }
@@ -194,7 +209,6 @@ void SubscriberTracker::pair_address(const std::string &ip) {
     const auto entry = authenticator_->lookup(waiting.front());
     for (Connection *c : unpaired) {
       c->key = waiting.front();
-      c->candidates.clear();
       if (entry) {
         c->key_name = entry->name;
         c->role = entry->role;
@@ -209,7 +223,9 @@ void SubscriberTracker::pair_address(const std::string &ip) {
   std::sort(candidates.begin(), candidates.end());
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   for (Connection *c : unpaired)
-    c->candidates = candidates;
+    for (const auto &k : candidates)
+      if (std::find(c->candidates.begin(), c->candidates.end(), k) == c->candidates.end())
+        c->candidates.push_back(k);
 }
 
 std::vector<ConnectedSubscriber> SubscriberTracker::subscribers() const {
@@ -230,13 +246,20 @@ std::vector<ConnectedSubscriber> SubscriberTracker::subscribers() const {
 }
 
 std::size_t SubscriberTracker::disconnect_unauthorised() {
+  std::lock_guard lock(mutex_);
+  return cut_unauthorised();
+}
+
+std::size_t SubscriberTracker::cut_unauthorised() {
   if (!authenticator_)
     return 0;
-  std::lock_guard lock(mutex_);
-  pair_handshakes(); // handshakes accepted under the old table are candidates too
   std::size_t cut = 0;
   for (auto &c : connections_) {
-    std::vector<std::string> keys = c.key.empty() ? c.candidates : std::vector<std::string>{c.key};
+    if (c.cut_off)
+      continue;
+    std::vector<std::string> keys = c.candidates;
+    if (!c.key.empty())
+      keys.insert(keys.begin(), c.key);
     const auto removed = std::find_if(keys.begin(), keys.end(),
                                       [&](const std::string &k) { return !authenticator_->lookup(k); });
     if (removed == keys.end())
@@ -249,8 +272,10 @@ std::size_t SubscriberTracker::disconnect_unauthorised() {
       log_warning("publish", "cannot cut off subscriber " + c.peer + ": " + std::strerror(errno));
       continue;
     }
+    c.cut_off = true;
     log_info("publish", "cut off subscriber " + c.peer + (c.key_name.empty() ? "" : " ('" + c.key_name + "')") +
-                            ": its key " + removed->substr(0, 8) + "\u2026 is no longer authorised");
+                            ": " + (c.key.empty() || *removed != c.key ? "a key it may have, " : "its key ") +
+                            removed->substr(0, 8) + "\u2026, is no longer authorised");
     ++cut;
   }
   return cut;

@@ -11,9 +11,15 @@
 // connections are waiting and they all name one key, those connections have that key.
 // Otherwise (two keys from one address at once, or a connection that left before its key
 // was known) the connections' key stays unknown and every key waiting for that address is
-// a candidate for them; a candidate that is removed cuts the connection off too, so
+// a candidate for them; a handshake left over once every connection of its address has a
+// key makes its key a candidate of all of them (one of them may have been paired with a
+// handshake not its own). A candidate that is removed cuts the connection off too, so
 // revoking never depends on the pairing (other subscribers from that address reconnect
 // and are let in again).
+//
+// The tracker thread also cuts off, at every turn (100 ms), any connection whose key or
+// candidate key is not in the authenticator's current table: that covers a handshake the
+// old table accepted just before a reload replaced it.
 //
 // Cut-off: shutdown(2) on the connection's socket, after checking that the descriptor
 // still is that connection (the same socket inode), so that libzmq sees the peer
@@ -63,8 +69,9 @@ public:
   // Connections now, in the order they were accepted.
   std::vector<ConnectedSubscriber> subscribers() const;
   // Cuts off every connection whose key (or one of whose candidate keys) is not in the
-  // authenticator's current table; call after ZapAuthenticator::replace_keys. Returns how
-  // many were cut off. Nothing with the NULL mechanism.
+  // authenticator's current table, now; call after ZapAuthenticator::replace_keys (the
+  // tracker thread does the same within 100 ms anyway). Returns how many were cut off.
+  // Nothing with the NULL mechanism.
   std::size_t disconnect_unauthorised();
 
 private:
@@ -76,15 +83,18 @@ private:
     std::string key;       // the client's Z85 public key; empty: not known (yet)
     std::string key_name;
     std::optional<security::Role> role;
-    std::vector<std::string> candidates; // while `key` is not known: the keys it may have
+    std::vector<std::string> candidates; // other keys it may have (pairing could not tell)
+    bool cut_off = false;                // shut down; its DISCONNECTED is on its way
   };
 
   SubscriberTracker(zmq::context_t &context, zmq::socket_t &socket, security::ZapAuthenticator *authenticator);
   void run();
   void on_event(std::uint16_t event, std::uint32_t value);
-  // Takes the authenticator's accepted handshakes and pairs them (mutex_ held).
-  void pair_handshakes();
+  // Pairs accepted handshakes with connections (mutex_ held, as for the two below).
+  void pair_handshakes(std::vector<security::AcceptedHandshake> handshakes);
   void pair_address(const std::string &ip);
+  // Shuts down every connection with a key (or candidate key) not in the current table.
+  std::size_t cut_unauthorised();
 
   zmq::socket_t &monitored_;
   security::ZapAuthenticator *authenticator_;

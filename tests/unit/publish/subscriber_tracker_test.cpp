@@ -18,6 +18,7 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "polar/v1/frame.pb.h"
 #include "publish/frame_publisher.h"
 #include "random_frames.h"
 #include "security/zap_authenticator.h"
@@ -107,6 +108,26 @@ protected:
     return false;
   }
 
+  // After a cut-off, frames sent before it may still be on their way; any frame published
+  // after it must never arrive. Publishes for `window`, reading `sub`: the highest sequence
+  // it received above `published_before_cut`, or 0.
+  std::uint64_t received_after_cut(zmq::socket_t &sub, std::uint64_t published_before_cut,
+                                   std::chrono::milliseconds window = 700ms) {
+    std::uint64_t late = 0;
+    publish_until(
+        [&] {
+          while (auto parts = test::receive(sub, 0ms)) {
+            v1::FrameHeader h;
+            if (parts->size() >= 2 && h.ParseFromArray((*parts)[1].data(), int((*parts)[1].size())) &&
+                h.sequence() > published_before_cut)
+              late = std::max<std::uint64_t>(late, h.sequence());
+          }
+          return false;
+        },
+        window);
+    return late;
+  }
+
   static bool received(zmq::socket_t &sub) {
     bool any = false;
     while (test::receive(sub, 0ms))
@@ -157,15 +178,15 @@ TEST_F(SubscriberTrackerTest, ARemovedKeyIsCutOffAndRefusedWhileAnotherKeepsRece
 
   const auto refused_before = zap_->counters().subscribe_denied;
   zap_->replace_keys(table({"viewer"}));
-  EXPECT_EQ(pub_->disconnect_unauthorised(), 1u);
+  // At once here, or by the tracker thread's own check within 100 ms (whichever is first).
+  EXPECT_LE(pub_->disconnect_unauthorised(), 1u);
+  const std::uint64_t published_at_cut = pub_->counters().messages;
   ASSERT_TRUE(publish_until([&] { return names() == std::vector<std::string>{"viewer"}; }))
       << "the removed key's connection is still listed";
   // Its reconnects meet the new table; what it had queued drains, then nothing comes.
   ASSERT_TRUE(publish_until([&] { return zap_->counters().subscribe_denied > refused_before; }));
-  (void)received(leaver);
-  bool leaked = false;
-  publish_until([&] { return (leaked = received(leaver)); }, 500ms);
-  EXPECT_FALSE(leaked) << "a removed key received a frame after the cut-off";
+  EXPECT_EQ(received_after_cut(leaver, published_at_cut), 0u)
+      << "a removed key received a frame published after the cut-off (" << published_at_cut << ")";
   EXPECT_TRUE(publish_until([&] { return received(viewer); })) << "the kept key's stream stopped";
   EXPECT_EQ(pub_->disconnect_unauthorised(), 0u);
 }
@@ -177,19 +198,19 @@ TEST_F(SubscriberTrackerTest, TwoKeysFromOneAddressAtOnceAreNotGuessedAndRevokin
   zmq::socket_t leaver = subscriber("leaver");
   ASSERT_TRUE(publish_until([&] { return received(viewer) && pub_->subscribers().size() == 2; }));
   ASSERT_TRUE(publish_until([&] { return received(leaver); }));
-  for (const auto &s : pub_->subscribers()) {
-    // A name shown is the right one only if it was not a guess: with both keys waiting, none is.
-    EXPECT_TRUE(s.key_name.empty() || s.key_name == "viewer" || s.key_name == "leaver");
-  }
+  // A name is shown only where it is not a guess: never one key on both connections.
+  const auto shown = names();
+  ASSERT_EQ(shown.size(), 2u);
+  EXPECT_FALSE(!shown[0].empty() && shown[0] == shown[1]) << "both connections named " << shown[0];
   zap_->replace_keys(table({"viewer"}));
-  // A candidate key removed cuts the connection off: both may go, never fewer than the leaver.
-  EXPECT_GE(pub_->disconnect_unauthorised(), 1u);
+  // A candidate key removed cuts the connection off: both may go, never fewer than the leaver
+  // (here or by the tracker thread's own check).
+  EXPECT_LE(pub_->disconnect_unauthorised(), 2u);
+  const std::uint64_t published_at_cut = pub_->counters().messages;
   ASSERT_TRUE(publish_until([&] { return pub_->subscribers().size() == 1; }, 5s))
       << "the leaver's connection should be gone and the viewer's back";
-  (void)received(leaver);
-  bool leaked = false;
-  publish_until([&] { return (leaked = received(leaver)); }, 500ms);
-  EXPECT_FALSE(leaked) << "a removed key received a frame after the cut-off";
+  EXPECT_EQ(received_after_cut(leaver, published_at_cut), 0u)
+      << "a removed key received a frame published after the cut-off (" << published_at_cut << ")";
   // The viewer, cut off too if it was a candidate, reconnects with its key and receives again.
   (void)received(viewer);
   EXPECT_TRUE(publish_until([&] { return received(viewer); })) << "the kept key never received again";
@@ -208,12 +229,11 @@ TEST_F(SubscriberTrackerTest, OverIpcKeysAreKnownAndARemovedOneIsCutOff) {
       << pub_->subscribers().front().peer_address;
   ASSERT_TRUE(publish_until([&] { return received(leaver); }));
   zap_->replace_keys(table({"viewer"}));
-  EXPECT_EQ(pub_->disconnect_unauthorised(), 1u);
+  EXPECT_LE(pub_->disconnect_unauthorised(), 1u);
+  const std::uint64_t published_at_cut = pub_->counters().messages;
   ASSERT_TRUE(publish_until([&] { return pub_->subscribers().empty(); }, 5s)) << "the removed key is still connected";
-  (void)received(leaver);
-  bool leaked = false;
-  publish_until([&] { return (leaked = received(leaver)); }, 500ms);
-  EXPECT_FALSE(leaked) << "a removed key received a frame after the cut-off";
+  EXPECT_EQ(received_after_cut(leaver, published_at_cut), 0u)
+      << "a removed key received a frame published after the cut-off (" << published_at_cut << ")";
   pub_.reset();
   ::unlink(path.c_str());
 }
