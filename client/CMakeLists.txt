@@ -26,6 +26,7 @@ polar_layer_library(client
     record_command.cpp
     recorded_frame.cpp
     refusal_messages.cpp
+    reload_command.cpp
     security_lines.cpp
     sequence_gaps.cpp
     stop_signal.cpp

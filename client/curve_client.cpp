@@ -10,8 +10,9 @@ polar::Result<CurveClient> load_curve_client(const KeyFiles &files) {
   if (!client.ok())
     return polar::Status::error("client key (" + files.client_key_from + "): " + client.message());
   if (client->public_z85 == server->public_z85)
-    return polar::Status::error("client key " + files.client_key + " is polard's own key pair (the same public key as " +
-                                files.server_key + "): give this client a key of its own (polarctl keygen)");
+    return polar::Status::error("client key " + files.client_key + " has the same public key as the server key " +
+                                files.server_key + ": the server key is polard's .key (next to its [security] "
+                                "server_secret_key), the client key one of your own (polarctl keygen)");
   return CurveClient{server->public_z85, std::move(*client), files};
 }
 

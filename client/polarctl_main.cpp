@@ -20,6 +20,7 @@ constexpr Command kCommands[] = {
     {"monitor", polarctl::monitor_command, "one line per second: fps, drops, latency, queue (until Ctrl-C)"},
     {"get", polarctl::get_command, "read camera features (ExposureTime, Gain, ...)"},
     {"set", polarctl::set_command, "set one camera feature on the running camera"},
+    {"reload", polarctl::reload_command, "make polard re-read its config and authorised keys (like SIGHUP)"},
     {"record", polarctl::record_command, "record N raw mosaics + metadata from the stream to a directory"},
     {"demosaic", polarctl::demosaic_command, "demosaic a raw mosaic file offline (planes + previews)"},
     {"model", polarctl::model_command, "PFADN model files: import-keras, info"},

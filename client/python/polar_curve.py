@@ -77,8 +77,9 @@ def load_curve(server_key, client_key=None):
     server_public, _ = _load(server_key, "server key", "--server-key", secret=False)
     client_public, client_secret = _load(client_path, "client key", client_from, secret=True)
     if client_public == server_public:
-        raise PolarWireError("client key %s is polard's own key pair: give this client a key of its own "
-                             "(polarctl keygen)" % client_path)
+        raise PolarWireError("client key %s has the same public key as the server key %s: the server key is "
+                             "polard's .key (next to its [security] server_secret_key), the client key one of your "
+                             "own (polarctl keygen)" % (client_path, server_key))
     return Curve(server_public, client_public, client_secret, server_key, "--server-key", client_path, client_from)
 
 

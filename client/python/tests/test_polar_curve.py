@@ -153,7 +153,7 @@ class CurveKeysTest(unittest.TestCase):
 
     def test_the_servers_own_pair_is_no_client_key(self):
         import polar_curve
-        with self.assertRaisesRegex(polar_curve.PolarWireError, "polard's own key pair"):
+        with self.assertRaisesRegex(polar_curve.PolarWireError, "the same public key as the server key"):
             polar_curve.load_curve(self.keys.public("server"), self.keys.secret("server"))
 
 

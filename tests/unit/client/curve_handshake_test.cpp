@@ -383,7 +383,7 @@ TEST_F(CurveClientFiles, PolardsOwnKeyPairIsNoClientKey) {
   const std::string server = write_pair("server");
   auto curve = load_curve_client({server + ".key", "--server-key", server + ".key_secret", "--client-key"});
   ASSERT_FALSE(curve.ok());
-  EXPECT_NE(curve.message().find("polard's own key pair"), std::string::npos) << curve.message();
+  EXPECT_NE(curve.message().find("the same public key as the server key"), std::string::npos) << curve.message();
 }
 
 } // namespace

@@ -28,6 +28,8 @@ TEST(SecurityLines, CurveShowsKeysRefusalsAndSubscribersByName) {
                       "6 requests for their key's role");
   EXPECT_EQ(lines[1], "subscriber  alice-laptop (read) from 10.0.0.7");
   EXPECT_EQ(lines[2], "subscriber  (key not known) from 10.0.0.8");
+  s.set_authorized_keys(1);
+  EXPECT_EQ(security_lines(s)[0].find("security    curve, 1 authorised key; refused"), 0u) << security_lines(s)[0];
 }
 
 TEST(SecurityLines, NullSaysWhetherOtherMachinesCanReachIt) {
