@@ -26,3 +26,9 @@ target_link_libraries(polar-pfadn-bench PRIVATE polar_demosaic polar_model_impor
 target_compile_definitions(polar-pfadn-bench PRIVATE POLAR_SHARED_DIR="${POLAR_SHARED_DIR}"
                                                      POLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      POLAR_BENCH_OPENCV_DNN=1)
+
+# CURVE's cost on the stream: the real FramePublisher, NULL vs CURVE (with the real ZAP
+# authenticator), to a SUB over tcp loopback; frames/s and MB/s side by side.
+add_executable(polar-publish-security-bench publish_security_bench.cpp)
+polar_strict(polar-publish-security-bench)
+target_link_libraries(polar-publish-security-bench PRIVATE polar_publish polar_security cppzmq)
