@@ -7,7 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <csignal>
+#include <optional>
 #include <sys/stat.h>
+#include <thread>
 
 #include "child_process.h"
 #include "live_daemon.h"
@@ -227,10 +230,28 @@ TEST_F(PolarctlRemoteAccessTest, AKeyRemovedAndReloadedLosesAccessWithoutARestar
   const std::string server = public_file("server");
   expect(with_keys({"status"}, server, secret("alice")), 0, {"security    curve, 2 authorised keys"});
 
+  // alice records meanwhile; status names her among the subscribers.
+  const fs::path rec = dir_ / "rec";
+  test::ChildProcess recording({binary("client/polarctl"), "record", "-o", rec.string(), "--frames", "100000",
+                                "--endpoint", control_, "--timeout", kTimeout, "--server-key", server, "--client-key",
+                                secret("alice")});
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (!fs::exists(rec / "frame000002") && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(fs::exists(rec / "frame000002")) << recording.output();
+  expect(with_keys({"status"}, server, secret("lab")), 0, {"subscriber  alice (read) from 127.0.0.1"});
+
   write_authorized_keys({{"lab", "control " + lab}});
   expect(with_keys({"reload"}, server, secret("lab")), 0, {"reloaded"});
   expect(with_keys({"status"}, server, secret("alice")), 1, {"did not accept this key (public key "});
   auto status = expect(with_keys({"status"}, server, secret("lab")), 0, {"security    curve, 1 authorised key;"});
+  // Her subscription is cut off and its reconnect refused: record says so and stops.
+  EXPECT_TRUE(recording.wait_for_output("did not accept this key (public key ", 30s)) << recording.output();
+  EXPECT_EQ(recording.stop(SIGTERM, 10s), std::optional<int>(1)) << recording.output();
+  EXPECT_EQ(recording.output().find("within 30000 ms"), std::string::npos) << recording.output();
+  EXPECT_EQ(recording.output().find("stopped by a signal"), std::string::npos) << "record did not stop by itself:\n"
+                                                                               << recording.output();
+  std::printf("polarctl record after its key was revoked:\n%s", recording.output().c_str());
   EXPECT_TRUE(daemon_->running()) << daemon_->output();
 }
 
