@@ -69,6 +69,7 @@ class Process:
 class DaemonFixture(unittest.TestCase):
     planes = "intensity,aolp,dolp,raw"
     dtype = "u16"
+    security = ""  # a [security] group for polard's config (CurveDaemonTest)
 
     @classmethod
     def setUpClass(cls):
@@ -109,13 +110,14 @@ class DaemonFixture(unittest.TestCase):
         config = Path(cls.tmp.name) / (cls.serial + ".conf")
         config.write_text("[camera]\nserial = %s\nlost_after_s = 1\n[demosaic]\nmethod = bilinear\nthreads = 2\n"
                           "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = %s\ndtype = %s\n"
-                          "[control]\nendpoint = tcp://127.0.0.1:*\n" % (cls.serial, cls.planes, cls.dtype))
+                          "[control]\nendpoint = tcp://127.0.0.1:*\n%s" % (cls.serial, cls.planes, cls.dtype,
+                                                                          cls.security))
         daemon = Process([str(BUILD / "daemon/polard"), "--config", str(config)],
                          os.path.join(cls.tmp.name, "polard.log"))
         cls.processes.append(daemon)
         if not daemon.wait_for("streaming", 30):
             raise RuntimeError("polard did not start streaming:\n" + daemon.output())
-        m = re.search(r"publishing on (\S+), control on (\S+),", daemon.output())
+        m = re.search(r"publishing on (\S+), control on ([^\s,]+)", daemon.output())
         if not m:
             raise RuntimeError("no endpoints in polard's output:\n" + daemon.output())
         cls.publish, cls.control = m.group(1), m.group(2)
@@ -226,6 +228,79 @@ class SubscriberTest(DaemonFixture):
         self.assertEqual(len(ds), 2)
         batch = ds.batch(np.random.default_rng(0), 2, 32, (0, 0))
         self.assertEqual(batch["mosaic"].shape, (2, 1, 32, 32))
+
+
+class CurveDaemonTest(DaemonFixture):
+    """polard with [security]: keys made by `polarctl keygen`, the subscriber and viewer with and without them."""
+    planes = "intensity,aolp,dolp"
+    dtype = "f32"
+
+    @classmethod
+    def setUpClass(cls):
+        cls.keys = tempfile.TemporaryDirectory(prefix="polar-subscriber-keys-")
+        k = Path(cls.keys.name)
+        for name in ("server", "alice", "viewer", "stranger"):
+            r = subprocess.run([str(BUILD / "client/polarctl"), "keygen", str(k / name)], capture_output=True,
+                               text=True, timeout=60)
+            if r.returncode != 0:
+                raise RuntimeError("polarctl keygen failed:\n" + r.stdout + r.stderr)
+            setattr(cls, name, (str(k / (name + ".key")), str(k / (name + ".key_secret"))))
+        public = {}
+        for name in ("alice", "viewer"):
+            text = Path(getattr(cls, name)[0]).read_text()
+            public[name] = re.search(r'public-key = "(.{40})"', text).group(1)
+        (k / "authorized_keys").write_text("read %s alice\nsubscribe %s viewer\n" % (public["alice"], public["viewer"]))
+        cls.security = ("[security]\nserver_secret_key = %s\nauthorized_keys = %s\n"
+                        % (cls.server[1], k / "authorized_keys"))
+        super().setUpClass()
+
+    @classmethod
+    def tearDownClass(cls):
+        super().tearDownClass()
+        cls.keys.cleanup()
+
+    def test_keys_receive_and_refusals_say_why(self):
+        import polar_subscriber
+        with polar_subscriber.Subscriber.from_control(self.control, timeout=15, server_key=self.server[0],
+                                                      client_key=self.alice[1]) as sub:
+            header, planes = sub.receive()
+            self.assertEqual(header.camera_serial, self.serial)
+            self.assertEqual(sorted(planes), ["aolp", "dolp", "intensity"])
+        # A subscribe key receives the stream but may not ask for status.
+        with polar_subscriber.Subscriber(self.publish, self.serial, timeout=15, server_key=self.server[0],
+                                         client_key=self.viewer[1]) as sub:
+            header, _ = sub.receive()
+            self.assertEqual(header.camera_serial, self.serial)
+        with self.assertRaisesRegex(polar_subscriber.PolarWireError,
+                                    r"^polard at %s did not accept this key \(role read needed for status.*viewer"
+                                    % re.escape(self.control)):
+            polar_subscriber.discover(self.control, timeout=15, server_key=self.server[0], client_key=self.viewer[1])
+        with polar_subscriber.Subscriber(self.publish, self.serial, timeout=15) as sub:
+            with self.assertRaisesRegex(polar_subscriber.PolarWireError, "requires a CURVE key: pass --server-key"):
+                sub.receive()
+        with polar_subscriber.Subscriber(self.publish, self.serial, timeout=15, server_key=self.server[0],
+                                         client_key=self.stranger[1]) as sub:
+            with self.assertRaisesRegex(polar_subscriber.PolarWireError, "is not among its authorised keys"):
+                sub.receive()
+
+    def test_viewer_and_subscriber_commands_take_the_keys(self):
+        out = Path(self.tmp.name) / "curve-view.png"
+        r = subprocess.run([sys.executable, str(PYTHON_DIR / "polar_viewer.py"), "--control", self.control,
+                            "--server-key", self.server[0], "--client-key", self.alice[1], "--frames", "1",
+                            "--no-window", "--output", str(out)], capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertTrue(out.is_file())
+        r = subprocess.run([sys.executable, str(PYTHON_DIR / "polar_subscriber.py"), "--endpoint", self.publish,
+                            "--serial", self.serial, "--count", "1", "--timeout", "15"],
+                           capture_output=True, text=True, timeout=120, env=dict(os.environ, POLARCTL_CLIENT_KEY=""))
+        self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+        self.assertIn("requires a CURVE key", r.stderr)
+        r = subprocess.run([sys.executable, str(PYTHON_DIR / "polar_subscriber.py"), "--endpoint", self.publish,
+                            "--serial", self.serial, "--count", "1", "--server-key", self.server[0]],
+                           capture_output=True, text=True, timeout=120,
+                           env=dict(os.environ, POLARCTL_CLIENT_KEY=self.viewer[1]))
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("1 frame(s)", r.stdout)
 
 
 class GapDetectorTest(unittest.TestCase):
