@@ -56,7 +56,7 @@ Result<std::unique_ptr<ZapAuthenticator>> ZapAuthenticator::start(zmq::context_t
   std::unique_ptr<ZapAuthenticator> self(new ZapAuthenticator(context, std::move(keys)));
   State &state = *self->state_;
   try {
-    // Our replies must never wait: libzmq's side is always there to read them.
+    // Closing the handler must not wait on a reply whose handshake is gone.
     state.zap.set(zmq::sockopt::linger, 0);
     state.zap.bind(kZapEndpoint);
   } catch (const zmq::error_t &e) {
