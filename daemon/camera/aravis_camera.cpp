@@ -2,17 +2,26 @@
 
 #include <arpa/inet.h>
 #include <arv.h>
+#include <dirent.h>
+#include <fcntl.h>
 #include <ifaddrs.h>
 #include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <mutex>
 #include <set>
+#include <utility>
 
 #include "camera/stream_socket_pin.h"
+#include "camera/worker_channel.h"
 #include "core/clock.h"
 
 namespace polar::camera {
@@ -106,7 +115,118 @@ ArvCamera *open_camera(const DiscoveredCamera &found, GErrorSlot &error) {
   return arv_camera_new(found.device_id.c_str(), error.out());
 }
 
+// This process' IPv4 UDP sockets: descriptor and inode.
+std::vector<std::pair<int, ino_t>> udp_sockets() {
+  std::vector<std::pair<int, ino_t>> found;
+  DIR *dir = ::opendir("/proc/self/fd");
+  if (!dir)
+    return found;
+  while (const dirent *entry = ::readdir(dir)) {
+    char *end = nullptr;
+    const long fd = std::strtol(entry->d_name, &end, 10);
+    if (end == entry->d_name || *end != '\0' || fd == ::dirfd(dir))
+      continue;
+    struct stat st {};
+    int domain = 0, type = 0;
+    socklen_t length = sizeof domain;
+    if (::fstat(int(fd), &st) != 0 || !S_ISSOCK(st.st_mode) ||
+        ::getsockopt(int(fd), SOL_SOCKET, SO_DOMAIN, &domain, &length) != 0 || domain != AF_INET)
+      continue;
+    length = sizeof type;
+    if (::getsockopt(int(fd), SOL_SOCKET, SO_TYPE, &type, &length) == 0 && type == SOCK_DGRAM)
+      found.emplace_back(int(fd), st.st_ino);
+  }
+  ::closedir(dir);
+  return found;
+}
+
+std::atomic<bool> control_release_enabled{false};
+
 } // namespace
+
+// GVCP WRITEREG_CMD: key 0x42, flags 0 (no acknowledge: nobody will read it), command
+// 0x0082, length 8, req_id; then address and value, big-endian. Two of them, with
+// different req_ids: a device may take a command repeating the previous req_id for a
+// retransmission and not execute it again.
+struct ControlRelease {
+  UniqueFd socket; // a duplicate of Aravis' GVCP socket: the controller's address and port
+  sockaddr_in camera{};
+  std::array<std::array<std::uint8_t, 16>, 2> datagrams{};
+};
+
+namespace {
+
+std::atomic<const ControlRelease *> armed_release{nullptr};
+
+std::array<std::uint8_t, 16> write_register_datagram(std::uint16_t request_id, std::uint32_t address,
+                                                     std::uint32_t value) {
+  std::array<std::uint8_t, 16> d{0x42, 0x00, 0x00, 0x82, 0x00, 0x08};
+  d[6] = std::uint8_t(request_id >> 8);
+  d[7] = std::uint8_t(request_id);
+  for (int i = 0; i < 4; ++i) {
+    d[8 + i] = std::uint8_t(address >> (24 - 8 * i));
+    d[12 + i] = std::uint8_t(value >> (24 - 8 * i));
+  }
+  return d;
+}
+
+// Aravis' GVCP socket for the device just opened: the one IPv4 UDP socket, bound, that
+// appeared while the device was created (Aravis does not expose it). -1 when that is not
+// one socket (another thread made one meanwhile): the release is then not armed.
+int new_gvcp_socket(const std::vector<std::pair<int, ino_t>> &before) {
+  int found = -1;
+  for (const auto &[fd, inode] : udp_sockets()) {
+    if (std::any_of(before.begin(), before.end(), [&](const auto &b) { return b.second == inode; }))
+      continue;
+    sockaddr_in local{};
+    socklen_t length = sizeof local;
+    if (::getsockname(fd, reinterpret_cast<sockaddr *>(&local), &length) != 0 || local.sin_port == 0)
+      continue;
+    if (found >= 0)
+      return -1;
+    found = fd;
+  }
+  return found;
+}
+
+// Arms the crash release for a GigE Vision camera at `address` (IPv4) whose GVCP socket
+// is `gvcp_fd`; nullptr when that fails.
+std::unique_ptr<ControlRelease> arm_control_release(int gvcp_fd, const std::string &address) {
+  auto release = std::make_unique<ControlRelease>();
+  release->camera.sin_family = AF_INET;
+  release->camera.sin_port = htons(3956); // GVCP
+  if (gvcp_fd < 0 || ::inet_pton(AF_INET, address.c_str(), &release->camera.sin_addr) != 1)
+    return nullptr;
+  release->socket = UniqueFd(::fcntl(gvcp_fd, F_DUPFD_CLOEXEC, 3));
+  if (!release->socket)
+    return nullptr;
+  constexpr std::uint32_t kControlChannelPrivilege = 0x0a00; // CCP
+  release->datagrams = {write_register_datagram(0x7031, kControlChannelPrivilege, 0),
+                        write_register_datagram(0x7032, kControlChannelPrivilege, 0)};
+  armed_release.store(release.get(), std::memory_order_release);
+  return release;
+}
+
+void disarm_control_release(const ControlRelease *release) {
+  const ControlRelease *expected = release;
+  // Only if still ours: a newer session may have armed its own.
+  armed_release.compare_exchange_strong(expected, nullptr, std::memory_order_acq_rel);
+}
+
+} // namespace
+
+void enable_control_release_on_crash() { control_release_enabled.store(true); }
+
+void send_control_release() noexcept {
+  // A release disarmed and freed meanwhile on another thread would make this fault; the
+  // process dies of that signal just the same.
+  const ControlRelease *release = armed_release.load(std::memory_order_acquire);
+  if (!release)
+    return;
+  for (const auto &d : release->datagrams)
+    ::sendto(release->socket.get(), d.data(), d.size(), MSG_DONTWAIT,
+             reinterpret_cast<const sockaddr *>(&release->camera), sizeof release->camera);
+}
 
 std::vector<DiscoveredCamera> discover_cameras() {
   arv_update_device_list();
@@ -119,20 +239,69 @@ std::vector<DiscoveredCamera> discover_cameras() {
   return cameras;
 }
 
-AravisCamera::AravisCamera(GObjectPtr<ArvCamera> camera, LogFn log)
-    : log_(log_or_default(std::move(log))), camera_(std::move(camera)) {}
-
-AravisCamera::~AravisCamera() {
-  stop_streaming();
-  if (control_lost_handler_ != 0)
-    g_signal_handler_disconnect(arv_camera_get_device(camera_.get()), control_lost_handler_);
-  // Finalising the device joins its heartbeat thread and leaves control (GVCP writes that
-  // time out, with retries, when the camera is gone).
-  camera_.reset();
+ControlLostWatch::ControlLostWatch(GObject *device) : device_(device) {
+  // A toggle reference: its notify tells when every other reference is gone.
+  g_object_add_toggle_ref(device_, &ControlLostWatch::on_toggle, this);
+  handler_ = g_signal_connect_data(device_, "control-lost", G_CALLBACK(&ControlLostWatch::on_control_lost), this,
+                                   &ControlLostWatch::on_handler_released, GConnectFlags(0));
+  if (handler_ == 0) // no such signal (GLib warned): nothing to drain
+    handler_released_ = true;
 }
 
-void AravisCamera::on_control_lost(void *, void *self) {
-  static_cast<AravisCamera *>(self)->control_lost_.store(true, std::memory_order_release);
+ControlLostWatch::~ControlLostWatch() {
+  disconnect();
+  {
+    std::unique_lock lock(mutex_);
+    changed_.wait(lock, [&] { return last_reference_; });
+  }
+  // The last reference: finalising the device here joins Aravis' threads from outside.
+  g_object_remove_toggle_ref(device_, &ControlLostWatch::on_toggle, this);
+}
+
+void ControlLostWatch::disconnect() {
+  if (handler_ != 0) {
+    g_signal_handler_disconnect(device_, handler_);
+    handler_ = 0;
+  }
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [&] { return handler_released_; });
+}
+
+void ControlLostWatch::on_control_lost(GObject *, gpointer self) {
+  static_cast<ControlLostWatch *>(self)->fired_.store(true, std::memory_order_release);
+}
+
+// The notifies run on whichever thread let go; they signal while holding the mutex, so
+// the waiter cannot destroy the watch under them.
+void ControlLostWatch::on_handler_released(gpointer self, GClosure *) {
+  auto *watch = static_cast<ControlLostWatch *>(self);
+  std::lock_guard lock(watch->mutex_);
+  watch->handler_released_ = true;
+  watch->changed_.notify_all();
+}
+
+void ControlLostWatch::on_toggle(gpointer self, GObject *, gboolean is_last_ref) {
+  auto *watch = static_cast<ControlLostWatch *>(self);
+  std::lock_guard lock(watch->mutex_);
+  watch->last_reference_ = is_last_ref;
+  watch->changed_.notify_all();
+}
+
+AravisCamera::AravisCamera(GObjectPtr<ArvCamera> camera, LogFn log)
+    : log_(log_or_default(std::move(log))), watch_(G_OBJECT(arv_camera_get_device(camera.get()))),
+      camera_(std::move(camera)) {}
+
+AravisCamera::~AravisCamera() {
+  if (release_)
+    disarm_control_release(release_.get());
+  // First, so that no emission of control-lost still holds the device when the camera
+  // lets go of it below.
+  watch_.disconnect();
+  stop_streaming();
+  // Drops the camera's device reference; watch_, destroyed next, holds the last one and
+  // finalises the device on this thread: that joins its heartbeat thread and leaves
+  // control (GVCP writes that time out, with retries, when the camera is gone).
+  camera_.reset();
 }
 
 Result<std::unique_ptr<AravisCamera>> AravisCamera::open(const CameraConfig &config, const LogFn &log) {
@@ -148,6 +317,8 @@ Result<std::unique_ptr<AravisCamera>> AravisCamera::open(const CameraConfig &con
   }
 
   GErrorSlot error;
+  const bool arm = control_release_enabled.load() && match->protocol == "GigEVision";
+  const std::vector<std::pair<int, ino_t>> sockets_before = arm ? udp_sockets() : std::vector<std::pair<int, ino_t>>{};
   ArvCamera *raw = open_camera(*match, error);
   if (!raw || error) {
     if (raw)
@@ -160,8 +331,6 @@ Result<std::unique_ptr<AravisCamera>> AravisCamera::open(const CameraConfig &con
   self->info_.address = match->address;
 
   ArvDevice *device = arv_camera_get_device(raw);
-  self->control_lost_handler_ =
-      g_signal_connect(device, "control-lost", G_CALLBACK(&AravisCamera::on_control_lost), self.get());
 
   // Discovery matched the serial, but the device at that address is what counts: two
   // devices on one address (an IP conflict, a second fake camera) would otherwise make us
@@ -178,6 +347,13 @@ Result<std::unique_ptr<AravisCamera>> AravisCamera::open(const CameraConfig &con
     if (!arv_gv_device_is_controller(gv) && !arv_gv_device_take_control(gv, e.out()))
       return Status::error("camera '" + config.serial +
                            "' is controlled by another application (GigE Vision control privilege); " + e.message());
+    if (arm) {
+      self->release_ = arm_control_release(new_gvcp_socket(sockets_before), match->address);
+      if (!self->release_)
+        log(LogLevel::Debug, "camera '" + config.serial +
+                                 "': Aravis' GVCP socket not found; a crash would leave the camera controlled until "
+                                 "its heartbeat timeout");
+    }
   }
 
   if (Status st = self->apply_config(config); !st)

@@ -8,13 +8,15 @@
 // thread) once nothing else uses the object: tearing down a camera that vanished
 // blocks for seconds (GVCP retries), and must not stall the thread that owns the
 // next session. Aravis' own threads (GV stream receiver, heartbeat) never run our
-// code except the control-lost handler, which only sets an atomic flag. Frames are
-// taken from the stream's output queue by next_buffer() on the owning thread, never
-// processed on the stream thread.
+// code except the control-lost handler, which only sets an atomic flag, and they never
+// finalise the device (ControlLostWatch). Frames are taken from the stream's output
+// queue by next_buffer() on the owning thread, never processed on the stream thread.
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,6 +65,68 @@ struct StreamStatistics {
   std::uint64_t completed = 0, failures = 0, underruns = 0; // Aravis' own counts
 };
 
+// Giving GigE Vision control back when the process dies of a fatal signal (the camera
+// worker's handler, camera_worker.cpp). A camera keeps a dead controller's control channel
+// until its heartbeat timeout (GevHeartbeatTimeout, 3 s by default), and refuses the next
+// controller until then. Once enabled, every open GigE Vision camera keeps a duplicate of
+// Aravis' GVCP socket (a camera takes writes from its controller's address and port only)
+// and the GVCP WRITEREG datagram that clears CCP (0x0a00) for that camera;
+// send_control_release() sends it to the camera of the newest open session.
+void enable_control_release_on_crash();
+// Async-signal-safe (an atomic load and sendto()); a no-op when no camera is open.
+void send_control_release() noexcept;
+
+// Listens to a device's "control-lost" signal and holds a reference to the device, so
+// that the device is finalised by the thread that destroys the watch, never by the thread
+// that emits the signal.
+//
+// Why: while a handler runs, g_signal_emit() holds a reference to the instance (GLib 2.74
+// gsignal.c, g_signal_emit_valist: g_object_ref before the handler, g_object_unref after
+// it returns). Aravis emits control-lost from its own threads (0.8.26 arvgvdevice.c: the
+// GigE heartbeat thread; arvuvdevice.c: libusb's event thread). Were our last reference
+// dropped while such an emission runs, the emission's unref would finalise the device on
+// that thread, and arv_gv_device_finalize() joins the heartbeat thread: from itself,
+// g_thread_join fails with "Resource deadlock avoided" and GLib aborts.
+//
+// So: disconnect() removes the handler (a later emission takes no reference: the signal
+// has no class handler, and without a handler GLib returns before the ref) and waits
+// until an emission that had already picked the handler has let go of it (the closure's
+// destroy notify: after the emission's g_object_ref, before its g_object_unref). The
+// destructor then waits until the watch's toggle reference is the device's last (its
+// notify comes from whichever unref was the last but one, the emission's included) and
+// drops it, finalising the device on the calling thread.
+//
+// The destructor's precondition: every other owner on our side (ArvCamera, ArvStream)
+// has released the device, or is about to on another thread; it waits for them.
+class ControlLostWatch {
+public:
+  explicit ControlLostWatch(GObject *device);
+  ~ControlLostWatch();
+  ControlLostWatch(const ControlLostWatch &) = delete;
+  ControlLostWatch &operator=(const ControlLostWatch &) = delete;
+
+  // Set (on the emitting thread) when the device emitted control-lost.
+  bool fired() const { return fired_.load(std::memory_order_acquire); }
+  // Removes the handler and waits until no emission holds it; idempotent. Must precede
+  // the release of the other references (the destructor calls it if not done).
+  void disconnect();
+
+private:
+  static void on_control_lost(GObject *device, gpointer self);
+  static void on_handler_released(gpointer self, GClosure *closure);
+  static void on_toggle(gpointer self, GObject *device, gboolean is_last_ref);
+
+  GObject *device_;
+  unsigned long handler_ = 0;
+  std::atomic<bool> fired_{false};
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  bool handler_released_ = false; // the handler's closure is gone (no emission holds it)
+  bool last_reference_ = false;   // the toggle reference is the device's only one
+};
+
+struct ControlRelease; // aravis_camera.cpp: one camera's armed crash release
+
 class AravisCamera {
 public:
   // Finds the camera whose DeviceSerialNumber is config.serial, opens it, makes sure we
@@ -91,7 +155,7 @@ public:
   StreamStatistics stream_statistics() const;
 
   // Set by Aravis' heartbeat thread when the GigE Vision control privilege is gone.
-  bool control_lost() const { return control_lost_.load(std::memory_order_acquire); }
+  bool control_lost() const { return watch_.fired(); }
   // The camera is gone: teardown skips the polite AcquisitionStop that would only time out.
   void mark_lost() { lost_ = true; }
 
@@ -123,16 +187,15 @@ private:
   void read_info();
   // The first of spec.camera_names the camera implements, or nullptr.
   const char *camera_name(const FeatureSpec &spec);
-  static void on_control_lost(void *device, void *self);
 
   LogFn log_;
-  // Declared before the Aravis handles: the heartbeat thread that sets it is joined when
-  // the device is finalised, in ~AravisCamera, before this member goes away.
-  std::atomic<bool> control_lost_{false};
   bool lost_ = false;
+  // Declared before the Aravis handles, so destroyed after them: it drops the device's
+  // last reference, here, once the camera and the stream have let go of theirs.
+  ControlLostWatch watch_;
   GObjectPtr<ArvCamera> camera_; // released in the destructor, after the stream
   GObjectPtr<ArvStream> stream_;
-  unsigned long control_lost_handler_ = 0;
+  std::unique_ptr<ControlRelease> release_; // when enabled and GigE Vision
   CameraInfo info_;
   FrameGeometry geometry_;
   std::int64_t pixel_format_code_ = 0; // PFNC code the buffers must carry

@@ -6,12 +6,14 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstring>
 #include <mutex>
 #include <optional>
 #include <thread>
 #include <vector>
 
+#include "camera/aravis_camera.h"
 #include "camera/camera_runner.h"
 #include "camera/frame_ring.h"
 #include "camera/worker_channel.h"
@@ -119,6 +121,27 @@ void forward_frames(CameraRunner &runner, Channel &channel, Slots &slots, const 
   }
 }
 
+// A worker that dies in Aravis (an abort, a fault) first gives the camera's control back,
+// so that the next worker can take it at once instead of after the camera's heartbeat
+// timeout; then it dies of the same signal (SA_RESETHAND restored the default action; the
+// signal raised here is delivered when the handler returns), which polard reports.
+void on_fatal_signal(int signal) {
+  const int saved_errno = errno;
+  send_control_release();
+  ::raise(signal);
+  errno = saved_errno;
+}
+
+void give_control_back_on_fatal_signals() {
+  enable_control_release_on_crash();
+  struct sigaction action {};
+  action.sa_handler = &on_fatal_signal;
+  action.sa_flags = SA_RESETHAND;
+  sigemptyset(&action.sa_mask);
+  for (int signal : {SIGABRT, SIGSEGV, SIGBUS, SIGTRAP, SIGILL, SIGFPE})
+    ::sigaction(signal, &action, nullptr);
+}
+
 FeatureResult<NamedFeatureValues> as_named(const std::string &name, const FeatureResult<FeatureValue> &r) {
   if (is_error(r))
     return error_of(r);
@@ -137,6 +160,7 @@ int run_camera_worker(int socket_fd) {
   // Started through /proc/self/exe, the process would be called "exe" in ps and top.
   ::prctl(PR_SET_NAME, "polard-camera", 0, 0, 0);
   ::signal(SIGPIPE, SIG_IGN);
+  give_control_back_on_fatal_signals();
 
   Channel channel(socket_fd);
   Datagram d;

@@ -224,6 +224,38 @@ TEST_F(CameraWorkerTest, ThePinnedStreamDropsTheCraftedDatagram) {
   EXPECT_EQ(supervisor.status().counters.losses, 0u);
 }
 
+// A worker dying of a fatal signal (an abort or a fault inside Aravis) first writes CCP = 0
+// to the camera from Aravis' own GVCP socket (aravis_camera.h, send_control_release()), so
+// the camera lets the next worker take control at once instead of refusing it until its
+// heartbeat timeout (3 s). Measured: frames again 1.4-1.7 s after the crash is seen, 2.9-3.2 s
+// without the release; the bound leaves room for a loaded machine.
+TEST_F(CameraWorkerTest, AWorkerDyingOfAFatalSignalGivesTheCameraBackAtOnce) {
+  const std::string serial = unique_serial("WF");
+  auto camera = start_camera(serial, {"--fps", "20", "--no-stream-source-port"});
+  REQUIRE_CAMERA(camera);
+  LogCapture log;
+  CameraSupervisor supervisor(small_config(serial), worker_options(log.fn()));
+  supervisor.start();
+  FrameLog frames;
+  ASSERT_TRUE(frames.frames_after(supervisor, 0, 5, 20s));
+
+  int cycle = 0;
+  for (int signal : {SIGABRT, SIGSEGV}) {
+    ++cycle;
+    const pid_t worker = supervisor.worker_pid();
+    ASSERT_GT(worker, 0);
+    ASSERT_EQ(::kill(worker, signal), 0);
+    ASSERT_TRUE(wait_until([&] { return supervisor.status().counters.worker_crashes == std::uint64_t(cycle); }, 10s));
+    EXPECT_NE(supervisor.status().last_error.find("signal " + std::to_string(signal)), std::string::npos)
+        << "the worker dies of the signal itself: " << supervisor.status().last_error;
+    double resumed_s = 0;
+    ASSERT_TRUE(frames.frames_after(supervisor, frames.last_session, 10, 20s, &resumed_s)) << "signal " << signal;
+    std::printf("signal %d: frames again %.2f s after the crash was seen\n", signal, resumed_s);
+    EXPECT_LT(resumed_s, 2.4) << "the new worker waited for the camera to drop the dead one's control channel";
+  }
+  EXPECT_EQ(supervisor.status().counters.worker_restarts, 2u);
+}
+
 TEST_F(CameraWorkerTest, AKilledWorkerIsRestartedAndCountedAndItsRequestsAnswered) {
   const std::string serial = unique_serial("WK");
   auto camera = start_camera(serial, {"--fps", "20"});
