@@ -9,7 +9,8 @@
 // most K frames (default 2, below the socket's send_hwm of 4) ahead of what the subscriber
 // has received, so nothing is dropped and what is measured is sending + encrypting +
 // decrypting, pipelined as on a live stream. Both ends share this machine's cores; the
-// subscriber has a ZeroMQ context of its own, as a remote client would.
+// subscriber has a ZeroMQ context of its own, as a remote client would. NULL and CURVE
+// rounds alternate, so that the load of a shared machine falls on both alike.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -113,130 +114,144 @@ std::shared_ptr<const polar::PolarPlanes> noise_planes(int width, int height) {
   std::exit(1);
 }
 
-// One publisher (NULL or CURVE) and its subscriber; `rounds` timed rounds after a warm-up.
-Figures run(const Options &o, bool curve, const std::shared_ptr<const polar::PolarPlanes> &planes) {
-  const auto server_keys = polar::security::generate_key_pair();
-  const auto client_keys = polar::security::generate_key_pair();
-  if (!server_keys.ok() || !client_keys.ok())
-    fail("no CURVE keys: " + server_keys.message() + client_keys.message());
+// One publisher (NULL or CURVE) with its subscriber, joined and warmed up, ready for rounds.
+class Link {
+public:
+  Link(bool curve, std::shared_ptr<const polar::PolarPlanes> planes) : curve_(curve) {
+    const auto server_keys = polar::security::generate_key_pair();
+    const auto client_keys = polar::security::generate_key_pair();
+    if (!server_keys.ok() || !client_keys.ok())
+      fail("no CURVE keys: " + server_keys.message() + client_keys.message());
+    polar::publish::PublisherOptions options;
+    if (curve) {
+      polar::security::AuthorizedKeys keys;
+      if (auto s = keys.add({client_keys->public_z85, polar::security::Role::Subscribe, "bench", "bench"}); !s.ok())
+        fail(s.message());
+      auto started = polar::security::ZapAuthenticator::start(context_, std::move(keys));
+      if (!started.ok())
+        fail(started.message());
+      authenticator_ = std::move(*started);
+      options.security = polar::publish::PublishSecurity{*server_keys, authenticator_.get()};
+    }
+    polar::PublishConfig config;
+    config.endpoints = {"tcp://127.0.0.1:*"};
+    config.planes = {"intensity", "aolp", "dolp"};
+    config.dtype = polar::PlaneDtype::F32;
+    config.send_hwm = 4;
+    auto publisher = polar::publish::FramePublisher::create(context_, config, "BENCH", options);
+    if (!publisher.ok())
+      fail(publisher.message());
+    publisher_ = std::move(*publisher);
 
-  zmq::context_t context(1);
-  std::unique_ptr<polar::security::ZapAuthenticator> authenticator;
-  polar::publish::PublisherOptions options;
-  if (curve) {
-    polar::security::AuthorizedKeys keys;
-    if (auto s = keys.add({client_keys->public_z85, polar::security::Role::Subscribe, "bench", "bench"}); !s.ok())
-      fail(s.message());
-    auto started = polar::security::ZapAuthenticator::start(context, std::move(keys));
-    if (!started.ok())
-      fail(started.message());
-    authenticator = std::move(*started);
-    options.security = polar::publish::PublishSecurity{*server_keys, authenticator.get()};
+    sub_.set(zmq::sockopt::linger, 0);
+    sub_.set(zmq::sockopt::rcvhwm, 4);
+    sub_.set(zmq::sockopt::subscribe, "BENCH/polar");
+    if (curve) {
+      sub_.set(zmq::sockopt::curve_serverkey, server_keys->public_z85);
+      sub_.set(zmq::sockopt::curve_publickey, client_keys->public_z85);
+      sub_.set(zmq::sockopt::curve_secretkey, client_keys->secret_z85);
+    }
+    sub_.connect(publisher_->endpoints().front());
+    receiver_ = std::thread([this] { receive(); });
+    frame_.source.planes = std::move(planes);
+    frame_.header.set_camera_serial("BENCH");
+    warm_up();
   }
-  polar::PublishConfig config;
-  config.endpoints = {"tcp://127.0.0.1:*"};
-  config.planes = {"intensity", "aolp", "dolp"};
-  config.dtype = polar::PlaneDtype::F32;
-  config.send_hwm = 4;
-  auto publisher = polar::publish::FramePublisher::create(context, config, "BENCH", options);
-  if (!publisher.ok())
-    fail(publisher.message());
+  ~Link() {
+    stop_ = true;
+    receiver_.join();
+  }
+  Link(const Link &) = delete;
+  Link &operator=(const Link &) = delete;
 
-  // The subscriber: its own context and thread; it counts what it received.
-  std::atomic<std::uint64_t> received{0}, last_sequence{0}, gaps{0};
-  std::atomic<bool> stop{false}, subscriber_failed{false};
-  zmq::context_t client_context(1);
-  zmq::socket_t sub(client_context, zmq::socket_type::sub);
-  sub.set(zmq::sockopt::linger, 0);
-  sub.set(zmq::sockopt::rcvhwm, 4);
-  sub.set(zmq::sockopt::subscribe, "BENCH/polar");
-  if (curve) {
-    sub.set(zmq::sockopt::curve_serverkey, server_keys->public_z85);
-    sub.set(zmq::sockopt::curve_publickey, client_keys->public_z85);
-    sub.set(zmq::sockopt::curve_secretkey, client_keys->secret_z85);
+  // `frames` frames with at most `window` in flight, timed from the first send to the last arrival.
+  Round round(int frames, int window, double frame_mb) {
+    const std::uint64_t base = received_, sent_at_start = sent_;
+    const auto t0 = Clock::now();
+    while (sent_ - sent_at_start < std::uint64_t(frames)) {
+      while (sent_ - lost_before_joining_ - received_ >= std::uint64_t(window)) // no drops at the HWM
+        check_progress(t0);
+      send_one();
+    }
+    while (received_ - base < std::uint64_t(frames))
+      check_progress(t0);
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    return {frames / s, frames * frame_mb / s};
   }
-  sub.connect((*publisher)->endpoints().front());
-  std::thread receiver([&] {
-    while (!stop) {
-      zmq::pollitem_t item{sub.handle(), 0, ZMQ_POLLIN, 0};
+  std::uint64_t gaps() const { return gaps_; }
+
+private:
+  // Between checks the caller spins; a round that stalls (a frame lost despite the window,
+  // the subscriber gone) ends the bench with the counts instead of spinning for ever.
+  void check_progress(Clock::time_point round_start) {
+    if (subscriber_failed_)
+      fail(std::string(curve_ ? "CURVE" : "NULL") + " subscriber got a malformed message");
+    if (Clock::now() - round_start > 120s)
+      fail(std::string(curve_ ? "CURVE" : "NULL") + " round stalled: sent " + std::to_string(sent_) + ", received " +
+           std::to_string(received_) + ", lost before joining " + std::to_string(lost_before_joining_) + ", gaps " +
+           std::to_string(gaps_));
+    std::this_thread::yield();
+  }
+  void receive() {
+    while (!stop_) {
+      zmq::pollitem_t item{sub_.handle(), 0, ZMQ_POLLIN, 0};
       if (zmq::poll(&item, 1, 50ms) <= 0)
         continue;
       std::vector<zmq::message_t> parts;
-      if (!zmq::recv_multipart(sub, std::back_inserter(parts)) || parts.size() != 5) {
-        subscriber_failed = true;
-        return;
-      }
       polar::v1::FrameHeader header;
-      if (!header.ParseFromArray(parts[1].data(), int(parts[1].size()))) {
-        subscriber_failed = true;
+      if (!zmq::recv_multipart(sub_, std::back_inserter(parts)) || parts.size() != 5 ||
+          !header.ParseFromArray(parts[1].data(), int(parts[1].size()))) {
+        subscriber_failed_ = true;
         return;
       }
-      const std::uint64_t previous = last_sequence.exchange(header.sequence());
+      const std::uint64_t previous = last_sequence_.exchange(header.sequence());
       if (previous != 0 && header.sequence() > previous + 1)
-        gaps += header.sequence() - previous - 1;
-      ++received;
+        gaps_ += header.sequence() - previous - 1;
+      ++received_;
     }
-  });
-
-  polar::publish::PublishedFrame frame;
-  frame.source.planes = planes;
-  frame.header.set_camera_serial("BENCH");
-  std::uint64_t sent = 0;
-  auto send_one = [&] {
-    frame.header.set_frame_id(sent + 1);
-    if (auto s = (*publisher)->publish(frame); !s.ok())
+  }
+  void send_one() {
+    frame_.header.set_frame_id(sent_ + 1);
+    if (auto s = publisher_->publish(frame_); !s.ok())
       fail(s.message());
-    ++sent;
-  };
-  // Warm-up: one frame at a time until one arrives (PUB drops what it sends before the
-  // subscription reaches it), then 3 more in lockstep. Frames dropped before joining are
-  // `lost_before_joining`, left out of the window below.
-  const auto joined_by = Clock::now() + 20s;
-  auto wait_for = [&](std::uint64_t count, std::chrono::milliseconds patience) {
+    ++sent_;
+  }
+  bool wait_for(std::uint64_t count, std::chrono::milliseconds patience) {
     const auto until = Clock::now() + patience;
-    while (received < count && Clock::now() < until && !subscriber_failed)
+    while (received_ < count && Clock::now() < until && !subscriber_failed_)
       std::this_thread::sleep_for(1ms);
-    return received >= count;
-  };
-  while (received == 0) {
-    if (Clock::now() > joined_by || subscriber_failed)
-      fail(std::string(curve ? "CURVE" : "NULL") + " subscriber received nothing in 20 s");
-    send_one();
-    wait_for(1, 200ms);
+    return received_ >= count;
   }
-  for (int i = 0; i < 3; ++i) {
-    const std::uint64_t want = received + 1;
-    send_one();
-    if (!wait_for(want, 10s))
-      fail("a warm-up frame did not arrive within 10 s");
-  }
-  const std::uint64_t lost_before_joining = sent - received;
-  gaps = 0;
-
-  Figures figures;
-  const double frame_mb = double(planes->width()) * planes->height() * 4 * 3 / 1e6;
-  for (int r = 0; r < o.rounds; ++r) {
-    const std::uint64_t base = received;
-    const std::uint64_t sent_at_start = sent;
-    const auto t0 = Clock::now();
-    while (sent - sent_at_start < std::uint64_t(o.frames)) {
-      while (sent - lost_before_joining - received >= std::uint64_t(o.window)) // the window: no drops at the HWM
-        std::this_thread::yield();
+  // One frame at a time until one arrives (PUB drops what it sends before the subscription
+  // reaches it), then 3 more in lockstep. Frames dropped before joining are left out of the
+  // window (lost_before_joining_) and of the gaps.
+  void warm_up() {
+    const auto joined_by = Clock::now() + 20s;
+    while (received_ == 0) {
+      if (Clock::now() > joined_by || subscriber_failed_)
+        fail(std::string(curve_ ? "CURVE" : "NULL") + " subscriber received nothing in 20 s");
       send_one();
+      wait_for(1, 200ms);
     }
-    while (received - base < std::uint64_t(o.frames)) {
-      if (subscriber_failed)
-        fail("the subscriber got a malformed message");
-      std::this_thread::yield();
-    }
-    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
-    figures.rounds.push_back({o.frames / s, o.frames * frame_mb / s});
+    for (int i = 0; i < 3; ++i)
+      if (const std::uint64_t want = received_ + 1; (send_one(), !wait_for(want, 10s)))
+        fail("a warm-up frame did not arrive within 10 s");
+    lost_before_joining_ = sent_ - received_;
+    gaps_ = 0;
   }
-  figures.gaps = gaps;
-  stop = true;
-  receiver.join();
-  return figures;
-}
+
+  bool curve_;
+  zmq::context_t context_{1};
+  std::unique_ptr<polar::security::ZapAuthenticator> authenticator_; // outlives the publisher's socket
+  std::unique_ptr<polar::publish::FramePublisher> publisher_;
+  zmq::context_t client_context_{1}; // the subscriber's own, as a remote client's
+  zmq::socket_t sub_{client_context_, zmq::socket_type::sub};
+  std::thread receiver_;
+  polar::publish::PublishedFrame frame_;
+  std::uint64_t sent_ = 0, lost_before_joining_ = 0;
+  std::atomic<std::uint64_t> received_{0}, last_sequence_{0}, gaps_{0};
+  std::atomic<bool> stop_{false}, subscriber_failed_{false};
+};
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -253,8 +268,17 @@ int main(int argc, char **argv) {
               "%d rounds of %d frames, at most %d frame(s) in flight; libzmq %d.%d.%d\n\n",
               o.width, o.height, frame_mb, o.rounds, o.frames, o.window, ZMQ_VERSION_MAJOR, ZMQ_VERSION_MINOR,
               ZMQ_VERSION_PATCH);
-  const Figures null_figures = run(o, false, planes);
-  const Figures curve_figures = run(o, true, planes);
+  // Rounds alternate between the two links, so that a busy moment of this machine falls on both.
+  Figures null_figures, curve_figures;
+  {
+    Link null_link(false, planes), curve_link(true, planes);
+    for (int r = 0; r < o.rounds; ++r) {
+      null_figures.rounds.push_back(null_link.round(o.frames, o.window, frame_mb));
+      curve_figures.rounds.push_back(curve_link.round(o.frames, o.window, frame_mb));
+    }
+    null_figures.gaps = null_link.gaps();
+    curve_figures.gaps = curve_link.gaps();
+  }
 
   auto column = [](const Figures &f, double Round::*field) {
     std::vector<double> v;
