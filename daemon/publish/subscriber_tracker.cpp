@@ -274,8 +274,10 @@ std::size_t SubscriberTracker::cut_unauthorised() {
     }
     c.cut_off = true;
     log_info("publish", "cut off subscriber " + c.peer + (c.key_name.empty() ? "" : " ('" + c.key_name + "')") +
-                            ": " + (c.key.empty() || *removed != c.key ? "a key it may have, " : "its key ") +
-                            removed->substr(0, 8) + "\u2026, is no longer authorised");
+                            ": " +
+                            (c.key.empty() || *removed != c.key ? "a key it may have (" + removed->substr(0, 8) + "\u2026)"
+                                                                : "its key " + removed->substr(0, 8) + "\u2026") +
+                            " is no longer authorised");
     ++cut;
   }
   return cut;
