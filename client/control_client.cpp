@@ -40,8 +40,9 @@ polar::Result<ControlReply> exchange(const std::string &endpoint, const polar::v
       zmq::poll(items, 2, left);
       if (items[1].revents & ZMQ_POLLIN)
         if (auto failure = (*monitor)->take_failure())
-          return polar::Status::error(
-              handshake_refusal_message(endpoint, settle_failure(*failure, endpoint, zmq::socket_type::dealer, curve != nullptr), curve));
+          if (auto settled = settle_failure(*failure, endpoint, zmq::socket_type::dealer, curve != nullptr))
+            return polar::Status::error(handshake_refusal_message(endpoint, *settled, curve));
+
       if ((items[0].revents & ZMQ_POLLIN) &&
           zmq::recv_multipart(socket, std::back_inserter(reply), zmq::recv_flags::dontwait))
         break;

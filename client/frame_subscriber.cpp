@@ -55,8 +55,8 @@ polar::Result<PublishedFrame> FrameSubscriber::next(std::chrono::milliseconds ti
       zmq::poll(items, 2, left);
       if (items[1].revents & ZMQ_POLLIN)
         if (auto failure = monitor_->take_failure())
-          return polar::Status::error(handshake_refusal_message(
-              endpoint_, settle_failure(*failure, endpoint_, zmq::socket_type::sub, curve_.has_value()), curve_ ? &*curve_ : nullptr));
+          if (auto settled = settle_failure(*failure, endpoint_, zmq::socket_type::sub, curve_.has_value()))
+            return polar::Status::error(handshake_refusal_message(endpoint_, *settled, curve_ ? &*curve_ : nullptr));
       if (!(items[0].revents & ZMQ_POLLIN) ||
           !zmq::recv_multipart(socket_, std::back_inserter(parts), zmq::recv_flags::dontwait))
         continue;

@@ -31,15 +31,17 @@ ServerMechanism probe_server_mechanism(const std::string &endpoint, zmq::socket_
   }
 }
 
-HandshakeFailure settle_failure(const HandshakeFailure &failure, const std::string &endpoint, zmq::socket_type type,
-                                bool client_uses_curve) {
+std::optional<HandshakeFailure> settle_failure(const HandshakeFailure &failure, const std::string &endpoint,
+                                               zmq::socket_type type, bool client_uses_curve) {
   if (failure.kind != HandshakeFailure::Kind::NoDetail)
     return failure;
-  if (!client_uses_curve)
-    return {HandshakeFailure::Kind::MechanismMismatch, failure.value};
-  if (probe_server_mechanism(endpoint, type, std::chrono::seconds(2)) == ServerMechanism::Null)
-    return {HandshakeFailure::Kind::MechanismMismatch, failure.value};
-  return failure;
+  const ServerMechanism server = probe_server_mechanism(endpoint, type, std::chrono::seconds(2));
+  if (server == ServerMechanism::Unknown)
+    return std::nullopt;
+  const bool server_null = server == ServerMechanism::Null;
+  if (server_null == !client_uses_curve) // both NULL: the break had another cause
+    return client_uses_curve ? std::optional<HandshakeFailure>(failure) : std::nullopt;
+  return HandshakeFailure{HandshakeFailure::Kind::MechanismMismatch, failure.value};
 }
 
 } // namespace polarctl

@@ -7,6 +7,7 @@
 // NO_DETAIL too. One NULL handshake tells them apart: it succeeds exactly when the server
 // speaks NULL (nothing is sent; polard's refusal counters do not move — ZAP is never asked).
 #include <chrono>
+#include <optional>
 #include <string>
 
 #include "handshake_monitor.h"
@@ -22,10 +23,11 @@ enum class ServerMechanism { Null, NotNull, Unknown };
 ServerMechanism probe_server_mechanism(const std::string &endpoint, zmq::socket_type type,
                                        std::chrono::milliseconds timeout);
 
-// `failure` made definite: a NO_DETAIL of a NULL client is a mechanism mismatch (a NULL
-// handshake fails only against another mechanism); a NO_DETAIL of a CURVE client is one
-// when the server speaks NULL (probed), else it stays NO_DETAIL (the server key is wrong).
-HandshakeFailure settle_failure(const HandshakeFailure &failure, const std::string &endpoint, zmq::socket_type type,
-                                bool client_uses_curve);
+// `failure` made definite, or nullopt when it says nothing about keys or mechanisms (a
+// connection that broke off for another reason: polard stopping, say; the caller keeps
+// waiting, libzmq reconnects). A NO_DETAIL is a mechanism mismatch when exactly one side
+// speaks NULL (probed), a wrong server public key when both speak CURVE.
+std::optional<HandshakeFailure> settle_failure(const HandshakeFailure &failure, const std::string &endpoint,
+                                               zmq::socket_type type, bool client_uses_curve);
 
 } // namespace polarctl

@@ -14,8 +14,9 @@ when it exists; they are used only when a server key is given (no server key: NU
 A refused handshake is told at once, not as a timeout, by a socket monitor, with the
 messages of polarctl (client/refusal_messages.cpp), including its rule for libzmq 4.3.4's
 race (client/handshake_probe.h): a mechanism mismatch may arrive as HANDSHAKE_FAILED_NO_DETAIL
-when the server closed first; one NULL handshake then tells a NULL server from a wrong
-server key.
+when the server closed first; one NULL handshake then tells a mismatch from a wrong server
+key (CURVE both sides) and from a connection that broke off for another reason (NULL both
+sides, or no answer: the watch keeps waiting).
 """
 import os
 import stat
@@ -194,7 +195,10 @@ class HandshakeWatch:
             return
         kind, value = failures[0]
         if kind == "no_detail":  # the race of a mismatch, or a wrong server key (see the module's doc)
-            if self.curve is None or server_speaks_null(self.endpoint, self._sock.type):
+            null_server = server_speaks_null(self.endpoint, self._sock.type)
+            if null_server is None or (null_server and self.curve is None):
+                return  # broke off for another reason (polard stopping?): keep waiting, libzmq reconnects
+            if null_server == (self.curve is not None):
                 kind = "mismatch"
         raise PolarWireError(refusal_message(self.endpoint, kind, value, self.curve))
 

@@ -177,11 +177,16 @@ TEST_F(CurveHandshake, TheProbeTellsANullServerFromACurveServer) {
   EXPECT_EQ(probe_server_mechanism(curve_server.endpoint, dealer, kLongTimeout), ServerMechanism::NotNull);
   EXPECT_EQ(probe_server_mechanism(null_server.endpoint, dealer, kLongTimeout), ServerMechanism::Null);
   const HandshakeFailure no_detail{HandshakeFailure::Kind::NoDetail, 32};
-  EXPECT_EQ(settle_failure(no_detail, curve_server.endpoint, dealer, false).kind,
-            HandshakeFailure::Kind::MechanismMismatch);
-  EXPECT_EQ(settle_failure(no_detail, null_server.endpoint, dealer, true).kind,
-            HandshakeFailure::Kind::MechanismMismatch);
-  EXPECT_EQ(settle_failure(no_detail, curve_server.endpoint, dealer, true).kind, HandshakeFailure::Kind::NoDetail);
+  auto kind_of = [&](const std::string &endpoint, bool curve) {
+    const auto settled = settle_failure(no_detail, endpoint, dealer, curve);
+    return settled ? int(settled->kind) : -1;
+  };
+  EXPECT_EQ(kind_of(curve_server.endpoint, false), int(HandshakeFailure::Kind::MechanismMismatch));
+  EXPECT_EQ(kind_of(null_server.endpoint, true), int(HandshakeFailure::Kind::MechanismMismatch));
+  EXPECT_EQ(kind_of(curve_server.endpoint, true), int(HandshakeFailure::Kind::NoDetail)) << "the server key is wrong";
+  EXPECT_EQ(kind_of(null_server.endpoint, false), -1) << "NULL both sides: a break for another reason, keep waiting";
+  const HandshakeFailure auth{HandshakeFailure::Kind::Auth, 400};
+  EXPECT_EQ(int(settle_failure(auth, "tcp://127.0.0.1:1", dealer, true)->kind), int(HandshakeFailure::Kind::Auth));
 }
 
 // Whichever way the race of a mismatch goes, every try gets the same message.
