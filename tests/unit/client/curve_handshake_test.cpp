@@ -384,7 +384,7 @@ TEST_F(CurveClientFiles, LoadsBothFilesAndRefusesASecretOthersCanRead) {
   EXPECT_NE(curve.message().find("absent.key"), std::string::npos) << curve.message();
 }
 
-TEST_F(CurveClientFiles, PolardsOwnKeyPairIsNoClientKey) {
+TEST_F(CurveClientFiles, AClientKeyEqualToTheServerKeyIsRefused) {
   const std::string server = write_pair("server");
   auto curve = load_curve_client({server + ".key", "--server-key", server + ".key_secret", "--client-key"});
   ASSERT_FALSE(curve.ok());
