@@ -11,6 +11,7 @@ polar_layer_library(camera
     camera_worker.cpp
     drop_counters.cpp
     feature_requests.cpp
+    feature_settings.cpp
     frame_ids.cpp
     frame_queue.cpp
     frame_ring.cpp

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <mutex>
 #include <set>
+#include <tuple>
 #include <utility>
 
 #include "camera/stream_socket_pin.h"
@@ -384,12 +385,13 @@ Status AravisCamera::apply_config(const CameraConfig &config) {
   if (config.pixel_format)
     if (Status st = apply_setting("pixel_format", spec("PixelFormat"), *config.pixel_format); !st)
       return st;
-  if (config.reverse_x)
-    if (Status st = apply_setting("reverse_x", spec("ReverseX"), *config.reverse_x); !st)
-      return st;
-  if (config.reverse_y)
-    if (Status st = apply_setting("reverse_y", spec("ReverseY"), *config.reverse_y); !st)
-      return st;
+  // The flips default to false (config/daemon_config.h): a camera without the feature is
+  // unflipped already; only an asked-for flip it cannot do is an error.
+  for (const auto &[key, name, flip] : {std::tuple("reverse_x", "ReverseX", config.reverse_x),
+                                        std::tuple("reverse_y", "ReverseY", config.reverse_y)})
+    if (flip && (*flip || camera_name(spec(name))))
+      if (Status st = apply_setting(key, spec(name), *flip); !st)
+        return st;
   if (Status st = apply_region(config); !st)
     return st;
   // The longest exposure depends on the frame rate and the highest frame rate on the

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <deque>
 
+#include "camera/feature_settings.h"
 #include "core/clock.h"
 
 namespace polar::camera {
@@ -173,9 +174,12 @@ void CameraRunner::do_set_feature(const FeatureSpec &spec, const FeatureValue &v
     last_good_ = Clock::now(); // the new stream gets the full lost_after_s for its first frame
     move_to(CameraState::Streaming, std::string(spec.name) + " changed");
   }
-  if (!is_error(result))
+  if (!is_error(result)) {
+    // A reconnect opens the camera as the client left it (camera/feature_settings.h).
+    record_feature_set(config_, spec.name, value_of(result));
     log_(LogLevel::Info,
          "camera '" + serial_ + "': " + std::string(spec.name) + " set to " + feature_value_text(value_of(result)));
+  }
   done(std::move(result));
 }
 

@@ -11,6 +11,7 @@
 #include <cstring>
 
 #include "camera/camera_worker.h"
+#include "camera/feature_settings.h"
 #include "core/clock.h"
 
 namespace polar::camera {
@@ -466,6 +467,11 @@ void WorkerHost::handle_reply(WorkerReply &reply) {
       log_(LogLevel::Warning, "camera '" + serial_ + "': camera worker's answer refused: " + why);
       return p.done(FeatureError{FeatureErrorCode::CameraError, p.set ? p.names.front() : "",
                                  "camera '" + serial_ + "': invalid answer from the camera worker: " + why});
+    }
+    if (p.set) {
+      // The next worker opens the camera as the client left it (camera/feature_settings.h).
+      std::lock_guard lock(mutex_);
+      record_feature_set(config_, p.names.front(), value_of(reply.result).front().second);
     }
   }
   p.done(std::move(reply.result));

@@ -151,10 +151,9 @@ CameraConfig from_proto(const pb::WorkerCamera &c) {
     out.offset_x = c.offset_x();
   if (c.has_offset_y())
     out.offset_y = c.offset_y();
-  if (c.has_reverse_x())
-    out.reverse_x = c.reverse_x();
-  if (c.has_reverse_y())
-    out.reverse_y = c.reverse_y();
+  // Absent is `leave`, not CameraConfig's default of false.
+  out.reverse_x = c.has_reverse_x() ? std::optional<bool>(c.reverse_x()) : std::nullopt;
+  out.reverse_y = c.has_reverse_y() ? std::optional<bool>(c.reverse_y()) : std::nullopt;
   out.packet_size = c.packet_size();
   out.buffers = c.buffers();
   out.lost_after_s = c.lost_after_s();

@@ -80,7 +80,20 @@ public:
 
   void fail(const char *group, const char *key, const std::string &value, const std::string &accepted) {
     if (error_.empty())
-      error_ = source_ + ": [" + group + "] " + key + " = '" + value + "' is invalid: expected " + accepted;
+      error_ = source_ + ": [" + group + "] " + key + " = '" + value + "' is invalid: expected " + accepted +
+               accepted_suffix_;
+  }
+
+  // A [camera] setting polard writes at every open: reads it with `read`, unless its value
+  // is `leave`, which keeps the camera's own (true is returned). A bad value's message
+  // offers `leave` too.
+  template <typename Read> bool unless_leave(const char *key, Read read) {
+    if (raw("camera", key) == std::optional<std::string>(kLeaveCameraSetting))
+      return true;
+    accepted_suffix_ = std::string(", or ") + kLeaveCameraSetting + " (the camera's own setting)";
+    read();
+    accepted_suffix_.clear();
+    return false;
   }
 
   void string(const char *group, const char *key, std::string &out, bool required = false) {
@@ -178,6 +191,7 @@ private:
   GKeyFile *file_;
   std::string source_;
   std::string error_;
+  std::string accepted_suffix_; // appended to what fail() says is accepted
 };
 
 // The syntax of an endpoint polard binds (what ZeroMQ's bind accepts, stricter where
@@ -367,21 +381,28 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   r.string("camera", "serial", cam.serial, true);
   if (!cam.serial.empty() && !valid_serial(cam.serial))
     r.fail("camera", "serial", cam.serial, serial_rule());
-  if (auto pf = r.raw("camera", "pixel_format")) {
-    if (auto found = find_pixel_format(*pf); found.ok())
-      cam.pixel_format = *pf;
-    else
-      r.set_error(source + ": [camera] pixel_format: " + found.message());
-  }
-  r.real("camera", "exposure_us", cam.exposure_us, 1.0, 1e8);
-  r.real("camera", "gain_db", cam.gain_db, -20.0, 60.0);
-  r.real("camera", "frame_rate", cam.frame_rate, 0.01, 1000.0);
-  r.integer("camera", "width", cam.width, 2, 65536);
-  r.integer("camera", "height", cam.height, 2, 65536);
-  r.integer("camera", "offset_x", cam.offset_x, 0, 65536);
-  r.integer("camera", "offset_y", cam.offset_y, 0, 65536);
-  r.boolean("camera", "reverse_x", cam.reverse_x);
-  r.boolean("camera", "reverse_y", cam.reverse_y);
+  // The settings written at every open; `leave` (like no key, except for ReverseX/Y, which
+  // default to false) keeps the camera's own value.
+  r.unless_leave("pixel_format", [&] {
+    if (auto pf = r.raw("camera", "pixel_format")) {
+      if (auto found = find_pixel_format(*pf); found.ok())
+        cam.pixel_format = *pf;
+      else
+        r.set_error(source + ": [camera] pixel_format: " + found.message() + ", or " + kLeaveCameraSetting +
+                    " (the camera's own setting)");
+    }
+  });
+  r.unless_leave("exposure_us", [&] { r.real("camera", "exposure_us", cam.exposure_us, 1.0, 1e8); });
+  r.unless_leave("gain_db", [&] { r.real("camera", "gain_db", cam.gain_db, -20.0, 60.0); });
+  r.unless_leave("frame_rate", [&] { r.real("camera", "frame_rate", cam.frame_rate, 0.01, 1000.0); });
+  r.unless_leave("width", [&] { r.integer("camera", "width", cam.width, 2, 65536); });
+  r.unless_leave("height", [&] { r.integer("camera", "height", cam.height, 2, 65536); });
+  r.unless_leave("offset_x", [&] { r.integer("camera", "offset_x", cam.offset_x, 0, 65536); });
+  r.unless_leave("offset_y", [&] { r.integer("camera", "offset_y", cam.offset_y, 0, 65536); });
+  if (r.unless_leave("reverse_x", [&] { r.boolean("camera", "reverse_x", cam.reverse_x); }))
+    cam.reverse_x.reset();
+  if (r.unless_leave("reverse_y", [&] { r.boolean("camera", "reverse_y", cam.reverse_y); }))
+    cam.reverse_y.reset();
   r.integer("camera", "packet_size", cam.packet_size, 0, 65535);
   if (cam.packet_size != 0 && cam.packet_size < 576)
     r.fail("camera", "packet_size", std::to_string(cam.packet_size), "0 (negotiate) or 576..65535 bytes");
@@ -513,8 +534,8 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
   if (cam.height) add("camera", "height", std::to_string(*cam.height));
   if (cam.offset_x) add("camera", "offset_x", std::to_string(*cam.offset_x));
   if (cam.offset_y) add("camera", "offset_y", std::to_string(*cam.offset_y));
-  if (cam.reverse_x) add("camera", "reverse_x", flag(*cam.reverse_x));
-  if (cam.reverse_y) add("camera", "reverse_y", flag(*cam.reverse_y));
+  add("camera", "reverse_x", cam.reverse_x ? flag(*cam.reverse_x) : kLeaveCameraSetting);
+  add("camera", "reverse_y", cam.reverse_y ? flag(*cam.reverse_y) : kLeaveCameraSetting);
   add("camera", "packet_size", std::to_string(cam.packet_size));
   add("camera", "buffers", std::to_string(cam.buffers));
   add("camera", "lost_after_s", num(cam.lost_after_s));

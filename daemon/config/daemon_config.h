@@ -17,14 +17,21 @@ namespace polar {
 enum class DropPolicy { DropOldest, DropNewest };
 enum class PlaneDtype { F32, U16, U8 };
 
+// The value of a [camera] setting that keeps the camera's own.
+inline constexpr const char *kLeaveCameraSetting = "leave";
+
 struct CameraConfig {
   std::string serial;                  // GenICam DeviceSerialNumber (required)
+  // The settings written at every open of the camera; nullopt keeps the camera's own value
+  // (no key, or the value `leave`).
   std::optional<std::string> pixel_format;
   std::optional<double> exposure_us;
   std::optional<double> gain_db;
   std::optional<double> frame_rate;
   std::optional<int> width, height, offset_x, offset_y;
-  std::optional<bool> reverse_x, reverse_y;
+  // The flips default to false, not to the camera's: a flip a client set would otherwise
+  // outlive polard, mirroring every image without anyone asking for it.
+  std::optional<bool> reverse_x = false, reverse_y = false;
   int packet_size = 0;                 // 0 = negotiate with the camera
   int buffers = 8;                     // Aravis stream buffer pool
   double lost_after_s = 3.0;           // no good frame for this long = camera lost

@@ -206,8 +206,9 @@ TEST_F(CameraSupervisorTest, FeaturesAreValidatedAndChangedOnTheRunningCamera) {
   EXPECT_EQ(f.geometry.width, 160);
   EXPECT_EQ(f.geometry.height, 120);
   EXPECT_EQ(f.geometry.format->name, "Mono12p");
-  // A reload re-applies what the config sets; what it leaves unset keeps the camera's value.
-  EXPECT_TRUE(f.geometry.reverse_x);
+  // A reload re-applies what the config sets, and the flips' default of false; what it
+  // leaves unset keeps the camera's value.
+  EXPECT_FALSE(f.geometry.reverse_x);
   EXPECT_DOUBLE_EQ(f.exposure_us, 2500.0);
   EXPECT_EQ(checker.mismatch(f), "");
   EXPECT_EQ(supervisor.status().counters.losses, 0u);
@@ -222,7 +223,7 @@ TEST_F(CameraSupervisorTest, FeaturesAreValidatedAndChangedOnTheRunningCamera) {
   EXPECT_EQ(value_of(got)[0].first, "Width");
   EXPECT_EQ(std::get<std::int64_t>(value_of(got)[0].second), 160);
   EXPECT_EQ(std::get<std::string>(value_of(got)[1].second), "Mono12p");
-  EXPECT_TRUE(std::get<bool>(value_of(got)[2].second));
+  EXPECT_FALSE(std::get<bool>(value_of(got)[2].second));
 }
 
 TEST_F(CameraSupervisorTest, ResumesAfterTheCameraIsKilledAndRestarted) {

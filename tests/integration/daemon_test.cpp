@@ -428,6 +428,73 @@ TEST_F(DaemonTest, AReloadRefusesAConfigTheNextStartWouldRefuse) {
   EXPECT_TRUE(applied.reload_config().applied());
 }
 
+// What a client sets lasts while polard runs, across a camera that reboots (its registers
+// back to their defaults), and not past polard: a restart opens the camera as the config
+// says, and the config's flips default to false (config/polard.conf.example, [camera]).
+TEST_F(DaemonTest, ASetFeatureOutlivesACameraRebootButNotARestartOfPolard) {
+  const std::string serial = unique_serial("F");
+  start_camera(serial);
+  const std::string config = write_config(serial);
+  Endpoints ep = start_daemon(config);
+  ASSERT_FALSE(ep.publish.empty());
+  zmq::socket_t sub = subscribe(ep.publish, serial);
+  auto first = receive(sub);
+  ASSERT_TRUE(first.has_value()) << daemon_->output();
+  ASSERT_FALSE(first->header.roi().reverse_x());
+  const auto unreversed_dx = first->header.mosaic_phase().dx();
+
+  v1::Request set;
+  set.set_request_id(3);
+  set.mutable_set_feature()->set_name("ReverseX");
+  set.mutable_set_feature()->mutable_value()->set_bool_value(true);
+  const v1::Reply answer = control(ep.control, set);
+  ASSERT_FALSE(answer.has_error()) << answer.DebugString();
+  // A flip while streaming: the stream restarts and the mosaic phase follows it.
+  auto wait_for_flip = [&](bool reversed) -> std::optional<Received> {
+    for (int i = 0; i < 40; ++i) {
+      auto r = receive(sub);
+      if (!r)
+        return std::nullopt;
+      if (r->header.roi().reverse_x() == reversed)
+        return r;
+    }
+    return std::nullopt;
+  };
+  auto flipped = wait_for_flip(true);
+  ASSERT_TRUE(flipped.has_value()) << "no frame with ReverseX after the set:\n" << daemon_->output();
+  EXPECT_NE(flipped->header.mosaic_phase().dx(), unreversed_dx) << "a flip of an even width moves the phase";
+
+  // The camera reboots: a new fake camera starts with ReverseX false, polard opens it as the
+  // client left it.
+  ::kill(camera_->pid(), SIGKILL);
+  camera_.reset();
+  bool lost = false;
+  for (int i = 0; i < 100 && !lost; ++i) {
+    std::this_thread::sleep_for(100ms);
+    const auto st = status(ep.control).state();
+    lost = st == v1::CAMERA_STATE_LOST || st == v1::CAMERA_STATE_REOPENING;
+  }
+  ASSERT_TRUE(lost) << daemon_->output();
+  start_camera(serial);
+  sub.set(zmq::sockopt::rcvtimeo, 200);
+  while (receive(sub)) {
+  }
+  sub.set(zmq::sockopt::rcvtimeo, 15000);
+  auto after_reboot = receive(sub);
+  ASSERT_TRUE(after_reboot.has_value()) << "no frame after the camera came back:\n" << daemon_->output();
+  EXPECT_TRUE(after_reboot->header.roi().reverse_x()) << "the client's ReverseX was lost at the reconnect";
+
+  // polard restarts; the camera still has ReverseX set, the config does not.
+  ASSERT_TRUE(daemon_->stop(SIGTERM, 5s).has_value());
+  ep = start_daemon(config);
+  ASSERT_FALSE(ep.publish.empty());
+  zmq::socket_t again = subscribe(ep.publish, serial);
+  auto restarted = receive(again);
+  ASSERT_TRUE(restarted.has_value()) << daemon_->output();
+  EXPECT_FALSE(restarted->header.roi().reverse_x()) << "a ReverseX a client set outlived polard";
+  EXPECT_EQ(restarted->header.mosaic_phase().dx(), unreversed_dx);
+}
+
 TEST_F(DaemonTest, MalformedControlRequestsGetErrorsAndTheDaemonKeepsRunning) {
   const std::string serial = unique_serial("M");
   start_camera(serial);

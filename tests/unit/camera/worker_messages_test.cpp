@@ -300,6 +300,8 @@ TEST(WorkerMessages, RoundTrips) {
   c.width = 320;
   c.exposure_us = 5000;
   c.buffers = 6;
+  c.reverse_x.reset(); // `leave`
+  c.reverse_y = true;
   SupervisorOptions o;
   o.queue_capacity = 3;
   Result<ParentMessage> p = decode_parent_message(bytes_of(encode_start(c, o, 4)));
@@ -309,6 +311,8 @@ TEST(WorkerMessages, RoundTrips) {
   EXPECT_EQ(start.camera.width, 320);
   EXPECT_FALSE(start.camera.height.has_value()) << "an unset key stays unset";
   EXPECT_EQ(start.camera.exposure_us, 5000.0);
+  EXPECT_FALSE(start.camera.reverse_x.has_value()) << "leave is not the default false";
+  EXPECT_EQ(start.camera.reverse_y, true);
   EXPECT_EQ(start.options.queue_capacity, 3);
   EXPECT_EQ(start.ring_slots, 4);
 }

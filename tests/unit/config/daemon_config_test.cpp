@@ -70,6 +70,42 @@ level = debug
   EXPECT_EQ(c->log_level, "debug");
 }
 
+// Settings polard writes at every open: `leave` keeps the camera's own value, as no key does,
+// except for the flips, which default to false (a flip a client set must not outlive polard).
+TEST(DaemonConfig, CameraSettingsMayLeaveTheCamerasOwnValue) {
+  auto defaults = parse_daemon_config("[camera]\nserial = A\n", "defaults.conf");
+  ASSERT_TRUE(defaults.ok()) << defaults.message();
+  EXPECT_EQ(defaults->camera.reverse_x, false);
+  EXPECT_EQ(defaults->camera.reverse_y, false);
+  EXPECT_FALSE(defaults->camera.width.has_value());
+  EXPECT_FALSE(defaults->camera.pixel_format.has_value());
+
+  auto left = parse_daemon_config("[camera]\nserial = A\nreverse_x = leave\nreverse_y = leave\nwidth = leave\n"
+                                  "pixel_format = leave\nexposure_us = leave\ngain_db = leave\n",
+                                  "leave.conf");
+  ASSERT_TRUE(left.ok()) << left.message();
+  EXPECT_FALSE(left->camera.reverse_x.has_value());
+  EXPECT_FALSE(left->camera.reverse_y.has_value());
+  EXPECT_FALSE(left->camera.width.has_value());
+  EXPECT_FALSE(left->camera.pixel_format.has_value());
+  EXPECT_FALSE(left->camera.exposure_us.has_value());
+  const auto entries = config_entries(*left);
+  EXPECT_NE(std::find(entries.begin(), entries.end(), ConfigEntry{"camera", "reverse_x", "leave"}), entries.end());
+  EXPECT_NE(std::find(entries.begin(), entries.end(), ConfigEntry{"camera", "reverse_y", "leave"}), entries.end());
+  const auto plain = config_entries(*defaults);
+  EXPECT_NE(std::find(plain.begin(), plain.end(), ConfigEntry{"camera", "reverse_x", "false"}), plain.end());
+
+  for (const auto &[text, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"reverse_x = maybe", "expected true or false, or leave (the camera's own setting)"},
+           {"gain_db = loud", "expected a decimal number in [-20, 60], or leave (the camera's own setting)"},
+           {"width = Leave", "expected a decimal integer in [2, 65536], or leave"},
+           {"pixel_format = RGB8", ", or leave (the camera's own setting)"}}) {
+    auto bad = parse_daemon_config("[camera]\nserial = A\n" + text + "\n", "bad.conf");
+    ASSERT_FALSE(bad.ok()) << text;
+    EXPECT_NE(bad.message().find(expected), std::string::npos) << bad.message();
+  }
+}
+
 struct BadCase {
   const char *text;
   const char *expected;
