@@ -223,8 +223,8 @@ private:
     return received_ >= count;
   }
   // One frame at a time until one arrives (PUB drops what it sends before the subscription
-  // reaches it), then 3 more in lockstep. Frames dropped before joining are left out of the
-  // window (lost_before_joining_) and of the gaps.
+  // reaches it), then 3 more in lockstep (by sequence). Frames dropped before joining are
+  // left out of the window (lost_before_joining_) and of the gaps.
   void warm_up() {
     const auto joined_by = Clock::now() + 20s;
     while (received_ == 0) {
@@ -233,9 +233,17 @@ private:
       send_one();
       wait_for(1, 200ms);
     }
-    for (int i = 0; i < 3; ++i)
-      if (const std::uint64_t want = received_ + 1; (send_one(), !wait_for(want, 10s)))
-        fail("a warm-up frame did not arrive within 10 s");
+    // The publisher numbers every frame it sends (1, 2, ...): once the subscriber has seen the
+    // sequence of the last one sent, every earlier frame has arrived or was dropped.
+    for (int i = 0; i < 3; ++i) {
+      send_one();
+      const auto until = Clock::now() + 30s;
+      while (last_sequence_ < sent_ && !subscriber_failed_)
+        if (Clock::now() > until)
+          fail("a warm-up frame did not arrive within 30 s");
+        else
+          std::this_thread::sleep_for(1ms);
+    }
     lost_before_joining_ = sent_ - received_;
     gaps_ = 0;
   }

@@ -16,7 +16,8 @@ void add_target_options(OptionParser &p) {
   p.add_value("config-dir", "DIR", "directory of polard's config files", "/etc/polard");
   p.add_value("timeout", "MS", "how long to wait for each answer of polard", "5000");
   p.add_value("server-key", "FILE", "polard's public CURVE key (.key); --serial: the one beside server_secret_key");
-  p.add_value("client-key", "FILE", "your secret key (.key_secret); else $POLARCTL_CLIENT_KEY, ~/.config/polarctl/client.key_secret");
+  p.add_value("client-key", "FILE",
+              "your secret key (.key_secret); else $POLARCTL_CLIENT_KEY, ~/.config/polarctl/client.key_secret");
 }
 
 std::optional<DaemonTarget> parse_target(const OptionParser &p) {

@@ -52,7 +52,8 @@ int keygen_command(Args args) {
     return p.usage_error("give exactly one PREFIX (got " + std::to_string(p.positional().size()) + " arguments)");
   const std::string prefix = p.positional().front();
   if (prefix.empty() || prefix.ends_with("/"))
-    return p.usage_error("PREFIX '" + prefix + "' names a directory: give DIR/NAME (writes DIR/NAME.key and DIR/NAME.key_secret)");
+    return p.usage_error("PREFIX '" + prefix +
+                         "' names a directory: give DIR/NAME (writes DIR/NAME.key and DIR/NAME.key_secret)");
   if (prefix.ends_with(".key") || prefix.ends_with(".key_secret"))
     return p.usage_error("PREFIX '" + prefix + "' ends in .key or .key_secret: give the name without it (" +
                          prefix.substr(0, prefix.rfind(".key")) + ")");

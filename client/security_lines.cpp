@@ -8,7 +8,8 @@ std::vector<std::string> security_lines(const polar::v1::SecurityStats &s) {
     return lines;
   if (s.mechanism() == "curve") {
     lines.push_back("security    curve, " + std::to_string(s.authorized_keys()) +
-                    (s.authorized_keys() == 1 ? " authorised key" : " authorised keys") + "; refused: " + std::to_string(s.subscribe_denied()) + " subscribe and " +
+                    (s.authorized_keys() == 1 ? " authorised key" : " authorised keys") +
+                    "; refused: " + std::to_string(s.subscribe_denied()) + " subscribe and " +
                     std::to_string(s.control_denied()) + " control handshakes, " +
                     std::to_string(s.requests_denied()) + " requests for their key's role");
   } else if (s.insecure_remote()) {

@@ -197,7 +197,8 @@ TEST_F(CurveHandshake, EveryMismatchGetsItsMessageWhicheverSideClosesFirst) {
   const CurveClient curve = client_of(server_keys_, client_keys_);
   for (int i = 0; i < 10; ++i) {
     auto reply = exchange(curve_server.endpoint, status_request_for_test(), kLongTimeout);
-    EXPECT_NE(reply.message().find("requires a CURVE key"), std::string::npos) << "try " << i << ": " << reply.message();
+    EXPECT_NE(reply.message().find("requires a CURVE key"), std::string::npos)
+        << "try " << i << ": " << reply.message();
     reply = exchange(null_server.endpoint, status_request_for_test(), kLongTimeout, &curve);
     EXPECT_NE(reply.message().find("does not use CURVE"), std::string::npos) << "try " << i << ": " << reply.message();
   }
