@@ -18,6 +18,7 @@
 #include "control/reply_mailbox.h"
 #include "control/request_checks.h"
 #include "control/request_roles.h"
+#include "security/socket_events.h"
 #include "core/log.h"
 #include "publish/plane_encoding.h"
 
@@ -77,10 +78,12 @@ struct ControlServer::Impl {
   };
 
   Impl(zmq::context_t &context, ControlHandler &h, ControlServerOptions o, std::size_t max_bytes)
-      : socket(context, zmq::socket_type::router), handler(h), options(o), max_request_bytes(max_bytes),
+      : socket(context, zmq::socket_type::router), monitor(context, zmq::socket_type::pair), handler(h), options(o),
+        max_request_bytes(max_bytes),
         mailbox(std::make_shared<ReplyMailbox>()), budget(std::make_shared<ReplyBudget>(o.reply_limits)) {}
 
   zmq::socket_t socket;
+  zmq::socket_t monitor; // the ROUTER's handshake failures (security/socket_events.h)
   ControlHandler &handler;
   ControlServerOptions options;
   std::size_t max_request_bytes;
@@ -90,7 +93,7 @@ struct ControlServer::Impl {
   std::atomic<bool> stop{false};
 
   std::atomic<std::uint64_t> n_requests{0}, n_errors{0}, n_bad{0}, n_busy{0}, n_timeouts{0}, n_snapshots{0},
-      n_refused{0}, n_discarded{0}, n_cut_off{0}, n_undeliverable{0}, n_trims{0};
+      n_refused{0}, n_discarded{0}, n_cut_off{0}, n_undeliverable{0}, n_trims{0}, n_handshakes_failed{0};
 
   // Server thread only.
   std::uint64_t next_token = 1;
@@ -170,6 +173,19 @@ Result<std::unique_ptr<ControlServer>> ControlServer::start(zmq::context_t &cont
         !curve.ok())
       return Status::error("control server: " + curve.message());
   }
+  // Before the bind, so that the first connection's handshake is seen.
+  const std::string monitor_endpoint = security::unique_monitor_endpoint("control");
+  if (zmq_socket_monitor(impl->socket.handle(), monitor_endpoint.c_str(), security::kHandshakeFailureEvents) != 0)
+    return Status::error(std::string("control server: cannot monitor the ROUTER socket: ") + zmq_strerror(zmq_errno()));
+  try {
+    impl->monitor.set(zmq::sockopt::linger, 0);
+    // libzmq's monitor writes with a blocking send from its I/O thread: never let the pipe fill.
+    impl->monitor.set(zmq::sockopt::rcvhwm, 0);
+    impl->monitor.connect(monitor_endpoint);
+  } catch (const zmq::error_t &e) {
+    zmq_socket_monitor(impl->socket.handle(), nullptr, 0);
+    return Status::error(std::string("control server: cannot read the ROUTER socket's monitor: ") + e.what());
+  }
   try {
     impl->socket.bind(config.endpoint);
     endpoint = impl->socket.get(zmq::sockopt::last_endpoint);
@@ -192,6 +208,7 @@ ControlServer::~ControlServer() {
   impl_->mailbox->close(); // wakes the poller; later completions do nothing
   if (thread_.joinable())
     thread_.join();
+  zmq_socket_monitor(impl_->socket.handle(), nullptr, 0); // before the monitor's reader goes
 }
 
 ControlServerCounters ControlServer::counters() const {
@@ -207,6 +224,7 @@ ControlServerCounters ControlServer::counters() const {
   c.clients_cut_off = impl_->n_cut_off.load(std::memory_order_relaxed);
   c.replies_undeliverable = impl_->n_undeliverable.load(std::memory_order_relaxed);
   c.memory_trims = impl_->n_trims.load(std::memory_order_relaxed);
+  c.handshakes_failed = impl_->n_handshakes_failed.load(std::memory_order_relaxed);
   const ReplyBudgetCounters b = impl_->budget->counters();
   c.reply_bytes_held = b.held_bytes;
   c.peak_reply_bytes_held = b.peak_held_bytes;
@@ -225,8 +243,9 @@ std::chrono::milliseconds ControlServer::Impl::wait_time(Clock::time_point now) 
 
 void ControlServer::Impl::run() {
   while (!stop.load(std::memory_order_acquire)) {
-    std::array<zmq::pollitem_t, 2> items = {{{socket.handle(), 0, ZMQ_POLLIN, 0},
-                                              {nullptr, mailbox->fd(), ZMQ_POLLIN, 0}}};
+    std::array<zmq::pollitem_t, 3> items = {{{socket.handle(), 0, ZMQ_POLLIN, 0},
+                                              {nullptr, mailbox->fd(), ZMQ_POLLIN, 0},
+                                              {monitor.handle(), 0, ZMQ_POLLIN, 0}}};
     try {
       zmq::poll(items, wait_time(Clock::now()));
     } catch (const zmq::error_t &e) {
@@ -240,6 +259,10 @@ void ControlServer::Impl::run() {
       if (items[0].revents & ZMQ_POLLIN)
         for (int i = 0; i < kRequestsPerIteration && read_request(); ++i) {
         }
+      if (items[2].revents & ZMQ_POLLIN)
+        while (const auto e = security::receive_socket_event(monitor))
+          if (security::is_handshake_failure_before_key(e->event))
+            n_handshakes_failed.fetch_add(1, std::memory_order_relaxed);
       deliver_outcomes();
       expire(Clock::now());
       give_back_memory();

@@ -87,6 +87,7 @@ struct ControlServerCounters {
   std::uint64_t peak_reply_bytes_held = 0;
   std::uint64_t clients_holding = 0;      // clients with replies ZeroMQ still holds
   std::uint64_t memory_trims = 0;         // heap given back after reply bytes were released
+  std::uint64_t handshakes_failed = 0;    // connections refused before a key (security/socket_events.h)
 };
 
 class ControlServer {

@@ -103,6 +103,7 @@ public:
   std::vector<ConnectedSubscriber> subscribers() const { return tracker_->subscribers(); }
   // Cuts off subscribers whose key is no longer authorised (after a reload); how many. Any thread.
   std::size_t disconnect_unauthorised() { return tracker_->disconnect_unauthorised(); }
+  std::uint64_t handshakes_failed() const { return tracker_->handshakes_failed(); }
 
 private:
   struct Stream {

@@ -11,11 +11,13 @@
 #include <sys/stat.h>
 
 #include "core/log.h"
+#include "security/socket_events.h"
 
 namespace polar::publish {
 namespace {
 
-constexpr std::uint64_t kEvents = ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED;
+constexpr std::uint64_t kEvents =
+    ZMQ_EVENT_ACCEPTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED | security::kHandshakeFailureEvents;
 // Handshakes kept per address while they cannot be paired; older ones are dropped first.
 constexpr std::size_t kMaxWaitingKeysPerAddress = 256;
 constexpr int kPollMs = 100;
@@ -61,13 +63,6 @@ std::optional<ino_t> socket_inode(int fd) {
   return st.st_ino;
 }
 
-std::string monitor_endpoint(const void *tracker) {
-  static std::atomic<std::uint64_t> next{1};
-  char self[32];
-  std::snprintf(self, sizeof self, "%p", tracker);
-  return "inproc://polar-subscriber-monitor-" + std::to_string(next.fetch_add(1)) + "-" + self;
-}
-
 } // namespace
 
 SubscriberTracker::SubscriberTracker(zmq::context_t &context, zmq::socket_t &socket,
@@ -77,7 +72,7 @@ SubscriberTracker::SubscriberTracker(zmq::context_t &context, zmq::socket_t &soc
 Result<std::unique_ptr<SubscriberTracker>> SubscriberTracker::start(zmq::context_t &context, zmq::socket_t &socket,
                                                                     security::ZapAuthenticator *authenticator) {
   std::unique_ptr<SubscriberTracker> t(new SubscriberTracker(context, socket, authenticator));
-  const std::string endpoint = monitor_endpoint(t.get());
+  const std::string endpoint = security::unique_monitor_endpoint("subscribers");
   if (zmq_socket_monitor(socket.handle(), endpoint.c_str(), int(kEvents)) != 0)
     return Status::error(std::string("cannot monitor the PUB socket's connections: ") + zmq_strerror(zmq_errno()));
   try {
@@ -117,18 +112,10 @@ void SubscriberTracker::run() {
         handshakes = authenticator_->take_accepted_handshakes();
       std::lock_guard lock(mutex_);
       for (;;) {
-        zmq::message_t head, endpoint;
-        if (!events_.recv(head, zmq::recv_flags::dontwait))
+        const auto e = security::receive_socket_event(events_);
+        if (!e)
           break;
-        if (head.more())
-          (void)events_.recv(endpoint, zmq::recv_flags::none); // the second part follows at once
-        if (head.size() < 6)
-          continue;
-        std::uint16_t event = 0;
-        std::uint32_t value = 0;
-        std::memcpy(&event, head.data(), sizeof event);
-        std::memcpy(&value, static_cast<const char *>(head.data()) + sizeof event, sizeof value);
-        on_event(event, value);
+        on_event(e->event, e->value);
       }
       pair_handshakes(std::move(handshakes));
       // Also what a reload's disconnect_unauthorised() could not see yet: a handshake the
@@ -164,6 +151,8 @@ void SubscriberTracker::on_event(std::uint16_t event, std::uint32_t value) {
     connections_.erase(it);
     pair_address(ip);
   }
+  else if (security::is_handshake_failure_before_key(event))
+    handshakes_failed_.fetch_add(1, std::memory_order_relaxed);
   // HANDSHAKE_SUCCEEDED names no connection; it only makes the loop take handshakes now.
 }
 

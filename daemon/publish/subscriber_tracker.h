@@ -73,6 +73,8 @@ public:
   // tracker thread does the same within 100 ms anyway). Returns how many were cut off.
   // Nothing with the NULL mechanism.
   std::size_t disconnect_unauthorised();
+  // Connections refused before they offered a key (security/socket_events.h), since start.
+  std::uint64_t handshakes_failed() const { return handshakes_failed_.load(std::memory_order_relaxed); }
 
 private:
   struct Connection {
@@ -100,6 +102,7 @@ private:
   security::ZapAuthenticator *authenticator_;
   zmq::socket_t events_; // the PAIR the monitor writes to; the tracker thread's
   std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> handshakes_failed_{0};
 
   mutable std::mutex mutex_;
   std::vector<Connection> connections_;                                     // in accept order

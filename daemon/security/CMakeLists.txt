@@ -7,5 +7,6 @@ polar_layer_library(security
     curve_keys.cpp
     denial_log.cpp
     security_files.cpp
+    socket_events.cpp
     zap_authenticator.cpp
   LIBS cppzmq)

@@ -344,6 +344,7 @@ void Daemon::fill_security_stats(v1::SecurityStats &stats) const {
     stats.set_control_denied(n.control_denied);
     stats.set_requests_denied(n.requests_denied);
   }
+  stats.set_handshakes_failed(publisher_->handshakes_failed() + control_->counters().handshakes_failed);
   for (const auto &s : publisher_->subscribers()) {
     auto *out = stats.add_subscribers();
     out->set_peer_address(s.peer_address);

@@ -258,6 +258,7 @@ TEST_F(RemoteAccessTest, EveryKeyGetsWhatItsRoleAllowsAndRefusalsAreCounted) {
   EXPECT_EQ(sec.requests_denied(), 4u);
   EXPECT_GE(sec.control_denied(), 1u); // the stranger's DEALER retries: each attempt counts
   EXPECT_GE(sec.subscribe_denied(), 1u);
+  EXPECT_GE(sec.handshakes_failed(), 1u) << "the client without a key was not counted";
   bool listed = false;
   for (const auto &s : sec.subscribers())
     if (s.key_name() == "workstation-3") {

@@ -228,7 +228,8 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
                        {{"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36}});
   expect_field_numbers(pv::SecurityStats::descriptor(),
                        {{"mechanism", 1}, {"insecure_remote", 2}, {"authorized_keys", 3}, {"subscribe_denied", 4},
-                        {"control_denied", 5}, {"requests_denied", 6}, {"subscribers", 7}});
+                        {"control_denied", 5}, {"requests_denied", 6}, {"subscribers", 7},
+                        {"handshakes_failed", 8}});
   expect_field_numbers(pv::Subscriber::descriptor(), {{"key_name", 1}, {"role", 2}, {"peer_address", 3}});
   expect_enum_values(pv::CameraState_descriptor(),
                      {{"CAMERA_STATE_UNSPECIFIED", 0}, {"CAMERA_STATE_IDLE", 1}, {"CAMERA_STATE_OPENED", 2},
