@@ -329,9 +329,10 @@ protected:
     std::cout << "first frame " << resume_s << " s after the last datagram\n";
     daemon_->wait_for_output("\x01", 100ms); // collects what polard logged, for the messages below
     // Pinned, nothing reaches Aravis: frames never stop. Unpinned, a datagram can kill the
-    // camera worker; its successor must wait until the camera drops the dead worker's control
-    // channel (GevHeartbeatTimeout, 3 s here) before it can open it (docs/camera-worker.md).
-    const double resume_bound_s = GetParam() == Pinning::Pinned ? 2.0 : 6.0;
+    // camera worker; dying, it gives the camera's control channel back (CCP = 0), so its
+    // successor opens the camera at once (1.4 s measured) instead of after the camera's
+    // GevHeartbeatTimeout of 3 s (docs/camera-worker.md); the bound leaves room for a busy CI.
+    const double resume_bound_s = GetParam() == Pinning::Pinned ? 2.0 : 2.5;
     EXPECT_LT(resume_s, resume_bound_s) << "streaming resumed only " << resume_s
                                         << " s after the last datagram; polard said:\n"
                                         << daemon_->output();
