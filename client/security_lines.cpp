@@ -11,6 +11,8 @@ std::vector<std::string> security_lines(const polar::v1::SecurityStats &s) {
                     (s.authorized_keys() == 1 ? " authorised key" : " authorised keys") +
                     "; refused: " + std::to_string(s.subscribe_denied()) + " subscribe and " +
                     std::to_string(s.control_denied()) + " control handshakes, " +
+                    std::to_string(s.handshakes_failed()) +
+                    (s.handshakes_failed() == 1 ? " client without a key, " : " clients without a key, ") +
                     std::to_string(s.requests_denied()) + " requests for their key's role");
   } else if (s.insecure_remote()) {
     lines.push_back("security    " + s.mechanism() +
@@ -20,7 +22,11 @@ std::vector<std::string> security_lines(const polar::v1::SecurityStats &s) {
     lines.push_back("security    " + s.mechanism() + " (no authentication; loopback or local endpoints only)");
   }
   for (const auto &sub : s.subscribers()) {
-    std::string who = sub.key_name().empty() ? std::string("(key not known)") : sub.key_name();
+    // Without CURVE nobody has a key; with it, a name is unknown when two keys connected from
+    // one address at once (proto/README.md §5).
+    std::string who = !sub.key_name().empty()      ? sub.key_name()
+                      : s.mechanism() == "curve"   ? std::string("(key not known)")
+                                                   : std::string("(no key)");
     if (!sub.role().empty())
       who += " (" + sub.role() + ")";
     lines.push_back("subscriber  " + who + " from " + (sub.peer_address().empty() ? "?" : sub.peer_address()));

@@ -174,18 +174,10 @@ Result<std::unique_ptr<ControlServer>> ControlServer::start(zmq::context_t &cont
       return Status::error("control server: " + curve.message());
   }
   // Before the bind, so that the first connection's handshake is seen.
-  const std::string monitor_endpoint = security::unique_monitor_endpoint("control");
-  if (zmq_socket_monitor(impl->socket.handle(), monitor_endpoint.c_str(), security::kHandshakeFailureEvents) != 0)
-    return Status::error(std::string("control server: cannot monitor the ROUTER socket: ") + zmq_strerror(zmq_errno()));
-  try {
-    impl->monitor.set(zmq::sockopt::linger, 0);
-    // libzmq's monitor writes with a blocking send from its I/O thread: never let the pipe fill.
-    impl->monitor.set(zmq::sockopt::rcvhwm, 0);
-    impl->monitor.connect(monitor_endpoint);
-  } catch (const zmq::error_t &e) {
-    zmq_socket_monitor(impl->socket.handle(), nullptr, 0);
-    return Status::error(std::string("control server: cannot read the ROUTER socket's monitor: ") + e.what());
-  }
+  if (Status st = security::start_socket_monitor(impl->socket, security::kHandshakeFailureEvents, impl->monitor,
+                                                  "ROUTER socket");
+      !st)
+    return Status::error("control server: " + st.message());
   try {
     impl->socket.bind(config.endpoint);
     endpoint = impl->socket.get(zmq::sockopt::last_endpoint);

@@ -72,18 +72,8 @@ SubscriberTracker::SubscriberTracker(zmq::context_t &context, zmq::socket_t &soc
 Result<std::unique_ptr<SubscriberTracker>> SubscriberTracker::start(zmq::context_t &context, zmq::socket_t &socket,
                                                                     security::ZapAuthenticator *authenticator) {
   std::unique_ptr<SubscriberTracker> t(new SubscriberTracker(context, socket, authenticator));
-  const std::string endpoint = security::unique_monitor_endpoint("subscribers");
-  if (zmq_socket_monitor(socket.handle(), endpoint.c_str(), int(kEvents)) != 0)
-    return Status::error(std::string("cannot monitor the PUB socket's connections: ") + zmq_strerror(zmq_errno()));
-  try {
-    t->events_.set(zmq::sockopt::linger, 0);
-    // libzmq's monitor writes with a blocking send from its I/O thread: never let the pipe fill.
-    t->events_.set(zmq::sockopt::rcvhwm, 0);
-    t->events_.connect(endpoint);
-  } catch (const zmq::error_t &e) {
-    zmq_socket_monitor(socket.handle(), nullptr, 0);
-    return Status::error(std::string("cannot read the PUB socket's monitor: ") + e.what());
-  }
+  if (Status st = security::start_socket_monitor(socket, int(kEvents), t->events_, "PUB socket"); !st)
+    return st;
   // The PAIR moves to the tracker thread here (a thread start is the barrier ZeroMQ asks for).
   t->thread_ = std::thread([raw = t.get()] { raw->run(); });
   return t;

@@ -9,6 +9,8 @@
 
 #include <zmq.hpp>
 
+#include "core/status.h"
+
 namespace polar::security {
 
 struct SocketEvent {
@@ -20,8 +22,12 @@ struct SocketEvent {
 inline constexpr int kHandshakeFailureEvents = ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL | ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL;
 bool is_handshake_failure_before_key(std::uint16_t event);
 
-// An inproc endpoint no other monitor in this process uses: "inproc://polar-monitor-<what>-N".
-std::string unique_monitor_endpoint(const std::string &what);
+// Starts libzmq's monitor of `socket` for `events` and connects `reader` (a PAIR socket) to
+// it, with no receive limit (libzmq's I/O thread writes events with a blocking send) and no
+// linger. Call before `socket` binds, so the first connection is seen; stop the monitor
+// (zmq_socket_monitor(socket, nullptr, 0)) before `reader` closes. `what` names the socket
+// in errors.
+Status start_socket_monitor(zmq::socket_t &socket, int events, zmq::socket_t &reader, const std::string &what);
 
 // The next event waiting on a monitor's PAIR socket, both of its parts read; nullopt when
 // none is waiting (or a malformed one was skipped). Throws what the socket throws.

@@ -188,13 +188,18 @@ TEST_F(PolarctlRemoteAccessTest, EveryRefusalSaysWhyAndTheRightKeysWork) {
 
   // The right keys.
   auto status = expect(with_keys({"status"}, server, secret("alice")), 0, {"state       STREAMING"});
-  // The stranger's handshake was refused on the control socket (the NULL client's and the
-  // wrong server key's never reach ZAP); both snapshot/set/reload refusals were requests.
+  // The stranger's handshake was refused on the control socket by ZAP; the NULL client's and
+  // the wrong server key's never reach ZAP, the socket monitor counts them; the
+  // snapshot/set/reload refusals were requests.
   const std::string refused = "security    curve, 3 authorised keys; refused: 0 subscribe and ";
   const auto at = status.out.find(refused);
   ASSERT_NE(at, std::string::npos) << status.out;
   EXPECT_GE(std::stoi(status.out.substr(at + refused.size())), 1) << status.out;
-  EXPECT_NE(status.out.find(" control handshakes, 3 requests for their key's role"), std::string::npos) << status.out;
+  const std::string handshakes = " control handshakes, ";
+  const auto failed_at = status.out.find(handshakes, at);
+  ASSERT_NE(failed_at, std::string::npos) << status.out;
+  EXPECT_GE(std::stoi(status.out.substr(failed_at + handshakes.size())), 1) << "the NULL client was not counted";
+  EXPECT_NE(status.out.find(" without a key, 3 requests for their key's role"), std::string::npos) << status.out;
   expect(with_keys({"get", "ExposureTime"}, server, secret("alice")), 0, {"ExposureTime = "});
   expect(with_keys({"set", "ExposureTime", "5000"}, server, secret("lab")), 0, {"ExposureTime = 5000 us"});
   const fs::path rec = dir_ / "rec";

@@ -17,6 +17,7 @@ TEST(SecurityLines, CurveShowsKeysRefusalsAndSubscribersByName) {
   s.set_subscribe_denied(4);
   s.set_control_denied(5);
   s.set_requests_denied(6);
+  s.set_handshakes_failed(2);
   auto *alice = s.add_subscribers();
   alice->set_key_name("alice-laptop");
   alice->set_role("read");
@@ -25,7 +26,7 @@ TEST(SecurityLines, CurveShowsKeysRefusalsAndSubscribersByName) {
   const auto lines = security_lines(s);
   ASSERT_EQ(lines.size(), 3u);
   EXPECT_EQ(lines[0], "security    curve, 3 authorised keys; refused: 4 subscribe and 5 control handshakes, "
-                      "6 requests for their key's role");
+                      "2 clients without a key, 6 requests for their key's role");
   EXPECT_EQ(lines[1], "subscriber  alice-laptop (read) from 10.0.0.7");
   EXPECT_EQ(lines[2], "subscriber  (key not known) from 10.0.0.8");
   s.set_authorized_keys(1);
@@ -43,6 +44,10 @@ TEST(SecurityLines, NullSaysWhetherOtherMachinesCanReachIt) {
   ASSERT_EQ(lines.size(), 1u);
   EXPECT_NE(lines[0].find("WITHOUT authentication"), std::string::npos) << lines[0];
   EXPECT_NE(lines[0].find("allow_insecure_remote = true"), std::string::npos) << lines[0];
+  s.add_subscribers()->set_peer_address("127.0.0.1:40000");
+  lines = security_lines(s);
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[1], "subscriber  (no key) from 127.0.0.1:40000");
 }
 
 } // namespace
