@@ -416,6 +416,8 @@ TEST_F(CameraWorkerTest, TheWorkerReconnectsToARestartedCamera) {
   // A restarted fake camera numbers its frames from the start again: a new session.
   frames.ids.clear();
   ASSERT_TRUE(frames.frames_after(supervisor, frames.last_session, 5, 20s));
+  // The worker's counters come in its status messages, which may follow its first frames.
+  EXPECT_TRUE(wait_until([&] { return supervisor.status().counters.reconnects >= 1; }, 5s));
   const CameraStatus st = supervisor.status();
   EXPECT_EQ(supervisor.worker_pid(), worker) << "the same worker reconnected";
   EXPECT_EQ(st.counters.worker_crashes, 0u);

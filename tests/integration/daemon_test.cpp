@@ -81,6 +81,17 @@ protected:
     return control(endpoint, req).status();
   }
 
+  // After the camera was killed: whether status says it is lost (or reopening) within 10 s.
+  bool wait_until_lost(const std::string &endpoint) {
+    for (int i = 0; i < 100; ++i) {
+      std::this_thread::sleep_for(100ms);
+      const auto st = status(endpoint).state();
+      if (st == v1::CAMERA_STATE_LOST || st == v1::CAMERA_STATE_REOPENING)
+        return true;
+    }
+    return false;
+  }
+
   zmq::context_t context_{1};
 };
 
@@ -331,13 +342,7 @@ TEST_F(DaemonTest, ResumesAfterTheCameraIsKilledWithoutLeaking) {
     ::kill(camera_->pid(), SIGKILL);
     camera_.reset();
     // Lost: status says so once no frame came for lost_after_s.
-    bool lost = false;
-    for (int i = 0; i < 100 && !lost; ++i) {
-      std::this_thread::sleep_for(100ms);
-      const auto st = status(ep.control).state();
-      lost = st == v1::CAMERA_STATE_LOST || st == v1::CAMERA_STATE_REOPENING;
-    }
-    EXPECT_TRUE(lost) << daemon_->output();
+    EXPECT_TRUE(wait_until_lost(ep.control)) << daemon_->output();
     start_camera(serial);
     const auto restarted = std::chrono::steady_clock::now();
     // Drain what was queued before the loss, then wait for a frame of the new camera.
@@ -468,13 +473,7 @@ TEST_F(DaemonTest, ASetFeatureOutlivesACameraRebootButNotARestartOfPolard) {
   // client left it.
   ::kill(camera_->pid(), SIGKILL);
   camera_.reset();
-  bool lost = false;
-  for (int i = 0; i < 100 && !lost; ++i) {
-    std::this_thread::sleep_for(100ms);
-    const auto st = status(ep.control).state();
-    lost = st == v1::CAMERA_STATE_LOST || st == v1::CAMERA_STATE_REOPENING;
-  }
-  ASSERT_TRUE(lost) << daemon_->output();
+  ASSERT_TRUE(wait_until_lost(ep.control)) << daemon_->output();
   start_camera(serial);
   sub.set(zmq::sockopt::rcvtimeo, 200);
   while (receive(sub)) {
