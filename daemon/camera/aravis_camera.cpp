@@ -176,7 +176,10 @@ std::array<std::uint8_t, 16> write_register_datagram(std::uint16_t request_id, s
 // one socket (another thread made one meanwhile): the release is then not armed.
 int new_gvcp_socket(const std::vector<std::pair<int, ino_t>> &before) {
   int found = -1;
-  for (const auto &[fd, inode] : udp_sockets()) {
+  for (const auto &entry : udp_sockets()) {
+    // Not a structured binding: clang 14 (the fuzz build's) cannot capture one in a lambda.
+    const int fd = entry.first;
+    const ino_t inode = entry.second;
     if (std::any_of(before.begin(), before.end(), [&](const auto &b) { return b.second == inode; }))
       continue;
     sockaddr_in local{};
