@@ -18,6 +18,7 @@ polar_layer_library(demosaic
     pfadn/pfadn_demosaicer.cpp
     pfadn/prepared_weights.cpp
     pfadn/tile_forward.cpp
+    pfadn/tile_finish.cpp
     pfadn/tile_plan.cpp
     pfadn/tile_scratch.cpp
   LIBS polar_proto)
