@@ -3,6 +3,8 @@
 // and the options of `polarctl demosaic`, in one type that demosaic_factory.h builds from.
 #include <string>
 
+#include "kernels/precision.h"
+
 namespace polar {
 
 struct DemosaicSettings {
@@ -10,6 +12,7 @@ struct DemosaicSettings {
   std::string model;               // pfadn: model file; empty = the model shipped with polard
   int threads = 0;                 // worker threads; 0 = one per core
   int tile = 128;                  // pfadn: tile edge in pixels (even, 8..8192)
+  kernels::Precision precision = kernels::Precision::Fp32; // pfadn: the layers' arithmetic
 };
 
 } // namespace polar

@@ -7,6 +7,7 @@ polar_layer_library(kernels
   SOURCES
     cpu_tier.cpp
     kernel_set.cpp
+    precision.cpp
     polar_math.cpp
     reference/pfadn_layers.cpp
     reference/polar_math.cpp
