@@ -138,12 +138,83 @@ struct UpsampleArgs {
   const float *fy = nullptr;
 };
 
+// ---- planar feature maps (pixels across the vector lanes) -------------------------------
+//
+// The 12- and 8-channel maps waste a quarter (half) of a 16-float vector when their
+// channels run across it, so they are stored PLANAR: element (x, y, c) of a view lives at
+//   data[c * plane_stride + y * row_stride + x]
+// (floats). The engine allocates rows of round_up(width, kPlanarRowAlign) floats, every
+// buffer 64-byte aligned; floats past a row's width are padding that kernels neither
+// read nor write. The planar kernels vectorise over the pixels of a row and keep a block
+// of output channels x pixel vectors in registers, so an input vector is loaded once per
+// (tap, input channel) and used by every output channel of the block, each weight a
+// broadcast scalar of the ConvWeights packing above (which they read unchanged).
+inline constexpr int kPlanarRowAlign = 16;
+inline constexpr int round_up_row(int width) { return (width + kPlanarRowAlign - 1) / kPlanarRowAlign * kPlanarRowAlign; }
+
+struct PlanarView {
+  float *data = nullptr;
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  std::ptrdiff_t row_stride = 0;
+  std::ptrdiff_t plane_stride = 0;
+  float *at(int x, int y, int c = 0) const {
+    return data + std::ptrdiff_t(c) * plane_stride + std::ptrdiff_t(y) * row_stride + x;
+  }
+};
+
+struct ConstPlanarView {
+  const float *data = nullptr;
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  std::ptrdiff_t row_stride = 0;
+  std::ptrdiff_t plane_stride = 0;
+  ConstPlanarView() = default;
+  ConstPlanarView(const PlanarView &v) // NOLINT: implicit by design
+      : data(v.data), width(v.width), height(v.height), channels(v.channels), row_stride(v.row_stride),
+        plane_stride(v.plane_stride) {}
+  const float *at(int x, int y, int c = 0) const {
+    return data + std::ptrdiff_t(c) * plane_stride + std::ptrdiff_t(y) * row_stride + x;
+  }
+};
+
+// The conv of Conv2dArgs (same formula, same 'valid' window rule, any kh x kw) between
+// layouts: planar -> planar (the 3x3 12->12 maps), HWC -> planar (the merged 1x1 64->24
+// int.shrink + ang.reduce reading the parity cube) and planar -> HWC (the 1x1 12->64
+// int.expand feeding the transposed conv, the 3x3 12->8 ang.conv2 feeding the bilinear
+// x2). Planar outputs get exactly weights->cout planes; HWC outputs follow Conv2dArgs
+// (padding lanes written as 0). ConvWeights as above (co_stride = round_up_channels(cout)).
+struct PlanarConvArgs {
+  ConstPlanarView in;
+  PlanarView out;
+  const ConvWeights *weights = nullptr;
+  bool relu = true;
+};
+struct HwcToPlanarConvArgs {
+  ConstTensorView in;
+  PlanarView out;
+  const ConvWeights *weights = nullptr;
+  bool relu = true;
+};
+struct PlanarToHwcConvArgs {
+  ConstPlanarView in;
+  TensorView out;
+  const ConvWeights *weights = nullptr;
+  bool relu = true;
+};
+
 struct PfadnLayerKernels {
   const char *name; // "reference", "generic", "avx2", "avx512" (or a bench's wrapper)
   void (*conv2d)(const Conv2dArgs &);
   void (*mosaic_conv)(const MosaicConvArgs &);
   void (*transposed_conv)(const TransposedConvArgs &);
   void (*upsample_bilinear)(const UpsampleArgs &);
+  // The planar entries (above); every table fills them (the engine calls them).
+  void (*conv2d_planar)(const PlanarConvArgs &);
+  void (*conv2d_hwc_to_planar)(const HwcToPlanarConvArgs &);
+  void (*conv2d_planar_to_hwc)(const PlanarToHwcConvArgs &);
 };
 
 // Per-tier tables; nullptr where the tier was not compiled into this build. A non-null

@@ -286,6 +286,299 @@ void conv2d(const Conv2dArgs &a) {
   kernels::reference::conv2d(a);
 }
 
+// ---- planar convs: pixels across the lanes ---------------------------------------------
+//
+// A block is CO output channels x NP vectors of SW::W pixels of one output row: CO x NP
+// accumulators; per (tap, input channel) NP input vectors are loaded once and each of the
+// CO weights is one broadcast (a memory operand on AVX-512) used NP times. The output
+// channels go in groups of 12, 8 and 4; group [g, g + CO) reads the weights of channels
+// up to g + CO - 1 even where the group holds fewer real channels: g is a multiple of 4
+// and the group only takes CO = 12 (8) with more than 8 (4) channels left, so those
+// reads stay inside co_stride = round_up_channels(cout), where the padding weights are
+// zero (the surplus accumulators are never stored).
+
+template <class S, int CO>
+constexpr int planar_vectors() {
+  return CO == 12 ? S::kPlanarVectors12 : CO == 8 ? S::kPlanarVectors8 : S::kPlanarVectors4;
+}
+
+template <int N>
+using IntC = std::integral_constant<int, N>;
+
+// f(IntC<CO>, g, n) for the channel groups covering [0, cout): n real channels of CO.
+template <class F>
+inline void for_each_co_group(int cout, F &&f) {
+  for (int g = 0; g < cout;) {
+    const int left = cout - g;
+    if (left > 8) {
+      f(IntC<12>{}, g, std::min(left, 12));
+      g += 12;
+    } else if (left > 4) {
+      f(IntC<8>{}, g, left);
+      g += 8;
+    } else {
+      f(IntC<4>{}, g, left);
+      g += 4;
+    }
+  }
+}
+
+// The accumulators of the block at (x0, y); Masked: one vector whose first lanes of
+// `m` are the row (a row narrower than a vector), the other lanes load as zeros.
+template <class S, int CO, int NP, bool Masked>
+inline void planar_accumulate(const ConstPlanarView &in, const ConvWeights &w, int g, int x0, int y,
+                              typename S::V (&acc)[CO][NP], typename S::Mask m) {
+  using V = typename S::V;
+#pragma GCC unroll 16
+  for (int co = 0; co < CO; ++co) {
+    const V b = S::set1(w.bias[g + co]);
+#pragma GCC unroll 4
+    for (int v = 0; v < NP; ++v)
+      acc[co][v] = b;
+  }
+  for (int ky = 0; ky < w.kh; ++ky)
+    for (int kx = 0; kx < w.kw; ++kx) {
+      const float *k = w.kernel + std::ptrdiff_t(ky * w.kw + kx) * w.cin * w.co_stride + g;
+      const float *src = in.at(x0 + kx, y + ky);
+      for (int ci = 0; ci < w.cin; ++ci, k += w.co_stride, src += in.plane_stride) {
+        V iv[NP];
+#pragma GCC unroll 4
+        for (int v = 0; v < NP; ++v)
+          iv[v] = Masked ? S::load(src + v * S::W, m) : S::load(src + v * S::W);
+#pragma GCC unroll 16
+        for (int co = 0; co < CO; ++co) {
+          const V wv = S::set1(k[co]);
+#pragma GCC unroll 4
+          for (int v = 0; v < NP; ++v)
+            acc[co][v] = S::fma(iv[v], wv, acc[co][v]);
+        }
+      }
+    }
+}
+
+// Runs block(IntC<NP'>, x0, masked) over an output row: blocks of NP vectors, then single
+// vectors, the last one shifted back to end at the row's end (it recomputes pixels bit
+// for bit: the same operations in the same order); a row narrower than one vector is
+// one masked vector.
+template <class S, int NP, class Block>
+inline void planar_row(int width, Block &&block) {
+  if (width < S::W) {
+    block(IntC<1>{}, 0, true);
+    return;
+  }
+  int x = 0;
+  for (; x + NP * S::W <= width; x += NP * S::W)
+    block(IntC<NP>{}, x, false);
+  for (; x + S::W <= width; x += S::W)
+    block(IntC<1>{}, x, false);
+  if (x < width)
+    block(IntC<1>{}, width - S::W, false);
+}
+
+void conv2d_planar(const PlanarConvArgs &a) {
+  using S = SW;
+  const ConvWeights &w = *a.weights;
+  const typename S::Mask narrow = S::mask_first(a.out.width);
+  for (int y = 0; y < a.out.height; ++y)
+    for_each_co_group(w.cout, [&](auto co_c, int g, int n) {
+      constexpr int CO = decltype(co_c)::value;
+      planar_row<S, planar_vectors<S, CO>()>(a.out.width, [&](auto np_c, int x0, bool masked) {
+        constexpr int NP = decltype(np_c)::value;
+        typename S::V acc[CO][NP];
+        if (masked)
+          planar_accumulate<S, CO, NP, true>(a.in, w, g, x0, y, acc, narrow);
+        else
+          planar_accumulate<S, CO, NP, false>(a.in, w, g, x0, y, acc, narrow);
+#pragma GCC unroll 16
+        for (int co = 0; co < CO; ++co) {
+          if (co >= n)
+            break;
+#pragma GCC unroll 4
+          for (int v = 0; v < NP; ++v) {
+            const typename S::V r = a.relu ? S::max0(acc[co][v]) : acc[co][v];
+            float *o = a.out.at(x0 + v * S::W, y, g + co);
+            if (masked)
+              S::store(o, r, narrow);
+            else
+              S::store(o, r);
+          }
+        }
+      });
+    });
+}
+
+// planar -> HWC with few output channels: the planar block, stored through a small
+// buffer that turns channel vectors into pixels.
+void conv2d_planar_to_hwc_few(const PlanarToHwcConvArgs &a) {
+  using S = SW;
+  const ConvWeights &w = *a.weights;
+  const typename S::Mask narrow = S::mask_first(a.out.width);
+  for (int y = 0; y < a.out.height; ++y)
+    for_each_co_group(w.cout, [&](auto co_c, int g, int n) {
+      constexpr int CO = decltype(co_c)::value;
+      const bool last_group = g + n == w.cout;
+      planar_row<S, planar_vectors<S, CO>()>(a.out.width, [&](auto np_c, int x0, bool masked) {
+        constexpr int NP = decltype(np_c)::value;
+        typename S::V acc[CO][NP];
+        if (masked)
+          planar_accumulate<S, CO, NP, true>(a.in, w, g, x0, y, acc, narrow);
+        else
+          planar_accumulate<S, CO, NP, false>(a.in, w, g, x0, y, acc, narrow);
+        alignas(64) float tmp[CO][NP * S::W];
+#pragma GCC unroll 16
+        for (int co = 0; co < CO; ++co)
+#pragma GCC unroll 4
+          for (int v = 0; v < NP; ++v)
+            S::store(&tmp[co][v * S::W], a.relu ? S::max0(acc[co][v]) : acc[co][v]);
+        const int pixels = masked ? a.out.width : NP * S::W;
+        for (int p = 0; p < pixels; ++p) {
+          float *o = a.out.at(x0 + p, y) + g;
+          for (int co = 0; co < n; ++co)
+            o[co] = tmp[co][p];
+          if (last_group)
+            for (int c = n; c < a.out.pixel_stride - g; ++c)
+              o[c] = 0.0f;
+        }
+      });
+    });
+}
+
+// planar -> HWC with many output channels (int.expand, 12 -> 64): vectorised over output
+// channels like conv_block, the inputs broadcast from the planes.
+template <class S, int NVC, int P>
+inline void planar_to_hwc_block(const PlanarToHwcConvArgs &a, int x0, int y, int cv0, int store_count) {
+  using V = typename S::V;
+  const ConvWeights &w = *a.weights;
+  V acc[P][NVC];
+#pragma GCC unroll 8
+  for (int j = 0; j < NVC; ++j) {
+    const V b = S::load(w.bias + (cv0 + j) * S::W);
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p)
+      acc[p][j] = b;
+  }
+  for (int ky = 0; ky < w.kh; ++ky)
+    for (int kx = 0; kx < w.kw; ++kx) {
+      const float *in = a.in.at(x0 + kx, y + ky);
+      const float *k = w.kernel + std::ptrdiff_t(ky * w.kw + kx) * w.cin * w.co_stride + cv0 * S::W;
+      for (int ci = 0; ci < w.cin; ++ci, k += w.co_stride, in += a.in.plane_stride) {
+        V wv[NVC];
+#pragma GCC unroll 8
+        for (int j = 0; j < NVC; ++j)
+          wv[j] = S::load(k + j * S::W);
+#pragma GCC unroll 16
+        for (int p = 0; p < P; ++p) {
+          const V v = S::set1(in[p]);
+#pragma GCC unroll 8
+          for (int j = 0; j < NVC; ++j)
+            acc[p][j] = S::fma(v, wv[j], acc[p][j]);
+        }
+      }
+    }
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+    store_channels<S, NVC>(a.out.at(x0 + p, y) + cv0 * S::W, acc[p], a.relu, store_count);
+}
+
+template <class S, int NVC>
+void planar_to_hwc_rows(const PlanarToHwcConvArgs &a, int cv0) {
+  constexpr int P = NVC == 1 ? S::kConvPixels1 : S::kConvPixels2;
+  const int store_count = std::min(NVC * S::W, a.out.pixel_stride - cv0 * S::W);
+  for (int y = 0; y < a.out.height; ++y)
+    cover_row<P>(
+        a.out.width, [&](int x) { planar_to_hwc_block<S, NVC, P>(a, x, y, cv0, store_count); },
+        [&](int x) { planar_to_hwc_block<S, NVC, 1>(a, x, y, cv0, store_count); });
+}
+
+void conv2d_planar_to_hwc(const PlanarToHwcConvArgs &a) {
+  const ConvWeights &w = *a.weights;
+  if (w.cout <= 12) {
+    conv2d_planar_to_hwc_few(a);
+    return;
+  }
+  if (w.co_stride % SW::W != 0 || a.out.pixel_stride != w.co_stride) {
+    kernels::reference::conv2d_planar_to_hwc(a);
+    return;
+  }
+  const int vectors = w.co_stride / SW::W;
+  int cv = 0;
+  for (; cv + 2 <= vectors; cv += 2)
+    planar_to_hwc_rows<SW, 2>(a, cv);
+  if (cv < vectors)
+    planar_to_hwc_rows<SW, 1>(a, cv);
+}
+
+// HWC -> planar (the merged 1x1 64 -> 24 on the parity cube): vectorised over output
+// channels like conv_block (the HWC input is a broadcast per pixel and channel), the last
+// channel vector masked to cout; the accumulators go out through a small buffer that
+// turns pixels into channel rows.
+template <class S, int NVC, int P>
+inline void hwc_to_planar_block(const HwcToPlanarConvArgs &a, int x0, int y, int cv0,
+                                const typename S::Mask (&wmask)[NVC], int pixels) {
+  using V = typename S::V;
+  const ConvWeights &w = *a.weights;
+  const int ps = a.in.pixel_stride;
+  V acc[P][NVC];
+#pragma GCC unroll 8
+  for (int j = 0; j < NVC; ++j) {
+    const V b = S::load(w.bias + (cv0 + j) * S::W, wmask[j]);
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p)
+      acc[p][j] = b;
+  }
+  for (int ky = 0; ky < w.kh; ++ky)
+    for (int kx = 0; kx < w.kw; ++kx) {
+      const float *in = a.in.at(x0 + kx, y + ky);
+      const float *k = w.kernel + std::ptrdiff_t(ky * w.kw + kx) * w.cin * w.co_stride + cv0 * S::W;
+      for (int ci = 0; ci < w.cin; ++ci, k += w.co_stride) {
+        V wv[NVC];
+#pragma GCC unroll 8
+        for (int j = 0; j < NVC; ++j)
+          wv[j] = S::load(k + j * S::W, wmask[j]);
+#pragma GCC unroll 16
+        for (int p = 0; p < P; ++p) {
+          const V v = S::set1(in[p * ps + ci]);
+#pragma GCC unroll 8
+          for (int j = 0; j < NVC; ++j)
+            acc[p][j] = S::fma(v, wv[j], acc[p][j]);
+        }
+      }
+    }
+  alignas(64) float tmp[P][NVC * S::W];
+#pragma GCC unroll 16
+  for (int p = 0; p < P; ++p)
+#pragma GCC unroll 8
+    for (int j = 0; j < NVC; ++j)
+      S::store(&tmp[p][j * S::W], a.relu ? S::max0(acc[p][j]) : acc[p][j]);
+  const int channels = std::min(NVC * S::W, w.cout - cv0 * S::W);
+  for (int c = 0; c < channels; ++c) {
+    float *o = a.out.at(x0, y, cv0 * S::W + c);
+    for (int p = 0; p < pixels; ++p)
+      o[p] = tmp[p][c];
+  }
+}
+
+template <class S, int NVC>
+void hwc_to_planar_rows(const HwcToPlanarConvArgs &a, int cv0) {
+  constexpr int P = NVC == 1 ? S::kConvPixels1 : S::kConvPixels2;
+  typename S::Mask wmask[NVC];
+  for (int j = 0; j < NVC; ++j)
+    wmask[j] = S::mask_first(std::max(std::min(a.weights->cout - (cv0 + j) * S::W, S::W), 0));
+  for (int y = 0; y < a.out.height; ++y)
+    cover_row<P>(
+        a.out.width, [&](int x) { hwc_to_planar_block<S, NVC, P>(a, x, y, cv0, wmask, P); },
+        [&](int x) { hwc_to_planar_block<S, NVC, 1>(a, x, y, cv0, wmask, 1); });
+}
+
+void conv2d_hwc_to_planar(const HwcToPlanarConvArgs &a) {
+  const int vectors = (a.weights->cout + SW::W - 1) / SW::W;
+  int cv = 0;
+  for (; cv + 2 <= vectors; cv += 2)
+    hwc_to_planar_rows<SW, 2>(a, cv);
+  if (cv < vectors)
+    hwc_to_planar_rows<SW, 1>(a, cv);
+}
+
 // ---- mosaiced convolution and transposed convolution (their own files) ----------------
 
 #include "kernels/pfadn_mosaic_conv_simd.inc"

@@ -30,7 +30,7 @@ kernels::ConvWeights PreparedWeights::pack(const Model &model, int layer_index, 
 }
 
 PreparedWeights::PreparedWeights(const Model &model) {
-  storage_.reserve(2 * kLayerCount + 2);
+  storage_.reserve(2 * kLayerCount + 4);
   auto add = [&](int layer_index) {
     storage_.emplace_back();
     auto &k = storage_.back();
@@ -61,6 +61,27 @@ PreparedWeights::PreparedWeights(const Model &model) {
   bias[1] = v.bias[0];
   heads_.kernel = k;
   heads_.bias = bias;
+
+  // int.shrink and ang.reduce side by side: [ci][co_stride 24], bias [24].
+  {
+    const kernels::ConvWeights &a = conv_[std::size_t(kIntShrink)], &b = conv_[std::size_t(kAngReduce)];
+    kernels::ConvWeights m = a;
+    m.cout = a.cout + b.cout;
+    m.co_stride = kernels::round_up_channels(m.cout);
+    storage_.emplace_back(std::size_t(m.kh) * m.kw * m.cin * m.co_stride, 0.0f);
+    float *mk = storage_.back().data();
+    for (std::size_t i = 0; i < std::size_t(m.kh) * m.kw * m.cin; ++i) {
+      std::copy_n(a.kernel + i * a.co_stride, a.cout, mk + i * m.co_stride);
+      std::copy_n(b.kernel + i * b.co_stride, b.cout, mk + i * m.co_stride + a.cout);
+    }
+    storage_.emplace_back(std::size_t(m.co_stride), 0.0f);
+    float *mb = storage_.back().data();
+    std::copy_n(a.bias, a.cout, mb);
+    std::copy_n(b.bias, b.cout, mb + a.cout);
+    m.kernel = mk;
+    m.bias = mb;
+    cube_reduce_ = m;
+  }
 
   // Keras stores the transposed-conv kernel as [5][5][1][64]: already [ky][kx][ci].
   const LayerSpec &d = layer(kIntDeconv);

@@ -14,13 +14,25 @@ namespace {
 struct TileTensors {
   const TilePlan &plan;
   TileScratch &scratch;
-  std::array<kernels::TensorView, kTileTensorCount> views{};
+  std::array<kernels::TensorView, kTileTensorCount> views{};   // HWC tensors
+  std::array<kernels::PlanarView, kTileTensorCount> planes{}; // planar tensors (tile_scratch.h)
 
   TileTensors(const TilePlan &p, TileScratch &s) : plan(p), scratch(s) {
     for (int i = 0; i < kTileTensorCount; ++i) {
       const auto t = TileTensor(i);
       if (t == kMosaicIn)
         continue;
+      if (tensor_is_planar(t)) {
+        kernels::PlanarView &v = planes[std::size_t(i)];
+        v.width = plan.x.window[t].size();
+        v.height = plan.y.window[t].size();
+        v.channels = tensor_planes(t);
+        v.row_stride = kernels::round_up_row(v.width);
+        v.plane_stride = std::ptrdiff_t(v.height) * v.row_stride;
+        if (v.channels > 0)
+          v.data = scratch.buffer(t, tensor_floats(t, plan));
+        continue;
+      }
       kernels::TensorView &v = views[std::size_t(i)];
       v.width = plan.x.window[t].size();
       v.height = plan.y.window[t].size();
@@ -29,8 +41,30 @@ struct TileTensors {
       v.row_stride = std::ptrdiff_t(v.width) * v.pixel_stride;
       v.data = scratch.buffer(t, tensor_floats(t, plan));
     }
+    // kAng1: planes 12..23 of kInt1's buffer, its window inside kInt1's.
+    const kernels::PlanarView &i1 = planes[kInt1];
+    kernels::PlanarView &a1 = planes[kAng1];
+    a1.data = i1.at(plan.x.window[kAng1].begin - plan.x.window[kInt1].begin,
+                    plan.y.window[kAng1].begin - plan.y.window[kInt1].begin, tensor_channels(kInt1));
+    a1.channels = tensor_channels(kAng1);
+    a1.row_stride = i1.row_stride;
+    a1.plane_stride = i1.plane_stride;
   }
   kernels::TensorView &operator[](TileTensor t) { return views[std::size_t(t)]; }
+
+  // The planar counterparts of sub() and computed().
+  kernels::PlanarView planar_sub(TileTensor t, int x, int y, int width, int height) {
+    kernels::PlanarView v = planes[std::size_t(t)];
+    v.data = v.at(x - plan.x.window[t].begin, y - plan.y.window[t].begin);
+    v.width = width;
+    v.height = height;
+    return v;
+  }
+  kernels::PlanarView planar_computed(TileTensor t) {
+    const Span &x = plan.x.computed[t];
+    const Span &y = plan.y.computed[t];
+    return planar_sub(t, x.begin, y.begin, x.size(), y.size());
+  }
 
   // The part of tensor t starting at image position (x, y) of its own resolution.
   kernels::TensorView sub(TileTensor t, int x, int y, int width, int height) {
@@ -48,9 +82,23 @@ struct TileTensors {
 
   // Zeros in the window outside the computed part: Keras' 'same' zero padding.
   void zero_outside_image(TileTensor t) {
-    const kernels::TensorView &v = views[std::size_t(t)];
     const Span wx = plan.x.window[t], wy = plan.y.window[t];
     const Span cx = plan.x.computed[t], cy = plan.y.computed[t];
+    if (tensor_is_planar(t)) {
+      const kernels::PlanarView &v = planes[std::size_t(t)];
+      for (int c = 0; c < v.channels; ++c)
+        for (int y = wy.begin; y < wy.end; ++y) {
+          float *row = v.at(0, y - wy.begin, c);
+          if (y < cy.begin || y >= cy.end) {
+            std::memset(row, 0, std::size_t(v.width) * sizeof(float));
+            continue;
+          }
+          std::memset(row, 0, std::size_t(cx.begin - wx.begin) * sizeof(float));
+          std::memset(row + (cx.end - wx.begin), 0, std::size_t(wx.end - cx.end) * sizeof(float));
+        }
+      return;
+    }
+    const kernels::TensorView &v = views[std::size_t(t)];
     const std::size_t pixel_bytes = std::size_t(v.pixel_stride) * sizeof(float);
     for (int y = wy.begin; y < wy.end; ++y) {
       float *row = v.at(0, y - wy.begin);
@@ -76,6 +124,44 @@ void run_conv(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in
   a.weights = &w;
   a.relu = relu;
   k.conv2d(a);
+  t.zero_outside_image(out);
+}
+
+// The same for the planar entries: planar -> planar, HWC -> planar, planar -> HWC.
+void run_conv_planar(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
+                     const kernels::ConvWeights &w, bool relu) {
+  const int pad = (w.kh - 1) / 2;
+  const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
+  kernels::PlanarConvArgs a;
+  a.out = t.planar_computed(out);
+  a.in = t.planar_sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
+  a.weights = &w;
+  a.relu = relu;
+  k.conv2d_planar(a);
+  t.zero_outside_image(out);
+}
+void run_conv_hwc_to_planar(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
+                            const kernels::ConvWeights &w, bool relu) {
+  const int pad = (w.kh - 1) / 2;
+  const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
+  kernels::HwcToPlanarConvArgs a;
+  a.out = t.planar_computed(out);
+  a.in = t.sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
+  a.weights = &w;
+  a.relu = relu;
+  k.conv2d_hwc_to_planar(a);
+  t.zero_outside_image(out);
+}
+void run_conv_planar_to_hwc(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
+                            const kernels::ConvWeights &w, bool relu) {
+  const int pad = (w.kh - 1) / 2;
+  const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
+  kernels::PlanarToHwcConvArgs a;
+  a.out = t.computed(out);
+  a.in = t.planar_sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
+  a.weights = &w;
+  a.relu = relu;
+  k.conv2d_planar_to_hwc(a);
   t.zero_outside_image(out);
 }
 
@@ -190,13 +276,15 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
     k.mosaic_conv(a);
     border_rule_cube(t);
   }
+  // int.shrink and ang.reduce in one pass over the cube, into kInt1's 24 planes over
+  // kInt1's window (kAng1 is planes 12..23 of it: tile_scratch.h).
+  run_conv_hwc_to_planar(k, t, kCube, kInt1, w.cube_reduce(), true);
   // Intensity branch.
-  run_conv(k, t, kCube, kInt1, w.conv(kIntShrink), true);
-  run_conv(k, t, kInt1, kInt2, w.conv(kIntMap1), true);
-  run_conv(k, t, kInt2, kInt3, w.conv(kIntMap2), true);
-  run_conv(k, t, kInt3, kInt4, w.conv(kIntMap3), true);
-  run_conv(k, t, kInt4, kInt5, w.conv(kIntMap4), true);
-  run_conv(k, t, kInt5, kInt6, w.conv(kIntExpand), true);
+  run_conv_planar(k, t, kInt1, kInt2, w.conv(kIntMap1), true);
+  run_conv_planar(k, t, kInt2, kInt3, w.conv(kIntMap2), true);
+  run_conv_planar(k, t, kInt3, kInt4, w.conv(kIntMap3), true);
+  run_conv_planar(k, t, kInt4, kInt5, w.conv(kIntMap4), true);
+  run_conv_planar_to_hwc(k, t, kInt5, kInt6, w.conv(kIntExpand), true);
   {
     kernels::TransposedConvArgs a;
     a.in = t[kInt6];
@@ -206,9 +294,8 @@ void run_tile(const TileContext &context, const ImageF &mosaic, const std::array
     k.transposed_conv(a);
   }
   // Angle branch.
-  run_conv(k, t, kCube, kAng1, w.conv(kAngReduce), true);
-  run_conv(k, t, kAng1, kAng2, w.conv(kAngConv1), true);
-  run_conv(k, t, kAng2, kAng3, w.conv(kAngConv2), true);
+  run_conv_planar(k, t, kAng1, kAng2, w.conv(kAngConv1), true);
+  run_conv_planar_to_hwc(k, t, kAng2, kAng3, w.conv(kAngConv2), true);
   {
     kernels::UpsampleArgs a;
     a.in = t[kAng3];

@@ -34,7 +34,24 @@ int tensor_pixel_stride(TileTensor t) {
   return c <= 2 ? c : kernels::round_up_channels(c);
 }
 
+bool tensor_is_planar(TileTensor t) {
+  switch (t) {
+  case kInt1: case kInt2: case kInt3: case kInt4: case kInt5: case kAng1: case kAng2: return true;
+  default: return false;
+  }
+}
+
+int tensor_planes(TileTensor t) {
+  if (t == kInt1)
+    return tensor_channels(kInt1) + tensor_channels(kAng1);
+  if (t == kAng1)
+    return 0;
+  return tensor_channels(t);
+}
+
 std::size_t tensor_floats(TileTensor t, const TilePlan &plan) {
+  if (tensor_is_planar(t))
+    return std::size_t(tensor_planes(t)) * plan.y.window[t].size() * kernels::round_up_row(plan.x.window[t].size());
   std::size_t n = std::size_t(plan.x.window[t].size()) * plan.y.window[t].size() * tensor_pixel_stride(t);
   if (t == kDolpCells) // plus the horizontally interpolated rows
     n += std::size_t(plan.y.window[t].size()) * plan.x.window[kIntensity].size();
@@ -43,7 +60,7 @@ std::size_t tensor_floats(TileTensor t, const TilePlan &plan) {
 
 void TileScratch::reserve(const TilePlan &largest) {
   for (int t = 0; t < kTileTensorCount; ++t)
-    if (t != kMosaicIn) // a view of the frame, not a buffer
+    if (t != kMosaicIn && tensor_floats(TileTensor(t), largest) > 0) // kMosaicIn: a view of the frame
       buffer(TileTensor(t), tensor_floats(TileTensor(t), largest));
   const std::size_t w = std::size_t(largest.x.window[kAngUp].size());
   const std::size_t h = std::size_t(largest.y.window[kAngUp].size());

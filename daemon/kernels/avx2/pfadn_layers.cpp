@@ -2,6 +2,7 @@
 // vectors. 16 registers, so pixel blocks are smaller than AVX-512's.
 #include <algorithm>
 #include <cstddef>
+#include <type_traits>
 
 #include "kernels/pfadn_layers.h"
 #include "kernels/reference/pfadn_layers.h"
@@ -19,6 +20,8 @@ struct S8 : YmmOps {
   static constexpr int kConvPixels1 = 12, kConvPixels2 = 6;
   static constexpr int kMosaicPixels1 = 8, kMosaicPixels2 = 4;
   static constexpr int kNarrowPixels = 4;
+  // Planar blocks: 12 or 8 channels x 1 pixel vector, 4 x 2 (+ inputs + a broadcast).
+  static constexpr int kPlanarVectors12 = 1, kPlanarVectors8 = 1, kPlanarVectors4 = 2;
 };
 using SW = S8;
 using SN = S8;
@@ -32,8 +35,14 @@ namespace polar::kernels {
 
 const PfadnLayerKernels *pfadn_layers_avx2() {
 #if defined(__AVX2__) && defined(__FMA__)
-  static constexpr PfadnLayerKernels table{"avx2", &avx2::conv2d, &avx2::mosaic_conv, &avx2::transposed_conv,
-                                        &avx2::upsample_bilinear};
+  static constexpr PfadnLayerKernels table{"avx2",
+                                           &avx2::conv2d,
+                                           &avx2::mosaic_conv,
+                                           &avx2::transposed_conv,
+                                           &avx2::upsample_bilinear,
+                                           &avx2::conv2d_planar,
+                                           &avx2::conv2d_hwc_to_planar,
+                                           &avx2::conv2d_planar_to_hwc};
   return &table;
 #else
   return nullptr; // this compiler/target did not build the tier

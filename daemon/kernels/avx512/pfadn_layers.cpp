@@ -2,6 +2,7 @@
 // vectors, and 8-float ones (AVX-512VL: 32 ymm registers) for layers with 8 channels.
 #include <algorithm>
 #include <cstddef>
+#include <type_traits>
 
 #include "kernels/pfadn_layers.h"
 #include "kernels/reference/pfadn_layers.h"
@@ -18,6 +19,9 @@ struct S16 {
   static constexpr int kConvPixels1 = 16, kConvPixels2 = 10;
   static constexpr int kMosaicPixels1 = 14, kMosaicPixels2 = 8;
   static constexpr int kPairedPixelPairs = 6; // the u,v heads: 12 accumulators
+  // Planar blocks (pfadn_layers_simd.inc): output channels x pixel vectors = 24, 24, 16
+  // accumulators beside the input vectors; the weights are broadcast memory operands.
+  static constexpr int kPlanarVectors12 = 2, kPlanarVectors8 = 3, kPlanarVectors4 = 4;
   using V = __m512;
   using Mask = __mmask16;
 
@@ -70,8 +74,14 @@ namespace polar::kernels {
 
 const PfadnLayerKernels *pfadn_layers_avx512() {
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__FMA__)
-  static constexpr PfadnLayerKernels table{"avx512", &avx512::conv2d, &avx512::mosaic_conv,
-                                        &avx512::transposed_conv, &avx512::upsample_bilinear};
+  static constexpr PfadnLayerKernels table{"avx512",
+                                           &avx512::conv2d,
+                                           &avx512::mosaic_conv,
+                                           &avx512::transposed_conv,
+                                           &avx512::upsample_bilinear,
+                                           &avx512::conv2d_planar,
+                                           &avx512::conv2d_hwc_to_planar,
+                                           &avx512::conv2d_planar_to_hwc};
   return &table;
 #else
   return nullptr; // this compiler/target did not build the tier

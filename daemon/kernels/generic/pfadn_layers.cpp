@@ -3,6 +3,7 @@
 // x86-64; scalar code elsewhere), so it runs on every CPU.
 #include <algorithm>
 #include <cstddef>
+#include <type_traits>
 
 #include "kernels/pfadn_layers.h"
 #include "kernels/reference/pfadn_layers.h"
@@ -16,6 +17,8 @@ struct S4 {
   static constexpr int kConvPixels1 = 12, kConvPixels2 = 6;
   static constexpr int kMosaicPixels1 = 8, kMosaicPixels2 = 4;
   static constexpr int kNarrowPixels = 4;
+  // Planar blocks: 12 or 8 channels x 1 pixel vector, 4 x 2 (+ inputs + a broadcast).
+  static constexpr int kPlanarVectors12 = 1, kPlanarVectors8 = 1, kPlanarVectors4 = 2;
   typedef float V __attribute__((vector_size(16)));
   typedef int Mask __attribute__((vector_size(16)));
 
@@ -59,8 +62,14 @@ using SN = S4;
 namespace polar::kernels {
 
 const PfadnLayerKernels *pfadn_layers_generic() {
-  static constexpr PfadnLayerKernels table{"generic", &generic::conv2d, &generic::mosaic_conv,
-                                        &generic::transposed_conv, &generic::upsample_bilinear};
+  static constexpr PfadnLayerKernels table{"generic",
+                                           &generic::conv2d,
+                                           &generic::mosaic_conv,
+                                           &generic::transposed_conv,
+                                           &generic::upsample_bilinear,
+                                           &generic::conv2d_planar,
+                                           &generic::conv2d_hwc_to_planar,
+                                           &generic::conv2d_planar_to_hwc};
   return &table;
 }
 

@@ -1,6 +1,7 @@
 #include "kernels/reference/pfadn_layers.h"
 
 #include <algorithm>
+#include <cstddef>
 
 namespace polar::kernels {
 
@@ -100,11 +101,73 @@ void upsample_bilinear(const UpsampleArgs &a) {
     }
 }
 
+namespace {
+// conv2d's loop nest (same order of operations) over any input and output layout:
+// in(x, y, ci) reads an input value, out(x, y) the output pixel's channel writer.
+template <class In, class Out>
+void conv_layouts(const ConvWeights &w, int width, int height, bool relu, In in, Out out) {
+  float acc[kMaxChannels];
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      for (int co = 0; co < w.cout; ++co)
+        acc[co] = w.bias[co];
+      for (int ky = 0; ky < w.kh; ++ky)
+        for (int kx = 0; kx < w.kw; ++kx) {
+          const float *k = w.kernel + std::ptrdiff_t(ky * w.kw + kx) * w.cin * w.co_stride;
+          for (int ci = 0; ci < w.cin; ++ci, k += w.co_stride) {
+            const float v = in(x + kx, y + ky, ci);
+            for (int co = 0; co < w.cout; ++co)
+              acc[co] += v * k[co];
+          }
+        }
+      for (int co = 0; co < w.cout; ++co)
+        acc[co] = relu ? std::max(acc[co], 0.0f) : acc[co];
+      out(x, y, acc);
+    }
+}
+} // namespace
+
+void conv2d_planar(const PlanarConvArgs &a) {
+  conv_layouts(
+      *a.weights, a.out.width, a.out.height, a.relu, [&](int x, int y, int c) { return *a.in.at(x, y, c); },
+      [&](int x, int y, const float *acc) {
+        for (int co = 0; co < a.weights->cout; ++co)
+          *a.out.at(x, y, co) = acc[co];
+      });
+}
+
+void conv2d_hwc_to_planar(const HwcToPlanarConvArgs &a) {
+  conv_layouts(
+      *a.weights, a.out.width, a.out.height, a.relu, [&](int x, int y, int c) { return a.in.at(x, y)[c]; },
+      [&](int x, int y, const float *acc) {
+        for (int co = 0; co < a.weights->cout; ++co)
+          *a.out.at(x, y, co) = acc[co];
+      });
+}
+
+void conv2d_planar_to_hwc(const PlanarToHwcConvArgs &a) {
+  conv_layouts(
+      *a.weights, a.out.width, a.out.height, a.relu, [&](int x, int y, int c) { return *a.in.at(x, y, c); },
+      [&](int x, int y, const float *acc) {
+        float *o = a.out.at(x, y);
+        for (int co = 0; co < a.weights->cout; ++co)
+          o[co] = acc[co];
+        for (int co = a.weights->cout; co < a.out.pixel_stride; ++co)
+          o[co] = 0.0f;
+      });
+}
+
 } // namespace reference
 
 const PfadnLayerKernels &pfadn_layers_reference() {
-  static const PfadnLayerKernels k{"reference", reference::conv2d, reference::mosaic_conv, reference::transposed_conv,
-                         reference::upsample_bilinear};
+  static const PfadnLayerKernels k{"reference",
+                                   reference::conv2d,
+                                   reference::mosaic_conv,
+                                   reference::transposed_conv,
+                                   reference::upsample_bilinear,
+                                   reference::conv2d_planar,
+                                   reference::conv2d_hwc_to_planar,
+                                   reference::conv2d_planar_to_hwc};
   return k;
 }
 

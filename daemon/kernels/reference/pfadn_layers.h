@@ -16,6 +16,9 @@ void conv2d(const Conv2dArgs &args);
 void mosaic_conv(const MosaicConvArgs &args);
 void transposed_conv(const TransposedConvArgs &args);
 void upsample_bilinear(const UpsampleArgs &args);
+void conv2d_planar(const PlanarConvArgs &args);
+void conv2d_hwc_to_planar(const HwcToPlanarConvArgs &args);
+void conv2d_planar_to_hwc(const PlanarToHwcConvArgs &args);
 } // namespace reference
 
 } // namespace polar::kernels

@@ -196,6 +196,130 @@ TEST_P(PfadnLayersTest, Conv2dMatchesTheReferenceOnTheNetworksLayers) {
 }
 
 // ---------------------------------------------------------------------------------
+// The planar convs (conv2d_planar, conv2d_hwc_to_planar, conv2d_planar_to_hwc)
+
+// A planar tensor inside a buffer with a guard band of kGuard pixels around every plane,
+// rows padded past the guard and planes spaced by a few more floats (so that a kernel
+// that assumes a packed layout fails).
+struct PlanarTensor {
+  std::vector<float> buffer;
+  PlanarView view;
+  PlanarTensor(int width, int height, int channels, float fill) {
+    view.width = width;
+    view.height = height;
+    view.channels = channels;
+    view.row_stride = round_up_row(width + 2 * kGuard) + 3;
+    view.plane_stride = (height + 2 * kGuard) * view.row_stride + 5;
+    buffer.assign(std::size_t(view.plane_stride) * std::max(channels, 1), fill);
+    view.data = buffer.data() + kGuard * view.row_stride + kGuard;
+  }
+  std::string where(std::size_t i) const {
+    const long plane = long(i) / view.plane_stride, rest = long(i) % view.plane_stride;
+    std::ostringstream s;
+    s << "x=" << rest % view.row_stride - kGuard << " y=" << rest / view.row_stride - kGuard << " channel=" << plane;
+    return s.str();
+  }
+};
+
+PlanarTensor random_planar(int width, int height, int channels, std::mt19937 &rng) {
+  PlanarTensor t(width, height, channels, kNaN);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int c = 0; c < channels; ++c)
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x)
+        *t.view.at(x, y, c) = u(rng);
+  return t;
+}
+
+template <class T>
+::testing::AssertionResult same_buffers_of(const T &ref, const T &got) {
+  for (std::size_t i = 0; i < ref.buffer.size(); ++i) {
+    const float r = ref.buffer[i], g = got.buffer[i];
+    const bool ok = (r == kSentinel || g == kSentinel) ? r == g : close(r, g);
+    if (!ok)
+      return ::testing::AssertionFailure() << "mismatch at " << ref.where(i) << ": reference " << r << ", tier " << g;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+enum class Layouts { PlanarToPlanar, HwcToPlanar, PlanarToHwc };
+
+void check_planar_conv(const PfadnLayerKernels &tier, Layouts layouts, const ConvCase &c, unsigned seed) {
+  SCOPED_TRACE(::testing::Message() << (layouts == Layouts::PlanarToPlanar ? "planar->planar"
+                                        : layouts == Layouts::HwcToPlanar  ? "hwc->planar"
+                                                                           : "planar->hwc")
+                                    << " conv " << c.k << "x" << c.k << " " << c.cin << "->" << c.cout << " out "
+                                    << c.width << "x" << c.height << (c.relu ? " relu" : " linear"));
+  std::mt19937 rng(seed);
+  const int in_w = c.width + c.k - 1, in_h = c.height + c.k - 1;
+  const Weights w(c.k, c.cin, c.cout, rng);
+  if (layouts == Layouts::PlanarToPlanar) {
+    const PlanarTensor in = random_planar(in_w, in_h, c.cin, rng);
+    PlanarTensor ref(c.width, c.height, c.cout, kSentinel), got(c.width, c.height, c.cout, kSentinel);
+    PlanarConvArgs a;
+    a.in = in.view;
+    a.weights = &w.w;
+    a.relu = c.relu;
+    a.out = ref.view;
+    reference::conv2d_planar(a);
+    a.out = got.view;
+    tier.conv2d_planar(a);
+    EXPECT_TRUE(same_buffers_of(ref, got));
+  } else if (layouts == Layouts::HwcToPlanar) {
+    const Tensor in = random_input(in_w, in_h, c.cin, c.in_stride ? c.in_stride : round_up_channels(c.cin), rng);
+    PlanarTensor ref(c.width, c.height, c.cout, kSentinel), got(c.width, c.height, c.cout, kSentinel);
+    HwcToPlanarConvArgs a;
+    a.in = in.view;
+    a.weights = &w.w;
+    a.relu = c.relu;
+    a.out = ref.view;
+    reference::conv2d_hwc_to_planar(a);
+    a.out = got.view;
+    tier.conv2d_hwc_to_planar(a);
+    EXPECT_TRUE(same_buffers_of(ref, got));
+  } else {
+    const PlanarTensor in = random_planar(in_w, in_h, c.cin, rng);
+    const int out_ps = c.cout <= 2 ? c.cout : round_up_channels(c.cout);
+    Tensor ref(c.width, c.height, c.cout, out_ps, kSentinel), got(c.width, c.height, c.cout, out_ps, kSentinel);
+    PlanarToHwcConvArgs a;
+    a.in = in.view;
+    a.weights = &w.w;
+    a.relu = c.relu;
+    a.out = ref.view;
+    reference::conv2d_planar_to_hwc(a);
+    a.out = got.view;
+    tier.conv2d_planar_to_hwc(a);
+    EXPECT_TRUE(same_buffers(ref, got));
+  }
+}
+
+TEST_P(PfadnLayersTest, PlanarConvsMatchTheReferenceOnAwkwardShapes) {
+  // Widths around one and two vectors and the register blocks of every tier, every
+  // output-channel grouping (12, 8, 4 and their mixes), kernel sizes 1, 3 and 5.
+  unsigned seed = 5000;
+  for (Layouts l : {Layouts::PlanarToPlanar, Layouts::HwcToPlanar, Layouts::PlanarToHwc})
+    for (int k : {1, 3, 5})
+      for (int cin : {1, 8, 12, 64})
+        for (int cout : {1, 3, 8, 12, 13, 20, 24, 64})
+          for (int width : {1, 5, 15, 16, 17, 33, 47, 49, 97}) {
+            const int height = 1 + (width + cin + k + cout) % 3;
+            check_planar_conv(tier(), l, {k, cin, cout, width, height, (seed & 1) != 0}, seed);
+            ++seed;
+          }
+}
+
+TEST_P(PfadnLayersTest, PlanarConvsMatchTheReferenceOnTheNetworksLayers) {
+  unsigned seed = 6000;
+  check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 12, 75, 4, true}, seed++); // int.map1..4, ang.conv1
+  check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 12, 138, 3, true}, seed++); // a wider tile
+  check_planar_conv(tier(), Layouts::HwcToPlanar, {1, 64, 24, 77, 5, true}, seed++);   // int.shrink + ang.reduce
+  check_planar_conv(tier(), Layouts::HwcToPlanar, {1, 64, 12, 77, 3, true}, seed++);
+  check_planar_conv(tier(), Layouts::PlanarToHwc, {1, 12, 64, 70, 3, true}, seed++);   // int.expand
+  check_planar_conv(tier(), Layouts::PlanarToHwc, {3, 12, 8, 41, 6, true}, seed++);    // ang.conv2
+  check_planar_conv(tier(), Layouts::PlanarToHwc, {3, 12, 8, 138, 3, false}, seed++);
+}
+
+// ---------------------------------------------------------------------------------
 // mosaic_conv
 
 struct MosaicCase {
