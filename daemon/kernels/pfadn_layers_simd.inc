@@ -570,7 +570,70 @@ void hwc_to_planar_rows(const HwcToPlanarConvArgs &a, int cv0) {
         [&](int x) { hwc_to_planar_block<S, NVC, 1>(a, x, y, cv0, wmask, 1); });
 }
 
+// The 1x1 HWC -> planar conv on a tier that can transpose S::W x S::W floats in registers
+// (AVX-512): per block of pixels the input channels are transposed into a small planar
+// buffer (L1), then the planar block runs on it: no lane is wasted on the 24 = 16 + 8
+// output channels and the output vectors are stored straight into the planes.
+constexpr int kTransposeMaxInChannels = 64;
+constexpr int kTransposePixelVectors = 2;
+
+template <class S>
+bool hwc_to_planar_transposed(const HwcToPlanarConvArgs &a) {
+  if constexpr (!requires(typename S::V (&r)[S::W]) { S::transpose(r); }) {
+    return false;
+  } else {
+    using V = typename S::V;
+    const ConvWeights &w = *a.weights;
+    if (w.kh != 1 || w.kw != 1 || w.cin > kTransposeMaxInChannels || a.out.width < S::W)
+      return false;
+    constexpr int NB = kTransposePixelVectors * S::W; // pixels of the widest block
+    alignas(64) float buf[kTransposeMaxInChannels * NB]; // [ci][NB]
+    ConstPlanarView bv;
+    bv.data = buf;
+    bv.width = NB;
+    bv.height = 1;
+    bv.channels = w.cin;
+    bv.row_stride = NB;
+    bv.plane_stride = NB;
+    const int ci_vectors = (w.cin + S::W - 1) / S::W;
+    const typename S::Mask unused = S::mask_first(S::W);
+    for (int y = 0; y < a.out.height; ++y)
+      planar_row<S, kTransposePixelVectors>(a.out.width, [&](auto np_c, int x0, bool) {
+        constexpr int NP = decltype(np_c)::value;
+#pragma GCC unroll 2
+        for (int v = 0; v < NP; ++v)
+          for (int cv = 0; cv < ci_vectors; ++cv) {
+            const int channels = std::min(S::W, w.cin - cv * S::W);
+            const typename S::Mask m = S::mask_first(channels); // the pixel's padding lanes may hold anything
+            V r[S::W];
+#pragma GCC unroll 16
+            for (int p = 0; p < S::W; ++p)
+              r[p] = S::load(a.in.at(x0 + v * S::W + p, y) + cv * S::W, m);
+            S::transpose(r);
+            for (int c = 0; c < channels; ++c)
+              S::store(buf + (cv * S::W + c) * NB + v * S::W, r[c]);
+          }
+        for_each_co_group(w.cout, [&](auto co_c, int g, int n) {
+          constexpr int CO = decltype(co_c)::value;
+          V acc[CO][NP];
+          planar_accumulate<S, CO, NP, false>(bv, w, g, 0, 0, acc, unused);
+#pragma GCC unroll 16
+          for (int co = 0; co < CO; ++co) {
+            if (co >= n)
+              break;
+#pragma GCC unroll 2
+            for (int v = 0; v < NP; ++v)
+              S::store(a.out.at(x0 + v * S::W, y, g + co), a.relu ? S::max0(acc[co][v]) : acc[co][v]);
+          }
+        });
+      });
+    return true;
+  }
+}
+
 void conv2d_hwc_to_planar(const HwcToPlanarConvArgs &a) {
+  if (hwc_to_planar_transposed<SW>(a))
+    return;
   const int vectors = (a.weights->cout + SW::W - 1) / SW::W;
   int cv = 0;
   for (; cv + 2 <= vectors; cv += 2)

@@ -43,6 +43,41 @@ struct S16 {
     return h ? _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 1)
              : _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 0);
   }
+  // In place: afterwards lane p of r[c] is what lane c of r[p] was (16 x 16 floats). The
+  // masked forms again, for GCC bug 105593 (see max0).
+  static void transpose(V (&r)[16]) {
+    V t[16];
+#pragma GCC unroll 8
+    for (int i = 0; i < 8; ++i) {
+      t[2 * i] = _mm512_maskz_unpacklo_ps(0xffff, r[2 * i], r[2 * i + 1]);
+      t[2 * i + 1] = _mm512_maskz_unpackhi_ps(0xffff, r[2 * i], r[2 * i + 1]);
+    }
+#pragma GCC unroll 4
+    for (int i = 0; i < 4; ++i) {
+      const __m512d a = _mm512_castps_pd(t[4 * i]), b = _mm512_castps_pd(t[4 * i + 1]);
+      const __m512d c = _mm512_castps_pd(t[4 * i + 2]), d = _mm512_castps_pd(t[4 * i + 3]);
+      r[4 * i] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, a, c));
+      r[4 * i + 1] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(0xff, a, c));
+      r[4 * i + 2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, b, d));
+      r[4 * i + 3] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(0xff, b, d));
+    }
+    // r[4 i + j] now holds rows 4i..4i+3, column j of each 4-lane group; gather the
+    // 128-bit groups: output row c = 4 q + j takes group q of rows 0..15.
+#pragma GCC unroll 4
+    for (int j = 0; j < 4; ++j) {
+      const V a = _mm512_maskz_shuffle_f32x4(0xffff, r[j], r[4 + j], 0x88);
+      const V b = _mm512_maskz_shuffle_f32x4(0xffff, r[j], r[4 + j], 0xdd);
+      const V e = _mm512_maskz_shuffle_f32x4(0xffff, r[8 + j], r[12 + j], 0x88);
+      const V f = _mm512_maskz_shuffle_f32x4(0xffff, r[8 + j], r[12 + j], 0xdd);
+      t[j] = _mm512_maskz_shuffle_f32x4(0xffff, a, e, 0x88);
+      t[8 + j] = _mm512_maskz_shuffle_f32x4(0xffff, a, e, 0xdd);
+      t[4 + j] = _mm512_maskz_shuffle_f32x4(0xffff, b, f, 0x88);
+      t[12 + j] = _mm512_maskz_shuffle_f32x4(0xffff, b, f, 0xdd);
+    }
+#pragma GCC unroll 16
+    for (int i = 0; i < 16; ++i)
+      r[i] = t[i];
+  }
   static float hsum(V a) {
     const __m256 high = _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 1);
     const __m256 low = _mm512_mask_extractf32x8_ps(_mm256_setzero_ps(), 0xff, a, 0);
