@@ -44,7 +44,155 @@ void transposed_pairs(const TransposedConvArgs &a) {
   }
 }
 
+#if defined(__AVX512F__)
+// AVX-512: the transposed conv as a 1x1 conv to the 25 taps, then a scatter-add.
+// Per input cell, product(t) = sum_ci in(ci) * w[t][ci] for the 25 taps t = ky * 5 + kx;
+// output pixel (2i + a, 2j + b) sums the products of cells (i + dx, j + dy), dx, dy in
+// {0, 1, 2}, at kx = a + 3 - 2 dx, ky = b + 3 - 2 dy (kernels/pfadn_layers.h). The
+// products are computed with cells across the lanes (the input cells' channels
+// transposed 16 x 16 into a small block, then 25 accumulators against broadcast weights:
+// no lane is wasted on the 25 taps and no horizontal sums are left), stored as 25 tap
+// planes per cell row in a ring of three rows on the stack; each pair of output rows
+// then reads the three rows with plain vector loads (tap plane t at cell offset dx).
+// Widths beyond the ring run in column strips (two cells of overlap recomputed).
+constexpr int kTcBlock = 16;                     // cells per vector
+constexpr int kTcStripCells = 128;               // product cells per strip (8 blocks)
+constexpr int kTcRowFloats = kTcStripCells + kTcBlock; // + one block read past the last
+constexpr int kTcMaxChannels = 64;
+
+// 16 x 16 transpose: r[k] lane j -> r[j] lane k. The zero-masked forms: GCC 12's plain
+// ones pass an _mm512_undefined_ps() that -Wmaybe-uninitialized flags (GCC bug 105593).
+inline void tc_transpose16(__m512 (&r)[16]) {
+  __m512 t[16];
+#pragma GCC unroll 8
+  for (int i = 0; i < 8; ++i) {
+    t[2 * i] = _mm512_maskz_unpacklo_ps(0xffff, r[2 * i], r[2 * i + 1]);
+    t[2 * i + 1] = _mm512_maskz_unpackhi_ps(0xffff, r[2 * i], r[2 * i + 1]);
+  }
+#pragma GCC unroll 4
+  for (int i = 0; i < 4; ++i) {
+    const __m512d a = _mm512_castps_pd(t[4 * i]), b = _mm512_castps_pd(t[4 * i + 1]);
+    const __m512d c = _mm512_castps_pd(t[4 * i + 2]), d = _mm512_castps_pd(t[4 * i + 3]);
+    r[4 * i] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, a, c));
+    r[4 * i + 1] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(0xff, a, c));
+    r[4 * i + 2] = _mm512_castpd_ps(_mm512_maskz_unpacklo_pd(0xff, b, d));
+    r[4 * i + 3] = _mm512_castpd_ps(_mm512_maskz_unpackhi_pd(0xff, b, d));
+  }
+  // r[4 m + c], 128-bit lane L: rows 4m..4m+3 of column 4L + c.
+  __m512 o[16];
+#pragma GCC unroll 4
+  for (int c = 0; c < 4; ++c) {
+    const __m512 a = _mm512_maskz_shuffle_f32x4(0xffff, r[c], r[4 + c], 0x88), b = _mm512_maskz_shuffle_f32x4(0xffff, r[c], r[4 + c], 0xdd);
+    const __m512 e = _mm512_maskz_shuffle_f32x4(0xffff, r[8 + c], r[12 + c], 0x88), f = _mm512_maskz_shuffle_f32x4(0xffff, r[8 + c], r[12 + c], 0xdd);
+    o[c] = _mm512_maskz_shuffle_f32x4(0xffff, a, e, 0x88);
+    o[8 + c] = _mm512_maskz_shuffle_f32x4(0xffff, a, e, 0xdd);
+    o[4 + c] = _mm512_maskz_shuffle_f32x4(0xffff, b, f, 0x88);
+    o[12 + c] = _mm512_maskz_shuffle_f32x4(0xffff, b, f, 0xdd);
+  }
+#pragma GCC unroll 16
+  for (int k = 0; k < 16; ++k)
+    r[k] = o[k];
+}
+
+// The 25 tap planes of `cells` input cells starting at `in` (pixel stride ps) into
+// q[t * kTcRowFloats + cell], whole blocks of 16 (cells past `cells` compute zeros).
+inline void tc_products(const float *in, int ps, int cells, int cin, const float *kernel, float *q) {
+  alignas(64) float planar[kTcMaxChannels * kTcBlock];
+  for (int c0 = 0; c0 < cells; c0 += kTcBlock) {
+    const int n = std::min(kTcBlock, cells - c0);
+    for (int cv = 0; cv < cin; cv += 16) {
+      __m512 r[16];
+#pragma GCC unroll 16
+      for (int k = 0; k < 16; ++k)
+        r[k] = k < n ? _mm512_loadu_ps(in + std::ptrdiff_t(c0 + k) * ps + cv) : _mm512_setzero_ps();
+      tc_transpose16(r);
+#pragma GCC unroll 16
+      for (int k = 0; k < 16; ++k)
+        _mm512_store_ps(planar + (cv + k) * kTcBlock, r[k]);
+    }
+    __m512 acc[25];
+#pragma GCC unroll 25
+    for (int t = 0; t < 25; ++t)
+      acc[t] = _mm512_setzero_ps();
+    for (int ci = 0; ci < cin; ++ci) {
+      const __m512 v = _mm512_load_ps(planar + ci * kTcBlock);
+      const float *k = kernel + ci;
+#pragma GCC unroll 25
+      for (int t = 0; t < 25; ++t)
+        acc[t] = _mm512_fmadd_ps(v, _mm512_set1_ps(k[std::ptrdiff_t(t) * cin]), acc[t]);
+    }
+#pragma GCC unroll 25
+    for (int t = 0; t < 25; ++t)
+      _mm512_store_ps(q + t * kTcRowFloats + c0, acc[t]);
+  }
+}
+
+// Output rows 2j (even) and 2j + 1 (odd) of `cells` output cells from the tap planes of
+// cell rows j, j + 1, j + 2 (qa, qb, qc); out_even/out_odd: the rows' first pixel.
+inline void tc_scatter(const float *qa, const float *qb, const float *qc, int cells, float bias, float *out_even,
+                       float *out_odd) {
+  const __m512i lo = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+  const __m512i hi = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
+  const __m512 b = _mm512_set1_ps(bias);
+  for (int i = 0; i < cells; i += kTcBlock) {
+    auto T = [&](const float *q, int t, int dx) { return _mm512_loadu_ps(q + t * kTcRowFloats + i + dx); };
+    // Even output row (ky = 3 from row j, 1 from j + 1), then odd (ky = 4, 2, 0).
+    __m512 ee = _mm512_add_ps(_mm512_add_ps(T(qa, 18, 0), T(qa, 16, 1)), _mm512_add_ps(T(qb, 8, 0), T(qb, 6, 1)));
+    __m512 eo = _mm512_add_ps(_mm512_add_ps(T(qa, 19, 0), T(qa, 17, 1)), T(qa, 15, 2));
+    eo = _mm512_add_ps(eo, _mm512_add_ps(_mm512_add_ps(T(qb, 9, 0), T(qb, 7, 1)), T(qb, 5, 2)));
+    __m512 oe = _mm512_add_ps(_mm512_add_ps(T(qa, 23, 0), T(qa, 21, 1)), _mm512_add_ps(T(qb, 13, 0), T(qb, 11, 1)));
+    oe = _mm512_add_ps(oe, _mm512_add_ps(T(qc, 3, 0), T(qc, 1, 1)));
+    __m512 oo = _mm512_add_ps(_mm512_add_ps(T(qa, 24, 0), T(qa, 22, 1)), T(qa, 20, 2));
+    oo = _mm512_add_ps(oo, _mm512_add_ps(_mm512_add_ps(T(qb, 14, 0), T(qb, 12, 1)), T(qb, 10, 2)));
+    oo = _mm512_add_ps(oo, _mm512_add_ps(_mm512_add_ps(T(qc, 4, 0), T(qc, 2, 1)), T(qc, 0, 2)));
+    ee = _mm512_add_ps(ee, b);
+    eo = _mm512_add_ps(eo, b);
+    oe = _mm512_add_ps(oe, b);
+    oo = _mm512_add_ps(oo, b);
+    const int pixels = 2 * std::min(kTcBlock, cells - i);
+    const __mmask16 m0 = pixels >= 16 ? __mmask16(0xffff) : __mmask16((1u << pixels) - 1u);
+    const __mmask16 m1 = pixels >= 32 ? __mmask16(0xffff) : __mmask16((1u << std::max(pixels - 16, 0)) - 1u);
+    _mm512_mask_storeu_ps(out_even + 2 * i, m0, _mm512_permutex2var_ps(ee, lo, eo));
+    _mm512_mask_storeu_ps(out_even + 2 * i + 16, m1, _mm512_permutex2var_ps(ee, hi, eo));
+    _mm512_mask_storeu_ps(out_odd + 2 * i, m0, _mm512_permutex2var_ps(oe, lo, oo));
+    _mm512_mask_storeu_ps(out_odd + 2 * i + 16, m1, _mm512_permutex2var_ps(oe, hi, oo));
+  }
+}
+
+bool transposed_taps(const TransposedConvArgs &a) {
+  const int cin = a.in.channels;
+  if (cin % 16 != 0 || cin > kTcMaxChannels || a.out.pixel_stride != 1 || a.out.width % 2 != 0 ||
+      a.out.height % 2 != 0)
+    return false;
+  const int cells_x = a.out.width / 2, cells_y = a.out.height / 2;
+  // Three rows of 25 tap planes; zeroed once so that the block read past the last
+  // product cell (masked off in the store) never reads uninitialised memory.
+  alignas(64) float ring[3][25 * kTcRowFloats];
+  std::fill(&ring[0][0], &ring[0][0] + 3 * 25 * kTcRowFloats, 0.0f);
+  constexpr int kStrip = kTcStripCells - 2; // output cells per strip
+  for (int s0 = 0; s0 < cells_x; s0 += kStrip) {
+    const int out_cells = std::min(kStrip, cells_x - s0);
+    const int in_cells = out_cells + 2;
+    auto products = [&](int row) {
+      tc_products(a.in.at(s0, row), a.in.pixel_stride, in_cells, cin, a.kernel, ring[row % 3]);
+    };
+    products(0);
+    products(1);
+    for (int j = 0; j < cells_y; ++j) {
+      products(j + 2);
+      tc_scatter(ring[j % 3], ring[(j + 1) % 3], ring[(j + 2) % 3], out_cells, a.bias, a.out.at(2 * s0, 2 * j),
+                 a.out.at(2 * s0, 2 * j + 1));
+    }
+  }
+  return true;
+}
+#endif
+
 void transposed_conv(const TransposedConvArgs &a) {
+#if defined(__AVX512F__)
+  if (transposed_taps(a))
+    return;
+#endif
   if (a.in.channels == 64 && a.out.width % 2 == 0)
     return transposed_pairs<64 / SW::W>(a);
   using V = typename SW::V;
