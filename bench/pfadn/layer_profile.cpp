@@ -248,7 +248,7 @@ void print_layer_profile(const Options &o, const Model &model, const ImageF &mos
   PolarPlanes planes;
   for (int threads : o.threads) {
     g_profile.clear();
-    auto engine = make_engine(model, kProfiledKernels, threads, o.tile);
+    auto engine = make_engine(model, kProfiledKernels, threads, o.tile, o.tile_height);
     RawOutputs raw;
     const EngineTiming t = time_engine(*engine, mosaic, o.runs, planes, raw);
     const double frames = o.runs + 1; // the warm-up frame is clocked too

@@ -5,7 +5,7 @@
 // importable by /usr/bin/python3, through PyTorch (bench/pfadn_torch.py, the network of
 // training/pfadn_torch.py), with ratios.
 //
-//   polar-pfadn-bench [--model FILE] [--runs N] [--width W --height H] [--tile T]
+//   polar-pfadn-bench [--model FILE] [--runs N] [--width W --height H] [--tile T|WxH]
 //                     [--threads 1,2] [--tiers avx512,avx2,generic] [--reference]
 //                     [--baseline-runs N] [--torch-runs N] [--no-opencv] [--no-torch]
 //                     [--torch-script PATH]
@@ -58,7 +58,7 @@ int main(int argc, char **argv) {
   const double gflop = macs_per_pixel() * 2.0 * pixels / 1e9;
   std::printf("PFADN on a %dx%d synthetic mosaic, model %s\n", o.width, o.height, origin.c_str());
   std::printf("network: %.0f MAC/pixel, %.1f GFLOP/frame; tiles %dx%d; CPU tier detected: %s; median of %d runs\n\n",
-              macs_per_pixel(), gflop, o.tile, o.tile, std::string(kernels::tier_name(kernels::detected_tier())).c_str(),
+              macs_per_pixel(), gflop, o.tile, o.tile_height, std::string(kernels::tier_name(kernels::detected_tier())).c_str(),
               o.runs);
   std::printf("register-only FMA peak of one core (thread CPU time): avx512 %.1f GFLOP/s, avx2 %.1f GFLOP/s\n",
               peak512, peak256);
@@ -92,7 +92,7 @@ int main(int argc, char **argv) {
   std::printf("%-10s %7s %11s %11s %9s %13s\n", "tier", "threads", "ms/frame", "min ms", "GFLOP/s", "CPU ms/frame");
   for (std::size_t i = 0; i < tiers.size(); ++i)
     for (int threads : o.threads) {
-      auto engine = make_engine(*model, *tiers[i], threads, o.tile);
+      auto engine = make_engine(*model, *tiers[i], threads, o.tile, o.tile_height);
       RawOutputs raw;
       const bool slow = tiers[i] == &kernels::pfadn_layers_reference();
       const EngineTiming t = time_engine(*engine, mosaic, slow ? 1 : o.runs, planes, raw);

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
+#include <string>
 
 namespace pfadn_bench {
 namespace {
@@ -10,7 +11,7 @@ namespace {
 [[noreturn]] void usage(const char *problem) {
   std::fprintf(stderr,
                "polar-pfadn-bench: %s\n"
-               "usage: polar-pfadn-bench [--model FILE] [--runs N] [--width W --height H] [--tile T]\n"
+               "usage: polar-pfadn-bench [--model FILE] [--runs N] [--width W --height H] [--tile T|WxH]\n"
                "                         [--threads 1,2] [--tiers avx512,avx2,generic] [--reference]\n"
                "                         [--baseline-runs N] [--torch-runs N] [--no-opencv] [--no-torch]\n"
                "                         [--torch-script PATH]\n",
@@ -54,7 +55,13 @@ Options parse(int argc, char **argv) {
     else if (a == "--torch-runs") o.torch_runs = parse_int("--torch-runs", value(), 1, 100);
     else if (a == "--width") o.width = parse_int("--width", value(), 64, 16384);
     else if (a == "--height") o.height = parse_int("--height", value(), 64, 16384);
-    else if (a == "--tile") o.tile = parse_int("--tile", value(), 8, 8192);
+    else if (a == "--tile") {
+      // T (square) or WxH: the engine's tiles need not be square (demosaic/pfadn/engine.h).
+      const std::string t = value();
+      const std::size_t x = t.find('x');
+      o.tile = parse_int("--tile", t.substr(0, x).c_str(), 8, 8192);
+      o.tile_height = x == std::string::npos ? o.tile : parse_int("--tile", t.substr(x + 1).c_str(), 8, 8192);
+    }
     else if (a == "--threads") {
       o.threads.clear();
       for (const std::string &t : split_list(value()))
@@ -68,8 +75,8 @@ Options parse(int argc, char **argv) {
   }
   if (o.width % 2 || o.height % 2)
     usage("--width and --height must be even");
-  if (o.tile % 2)
-    usage("--tile must be even");
+  if (o.tile % 2 || o.tile_height % 2)
+    usage("--tile sizes must be even");
   return o;
 }
 

@@ -43,10 +43,11 @@ Runs time_runs(int runs, const std::function<void()> &work) {
 }
 
 std::unique_ptr<Engine> make_engine(const Model &model, const kernels::PfadnLayerKernels &layers, int threads,
-                                    int tile) {
+                                    int tile, int tile_height) {
   EngineOptions o;
   o.threads = threads;
-  o.tile_width = o.tile_height = tile;
+  o.tile_width = tile;
+  o.tile_height = tile_height > 0 ? tile_height : tile;
   o.kernels = kernels::select_kernel_set();
   o.kernels.pfadn_layers = &layers;
   auto e = Engine::create(model, o);

@@ -40,7 +40,7 @@ struct EngineTiming {
 // exits on error.
 std::unique_ptr<polar::pfadn::Engine> make_engine(const polar::pfadn::Model &model,
                                                   const polar::kernels::PfadnLayerKernels &layers, int threads,
-                                                  int tile);
+                                                  int tile, int tile_height = 0); // 0: square
 // One warm-up frame, then `runs` timed ones.
 EngineTiming time_engine(polar::pfadn::Engine &engine, const polar::ImageF &mosaic, int runs,
                          polar::PolarPlanes &planes, polar::pfadn::RawOutputs &raw);
