@@ -2,11 +2,15 @@
 // by it inside the tier's anonymous namespace, after the shared helpers (store_channels).
 
 // P pixels (P even, or 1) starting at even x0 on row y: pixel p has column parity p & 1.
-template <class S, int NVC, int P>
+// PS: the input's pixel stride when known at compile time (0: a.in.pixel_stride). With
+// it the P broadcasts address in + constant displacements; with a run-time stride GCC
+// needs P index registers, runs out of general registers and shuttles the offsets
+// through vector registers (a vmovq per FMA).
+template <class S, int NVC, int P, int PS>
 inline void mosaic_block(const MosaicConvArgs &a, const ConvWeights &even, const ConvWeights &odd, int x0,
                          int y, int cv0) {
   using V = typename S::V;
-  const int ps = a.in.pixel_stride;
+  const int ps = PS > 0 ? PS : a.in.pixel_stride;
   const int co_stride = even.co_stride;
   V acc[P][NVC];
 #pragma GCC unroll 8
@@ -50,7 +54,7 @@ inline void mosaic_block(const MosaicConvArgs &a, const ConvWeights &even, const
   }
 }
 
-template <class S, int NVC>
+template <class S, int NVC, int PS>
 void mosaic_rows(const MosaicConvArgs &a, int cv0) {
   constexpr int P = NVC == 1 ? S::kMosaicPixels1 : S::kMosaicPixels2;
   static_assert(P % 2 == 0, "pixel blocks start on even columns");
@@ -60,23 +64,32 @@ void mosaic_rows(const MosaicConvArgs &a, int cv0) {
     if (a.width < P) {
       int x = 0;
       for (; x + 2 <= a.width; x += 2)
-        mosaic_block<S, NVC, 2>(a, even, odd, x, y, cv0);
+        mosaic_block<S, NVC, 2, PS>(a, even, odd, x, y, cv0);
       if (x < a.width)
-        mosaic_block<S, NVC, 1>(a, even, odd, x, y, cv0);
+        mosaic_block<S, NVC, 1, PS>(a, even, odd, x, y, cv0);
       continue;
     }
     int x = 0;
     for (; x + P <= a.width; x += P)
-      mosaic_block<S, NVC, P>(a, even, odd, x, y, cv0);
+      mosaic_block<S, NVC, P, PS>(a, even, odd, x, y, cv0);
     if (x < a.width) {
       // Blocks start on even columns (parity), so the shifted last block may end one
       // short of an odd width; that last pixel is on an even column.
       const int last = (a.width - P) & ~1;
-      mosaic_block<S, NVC, P>(a, even, odd, last, y, cv0);
+      mosaic_block<S, NVC, P, PS>(a, even, odd, last, y, cv0);
       if (last + P < a.width)
-        mosaic_block<S, NVC, 1>(a, even, odd, a.width - 1, y, cv0);
+        mosaic_block<S, NVC, 1, PS>(a, even, odd, a.width - 1, y, cv0);
     }
   }
+}
+
+template <class S, int PS>
+void mosaic_channel_vectors(const MosaicConvArgs &a, int vectors) {
+  int cv = 0;
+  for (; cv + 2 <= vectors; cv += 2)
+    mosaic_rows<S, 2, PS>(a, cv);
+  if (cv < vectors)
+    mosaic_rows<S, 1, PS>(a, cv);
 }
 
 template <class S>
@@ -88,11 +101,13 @@ bool mosaic_vectorised(const MosaicConvArgs &a) {
     if (w->cin != w0.cin || w->cout != w0.cout || w->co_stride != w0.co_stride || w->kh != 2 || w->kw != 2)
       return false;
   const int vectors = (w0.cout + S::W - 1) / S::W;
-  int cv = 0;
-  for (; cv + 2 <= vectors; cv += 2)
-    mosaic_rows<S, 2>(a, cv);
-  if (cv < vectors)
-    mosaic_rows<S, 1>(a, cv);
+  // The network's two blocks: the 1-channel mosaic (block 0) and 16 channels (block 1).
+  if (a.in.pixel_stride == 1)
+    mosaic_channel_vectors<S, 1>(a, vectors);
+  else if (a.in.pixel_stride == 16)
+    mosaic_channel_vectors<S, 16>(a, vectors);
+  else
+    mosaic_channel_vectors<S, 0>(a, vectors);
   return true;
 }
 
