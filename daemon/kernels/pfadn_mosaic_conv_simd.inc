@@ -83,8 +83,128 @@ void mosaic_rows(const MosaicConvArgs &a, int cv0) {
   }
 }
 
+// ---- rows in pairs (one output vector, 32-register tiers) ------------------------------
+// Output rows y (even) and y + 1 share input row y + 1 (dy = 1 for row y, dy = 0 for row
+// y + 1): one broadcast of it feeds both rows' accumulators, 3 broadcasts per 4 FMAs
+// instead of 1 per FMA. Every output pixel sums its terms in the order (dx, ci, dy),
+// and a row left single (odd height) runs mosaic_row_block in that same order, so a row
+// computes the same bits whichever way it is covered.
+
+// w: the four parity weights; pixel p of the block has column parity p & 1.
+template <class S, int P, int PS, int ROWS>
+inline void mosaic_rows_block(const MosaicConvArgs &a, const ConvWeights *const (&w)[2][2], int x0, int y,
+                              int cv0) {
+  using V = typename S::V;
+  const int ps = PS > 0 ? PS : a.in.pixel_stride;
+  const int cin = w[0][0]->cin;
+  const std::ptrdiff_t cs = w[0][0]->co_stride;
+  V acc[ROWS][P];
+#pragma GCC unroll 2
+  for (int r = 0; r < ROWS; ++r) {
+    const V be = S::load(w[r][0]->bias + cv0 * S::W), bo = S::load(w[r][1]->bias + cv0 * S::W);
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p)
+      acc[r][p] = p & 1 ? bo : be;
+  }
+  for (int dx = 0; dx < 2; ++dx) {
+    const float *in0 = a.in.at(x0 + dx, y), *in1 = a.in.at(x0 + dx, y + 1);
+    const float *in2 = ROWS == 2 ? a.in.at(x0 + dx, y + 2) : in1;
+    const std::ptrdiff_t t0 = std::ptrdiff_t(dx) * cin * cs + cv0 * S::W; // tap (dy = 0, dx)
+    const std::ptrdiff_t t1 = std::ptrdiff_t(2 + dx) * cin * cs + cv0 * S::W; // tap (dy = 1, dx)
+    for (int ci = 0; ci < cin; ++ci) {
+      const std::ptrdiff_t c = ci * cs;
+      {
+        // Row y: dy = 0 from input row y.
+        const V we = S::load(w[0][0]->kernel + t0 + c), wo = S::load(w[0][1]->kernel + t0 + c);
+#pragma GCC unroll 16
+        for (int p = 0; p < P; ++p)
+          acc[0][p] = S::fma(S::set1(in0[p * ps + ci]), p & 1 ? wo : we, acc[0][p]);
+      }
+      {
+        // Input row y + 1: dy = 1 for row y, dy = 0 for row y + 1.
+        const V we = S::load(w[0][0]->kernel + t1 + c), wo = S::load(w[0][1]->kernel + t1 + c);
+        if constexpr (ROWS == 2) {
+          const V ue = S::load(w[1][0]->kernel + t0 + c), uo = S::load(w[1][1]->kernel + t0 + c);
+#pragma GCC unroll 16
+          for (int p = 0; p < P; ++p) {
+            const V v = S::set1(in1[p * ps + ci]);
+            acc[0][p] = S::fma(v, p & 1 ? wo : we, acc[0][p]);
+            acc[1][p] = S::fma(v, p & 1 ? uo : ue, acc[1][p]);
+          }
+        } else {
+#pragma GCC unroll 16
+          for (int p = 0; p < P; ++p)
+            acc[0][p] = S::fma(S::set1(in1[p * ps + ci]), p & 1 ? wo : we, acc[0][p]);
+        }
+      }
+      if constexpr (ROWS == 2) {
+        // Row y + 1: dy = 1 from input row y + 2.
+        const V ue = S::load(w[1][0]->kernel + t1 + c), uo = S::load(w[1][1]->kernel + t1 + c);
+#pragma GCC unroll 16
+        for (int p = 0; p < P; ++p)
+          acc[1][p] = S::fma(S::set1(in2[p * ps + ci]), p & 1 ? uo : ue, acc[1][p]);
+      }
+    }
+  }
+  const int store_count = w[0][0]->cout - cv0 * S::W;
+#pragma GCC unroll 2
+  for (int r = 0; r < ROWS; ++r) {
+    const int row_parity = (y + r) & 1;
+    const std::ptrdiff_t row = std::ptrdiff_t((y + r) >> 1) * a.out_cell_row_stride;
+#pragma GCC unroll 16
+    for (int p = 0; p < P; ++p) {
+      const int x = x0 + p;
+      float *out = a.out_parity[2 * row_parity + (x & 1)] + row + std::ptrdiff_t(x >> 1) * a.out_cell_pixel_stride;
+      V one[1] = {acc[r][p]};
+      store_channels<S, 1>(out + cv0 * S::W, one, true, store_count);
+    }
+  }
+}
+
+// Rows [y, y + R) (R = 2: a pair starting on an even row), one output vector (cv0).
+template <class S, int PS, int R>
+void mosaic_cover_rows(const MosaicConvArgs &a, int y, int cv0) {
+  constexpr int P = 12; // 2 x 12 accumulators + 4 weights + 1 broadcast within 32 registers
+  static_assert(P % 2 == 0, "pixel blocks start on even columns");
+  const ConvWeights *const w[2][2] = {{a.weights[2 * (y & 1)], a.weights[2 * (y & 1) + 1]},
+                                      {a.weights[2 * ((y + 1) & 1)], a.weights[2 * ((y + 1) & 1) + 1]}};
+  if (a.width < P) {
+    int x = 0;
+    for (; x + 2 <= a.width; x += 2)
+      mosaic_rows_block<S, 2, PS, R>(a, w, x, y, cv0);
+    if (x < a.width)
+      mosaic_rows_block<S, 1, PS, R>(a, w, x, y, cv0);
+    return;
+  }
+  int x = 0;
+  for (; x + P <= a.width; x += P)
+    mosaic_rows_block<S, P, PS, R>(a, w, x, y, cv0);
+  if (x < a.width) {
+    const int last = (a.width - P) & ~1; // blocks start on even columns (parity)
+    mosaic_rows_block<S, P, PS, R>(a, w, last, y, cv0);
+    if (last + P < a.width)
+      mosaic_rows_block<S, 1, PS, R>(a, w, a.width - 1, y, cv0);
+  }
+}
+
+// All rows in pairs; y = 0 is an even row (kernels/pfadn_layers.h).
+template <class S, int PS>
+void mosaic_row_pairs(const MosaicConvArgs &a, int cv0) {
+  int y = 0;
+  for (; y + 2 <= a.height; y += 2)
+    mosaic_cover_rows<S, PS, 2>(a, y, cv0);
+  if (y < a.height)
+    mosaic_cover_rows<S, PS, 1>(a, y, cv0);
+}
+
 template <class S, int PS>
 void mosaic_channel_vectors(const MosaicConvArgs &a, int vectors) {
+  // The network's 16 output channels on AVX-512, block 1 (16 input channels). Block 0
+  // (1 input channel) is bound by its stores, not its loads: rows one at a time.
+  if constexpr (S::W == 16 && PS != 1) {
+    if (vectors == 1)
+      return mosaic_row_pairs<S, PS>(a, 0);
+  }
   int cv = 0;
   for (; cv + 2 <= vectors; cv += 2)
     mosaic_rows<S, 2, PS>(a, cv);
