@@ -22,6 +22,14 @@
 //  - transposed_conv: per output pixel the 4, 6 or 9 taps of its parity, vectorised over
 //    the 64 input channels, one horizontal sum.
 //  - upsample_bilinear: per output pixel, SN::W channels per vector.
+//  - conv2d_planar (and conv2d_planar_to_hwc with <= 12 outputs): pixels across the
+//    lanes; a block of 12 (8, 4) output channels x NP vectors of SW::W pixels, input
+//    vectors loaded once per (tap, input channel), weights broadcast; the HWC variant
+//    stores through a small buffer. conv2d_planar_to_hwc with more outputs (12 -> 64):
+//    like conv2d, the inputs broadcast from the planes.
+//  - conv2d_hwc_to_planar: 1x1 on a tier with an in-register transpose (AVX-512): the
+//    HWC input transposed per pixel block into an L1 buffer, then the planar block;
+//    otherwise like conv2d with a transposing store.
 // Everything has internal linkage: an inline function emitted here with AVX-512 flags
 // must never be picked by the linker for another tier.
 
@@ -375,14 +383,51 @@ inline void planar_row(int width, Block &&block) {
     block(IntC<1>{}, width - S::W, false);
 }
 
-void conv2d_planar(const PlanarConvArgs &a) {
-  using S = SW;
+// Two rows' tails in one vector: lanes [0, r) are row y from x = xt, lanes [h, h + r)
+// row y + 1 from the same x (h = S::W / 2, r <= h), on a tier with a merging masked load
+// (AVX-512). Rows of 64 + r cells would otherwise pay a whole vector per row for r
+// pixels; the lanes compute exactly what the one-row blocks compute.
+template <class S, int CO>
+inline void planar_accumulate_tails(const ConstPlanarView &in, const ConvWeights &w, int g, int xt, int y,
+                                    typename S::V (&acc)[CO], typename S::Mask lo, typename S::Mask hi) {
+  using V = typename S::V;
+#pragma GCC unroll 16
+  for (int co = 0; co < CO; ++co)
+    acc[co] = S::set1(w.bias[g + co]);
+  for (int ky = 0; ky < w.kh; ++ky)
+    for (int kx = 0; kx < w.kw; ++kx) {
+      const float *k = w.kernel + std::ptrdiff_t(ky * w.kw + kx) * w.cin * w.co_stride + g;
+      const float *src0 = in.at(xt + kx, y + ky);
+      const float *src1 = in.at(xt + kx - S::W / 2, y + 1 + ky);
+      for (int ci = 0; ci < w.cin; ++ci, k += w.co_stride, src0 += in.plane_stride, src1 += in.plane_stride) {
+        const V iv = S::load_merge(S::load(src0, lo), src1, hi);
+#pragma GCC unroll 16
+        for (int co = 0; co < CO; ++co)
+          acc[co] = S::fma(iv, S::set1(k[co]), acc[co]);
+      }
+    }
+}
+
+template <class S>
+constexpr bool has_load_merge = requires(typename S::V v, const float *p, typename S::Mask m) { S::load_merge(v, p, m); };
+
+template <class S>
+void conv2d_planar_tier(const PlanarConvArgs &a) {
   const ConvWeights &w = *a.weights;
-  const typename S::Mask narrow = S::mask_first(a.out.width);
-  for (int y = 0; y < a.out.height; ++y)
+  const int width = a.out.width;
+  const typename S::Mask narrow = S::mask_first(width);
+  const int r = width % S::W;
+  const bool pair_tails = has_load_merge<S> && width >= S::W && r > 0 && r <= S::W / 2;
+  typename S::Mask lo{}, hi{};
+  if constexpr (has_load_merge<S>) {
+    lo = S::mask_first(r);
+    hi = S::mask_range(S::W / 2, r);
+  }
+  // One output row, without its tail when `tail` is false.
+  auto row = [&](int y, bool tail) {
     for_each_co_group(w.cout, [&](auto co_c, int g, int n) {
       constexpr int CO = decltype(co_c)::value;
-      planar_row<S, planar_vectors<S, CO>()>(a.out.width, [&](auto np_c, int x0, bool masked) {
+      planar_row<S, planar_vectors<S, CO>()>(tail ? width : width - r, [&](auto np_c, int x0, bool masked) {
         constexpr int NP = decltype(np_c)::value;
         typename S::V acc[CO][NP];
         if (masked)
@@ -395,17 +440,45 @@ void conv2d_planar(const PlanarConvArgs &a) {
             break;
 #pragma GCC unroll 4
           for (int v = 0; v < NP; ++v) {
-            const typename S::V r = a.relu ? S::max0(acc[co][v]) : acc[co][v];
+            const typename S::V res = a.relu ? S::max0(acc[co][v]) : acc[co][v];
             float *o = a.out.at(x0 + v * S::W, y, g + co);
             if (masked)
-              S::store(o, r, narrow);
+              S::store(o, res, narrow);
             else
-              S::store(o, r);
+              S::store(o, res);
           }
         }
       });
     });
+  };
+  for (int y = 0; y < a.out.height;) {
+    if (!pair_tails || y + 1 == a.out.height) {
+      row(y++, true);
+      continue;
+    }
+    row(y, false);
+    row(y + 1, false);
+    if constexpr (has_load_merge<S>) {
+      const int xt = width - r;
+      for_each_co_group(w.cout, [&](auto co_c, int g, int n) {
+        constexpr int CO = decltype(co_c)::value;
+        typename S::V acc[CO];
+        planar_accumulate_tails<S, CO>(a.in, w, g, xt, y, acc, lo, hi);
+#pragma GCC unroll 16
+        for (int co = 0; co < CO; ++co) {
+          if (co >= n)
+            break;
+          const typename S::V res = a.relu ? S::max0(acc[co]) : acc[co];
+          S::store(a.out.at(xt, y, g + co), res, lo);
+          S::store(a.out.at(xt - S::W / 2, y + 1, g + co), res, hi);
+        }
+      });
+    }
+    y += 2;
+  }
 }
+
+void conv2d_planar(const PlanarConvArgs &a) { conv2d_planar_tier<SW>(a); }
 
 // planar -> HWC with few output channels: the planar block, stored through a small
 // buffer that turns channel vectors into pixels.

@@ -30,6 +30,9 @@ struct S16 {
   static V set1(float v) { return _mm512_set1_ps(v); }
   static V load(const float *p) { return _mm512_loadu_ps(p); }
   static V load(const float *p, Mask m) { return _mm512_maskz_loadu_ps(m, p); }
+  // v with the lanes of m loaded from p (the others kept); lanes [begin, begin + n).
+  static V load_merge(V v, const float *p, Mask m) { return _mm512_mask_loadu_ps(v, m, p); }
+  static Mask mask_range(int begin, int n) { return Mask(mask_first(n) << begin); }
   static void store(float *p, V v) { _mm512_storeu_ps(p, v); }
   static void store(float *p, V v, Mask m) { _mm512_mask_storeu_ps(p, m, v); }
   static V fma(V a, V b, V c) { return _mm512_fmadd_ps(a, b, c); }

@@ -312,6 +312,13 @@ TEST_P(PfadnLayersTest, PlanarConvsMatchTheReferenceOnTheNetworksLayers) {
   unsigned seed = 6000;
   check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 12, 75, 4, true}, seed++); // int.map1..4, ang.conv1
   check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 12, 138, 3, true}, seed++); // a wider tile
+  // Row tails of 1..8 pixels past whole vectors, even and odd heights: the avx512 tier
+  // computes two rows' tails in one vector.
+  for (int width : {17, 18, 20, 22, 24, 66, 68, 70, 72})
+    for (int height : {2, 5})
+      check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 12, width, height, (seed & 1) != 0}, seed++);
+  check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 13, 70, 3, true}, seed++); // groups 12 + 4
+  check_planar_conv(tier(), Layouts::PlanarToPlanar, {1, 8, 8, 36, 4, true}, seed++);
   check_planar_conv(tier(), Layouts::HwcToPlanar, {1, 64, 24, 77, 5, true}, seed++);   // int.shrink + ang.reduce
   check_planar_conv(tier(), Layouts::HwcToPlanar, {1, 64, 12, 77, 3, true}, seed++);
   check_planar_conv(tier(), Layouts::PlanarToHwc, {1, 12, 64, 70, 3, true}, seed++);   // int.expand
