@@ -54,11 +54,15 @@ Result<std::unique_ptr<FrameDemosaicer>> make_demosaicer(const DemosaicSettings 
       return Status::error("method pfadn needs a model file: no model given and the default model '" + path +
                            "' is not installed (import one with `polarctl model import-keras IN.h5 -o OUT`)");
   }
+  // The precision of the layers: never a silent fallback to another one.
+  auto layers = kernels::with_precision(kernels, settings.precision);
+  if (!layers.ok())
+    return layers.status();
   pfadn::EngineOptions options;
   options.threads = settings.threads;
   options.pool = std::move(pool);
   options.tile_width = options.tile_height = settings.tile;
-  options.kernels = kernels;
+  options.kernels = *layers;
   auto pfadn = make_pfadn_demosaicer(path, options);
   if (!pfadn.ok())
     return pfadn.status();

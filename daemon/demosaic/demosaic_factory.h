@@ -23,7 +23,9 @@ std::string default_model_path();
 
 // The demosaicer `settings` ask for, computing with `kernels`, on `pool` (null: a pool
 // of its own with settings.threads workers). Errors name what is wrong: an unknown
-// method and the accepted ones, or the model file and what is wrong with it.
+// method and the accepted ones, the model file and what is wrong with it, or a
+// settings.precision that `kernels` cannot run (kernels::with_precision). The precision
+// is the PFADN layers'; the classical methods compute in fp32 whatever it says.
 Result<std::unique_ptr<FrameDemosaicer>> make_demosaicer(const DemosaicSettings &settings,
                                                          const kernels::KernelSet &kernels,
                                                          std::shared_ptr<ThreadPool> pool = nullptr);

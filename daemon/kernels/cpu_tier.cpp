@@ -12,6 +12,17 @@ bool has_f16c() {
   return __get_cpuid(1, &eax, &ebx, &ecx, &edx) && (ecx & bit_F16C) != 0;
 }
 
+// AVX512_BF16 from CPUID leaf 7 subleaf 1 (EAX bit 5): neither GCC 12's nor clang 14's
+// __builtin_cpu_supports knows "avx512bf16" reliably, so ask the CPU directly. The OS
+// side (ZMM state in XCR0) is what the avx512 tier's detection already checked.
+bool has_avx512_bf16_bit() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (__get_cpuid_max(0, nullptr) < 7)
+    return false;
+  __cpuid_count(7, 1, eax, ebx, ecx, edx);
+  return (eax & (1u << 5)) != 0;
+}
+
 } // namespace
 
 std::string_view tier_name(CpuTier tier) {
@@ -45,5 +56,10 @@ CpuTier detected_tier() {
 }
 
 bool tier_supported(CpuTier tier) { return static_cast<int>(tier) <= static_cast<int>(detected_tier()); }
+
+bool cpu_has_avx512_bf16() {
+  static const bool has = detected_tier() == CpuTier::Avx512 && has_avx512_bf16_bit();
+  return has;
+}
 
 } // namespace polar::kernels

@@ -16,5 +16,9 @@ std::optional<CpuTier> parse_tier(std::string_view name);
 CpuTier detected_tier();
 // Whether a given tier can run here (tests skip the tiers that cannot).
 bool tier_supported(CpuTier tier);
+// Whether this CPU has AVX512_BF16 (vcvtneps2bf16, vdpbf16ps: CPUID leaf 7 subleaf 1,
+// EAX bit 5) on top of the avx512 tier: what the bf16 PFADN layers need
+// (kernels/pfadn_layers_bf16.h).
+bool cpu_has_avx512_bf16();
 
 } // namespace polar::kernels

@@ -2,9 +2,18 @@
 
 #include <cstdlib>
 
+#include "kernels/pfadn_layers_bf16.h"
+
 namespace polar::kernels {
 
 std::string_view KernelSet::tier_name() const { return kernels::tier_name(tier); }
+
+std::string KernelSet::name() const {
+  std::string n(tier_name());
+  if (precision != Precision::Fp32)
+    n += "-" + std::string(precision_name(precision));
+  return n;
+}
 
 std::optional<KernelSet> kernel_set_for(CpuTier tier) {
   if (!tier_supported(tier))
@@ -31,6 +40,45 @@ std::optional<KernelSet> kernel_set_for(CpuTier tier) {
   if (!set.polar_math || !set.demosaic_rows || !set.pfadn_layers)
     return std::nullopt; // this compiler/target did not build (all of) the tier
   return set;
+}
+
+Result<KernelSet> with_precision(const KernelSet &set, Precision precision) {
+  if (precision == set.precision)
+    return set;
+  KernelSet out = set;
+  out.precision = precision;
+  if (precision == Precision::Fp32) {
+    auto fp32 = kernel_set_for(set.tier);
+    if (!fp32)
+      return Status::error("the " + std::string(set.tier_name()) + " kernels cannot run here");
+    out.pfadn_layers = fp32->pfadn_layers;
+    return out;
+  }
+  // Precision::Bf16 (the only other one).
+  const std::string what = "precision " + std::string(precision_name(precision)) + " ";
+  if (set.tier != CpuTier::Avx512)
+    return Status::error(what + "needs the avx512 kernel tier; the kernels in use are the " +
+                         std::string(set.tier_name()) + " tier's" +
+                         (tier_supported(CpuTier::Avx512) ? " (POLAR_KERNEL_TIER lowered it; unset it or use fp32)"
+                                                          : " (this CPU has no AVX-512; use fp32)"));
+  if (!cpu_has_avx512_bf16())
+    return Status::error(what + "needs a CPU with AVX512_BF16 (vdpbf16ps); this CPU has AVX-512 without it: use fp32");
+  const PfadnLayerKernels *table = pfadn_layers_avx512_bf16();
+  if (!table)
+    return Status::error(what + "needs the AVX512_BF16 kernels, which this build did not compile (the compiler "
+                                "lacks -mavx512bf16): use fp32");
+  out.pfadn_layers = table;
+  return out;
+}
+
+std::optional<KernelSet> kernel_set_for(CpuTier tier, Precision precision) {
+  auto set = kernel_set_for(tier);
+  if (!set)
+    return std::nullopt;
+  auto made = with_precision(*set, precision);
+  if (!made.ok())
+    return std::nullopt;
+  return *made;
 }
 
 KernelSet select_kernel_set(const char *requested) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "kernels/kernel_set.h"
+#include "kernels/pfadn_layers_bf16.h"
 
 namespace polar::kernels {
 namespace {
@@ -90,6 +91,66 @@ TEST(KernelSet, EveryTierThisCpuRunsHasAFullSet) {
   EXPECT_EQ(kernel_set_for(CpuTier::Generic)->polar_math, polar_math_generic());
   EXPECT_EQ(kernel_set_for(CpuTier::Generic)->demosaic_rows, demosaic_rows_generic());
   EXPECT_EQ(kernel_set_for(CpuTier::Generic)->pfadn_layers, pfadn_layers_generic());
+}
+
+TEST(KernelSet, Fp32IsEveryTiersOwnTable) {
+  for (CpuTier t : {CpuTier::Generic, CpuTier::Avx2, CpuTier::Avx512}) {
+    const auto set = kernel_set_for(t, Precision::Fp32);
+    if (!tier_supported(t)) {
+      EXPECT_FALSE(set.has_value());
+      continue;
+    }
+    ASSERT_TRUE(set.has_value());
+    EXPECT_EQ(set->precision, Precision::Fp32);
+    EXPECT_EQ(set->pfadn_layers, kernel_set_for(t)->pfadn_layers);
+    EXPECT_EQ(set->name(), tier_name(t));
+    expect_one_tier(*set);
+  }
+  EXPECT_EQ(select_kernel_set(nullptr).precision, Precision::Fp32);
+}
+
+TEST(KernelSet, Bf16IsTheAvx512SetWithTheBf16LayersOrAnErrorSayingWhy) {
+  const bool runnable = cpu_has_avx512_bf16() && pfadn_layers_avx512_bf16() != nullptr;
+  if (tier_supported(CpuTier::Avx512)) {
+    const KernelSet avx512 = *kernel_set_for(CpuTier::Avx512);
+    const auto bf16 = with_precision(avx512, Precision::Bf16);
+    EXPECT_EQ(bf16.ok(), runnable) << bf16.message();
+    EXPECT_EQ(kernel_set_for(CpuTier::Avx512, Precision::Bf16).has_value(), runnable);
+    if (bf16.ok()) {
+      EXPECT_EQ(bf16->tier, CpuTier::Avx512);
+      EXPECT_EQ(bf16->precision, Precision::Bf16);
+      EXPECT_EQ(bf16->name(), "avx512-bf16");
+      EXPECT_EQ(bf16->pfadn_layers, pfadn_layers_avx512_bf16());
+      EXPECT_EQ(std::string(bf16->pfadn_layers->name), "avx512-bf16");
+      EXPECT_EQ(bf16->polar_math, avx512.polar_math); // the other families unchanged
+      EXPECT_EQ(bf16->demosaic_rows, avx512.demosaic_rows);
+      // ... and back.
+      const auto fp32 = with_precision(*bf16, Precision::Fp32);
+      ASSERT_TRUE(fp32.ok());
+      EXPECT_EQ(fp32->pfadn_layers, avx512.pfadn_layers);
+      EXPECT_EQ(fp32->precision, Precision::Fp32);
+    } else {
+      EXPECT_NE(bf16.message().find("precision bf16 needs"), std::string::npos) << bf16.message();
+    }
+  }
+  // Below avx512 bf16 never runs, and the error says which tier is in use and why.
+  for (CpuTier t : {CpuTier::Generic, CpuTier::Avx2}) {
+    if (!tier_supported(t))
+      continue;
+    EXPECT_FALSE(kernel_set_for(t, Precision::Bf16).has_value());
+    const auto refused = with_precision(*kernel_set_for(t), Precision::Bf16);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.message().find("precision bf16 needs the avx512 kernel tier; the kernels in use are the " +
+                                     std::string(tier_name(t)) + " tier's"),
+              std::string::npos)
+        << refused.message();
+  }
+}
+
+TEST(KernelSet, Avx512Bf16DetectionImpliesTheAvx512Tier) {
+  if (cpu_has_avx512_bf16()) {
+    EXPECT_EQ(detected_tier(), CpuTier::Avx512);
+  }
 }
 
 } // namespace
