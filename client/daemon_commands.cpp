@@ -62,12 +62,17 @@ int status_command(Args args) {
             << ", underruns " << d.buffer_underruns() << ", errors " << d.buffer_errors() << ", never arrived "
             << d.frame_id_gaps() << ", rejected " << d.rejected_frames() << ", queue full " << d.queue_full()
             << ", processing " << d.processing_errors() << ", publish " << d.publish_errors() << "\n"
+            << "skipped     " << d.skipped_frames() << " for a newer frame (overload "
+            << (s.overload().empty() ? "?" : s.overload()) << ")\n"
             << "latency     p50 " << ms(s.latency().p50_ns()) << ", p90 " << ms(s.latency().p90_ns()) << ", p99 "
             << ms(s.latency().p99_ns()) << " (" << s.latency().samples() << " frames)\n"
+            << "processing  p50 " << ms(s.processing().p50_ns()) << ", p99 " << ms(s.processing().p99_ns())
+            << " (" << s.processing().samples() << " frames)\n"
             << "queue       " << s.queue_depth() << " / " << s.queue_capacity() << "\n"
             << "demosaic    " << s.demosaic().method()
             << (s.demosaic().model_name().empty() ? "" : " (" + s.demosaic().model_name() + ")") << ", "
-            << s.demosaic().kernel_tier() << " kernels, " << s.demosaic().threads() << " threads\n";
+            << s.demosaic().kernel_tier() << " kernels, " << s.demosaic().threads() << " threads"
+            << (s.demosaic().precision().empty() ? "" : ", " + s.demosaic().precision()) << "\n";
   if (s.has_camera_temperature_c())
     std::cout << "temperature " << s.camera_temperature_c() << " °C\n";
   std::cout << "uptime      " << s.uptime_s() << " s, polard " << s.daemon_version() << "\n";

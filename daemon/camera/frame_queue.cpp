@@ -41,6 +41,20 @@ bool FrameQueue::pop(RawFrame &out, std::chrono::milliseconds timeout) {
   return true;
 }
 
+bool FrameQueue::pop_latest(RawFrame &out, std::chrono::milliseconds timeout, std::uint64_t &skipped) {
+  skipped = 0;
+  std::unique_lock lock(mutex_);
+  if (!ready_.wait_for(lock, timeout, [&] { return count_ > 0 || closed_; }) || count_ == 0)
+    return false;
+  skipped = std::uint64_t(count_ - 1);
+  const int newest = (head_ + count_ - 1) % capacity_;
+  std::swap(ring_[std::size_t(newest)], out);
+  // Every slot is free again; the next push() starts at the slot just emptied.
+  head_ = newest;
+  count_ = 0;
+  return true;
+}
+
 void FrameQueue::close() {
   {
     std::lock_guard lock(mutex_);

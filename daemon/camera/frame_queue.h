@@ -31,6 +31,12 @@ public:
   // Waits up to `timeout` for a frame; on success `out` holds it and its previous
   // storage is kept for reuse. False on timeout or after close().
   bool pop(RawFrame &out, std::chrono::milliseconds timeout);
+  // As pop(), but takes the NEWEST queued frame and discards the older ones (their storage
+  // stays in the ring for later pushes): the latest-frame-wins intake of the pipeline
+  // ([demosaic] overload = latest, pipeline/frame_pipeline.h). `skipped` is set to the number
+  // discarded; they are not counted in dropped(), the caller counts them as skipped. The
+  // frames left are never reordered: what is taken is newer than everything taken before.
+  bool pop_latest(RawFrame &out, std::chrono::milliseconds timeout, std::uint64_t &skipped);
   // Wakes every waiting pop() and makes later ones return at once (once empty).
   void close();
   // Discards queued frames (e.g. after a geometry change), counting nothing.

@@ -35,7 +35,7 @@ const std::map<std::string, std::set<std::string>> &schema() {
       {"camera",
        {"serial", "pixel_format", "exposure_us", "gain_db", "frame_rate", "width", "height", "offset_x", "offset_y",
         "reverse_x", "reverse_y", "packet_size", "buffers", "lost_after_s", "reconnect_max_backoff_s"}},
-      {"demosaic", {"method", "model", "threads", "tile", "queue_depth", "drop_policy"}},
+      {"demosaic", {"method", "model", "threads", "tile", "precision", "queue_depth", "drop_policy", "overload"}},
       {"publish", {"endpoint", "planes", "dtype", "send_hwm", "preview_downscale"}},
       {"control", {"endpoint", "max_request_bytes"}},
       {"log", {"level"}},
@@ -426,9 +426,20 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   r.integer("demosaic", "tile", dem.tile, 32, 1024);
   if (dem.tile % 4)
     r.fail("demosaic", "tile", std::to_string(dem.tile), "a multiple of 4 in [32, 1024]");
+  if (auto v = r.raw("demosaic", "precision")) {
+    if (auto p = kernels::parse_precision(*v))
+      dem.precision = *p;
+    else if (*v == "int8")
+      r.fail("demosaic", "precision", *v,
+             "one of " + std::string(kernels::precision_names()) + " (int8 is not available in this build)");
+    else
+      r.fail("demosaic", "precision", *v, "one of " + std::string(kernels::precision_names()));
+  }
   r.integer("demosaic", "queue_depth", c.queue.depth, 1, 64);
   r.choice<DropPolicy>("demosaic", "drop_policy", c.queue.drop_policy,
                        {{"oldest", DropPolicy::DropOldest}, {"newest", DropPolicy::DropNewest}});
+  r.choice<OverloadPolicy>("demosaic", "overload", c.queue.overload,
+                           {{"latest", OverloadPolicy::Latest}, {"queue", OverloadPolicy::Queue}});
 
   auto &pub = c.publish;
   if (auto endpoints = r.list("publish", "endpoint")) {
@@ -490,6 +501,10 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   return c;
 }
 
+const char *overload_policy_name(OverloadPolicy policy) {
+  return policy == OverloadPolicy::Latest ? "latest" : "queue";
+}
+
 Result<std::string> read_config_file(const std::string &path) {
   auto file = InputFile::open(path, "config file");
   if (!file.ok())
@@ -547,6 +562,8 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
   add("demosaic", "tile", std::to_string(d.tile));
   add("demosaic", "queue_depth", std::to_string(c.queue.depth));
   add("demosaic", "drop_policy", c.queue.drop_policy == DropPolicy::DropOldest ? "oldest" : "newest");
+  add("demosaic", "overload", overload_policy_name(c.queue.overload));
+  add("demosaic", "precision", std::string(kernels::precision_name(d.precision)));
   const auto &p = c.publish;
   add("publish", "endpoint", join(p.endpoints));
   add("publish", "planes", join(p.planes));

@@ -15,6 +15,13 @@
 namespace polar {
 
 enum class DropPolicy { DropOldest, DropNewest };
+// What the pipeline does when frames arrive faster than it demosaics them ([demosaic]
+// overload; pipeline/frame_pipeline.h). Latest: latest-frame-wins, for live viewing: the
+// pipeline takes the newest waiting frame and skips (and counts) the older ones, so a frame
+// waits at most about one processing time. Queue: every frame that fits the bounded queue is
+// processed in turn (recording-style use; a full queue drops by drop_policy), so under
+// overload each frame waits for the frames queued before it.
+enum class OverloadPolicy { Latest, Queue };
 enum class PlaneDtype { F32, U16, U8 };
 
 // The value of a [camera] setting that keeps the camera's own.
@@ -43,7 +50,11 @@ struct CameraConfig {
 struct FrameQueueConfig {
   int depth = 4;
   DropPolicy drop_policy = DropPolicy::DropOldest;
+  OverloadPolicy overload = OverloadPolicy::Latest;
 };
+
+// "latest" / "queue": the config values of [demosaic] overload.
+const char *overload_policy_name(OverloadPolicy policy);
 
 struct PublishConfig {
   std::vector<std::string> endpoints = {"tcp://127.0.0.1:5555"};

@@ -20,6 +20,33 @@ std::uint64_t now_ns() {
 
 v1::FilterAngle wire_angle(FilterAngle a) { return v1::FilterAngle(int(a) + 1); }
 
+// The frame's arrival on the host (RawFrame::host_timestamp_ns, CLOCK_REALTIME, stamped when
+// the buffer completed) on the steady clock, so that latency includes the wait in the camera
+// queue, as the header's processing_latency_ns says; `now` when the stamp is missing or not
+// plausible (ahead of now, or over a minute old: a clock step).
+Clock::time_point host_arrival(std::uint64_t host_ns) {
+  const auto now = Clock::now();
+  const auto real_now = std::uint64_t(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  if (host_ns == 0 || host_ns > real_now || real_now - host_ns > 60'000'000'000ull)
+    return now;
+  return now - std::chrono::nanoseconds(real_now - host_ns);
+}
+
+int worker_count(const DaemonConfig &config) {
+  return config.demosaic.threads > 0 ? config.demosaic.threads : ThreadPool::default_thread_count();
+}
+
+// overload = queue: every worker busy and one more frame decoded and waiting for the pool.
+int queue_in_flight(const DaemonConfig &config) { return std::max(2, worker_count(config) + 1); }
+
+// overload = latest: as many frames as the demosaicer runs at once, so that none waits in the
+// pool behind another: PFADN spreads one frame's tiles over every worker
+// (demosaic/frame_demosaicer.h), a classical method runs one frame per worker.
+int latest_in_flight(const DaemonConfig &config, const DemosaicDescription &d) {
+  return d.method == "pfadn" ? 1 : std::max(1, d.threads > 0 ? d.threads : worker_count(config));
+}
+
 } // namespace
 
 // Frames come back here when their last owner (the pipeline, a snapshot, or ZeroMQ still
@@ -32,11 +59,9 @@ struct FramePipeline::Recycler {
 
 FramePipeline::FramePipeline(const DaemonConfig &config, camera::CameraSupervisor &camera,
                              publish::FramePublisher &publisher)
-    : config_(config), camera_(camera), publisher_(publisher),
-      max_in_flight_(std::max(2, (config.demosaic.threads > 0 ? config.demosaic.threads
-                                                             : ThreadPool::default_thread_count()) +
-                                     1)),
-      done_(std::size_t(max_in_flight_)), recycler_(std::make_shared<Recycler>()) {
+    : config_(config), camera_(camera), publisher_(publisher), overload_(config.queue.overload),
+      max_in_flight_(queue_in_flight(config)), done_(std::size_t(max_in_flight_)),
+      recycler_(std::make_shared<Recycler>()) {
   recycler_->keep = std::size_t(max_in_flight_) + 2;
 }
 
@@ -55,6 +80,10 @@ Result<std::unique_ptr<FramePipeline>> FramePipeline::create(const DaemonConfig 
   p->demosaic_info_.set_model_name(d.model_name);
   p->demosaic_info_.set_kernel_tier(d.kernel_tier);
   p->demosaic_info_.set_threads(std::uint32_t(d.threads));
+  p->demosaic_info_.set_precision(std::string(kernels::precision_name(config.demosaic.precision)));
+  p->frames_at_once_ = std::size_t(latest_in_flight(config, d));
+  if (p->overload_ == OverloadPolicy::Latest)
+    p->max_in_flight_ = std::min(p->max_in_flight_, int(p->frames_at_once_));
   return p;
 }
 
@@ -118,9 +147,16 @@ void FramePipeline::intake_loop() {
     }
     if (!frame)
       frame = acquire_frame();
-    if (!camera_.next_frame(frame->raw, kPollInterval))
+    if (overload_ == OverloadPolicy::Latest) {
+      std::uint64_t skipped = 0;
+      const bool got = camera_.queue().pop_latest(frame->raw, kPollInterval, skipped);
+      frames_skipped_ += skipped;
+      if (!got)
+        continue;
+    } else if (!camera_.next_frame(frame->raw, kPollInterval)) {
       continue;
-    frame->arrival = Clock::now();
+    }
+    frame->arrival = host_arrival(frame->raw.host_timestamp_ns);
     {
       std::lock_guard lock(slots_mutex_);
       ++in_flight_;
@@ -141,10 +177,30 @@ void FramePipeline::process(std::shared_ptr<PipelineFrame> frame) {
     return;
   }
   PipelineFrame &f = *frame;
+  f.submitted = Clock::now();
   demosaicer_->submit(f.mosaic, f.raw.geometry.phase, f.planes, [this, frame = std::move(frame)](Status result) {
     frame->result = std::move(result);
+    record_processing(frame->submitted, frame->result.ok());
     done_.push(frame);
   });
+}
+
+void FramePipeline::record_processing(Clock::time_point submitted, bool ok) {
+  // Completions come in submission order, so the completion frames_at_once_ before this one
+  // is when a place in the pool freed up for it (PFADN: the previous frame, whose tiles held
+  // every worker; classical: a worker); before that the frame only waited.
+  const auto now = Clock::now();
+  Clock::time_point start = submitted;
+  {
+    std::lock_guard lock(done_times_mutex_);
+    if (done_times_.size() == frames_at_once_)
+      start = std::max(start, done_times_.front());
+    done_times_.push_back(now);
+    if (done_times_.size() > frames_at_once_)
+      done_times_.pop_front();
+  }
+  if (ok)
+    processing_.add(std::uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(now - start).count()));
 }
 
 void FramePipeline::release_slot() {
@@ -203,9 +259,7 @@ v1::FrameHeader FramePipeline::header_for(const PipelineFrame &frame) const {
     h.set_pixel_bits(std::uint32_t(g.format->bits));
   }
   *h.mutable_demosaic() = demosaic_info_;
-  auto *drops = h.mutable_drops();
-  camera::fill_camera_drops(cam.counters, *drops);
-  drops->set_processing_errors(processing_errors_.load());
+  fill_drops(cam.counters, *h.mutable_drops());
   return h;
 }
 
@@ -258,6 +312,17 @@ void FramePipeline::request_snapshot(control::Completion<control::SnapshotFrame>
   snapshots_.push_back(std::move(done));
 }
 
+void FramePipeline::fill_drops(const camera::CameraCounters &counters, v1::DropCounters &drops) const {
+  camera::fill_camera_drops(counters, drops);
+  drops.set_processing_errors(processing_errors_.load());
+  std::uint64_t skipped = frames_skipped_.load();
+  if (overload_ == OverloadPolicy::Latest) {
+    skipped += drops.queue_full();
+    drops.set_queue_full(0);
+  }
+  drops.set_skipped_frames(skipped);
+}
+
 PipelineStatus FramePipeline::status() const {
   PipelineStatus s;
   s.frames_in = frames_in_;
@@ -265,6 +330,8 @@ PipelineStatus FramePipeline::status() const {
   s.processing_errors = processing_errors_;
   s.publish_errors = publish_errors_;
   s.snapshots_served = snapshots_served_;
+  s.frames_skipped = frames_skipped_;
+  s.overload = overload_;
   const auto now = now_ns();
   s.fps_in = rate_in_.rate(now);
   s.fps_out = rate_out_.rate(now);
@@ -274,6 +341,7 @@ PipelineStatus FramePipeline::status() const {
   }
   s.max_in_flight = max_in_flight_;
   s.latency = latency_.summary();
+  s.processing = processing_.summary();
   s.demosaic = demosaic_info_;
   return s;
 }

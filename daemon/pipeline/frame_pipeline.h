@@ -7,13 +7,22 @@
 //        classical, one frame per worker; PFADN, the frame's tiles over all workers),
 //        frames overlapping, completions in frame order
 //     -> publisher thread: header, ZeroMQ publish, pending snapshots, statistics.
-// At most max_in_flight frames are between intake and publisher, so when processing is
-// slower than the camera the camera queue overflows and its drop policy applies (counted);
-// memory never grows. Frame storage is recycled.
+// At most max_in_flight frames are between intake and publisher; memory never grows. Frame
+// storage is recycled. When processing is slower than the camera ([demosaic] overload):
+//   latest (default): latest-frame-wins. The intake takes the NEWEST waiting frame and skips
+//     the older ones (counted: skipped_frames), and admits only as many frames as the
+//     demosaicer runs at once (PFADN: 1, its tiles use every worker; classical: one per
+//     worker), so a frame waits at most about one processing time, and what is published is
+//     at most one camera period older than that when processing started.
+//   queue: every frame in turn; max_in_flight = workers + 1 and the camera queue
+//     ([demosaic] queue_depth) stays full, so each frame also waits for the ones before it;
+//     a full camera queue drops by drop_policy (counted: queue_full).
+// Frames are published in camera order under both: skipping never reorders.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -39,7 +48,8 @@ struct PipelineFrame {
   camera::RawFrame raw;
   ImageF mosaic;
   PolarPlanes planes;
-  std::chrono::steady_clock::time_point arrival;
+  std::chrono::steady_clock::time_point arrival; // on the host (raw.host_timestamp_ns), steady clock
+  std::chrono::steady_clock::time_point submitted; // handed to the demosaicer
   Status result; // of decoding + demosaicing
 };
 
@@ -49,10 +59,16 @@ struct PipelineStatus {
   std::uint64_t processing_errors = 0;
   std::uint64_t publish_errors = 0;
   std::uint64_t snapshots_served = 0;
+  std::uint64_t frames_skipped = 0;  // passed over for a newer frame (overload = latest)
+  OverloadPolicy overload = OverloadPolicy::Latest;
   double fps_in = 0, fps_out = 0;
   int in_flight = 0;
   int max_in_flight = 0;
-  LatencyWindow::Summary latency; // arrival on the host -> handed to ZeroMQ
+  LatencyWindow::Summary latency;    // arrival on the host -> handed to ZeroMQ
+  // What one frame costs the pool: from when the pool could start it (submitted, and the
+  // frame frames_at_once before it done) to its planes done; waiting behind other frames in
+  // the pool does not count.
+  LatencyWindow::Summary processing;
   v1::DemosaicInfo demosaic;
 };
 
@@ -75,6 +91,12 @@ public:
   void request_snapshot(control::Completion<control::SnapshotFrame> done);
 
   PipelineStatus status() const;
+  // The drop counters of the camera (`counters`) and of the pipeline, as every header and
+  // status reply carries them. Under overload = latest a full camera queue dropping its
+  // oldest frame is latest-frame-wins at work, like a skip at the intake: both are counted
+  // in skipped_frames (queue_full stays 0), so that one number tells what was passed over
+  // for a newer frame and queue_full keeps meaning a frame lost to the queue policy.
+  void fill_drops(const camera::CameraCounters &counters, v1::DropCounters &drops) const;
   // True while the intake and publisher threads are looping (each checks in at least
   // every few hundred ms, also with no frames): what the systemd watchdog reports.
   bool healthy(std::chrono::steady_clock::duration max_silence = std::chrono::seconds(5)) const;
@@ -88,6 +110,7 @@ private:
   std::shared_ptr<PipelineFrame> acquire_frame();
   v1::FrameHeader header_for(const PipelineFrame &frame) const;
   void release_slot();
+  void record_processing(std::chrono::steady_clock::time_point submitted, bool ok);
 
   DaemonConfig config_;
   camera::CameraSupervisor &camera_;
@@ -95,7 +118,11 @@ private:
   std::shared_ptr<ThreadPool> pool_;
   std::unique_ptr<FrameDemosaicer> demosaicer_; // runs on pool_
   v1::DemosaicInfo demosaic_info_;
-  const int max_in_flight_;
+  const OverloadPolicy overload_;
+  int max_in_flight_; // set by create() once the demosaicer is known; at most done_'s capacity
+  std::size_t frames_at_once_ = 1; // frames the demosaicer runs side by side (see latest_in_flight)
+  std::mutex done_times_mutex_;
+  std::deque<std::chrono::steady_clock::time_point> done_times_; // the last frames_at_once_ completions
 
   BoundedQueue<std::shared_ptr<PipelineFrame>> done_; // never full: at most max_in_flight_ frames are in flight
   mutable std::mutex slots_mutex_;
@@ -111,8 +138,8 @@ private:
   std::atomic<bool> stopping_{false};
   std::atomic<std::int64_t> intake_heartbeat_{0}, publisher_heartbeat_{0};
   std::atomic<std::uint64_t> frames_in_{0}, frames_out_{0}, processing_errors_{0}, publish_errors_{0},
-      snapshots_served_{0};
-  LatencyWindow latency_;
+      snapshots_served_{0}, frames_skipped_{0};
+  LatencyWindow latency_, processing_;
   RateMeter rate_in_, rate_out_;
   std::thread intake_, publisher_thread_;
 };

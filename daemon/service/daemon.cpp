@@ -162,7 +162,8 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
 
   camera::SupervisorOptions options;
   options.queue_capacity = c.queue.depth;
-  options.drop_policy = c.queue.drop_policy;
+  // Latest-frame-wins needs the newest frame kept: a full queue drops its oldest one.
+  options.drop_policy = c.queue.overload == OverloadPolicy::Latest ? DropPolicy::DropOldest : c.queue.drop_policy;
   // Aravis parses what arrives on the stream port from anyone: it runs in a disposable
   // child, restarted when a packet makes it abort (docs/camera-worker.md).
   options.isolation = camera::Isolation::Process;
@@ -307,15 +308,18 @@ v1::StatusReply Daemon::status() {
   r.set_frames_received(cam.counters.frames_good);
   r.set_frames_published(publisher_->counters().messages);
   auto *drops = r.mutable_drops();
-  camera::fill_camera_drops(cam.counters, *drops);
-  drops->set_processing_errors(pipe.processing_errors);
+  pipeline_->fill_drops(cam.counters, *drops);
   drops->set_publish_errors(publisher_->counters().publish_errors);
-  auto *lat = r.mutable_latency();
-  lat->set_p50_ns(pipe.latency.p50);
-  lat->set_p90_ns(pipe.latency.p90);
-  lat->set_p99_ns(pipe.latency.p99);
-  lat->set_max_ns(pipe.latency.max);
-  lat->set_samples(std::uint32_t(pipe.latency.samples));
+  auto fill_latency = [](const LatencyWindow::Summary &from, v1::LatencyStats &to) {
+    to.set_p50_ns(from.p50);
+    to.set_p90_ns(from.p90);
+    to.set_p99_ns(from.p99);
+    to.set_max_ns(from.max);
+    to.set_samples(std::uint32_t(from.samples));
+  };
+  fill_latency(pipe.latency, *r.mutable_latency());
+  fill_latency(pipe.processing, *r.mutable_processing());
+  r.set_overload(overload_policy_name(pipe.overload));
   r.set_queue_depth(std::uint32_t(camera_->queue().size()));
   r.set_queue_capacity(std::uint32_t(camera_->queue().capacity()));
   *r.mutable_demosaic() = pipe.demosaic;
