@@ -183,7 +183,8 @@ Status check_interface(const std::string &name) {
 
 FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene)
     : options_(options), scene_(scene),
-      renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads()) {}
+      renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads(),
+                options.prerender) {}
 
 Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &options, const scene::Scene &scene,
                                                       const std::string &genicam_xml) {
@@ -297,6 +298,7 @@ FakeCameraStats FakeCamera::stats() const {
   s.frames_failed = frames_failed_.load();
   s.last_index = last_index_.load();
   s.last_render_ms = renderer_.last_render_ms();
+  s.prerendered = renderer_.prerendered();
   return s;
 }
 

@@ -32,6 +32,7 @@ struct FakeCameraStats {
   std::uint64_t frames_failed = 0;   // settings the renderer refused (zero image sent)
   std::uint64_t last_index = 0;
   double last_render_ms = 0.0;
+  int prerendered = 0; // --prerender: frames kept for the current settings
 };
 
 // Error unless `name` is the name or IPv4 address of an interface here (ArvGvFakeCamera

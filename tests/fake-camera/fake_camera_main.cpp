@@ -35,13 +35,35 @@ gboolean print_stats(gpointer data) {
   const auto s = p->camera->stats();
   if (s.frames_produced == p->last_produced)
     return G_SOURCE_CONTINUE; // idle: nothing to report
-  std::printf("polar-fake-camera: %.1f fps produced, %.1f fps sent, last index %llu, render %.1f ms, %llu failed\n",
+  std::printf("polar-fake-camera: %.1f fps produced, %.1f fps sent, last index %llu, render %.1f ms, %llu failed, "
+              "%d pre-rendered\n",
               double(s.frames_produced - p->last_produced) / p->interval_s,
               double(s.frames_sent - p->last_sent) / p->interval_s, static_cast<unsigned long long>(s.last_index),
-              s.last_render_ms, static_cast<unsigned long long>(s.frames_failed));
+              s.last_render_ms, static_cast<unsigned long long>(s.frames_failed), s.prerendered);
   std::fflush(stdout);
   p->last_produced = s.frames_produced;
   p->last_sent = s.frames_sent;
+  return G_SOURCE_CONTINUE;
+}
+
+// --prerender N: says once (again after a change of settings) when all N frames are kept,
+// so that a bench can start measuring when the camera only copies.
+struct PrerenderWatch {
+  FakeCamera *camera;
+  int frames;
+  bool announced = false;
+};
+
+gboolean watch_prerender(gpointer data) {
+  auto *w = static_cast<PrerenderWatch *>(data);
+  const int kept = w->camera->stats().prerendered;
+  if (kept < w->frames) {
+    w->announced = false;
+  } else if (!w->announced) {
+    std::printf("polar-fake-camera: %d frames pre-rendered, now served from memory\n", w->frames);
+    std::fflush(stdout);
+    w->announced = true;
+  }
   return G_SOURCE_CONTINUE;
 }
 
@@ -83,6 +105,9 @@ int main(int argc, char **argv) {
   StatsPrinter printer{camera->get(), options->stats_interval_s};
   if (options->stats_interval_s > 0)
     g_timeout_add(guint(options->stats_interval_s * 1000), print_stats, &printer);
+  PrerenderWatch prerender{camera->get(), options->prerender};
+  if (options->prerender > 0)
+    g_timeout_add(100, watch_prerender, &prerender);
 
   std::printf("polar-fake-camera: serving %s on %s (interface %s, scene %s, seed %llu)\n",
               (*camera)->device_id().c_str(), (*camera)->address().c_str(), options->interface_name.c_str(),

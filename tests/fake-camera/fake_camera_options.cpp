@@ -188,6 +188,8 @@ const std::vector<OptionSpec> &option_specs() {
        }},
       {"render-threads", true,
        [](FakeCameraOptions &o, std::string_view v) { return set_integer<int>("render-threads", v, 1, 256, o.render_threads); }},
+      {"prerender", true,
+       [](FakeCameraOptions &o, std::string_view v) { return set_integer<int>("prerender", v, 1, 64, o.prerender); }},
       {"stats", true,
        [](FakeCameraOptions &o, std::string_view v) {
          return set_double("stats", v, 0.0, 3600.0, true, o.stats_interval_s);
@@ -304,6 +306,8 @@ std::string fake_camera_usage() {
        "  --frame-id-jump-size K  ids skipped by that jump, in [1, 30000]\n"
        "  --no-stream-source-port leave register SCSP0 (stream source port) at 0, like cameras without it\n"
        "  --render-threads N      threads rendering each frame (default: CPU count, at most 8)\n"
+       "  --prerender N           render N frames once (each the first time it is sent), then serve\n"
+       "                          copies in a loop: frame index i shows scene frame i mod N [1, 64]\n"
        "  --stats S               print frame statistics every S seconds\n"
        "  --help                  this text\n"
        "Prints 'polar-fake-camera: serving Aravis-Fake-<serial> on <address>' when ready.\n"

@@ -33,6 +33,7 @@ struct FakeCameraOptions {
   // do: receivers cannot pin their stream socket to the camera.
   bool hide_stream_source_port = false;
   int render_threads = 0; // 0: automatic
+  int prerender = 0;      // N > 0: serve N renders in a loop (frame index i shows scene frame i mod N)
   double stats_interval_s = 0.0; // 0: no periodic statistics line
   bool help = false;
 };

@@ -1,6 +1,7 @@
 #include "frame_renderer.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -8,8 +9,8 @@
 
 namespace polar::fake_camera {
 
-FrameRenderer::FrameRenderer(const scene::Scene &scene, int render_threads)
-    : scene_(scene), render_threads_(render_threads < 1 ? 1 : render_threads) {
+FrameRenderer::FrameRenderer(const scene::Scene &scene, int render_threads, int prerender)
+    : scene_(scene), render_threads_(render_threads < 1 ? 1 : render_threads), prerender_(std::max(prerender, 0)) {
   worker_ = std::thread([this] { worker_loop(); });
 }
 
@@ -70,7 +71,52 @@ void FrameRenderer::worker_loop() {
   }
 }
 
+int FrameRenderer::prerendered() const {
+  std::lock_guard lock(mutex_);
+  return cached_;
+}
+
+bool FrameRenderer::from_cache(std::uint64_t index, const CaptureSettings &settings, std::vector<std::uint8_t> &out) {
+  std::lock_guard lock(mutex_);
+  if (cache_.empty() || !(cache_settings_ == settings))
+    return false;
+  const auto &kept = cache_[std::size_t(index)];
+  if (kept.empty())
+    return false;
+  out.assign(kept.begin(), kept.end());
+  return true;
+}
+
+void FrameRenderer::keep(std::uint64_t index, const CaptureSettings &settings, const std::vector<std::uint8_t> &bytes) {
+  std::lock_guard lock(mutex_);
+  if (cache_.empty() || !(cache_settings_ == settings)) {
+    // New settings: the frames kept for the old ones are of no use any more.
+    cache_.assign(std::size_t(prerender_), {});
+    cache_settings_ = settings;
+    cached_ = 0;
+  }
+  auto &slot = cache_[std::size_t(index)];
+  if (slot.empty() && !bytes.empty()) {
+    slot = bytes;
+    ++cached_;
+  }
+}
+
 Status FrameRenderer::take(std::uint64_t index, const CaptureSettings &settings, std::vector<std::uint8_t> &out) {
+  if (prerender_ > 0) {
+    index %= std::uint64_t(prerender_);
+    if (from_cache(index, settings, out))
+      return {};
+    Status st = take_rendered(index, settings, out);
+    if (st)
+      keep(index, settings, out);
+    return st;
+  }
+  return take_rendered(index, settings, out);
+}
+
+Status FrameRenderer::take_rendered(std::uint64_t index, const CaptureSettings &settings,
+                                    std::vector<std::uint8_t> &out) {
   const Job want{index, settings};
   {
     std::unique_lock lock(mutex_);
@@ -97,10 +143,14 @@ Status FrameRenderer::take(std::uint64_t index, const CaptureSettings &settings,
 }
 
 void FrameRenderer::prefetch(std::uint64_t index, const CaptureSettings &settings) {
+  if (prerender_ > 0)
+    index %= std::uint64_t(prerender_);
   {
     std::lock_guard lock(mutex_);
     if (cancelled_ || state_ == State::Rendering)
       return;
+    if (prerender_ > 0 && !cache_.empty() && cache_settings_ == settings && !cache_[std::size_t(index)].empty())
+      return; // kept already: nothing to render
     job_ = Job{index, settings};
     state_ = State::Queued;
   }

@@ -19,9 +19,14 @@
 
 namespace polar::fake_camera {
 
+// With `prerender` N > 0 (--prerender), frame index i is rendered as scene frame i mod N,
+// and each of those N renders is kept (per settings: a change of window, format or
+// exposure starts over) and served again by copying: after the first N frames the camera
+// costs a copy per frame instead of a render, so it can serve full-resolution frames at
+// camera rates without taking the cores from the process under test.
 class FrameRenderer {
 public:
-  FrameRenderer(const scene::Scene &scene, int render_threads);
+  FrameRenderer(const scene::Scene &scene, int render_threads, int prerender = 0);
   ~FrameRenderer(); // cancels and joins the worker
   FrameRenderer(const FrameRenderer &) = delete;
   FrameRenderer &operator=(const FrameRenderer &) = delete;
@@ -35,6 +40,8 @@ public:
 
   // Wall time of the last render + encode, in milliseconds.
   double last_render_ms() const;
+  // With prerender: how many of the N frames are kept for the current settings.
+  int prerendered() const;
 
 private:
   struct Job {
@@ -45,6 +52,7 @@ private:
   enum class State { Idle, Queued, Rendering, Done };
 
   Status render(const Job &job, ImageF &mosaic, std::vector<std::uint8_t> &bytes);
+  Status take_rendered(std::uint64_t index, const CaptureSettings &settings, std::vector<std::uint8_t> &out);
   void worker_loop();
 
   const scene::Scene &scene_;
@@ -59,6 +67,15 @@ private:
   bool cancelled_ = false;
   bool stop_ = false;
   double last_render_ms_ = 0.0;
+
+  // prerender: the kept frames (index mod N) of `cache_settings_`; guarded by mutex_.
+  const int prerender_;
+  CaptureSettings cache_settings_;
+  std::vector<std::vector<std::uint8_t>> cache_;
+  int cached_ = 0;
+  // The kept frame for `index` under `settings` into `out`; false if there is none (yet).
+  bool from_cache(std::uint64_t index, const CaptureSettings &settings, std::vector<std::uint8_t> &out);
+  void keep(std::uint64_t index, const CaptureSettings &settings, const std::vector<std::uint8_t> &bytes);
 
   ImageF worker_mosaic_; // used by the worker only
   ImageF inline_mosaic_; // used by take() only
