@@ -32,3 +32,12 @@ target_compile_definitions(polar-pfadn-bench PRIVATE POLAR_SHARED_DIR="${POLAR_S
 add_executable(polar-publish-security-bench publish_security_bench.cpp)
 polar_strict(polar-publish-security-bench)
 target_link_libraries(polar-publish-security-bench PRIVATE polar_publish polar_security cppzmq)
+
+# The live bench (bench/live/): polar-fake-camera replaying pre-rendered full-resolution frames
+# -> polard (PFADN) -> the Python subscriber; published fps, end-to-end latency, drops, skips,
+# order, and "N cores -> M fps". A script; build/bench/polar-live-bench runs it on this tree.
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/polar-live-bench
+     CONTENT "#!/bin/sh\nexec /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/live/live_bench.py --build-dir ${PROJECT_BINARY_DIR} \"$@\"\n"
+     FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+add_custom_target(polar-live-bench SOURCES live/live_bench.py)
+add_dependencies(polar-live-bench polard polar-fake-camera polar_proto_python)
