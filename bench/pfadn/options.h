@@ -12,8 +12,8 @@ struct Options {
   int torch_runs = 1;    // PyTorch tens of seconds
   int width = 2448;
   int height = 2048;
-  int tile = 128;        // tile width (and height unless --tile WxH)
-  int tile_height = 128;
+  int tile = 320;        // tile width (and height unless --tile WxH); the engine's default
+  int tile_height = 320;
   std::vector<int> threads{1, 2};
   std::vector<std::string> tiers; // empty: every compiled tier this CPU supports
   bool reference = false;

@@ -11,7 +11,7 @@ struct DemosaicSettings {
   std::string method = "bilinear"; // "pfadn" or a classical method (demosaic_methods())
   std::string model;               // pfadn: model file; empty = the model shipped with polard
   int threads = 0;                 // worker threads; 0 = one per core
-  int tile = 128;                  // pfadn: tile edge in pixels (even, 8..8192)
+  int tile = 320;                  // pfadn: tile edge in pixels (even, 8..8192; why 320: pfadn/engine.h)
   kernels::Precision precision = kernels::Precision::Fp32; // pfadn: the layers' arithmetic
 };
 

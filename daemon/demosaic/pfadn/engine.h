@@ -1,7 +1,7 @@
 #pragma once
 // The PFADN inference engine: one model, frames in, polarization planes out.
 //
-// A frame is split into tiles (tile_plan.h; default 128x128) that run on a worker pool
+// A frame is split into tiles (tile_plan.h; default 320x320) that run on a worker pool
 // shared by all frames; each worker owns scratch memory sized once for the largest tile
 // and reused. Frames can be submitted while earlier ones are still running; their
 // completion callbacks run in submission order (core/thread_pool.h).
@@ -36,8 +36,14 @@
 namespace polar::pfadn {
 
 struct EngineOptions {
-  int tile_width = 128;  // even, >= 8
-  int tile_height = 128; // even, >= 8
+  // 320: the halo (the MACs a tile recomputes around itself) is 6.9% of the network's
+  // at 2448x2048 against 18% at 128 and 8.4% at 256, the scratch ~38 MiB per worker,
+  // and a full frame still has 56 tiles to balance over the workers. Larger tiles cut
+  // the halo further (5.9% at 384, 3.8% at 512) but measured no faster: their tensors
+  // leave the caches. Measured with polar-pfadn-bench --tile T (the halo: the computed
+  // GMAC of its per-layer table against the network's 4300 MAC per pixel).
+  int tile_width = 320;  // even, >= 8
+  int tile_height = 320; // even, >= 8
   // Workers of the engine's own pool when `pool` is null (0 = one per core).
   int threads = 0;
   std::shared_ptr<ThreadPool> pool; // a pool shared with other engines
