@@ -680,8 +680,12 @@ bool hwc_to_planar_transposed(const HwcToPlanarConvArgs &a) {
             const typename S::Mask m = S::mask_first(channels); // the pixel's padding lanes may hold anything
             V r[S::W];
 #pragma GCC unroll 16
-            for (int p = 0; p < S::W; ++p)
-              r[p] = S::load(a.in.at(x0 + v * S::W + p, y) + cv * S::W, m);
+            for (int p = 0; p < S::W; ++p) {
+              const float *src = a.in.at(x0 + v * S::W + p, y) + cv * S::W;
+              // The cube of a tile outgrows L2: fetch the next block's line of this one.
+              __builtin_prefetch(src + std::ptrdiff_t(NB) * a.in.pixel_stride);
+              r[p] = S::load(src, m);
+            }
             S::transpose(r);
             for (int c = 0; c < channels; ++c)
               S::store(buf + (cv * S::W + c) * NB + v * S::W, r[c]);
