@@ -36,11 +36,15 @@ struct Z16 {
   static constexpr int kConvPixels1 = 16, kConvPixels2 = 10;
   static constexpr int kMosaicPixels1 = 14, kMosaicPixels2 = 8;
   using V = __m512;
-  using B = __m512bh;
+  using B = __m512i; // 16 bf16 pairs (integer-typed: no vector casts around the asm)
   static V load_bias(const float *p) { return _mm512_loadu_ps(p); }
-  static B load_pairs(const std::uint32_t *p) { return (B)_mm512_loadu_si512(p); }
+  static B load_pairs(const std::uint32_t *p) { return _mm512_loadu_si512(p); }
+  // The pair as an embedded broadcast memory operand: GCC 12 does not fold the
+  // _mm512_set1_epi32 into vdpbf16ps, and the separate vpbroadcastd costs a vector
+  // pipe slot per vdpbf16ps, which ate the whole gain over the fp32 FMA (measured).
   static V dp(V acc, B w, const std::uint32_t *pair) {
-    return _mm512_dpbf16_ps(acc, w, (B)_mm512_set1_epi32(int(*pair)));
+    asm("vdpbf16ps %2%{1to16%}, %1, %0" : "+v"(acc) : "v"(w), "m"(*pair));
+    return acc;
   }
   static void store(float *p, V v, bool relu, int count) {
     // The masked max: GCC 12's _mm512_max_ps trips -Wuninitialized (GCC bug 105593).
@@ -59,11 +63,12 @@ struct Y8 {
   static constexpr int kConvPixels1 = 16, kConvPixels2 = 10;
   static constexpr int kMosaicPixels1 = 14, kMosaicPixels2 = 8;
   using V = __m256;
-  using B = __m256bh;
+  using B = __m256i;
   static V load_bias(const float *p) { return _mm256_loadu_ps(p); }
-  static B load_pairs(const std::uint32_t *p) { return (B)_mm256_loadu_si256(reinterpret_cast<const __m256i *>(p)); }
+  static B load_pairs(const std::uint32_t *p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i *>(p)); }
   static V dp(V acc, B w, const std::uint32_t *pair) {
-    return _mm256_dpbf16_ps(acc, w, (B)_mm256_set1_epi32(int(*pair)));
+    asm("vdpbf16ps %2%{1to8%}, %1, %0" : "+v"(acc) : "v"(w), "m"(*pair));
+    return acc;
   }
   static void store(float *p, V v, bool relu, int count) {
     if (relu)
@@ -148,11 +153,14 @@ struct ConvJob {
 
 // P output pixels from chunk column xl of one row (rows[ky]: the ring row of input row
 // y + ky, chunk column 0), output-channel vectors [cv0, cv0 + NVC).
-template <class S, int NVC, int P>
+// PAIRS: the pairs per input pixel as a constant (0: c.pairs at run time), so that the
+// broadcasts' addresses are constant displacements from one pointer.
+template <class S, int NVC, int P, int PAIRS>
 inline void conv_block(const ConvJob &c, const std::uint32_t *const *rows, int xl, float *out, int cv0,
                        int store_count) {
   using V = typename S::V;
   using B = typename S::B;
+  const int pairs = PAIRS ? PAIRS : c.pairs;
   V acc[P][NVC];
 #pragma GCC unroll 8
   for (int j = 0; j < NVC; ++j) {
@@ -163,9 +171,12 @@ inline void conv_block(const ConvJob &c, const std::uint32_t *const *rows, int x
   }
   for (int ky = 0; ky < c.kh; ++ky)
     for (int kx = 0; kx < c.kw; ++kx) {
-      const std::uint32_t *in = rows[ky] + std::ptrdiff_t(xl + kx) * c.pairs;
-      const std::uint32_t *k = c.weights + std::ptrdiff_t(ky * c.kw + kx) * c.pairs * c.co_stride + cv0 * S::W;
-      for (int j2 = 0; j2 < c.pairs; ++j2, k += c.co_stride) {
+      const std::uint32_t *in = rows[ky] + std::ptrdiff_t(xl + kx) * pairs;
+      const std::uint32_t *k = c.weights + std::ptrdiff_t(ky * c.kw + kx) * pairs * c.co_stride + cv0 * S::W;
+      // Not unrolled: one pointer steps through the pairs, the pixels are displacements.
+#pragma GCC unroll 1
+      for (int j2 = 0; j2 < pairs; ++j2, k += c.co_stride) {
+        const std::uint32_t *ip = in + j2;
         B wv[NVC];
 #pragma GCC unroll 8
         for (int j = 0; j < NVC; ++j)
@@ -174,7 +185,7 @@ inline void conv_block(const ConvJob &c, const std::uint32_t *const *rows, int x
         for (int p = 0; p < P; ++p)
 #pragma GCC unroll 8
           for (int j = 0; j < NVC; ++j)
-            acc[p][j] = S::dp(acc[p][j], wv[j], in + p * c.pairs + j2);
+            acc[p][j] = S::dp(acc[p][j], wv[j], ip + p * pairs);
       }
     }
 #pragma GCC unroll 16
@@ -186,7 +197,7 @@ inline void conv_block(const ConvJob &c, const std::uint32_t *const *rows, int x
 }
 
 // One output row of a chunk (`cols` pixels from output column x0) for every channel vector.
-template <class S>
+template <class S, int PAIRS>
 void conv_row(const ConvJob &c, const std::uint32_t *const *rows, float *out_row, int cols) {
   const int vectors = c.co_stride / S::W;
   int cv = 0;
@@ -196,15 +207,15 @@ void conv_row(const ConvJob &c, const std::uint32_t *const *rows, float *out_row
     const int store_count = c.out_pixel_stride - cv * S::W;
     cover_row<S::kConvPixels2>(
         cols,
-        [&](int x) { conv_block<S, 2, S::kConvPixels2>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); },
-        [&](int x) { conv_block<S, 2, 1>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); });
+        [&](int x) { conv_block<S, 2, S::kConvPixels2, PAIRS>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); },
+        [&](int x) { conv_block<S, 2, 1, PAIRS>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); });
   }
   if (cv < vectors) {
     const int store_count = c.out_pixel_stride - cv * S::W;
     cover_row<S::kConvPixels1>(
         cols,
-        [&](int x) { conv_block<S, 1, S::kConvPixels1>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); },
-        [&](int x) { conv_block<S, 1, 1>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); });
+        [&](int x) { conv_block<S, 1, S::kConvPixels1, PAIRS>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); },
+        [&](int x) { conv_block<S, 1, 1, PAIRS>(c, rows, x, out_row + x * c.out_pixel_stride, cv, store_count); });
   }
 }
 
@@ -233,10 +244,11 @@ void conv2d(const Conv2dArgs &a) {
       for (int ky = 0; ky < w.kh; ++ky)
         rows[ky] = slot(y + ky);
       float *out_row = a.out.at(x0, y);
+      // The network's wide inputs (64 channels: 32 pairs) with a constant stride.
       if (w.co_stride % Z16::W == 0)
-        conv_row<Z16>(c, rows, out_row, cols);
+        c.pairs == 32 ? conv_row<Z16, 32>(c, rows, out_row, cols) : conv_row<Z16, 0>(c, rows, out_row, cols);
       else
-        conv_row<Y8>(c, rows, out_row, cols);
+        c.pairs == 32 ? conv_row<Y8, 32>(c, rows, out_row, cols) : conv_row<Y8, 0>(c, rows, out_row, cols);
     }
   }
 }
@@ -251,11 +263,12 @@ struct MosaicJob {
 
 // P pixels (P even, or 1) from even chunk column xl of output row y (global column
 // xg = chunk start + xl, also even): pixel p has column parity p & 1.
-template <class S, int NVC, int P>
+template <class S, int NVC, int P, int PAIRS>
 inline void mosaic_block(const MosaicConvArgs &a, const MosaicJob &m, const std::uint32_t *const *rows, int xl,
                          int xg, int y, int cv0) {
   using V = typename S::V;
   using B = typename S::B;
+  const int pairs = PAIRS ? PAIRS : m.pairs;
   const int pr = 2 * (y & 1);
   const std::uint32_t *ke = m.weights[pr] + cv0 * S::W, *ko = m.weights[pr + 1] + cv0 * S::W;
   V acc[P][NVC];
@@ -269,9 +282,11 @@ inline void mosaic_block(const MosaicConvArgs &a, const MosaicJob &m, const std:
   }
   for (int dy = 0; dy < 2; ++dy)
     for (int dx = 0; dx < 2; ++dx) {
-      const std::uint32_t *in = rows[dy] + std::ptrdiff_t(xl + dx) * m.pairs;
-      const std::ptrdiff_t tap = std::ptrdiff_t(dy * 2 + dx) * m.pairs * m.co_stride;
-      for (int j2 = 0; j2 < m.pairs; ++j2) {
+      const std::uint32_t *in = rows[dy] + std::ptrdiff_t(xl + dx) * pairs;
+      const std::ptrdiff_t tap = std::ptrdiff_t(dy * 2 + dx) * pairs * m.co_stride;
+#pragma GCC unroll 1
+      for (int j2 = 0; j2 < pairs; ++j2) {
+        const std::uint32_t *ip = in + j2;
         B we[NVC], wo[NVC];
 #pragma GCC unroll 8
         for (int j = 0; j < NVC; ++j) {
@@ -282,7 +297,7 @@ inline void mosaic_block(const MosaicConvArgs &a, const MosaicJob &m, const std:
         for (int p = 0; p < P; ++p)
 #pragma GCC unroll 8
           for (int j = 0; j < NVC; ++j)
-            acc[p][j] = S::dp(acc[p][j], p & 1 ? wo[j] : we[j], in + p * m.pairs + j2);
+            acc[p][j] = S::dp(acc[p][j], p & 1 ? wo[j] : we[j], ip + p * pairs);
       }
     }
   const std::ptrdiff_t row = std::ptrdiff_t(y >> 1) * a.out_cell_row_stride;
@@ -298,7 +313,7 @@ inline void mosaic_block(const MosaicConvArgs &a, const MosaicJob &m, const std:
 }
 
 // `cols` output pixels of row y from even column x0 (chunk column 0), every channel vector.
-template <class S, int NVC>
+template <class S, int NVC, int PAIRS>
 void mosaic_span(const MosaicConvArgs &a, const MosaicJob &m, const std::uint32_t *const *rows, int x0, int cols,
                  int y, int cv) {
   constexpr int P = NVC == 1 ? S::kMosaicPixels1 : S::kMosaicPixels2;
@@ -306,33 +321,33 @@ void mosaic_span(const MosaicConvArgs &a, const MosaicJob &m, const std::uint32_
   if (cols < P) {
     int x = 0;
     for (; x + 2 <= cols; x += 2)
-      mosaic_block<S, NVC, 2>(a, m, rows, x, x0 + x, y, cv);
+      mosaic_block<S, NVC, 2, PAIRS>(a, m, rows, x, x0 + x, y, cv);
     if (x < cols)
-      mosaic_block<S, NVC, 1>(a, m, rows, x, x0 + x, y, cv);
+      mosaic_block<S, NVC, 1, PAIRS>(a, m, rows, x, x0 + x, y, cv);
     return;
   }
   int x = 0;
   for (; x + P <= cols; x += P)
-    mosaic_block<S, NVC, P>(a, m, rows, x, x0 + x, y, cv);
+    mosaic_block<S, NVC, P, PAIRS>(a, m, rows, x, x0 + x, y, cv);
   if (x < cols) {
     // Blocks start on even columns (parity): the shifted last block may end one short of
     // an odd width, whose last pixel is on an even column.
     const int last = (cols - P) & ~1;
-    mosaic_block<S, NVC, P>(a, m, rows, last, x0 + last, y, cv);
+    mosaic_block<S, NVC, P, PAIRS>(a, m, rows, last, x0 + last, y, cv);
     if (last + P < cols)
-      mosaic_block<S, NVC, 1>(a, m, rows, cols - 1, x0 + cols - 1, y, cv);
+      mosaic_block<S, NVC, 1, PAIRS>(a, m, rows, cols - 1, x0 + cols - 1, y, cv);
   }
 }
 
-template <class S>
+template <class S, int PAIRS>
 void mosaic_row(const MosaicConvArgs &a, const MosaicJob &m, const std::uint32_t *const *rows, int x0, int cols,
                 int y) {
   const int vectors = (m.cout + S::W - 1) / S::W;
   int cv = 0;
   for (; cv + 2 <= vectors; cv += 2)
-    mosaic_span<S, 2>(a, m, rows, x0, cols, y, cv);
+    mosaic_span<S, 2, PAIRS>(a, m, rows, x0, cols, y, cv);
   if (cv < vectors)
-    mosaic_span<S, 1>(a, m, rows, x0, cols, y, cv);
+    mosaic_span<S, 1, PAIRS>(a, m, rows, x0, cols, y, cv);
 }
 
 void mosaic_conv(const MosaicConvArgs &a) {
@@ -367,10 +382,11 @@ void mosaic_conv(const MosaicConvArgs &a) {
       convert_row(a.in, x0, y + 1, in_cols, w0.cin, slot(y + 1));
       rows[0] = slot(y);
       rows[1] = slot(y + 1);
+      // The network's block 1 (16 channels: 8 pairs) with a constant stride.
       if (w0.co_stride % Z16::W == 0)
-        mosaic_row<Z16>(a, m, rows, x0, cols, y);
+        pairs == 8 ? mosaic_row<Z16, 8>(a, m, rows, x0, cols, y) : mosaic_row<Z16, 0>(a, m, rows, x0, cols, y);
       else
-        mosaic_row<Y8>(a, m, rows, x0, cols, y);
+        pairs == 8 ? mosaic_row<Y8, 8>(a, m, rows, x0, cols, y) : mosaic_row<Y8, 0>(a, m, rows, x0, cols, y);
     }
   }
 }
