@@ -58,6 +58,8 @@ const MethodOption kMethodOptions[] = {
     {"model", "pfadn", [](const std::string &m) { return m == "pfadn"; }},
     // A classical method runs one frame on one worker (demosaic/per_worker_demosaicer.h).
     {"threads", "pfadn", [](const std::string &m) { return m == "pfadn"; }},
+    // The classical methods compute in fp32 (kernels/precision.h is the PFADN layers').
+    {"precision", "pfadn", [](const std::string &m) { return m == "pfadn"; }},
 };
 
 } // namespace
@@ -78,6 +80,10 @@ int demosaic_command(Args args) {
               "90-45/135-0");
   p.add_value("bits", "N", "significant bits of a 16-bit file, e.g. 12 (default: the file's depth)");
   p.add_value("threads", "N", "worker threads (method pfadn only; default: all cores)");
+  p.add_value("precision", "P",
+              "arithmetic of the PFADN layers: " + std::string(polar::kernels::precision_names()) +
+                  " (method pfadn only; bf16 needs a CPU with AVX512_BF16; docs/accuracy.md gives its loss)",
+              "fp32");
   p.add_value("max-pixels", "N",
               "refuse an input or truth file whose header declares more than N pixels, before decoding it",
               std::to_string(polar::kDefaultMaxImagePixels));
@@ -109,6 +115,15 @@ int demosaic_command(Args args) {
     settings.model = *model;
   if (auto threads = p.integer("threads", 1, 256, error))
     settings.threads = int(*threads);
+  if (auto precision = p.value("precision")) {
+    const auto parsed = polar::kernels::parse_precision(*precision);
+    if (!parsed)
+      return p.usage_error("--precision '" + *precision + "' is not " +
+                           (*precision == "int8" ? "available in this build (no int8 PFADN kernels yet); use one of "
+                                                 : "one of ") +
+                           std::string(polar::kernels::precision_names()));
+    settings.precision = *parsed;
+  }
   polar::MosaicFileOptions file_options;
   if (auto bits = p.integer("bits", 1, 16, error))
     file_options.bits = int(*bits);
@@ -169,7 +184,10 @@ int demosaic_command(Args args) {
     return fail(s.message());
 
   std::cout << "demosaiced " << mosaic->width() << "x" << mosaic->height() << " with "
-            << (*demosaicer)->description().method << " in " << std::fixed << std::setprecision(1) << ms << " ms -> " << dir
+            << (*demosaicer)->description().method
+            << (settings.method == "pfadn" ? " (" + std::string(polar::kernels::precision_name(settings.precision)) + ")"
+                                           : std::string())
+            << " in " << std::fixed << std::setprecision(1) << ms << " ms -> " << dir
             << "\n";
   if (auto truth = p.value("truth-dir"))
     return compare_with_truth(*truth, planes, (*demosaicer)->description().method, file_options.limits);

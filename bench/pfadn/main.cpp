@@ -6,7 +6,7 @@
 // training/pfadn_torch.py), with ratios.
 //
 //   polar-pfadn-bench [--model FILE] [--runs N] [--width W --height H] [--tile T|WxH]
-//                     [--threads 1,2] [--tiers avx512,avx2,generic] [--reference]
+//                     [--threads 1,2] [--tiers avx512,avx512-bf16,avx2,generic] [--reference]
 //                     [--baseline-runs N] [--torch-runs N] [--no-opencv] [--no-torch]
 //                     [--torch-script PATH]
 //
@@ -68,17 +68,29 @@ int main(int argc, char **argv) {
   std::vector<const kernels::PfadnLayerKernels *> tiers;
   std::vector<std::string> wanted = o.tiers;
   if (wanted.empty())
-    wanted = {"avx512", "avx2", "generic"};
+    wanted = {"avx512", "avx512-bf16", "avx2", "generic"};
   for (const std::string &name : wanted) {
-    const auto t = kernels::parse_tier(name);
+    // "<tier>-bf16": that tier's set in bf16 (kernels/kernel_set.h, with_precision).
+    const bool bf16 = name.size() > 5 && name.compare(name.size() - 5, 5, "-bf16") == 0;
+    const auto t = kernels::parse_tier(bf16 ? name.substr(0, name.size() - 5) : name);
     if (!t) {
-      std::fprintf(stderr, "polar-pfadn-bench: unknown tier '%s' (avx512, avx2, generic)\n", name.c_str());
+      std::fprintf(stderr, "polar-pfadn-bench: unknown tier '%s' (avx512, avx512-bf16, avx2, generic)\n",
+                   name.c_str());
       return 2;
     }
     const std::optional<kernels::KernelSet> set = kernels::kernel_set_for(*t);
     if (!set) {
       std::printf("tier %-9s skipped: %s\n", name.c_str(),
                   kernels::tier_supported(*t) ? "not compiled" : "not supported by this CPU");
+      continue;
+    }
+    if (bf16) {
+      const auto in_bf16 = kernels::with_precision(*set, kernels::Precision::Bf16);
+      if (!in_bf16.ok()) {
+        std::printf("tier %-9s skipped: %s\n", name.c_str(), in_bf16.message().c_str());
+        continue;
+      }
+      tiers.push_back(in_bf16->pfadn_layers);
       continue;
     }
     tiers.push_back(set->pfadn_layers);
@@ -89,14 +101,14 @@ int main(int argc, char **argv) {
   PolarPlanes planes;
   RawOutputs best_raw;
   std::vector<std::pair<int, EngineTiming>> best_ms; // (threads, timing) of the best tier
-  std::printf("%-10s %7s %11s %11s %9s %13s\n", "tier", "threads", "ms/frame", "min ms", "GFLOP/s", "CPU ms/frame");
+  std::printf("%-12s %7s %11s %11s %9s %13s\n", "tier", "threads", "ms/frame", "min ms", "GFLOP/s", "CPU ms/frame");
   for (std::size_t i = 0; i < tiers.size(); ++i)
     for (int threads : o.threads) {
       auto engine = make_engine(*model, *tiers[i], threads, o.tile, o.tile_height);
       RawOutputs raw;
       const bool slow = tiers[i] == &kernels::pfadn_layers_reference();
       const EngineTiming t = time_engine(*engine, mosaic, slow ? 1 : o.runs, planes, raw);
-      std::printf("%-10s %7d %11.1f %11.1f %9.1f %13.1f\n", tiers[i]->name, threads, t.median_ms, t.min_ms,
+      std::printf("%-12s %7d %11.1f %11.1f %9.1f %13.1f\n", tiers[i]->name, threads, t.median_ms, t.min_ms,
                   gflop / (t.median_ms / 1e3), t.cpu_ms);
       std::fflush(stdout);
       if (i == 0) {
