@@ -68,7 +68,30 @@ void compute_dolp(const Model &model, const ImageF &mosaic, const TilePlan &plan
   for (int o = oy.begin; o < oy.end; ++o) {
     const CubicTaps tap = cubic_taps(o, cells_y, cy.begin);
     float *dst = dolp_out + std::size_t(o - oy.begin) * out_stride;
-    for (int x = 0; x < ox.size(); ++x) {
+    int x = 0;
+#if defined(__SSE2__)
+    {
+      // Four columns at a time, the scalar loop's operations in its order (0 + w0 r0 + ...).
+      const float *r[4];
+      __m128 wk[4];
+      for (int k = 0; k < 4; ++k) {
+        r[k] = rows + std::size_t(tap.index[k]) * ox.size();
+        wk[k] = _mm_set1_ps(tap.weight[k]);
+      }
+      const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+      for (; x + 4 <= ox.size(); x += 4) {
+        __m128 s = zero;
+        for (int k = 0; k < 4; ++k)
+          s = _mm_add_ps(s, _mm_mul_ps(wk[k], _mm_loadu_ps(r[k] + x)));
+        // std::clamp(s, 0, 1): 0 where s < 0, else 1 where 1 < s, else s (NaN stays NaN).
+        const __m128 below = _mm_cmplt_ps(s, zero), above = _mm_cmplt_ps(one, s);
+        s = _mm_or_ps(_mm_and_ps(above, one), _mm_andnot_ps(above, s));
+        s = _mm_andnot_ps(below, s);
+        _mm_storeu_ps(dst + x, s);
+      }
+    }
+#endif
+    for (; x < ox.size(); ++x) {
       float s = 0.0f;
       for (int k = 0; k < 4; ++k)
         s += tap.weight[k] * rows[std::size_t(tap.index[k]) * ox.size() + x];
