@@ -144,6 +144,7 @@ def run_one(args, threads, precision, overload, serial):
             while time.monotonic() < deadline:
                 sub.receive()
             records = []
+            st0, t0 = status(control_pb2, control), time.monotonic()
             deadline = time.monotonic() + args.seconds
             while time.monotonic() < deadline:
                 header, _planes = sub.receive()
@@ -151,7 +152,8 @@ def run_one(args, threads, precision, overload, serial):
             lost_after_publishing = sub.lost
         finally:
             sub.close()
-        st = status(control_pb2, control)
+        st, t1 = status(control_pb2, control), time.monotonic()
+        camera_fps = (st.frames_received - st0.frames_received) / (t1 - t0)
     finally:
         if daemon:
             daemon.close()
@@ -179,6 +181,7 @@ def run_one(args, threads, precision, overload, serial):
     return {
         "threads": threads, "precision": precision, "overload": overload,
         "frames": len(records), "fps": (len(records) - 1) / span if span > 0 else float("nan"),
+        "camera_fps": camera_fps,
         "p50": percentile(latencies, 0.5), "p99": percentile(latencies, 0.99), "max": max(latencies),
         "drops": drops, "out_of_order": out_of_order, "lost_after_publishing": lost_after_publishing,
         "processing_p50": st.processing.p50_ns / 1e6, "processing_p99": st.processing.p99_ns / 1e6,
@@ -191,6 +194,7 @@ def print_result(r, camera_fps):
     skipped = d.pop("skipped_frames", 0)
     causes = ", ".join("%s %d" % (k, v) for k, v in d.items())
     period = 1000.0 / camera_fps
+    print("  camera delivered %.2f fps to polard (status frames_received over the window)" % r["camera_fps"])
     print("  published %.2f fps over %d frames; latency p50 %.0f ms, p99 %.0f ms, max %.0f ms "
           "(bound: processing p99 + 2 camera periods = %.0f ms)"
           % (r["fps"], r["frames"], r["p50"], r["p99"], r["max"], r["processing_p99"] + 2 * period))
@@ -250,14 +254,17 @@ def main():
     # Amdahl fit of the processing time per frame: T(n) = T1 * (s + (1 - s) / n) through the
     # 1- and 2-thread figures of each precision (same overload policy, the first given).
     print()
+    first_overload = args.overload.split(",")[0]
     for precision in args.precisions.split(","):
-        by_threads = {r["threads"]: r for r in results if r["precision"] == precision}
+        by_threads = {r["threads"]: r for r in results
+                      if r["precision"] == precision and r["overload"] == first_overload}
         if 1 not in by_threads or 2 not in by_threads:
             continue
         t1, t2 = by_threads[1]["processing_p50"], by_threads[2]["processing_p50"]
         s = min(1.0, max(0.0, 2 * t2 / t1 - 1))
-        print("%s: 1 thread %.0f ms/frame, 2 threads %.0f ms/frame (x%.2f; serial fraction %.2f)"
-              % (precision, t1, t2, t1 / t2, s))
+        print("%s (overload %s): processing p50 1 thread %.0f ms/frame, 2 threads %.0f ms/frame (x%.2f; "
+              "serial fraction %.2f); published %.2f and %.2f fps"
+              % (precision, first_overload, t1, t2, t1 / t2, s, by_threads[1]["fps"], by_threads[2]["fps"]))
         for cores in (1, 2, 4, 8, 16):
             tn = t1 * (s + (1 - s) / cores)
             print("  %2d cores -> %.1f fps (PFADN alone, compute-bound; capped by the camera rate in practice)"
