@@ -96,15 +96,20 @@ inline void tc_transpose16(__m512 (&r)[16]) {
 
 // The 25 tap planes of `cells` input cells starting at `in` (pixel stride ps) into
 // q[t * kTcRowFloats + cell], whole blocks of 16 (cells past `cells` compute zeros).
-inline void tc_products(const float *in, int ps, int cells, int cin, const float *kernel, float *q) {
+// `taps`: the weights repacked as taps[ci * 25 + t], so that the 25 broadcasts of one
+// input channel address one register plus constant displacements.
+inline void tc_products(const float *in, int ps, int cells, int cin, const float *taps, float *q) {
   alignas(64) float planar[kTcMaxChannels * kTcBlock];
   for (int c0 = 0; c0 < cells; c0 += kTcBlock) {
     const int n = std::min(kTcBlock, cells - c0);
     for (int cv = 0; cv < cin; cv += 16) {
+      // Cells past `cells` load nothing (zero mask) from a clamped address: no branch,
+      // so the 16 rows stay in registers.
       __m512 r[16];
 #pragma GCC unroll 16
       for (int k = 0; k < 16; ++k)
-        r[k] = k < n ? _mm512_loadu_ps(in + std::ptrdiff_t(c0 + k) * ps + cv) : _mm512_setzero_ps();
+        r[k] = _mm512_maskz_loadu_ps(k < n ? __mmask16(0xffff) : __mmask16(0),
+                                     in + std::ptrdiff_t(c0 + std::min(k, n - 1)) * ps + cv);
       tc_transpose16(r);
 #pragma GCC unroll 16
       for (int k = 0; k < 16; ++k)
@@ -116,10 +121,10 @@ inline void tc_products(const float *in, int ps, int cells, int cin, const float
       acc[t] = _mm512_setzero_ps();
     for (int ci = 0; ci < cin; ++ci) {
       const __m512 v = _mm512_load_ps(planar + ci * kTcBlock);
-      const float *k = kernel + ci;
+      const float *k = taps + ci * 25;
 #pragma GCC unroll 25
       for (int t = 0; t < 25; ++t)
-        acc[t] = _mm512_fmadd_ps(v, _mm512_set1_ps(k[std::ptrdiff_t(t) * cin]), acc[t]);
+        acc[t] = _mm512_fmadd_ps(v, _mm512_set1_ps(k[t]), acc[t]);
     }
 #pragma GCC unroll 25
     for (int t = 0; t < 25; ++t)
@@ -167,6 +172,10 @@ bool transposed_taps(const TransposedConvArgs &a) {
   const int cells_x = a.out.width / 2, cells_y = a.out.height / 2;
   // Three rows of 25 tap planes; zeroed once so that the block read past the last
   // product cell (masked off in the store) never reads uninitialised memory.
+  alignas(64) float taps[kTcMaxChannels * 25];
+  for (int ci = 0; ci < cin; ++ci)
+    for (int t = 0; t < 25; ++t)
+      taps[ci * 25 + t] = a.kernel[std::ptrdiff_t(t) * cin + ci];
   alignas(64) float ring[3][25 * kTcRowFloats];
   std::fill(&ring[0][0], &ring[0][0] + 3 * 25 * kTcRowFloats, 0.0f);
   constexpr int kStrip = kTcStripCells - 2; // output cells per strip
@@ -174,7 +183,7 @@ bool transposed_taps(const TransposedConvArgs &a) {
     const int out_cells = std::min(kStrip, cells_x - s0);
     const int in_cells = out_cells + 2;
     auto products = [&](int row) {
-      tc_products(a.in.at(s0, row), a.in.pixel_stride, in_cells, cin, a.kernel, ring[row % 3]);
+      tc_products(a.in.at(s0, row), a.in.pixel_stride, in_cells, cin, taps, ring[row % 3]);
     };
     products(0);
     products(1);
