@@ -265,6 +265,9 @@ def main():
         print("%s (overload %s): processing p50 1 thread %.0f ms/frame, 2 threads %.0f ms/frame (x%.2f; "
               "serial fraction %.2f); published %.2f and %.2f fps"
               % (precision, first_overload, t1, t2, t1 / t2, s, by_threads[1]["fps"], by_threads[2]["fps"]))
+        if t2 >= t1:
+            print("  2 threads were not faster than 1 here (other load on the cores?): no extrapolation")
+            continue
         for cores in (1, 2, 4, 8, 16):
             tn = t1 * (s + (1 - s) / cores)
             print("  %2d cores -> %.1f fps (PFADN alone, compute-bound; capped by the camera rate in practice)"
