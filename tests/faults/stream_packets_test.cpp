@@ -244,7 +244,8 @@ private:
 
 std::uint64_t total_drops(const v1::DropCounters &d) {
   return d.incomplete_buffers() + d.buffer_timeouts() + d.buffer_underruns() + d.buffer_errors() +
-         d.frame_id_gaps() + d.queue_full() + d.processing_errors() + d.publish_errors();
+         d.frame_id_gaps() + d.queue_full() + d.processing_errors() + d.publish_errors() +
+         d.skipped_frames(); // passed over for a newer frame ([demosaic] overload = latest)
 }
 
 // Pinned: the camera reports its stream source port (GigE Vision SCSP0), so polard's stream
