@@ -119,6 +119,16 @@ int main(int argc, char **argv) {
     std::cerr << "polard: " << config_file << ": " << security.message() << "\n";
     return 1;
   }
+  // A reduced [demosaic] precision this CPU or build cannot run fails here, for
+  // --check-config too, naming why (kernels/kernel_set.h, with_precision); the pipeline's
+  // factory refuses it the same way on a reload.
+  if (config->demosaic.method == "pfadn" && config->demosaic.precision != polar::kernels::Precision::Fp32)
+    if (auto layers = polar::kernels::with_precision(polar::kernels::select_kernel_set(), config->demosaic.precision);
+        !layers.ok()) {
+      std::cerr << "polard: " << config_file << ": [demosaic] precision = "
+                << polar::kernels::precision_name(config->demosaic.precision) << ": " << layers.message() << "\n";
+      return 1;
+    }
   if (check_only) {
     std::cout << config_file << ": valid\n";
     return 0;
@@ -133,6 +143,9 @@ int main(int argc, char **argv) {
   const polar::kernels::KernelSet kernels = polar::kernels::select_kernel_set();
   if (!kernels.override_note.empty())
     polar::log_warning("polard", "kernels: " + kernels.override_note);
+  if (config->demosaic.method == "pfadn")
+    polar::log_info("polard", "kernels: " + std::string(kernels.tier_name()) + ", PFADN layers in " +
+                                  std::string(polar::kernels::precision_name(config->demosaic.precision)));
 
   // Only the camera worker opens the packet socket CAP_NET_RAW is granted for; polard keeps
   // it for the workers it starts, out of its own effective set (before any thread exists).

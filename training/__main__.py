@@ -176,9 +176,12 @@ def cmd_evaluate(a):
                                                            " ".join(shlex.quote(x) for x in a.argv[1:]))
     if a.command_text:
         command = a.command_text
+    precisions = [x for x in a.precisions.split(",") if x]
+    if "fp32" not in precisions:
+        precisions.insert(0, "fp32")  # the reduced precisions' loss is against fp32
     rows, text = evaluate.run(a.set_dir, a.output, a.count, (a.size, a.size), models, not a.no_default,
                               None if a.no_keras else a.keras_dir, a.threads, command,
-                              log=lambda s: print(s, file=sys.stderr, flush=True))
+                              log=lambda s: print(s, file=sys.stderr, flush=True), precisions=precisions)
     print(text)
 
 
@@ -281,6 +284,9 @@ def main(argv=None):
                    help="import and evaluate the authors' *.h5 found here (skipped when absent)")
     p.add_argument("--no-keras", action="store_true")
     p.add_argument("--threads", type=int, default=1, help="pfadn engine threads")
+    p.add_argument("--precisions", default="fp32",
+                   help="PFADN layer precisions to evaluate, e.g. fp32,bf16 (polarctl demosaic --precision); "
+                        "each reduced one gets its loss against fp32")
     p.add_argument("--command-text", default=None, help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_evaluate)
 

@@ -67,13 +67,16 @@ def methods():
     return []
 
 
-def demosaic_file(input_path, out_dir, method, model=None, phase=(0, 0), threads=1, all_planes=False):
+def demosaic_file(input_path, out_dir, method, model=None, phase=(0, 0), threads=1, all_planes=False,
+                  precision=None):
     args = ["demosaic", "--input", input_path, "--output-dir", out_dir, "--method", method,
             "--phase", phase_text(phase), "--no-previews"]
     if method == "pfadn":
         args += ["--threads", threads]
         if model is not None:
             args += ["--model", model]
+        if precision is not None:
+            args += ["--precision", precision]
     if all_planes:
         args.append("--all-planes")
     run(args)

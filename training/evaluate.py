@@ -63,15 +63,16 @@ def make_eval_set(directory, count=32, size=(256, 256), seed=0):
     return index
 
 
-def evaluate_method(set_dir, index, method, model=None, threads=1):
-    """Per-image metrics.Quality of one method (and model) over the set, and per image the
-    least-squares S0 gain with the S0 PSNR after it ([(gain, psnr_db)])."""
+def evaluate_method(set_dir, index, method, model=None, threads=1, precision="fp32"):
+    """Per-image metrics.Quality of one method (and model, in one precision of the PFADN
+    layers) over the set, and per image the least-squares S0 gain with the S0 PSNR after it
+    ([(gain, psnr_db)])."""
     out, gains = [], []
     with tempfile.TemporaryDirectory(prefix="polar-eval-") as tmp:
         for img in index["images"]:
             sub = Path(set_dir) / img["dir"]
             planes = engine_cli.demosaic_file(sub / "mosaic.tiff", Path(tmp) / img["dir"], method, model,
-                                              threads=threads)
+                                              threads=threads, precision=None if precision == "fp32" else precision)
             truth = {k: engine_cli.read_float_tiff(sub / ("truth_%s.tiff" % k)) for k in ("s0", "aolp", "dolp")}
             out.append(metrics.measure(planes["intensity"], planes["aolp"], planes["dolp"],
                                        truth["s0"], truth["aolp"], truth["dolp"]))
@@ -101,8 +102,13 @@ def import_keras_models(keras_dir, work_dir):
     return out
 
 
+def precision_label(label, precision):
+    """The row of a model in a precision: fp32 keeps the model's own label."""
+    return label if precision == "fp32" else "%s, %s" % (label, precision)
+
+
 def run(set_dir, output=None, count=32, size=(256, 256), models=(), include_default=True, keras_dir=None,
-        threads=1, command=None, log=print):
+        threads=1, command=None, log=print, precisions=("fp32",)):
     if not engine_cli.available():
         raise engine_cli.EngineError("polarctl not found at %s" % engine_cli.polarctl_path())
     index = make_eval_set(set_dir, count, size)
@@ -121,12 +127,14 @@ def run(set_dir, output=None, count=32, size=(256, 256), models=(), include_defa
         model_list += import_keras_models(keras_dir, work)
         provenance = {}
         for label, path in model_list:
-            t = time.time()
             m = model_file.load_model_file(path)
             provenance[label] = m
-            rows.append((label, summarise(evaluate_method(set_dir, index, "pfadn", path, threads))))
-            log("%-40s %6.1f s" % (label, time.time() - t))
-    text = render(rows, index, set_dir, provenance, command)
+            for precision in precisions:
+                t = time.time()
+                rows.append((precision_label(label, precision),
+                             summarise(evaluate_method(set_dir, index, "pfadn", path, threads, precision))))
+                log("%-40s %6.1f s" % (precision_label(label, precision), time.time() - t))
+    text = render(rows, index, set_dir, provenance, command, precisions)
     if output:
         Path(output).parent.mkdir(parents=True, exist_ok=True)
         Path(output).write_text(text)
@@ -149,7 +157,28 @@ def acceptance(rows):
     return psnr_gain, ratio, psnr_gain >= 1.0 and ratio <= 0.6
 
 
-def render(rows, index, set_dir, provenance, command):
+# The issue's bound on a reduced precision's loss against fp32 (issue 20).
+PRECISION_BOUND_DB = 0.05
+PRECISION_BOUND_DEG = 0.05
+
+
+def precision_losses(rows, provenance, precisions):
+    """[(model label, precision, S0 PSNR loss dB, AoLP MAE (DoLP >= 0.05) loss deg, within)]:
+    fp32's mean minus the precision's for PSNR, the precision's minus fp32's for the MAE."""
+    by = dict(rows)
+    out = []
+    for label in provenance:
+        for precision in precisions:
+            if precision == "fp32" or label not in by or precision_label(label, precision) not in by:
+                continue
+            ref, red = by[label], by[precision_label(label, precision)]
+            db = ref["s0_psnr_db"][0] - red["s0_psnr_db"][0]
+            deg = red["aolp_mae_deg_masked"][0] - ref["aolp_mae_deg_masked"][0]
+            out.append((label, precision, db, deg, db <= PRECISION_BOUND_DB and deg <= PRECISION_BOUND_DEG))
+    return out
+
+
+def render(rows, index, set_dir, provenance, command, precisions=("fp32",)):
     kinds = {}
     for img in index["images"]:
         k = img["source"].split(":")[0]
@@ -214,5 +243,20 @@ def render(rows, index, set_dir, provenance, command):
         lines += ["", "## Acceptance (issue 5)", "",
                   "Default model vs bicubic: %+.2f dB S0 PSNR (needs >= +1 dB); AoLP MAE (DoLP >= 0.05) = %.3f x "
                   "bilinear's (needs <= 0.6): **%s**." % (gain, ratio, "pass" if ok else "FAIL")]
+    losses = precision_losses(rows, provenance, precisions)
+    if losses:
+        lines += ["", "## Reduced precision (issue 20)", "",
+                  "The PFADN rows marked with a precision ran the same model with the layers in that precision "
+                  "(`polarctl demosaic --precision`, `[demosaic] precision`); unmarked PFADN rows are fp32. bf16: "
+                  "the convolutions kernels/pfadn_layers_bf16.h covers take bf16 inputs and weights (round to "
+                  "nearest even) with fp32 accumulation; the other layers stay fp32. Loss against fp32 = the "
+                  "difference of the means above; the bound is <= %.2f dB S0 PSNR and <= %.2f° AoLP MAE "
+                  "(DoLP >= 0.05). These figures are measured here only: which layers run in bf16 was chosen on "
+                  "images of the training split, never on this set." % (PRECISION_BOUND_DB, PRECISION_BOUND_DEG),
+                  "",
+                  "| Model | Precision | S0 PSNR loss (dB) | AoLP MAE loss (°), DoLP >= 0.05 | Within the bound |",
+                  "|---:|:---:|:---:|:---:|:---:|"]
+        for label, precision, db, deg, ok in losses:
+            lines.append("| %s | %s | %.3f | %.3f | %s |" % (label, precision, db, deg, "yes" if ok else "**no**"))
     lines += ["", "Written %s (%s, %d CPU cores)." % (model_file.today(), platform.machine(), os.cpu_count() or 0), ""]
     return "\n".join(lines)
