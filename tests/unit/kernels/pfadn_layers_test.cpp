@@ -315,8 +315,10 @@ TEST_P(PfadnLayersTest, PlanarConvsMatchTheReferenceOnTheNetworksLayers) {
   // Row tails of 1..8 pixels past whole vectors, even and odd heights: the avx512 tier
   // computes two rows' tails in one vector.
   for (int width : {17, 18, 20, 22, 24, 66, 68, 70, 72})
-    for (int height : {2, 5})
-      check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 12, width, height, (seed & 1) != 0}, seed++);
+    for (int height : {2, 5}) {
+      const bool relu = (seed & 1) != 0;
+      check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 12, width, height, relu}, seed++);
+    }
   check_planar_conv(tier(), Layouts::PlanarToPlanar, {3, 12, 13, 70, 3, true}, seed++); // groups 12 + 4
   check_planar_conv(tier(), Layouts::PlanarToPlanar, {1, 8, 8, 36, 4, true}, seed++);
   check_planar_conv(tier(), Layouts::HwcToPlanar, {1, 64, 24, 77, 5, true}, seed++);   // int.shrink + ang.reduce
