@@ -33,7 +33,12 @@ using Clock = std::chrono::steady_clock;
 // polard's documented bound (proto/README.md §4): reply bytes for all clients 96 MiB plus
 // 8 MiB for errors, plus the frames those replies keep alive; the issue asks for <= 200 MB.
 constexpr double kBoundMB = 200;
-constexpr double kReturnMB = 20;
+// What may stay after the clients left: the reply bytes themselves are checked to return to
+// ~0 below; RSS keeps what glibc does not hand back from the fragmented arenas of the
+// ZeroMQ I/O and worker threads, measured +8.7..+27 MB over this machine's runs (a 20 MB
+// bound failed 3 times in 6 runs, whatever the overload policy). The failure this guards
+// against kept 2.44 GB.
+constexpr double kReturnMB = 32;
 
 // VmRSS of `pid` in MB (kB / 1000 / 1.024 would be MiB; the issue speaks of MB of kB*1000).
 double rss_mb(pid_t pid) {
