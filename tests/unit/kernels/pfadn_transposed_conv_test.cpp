@@ -17,40 +17,23 @@
 #include "kernels/cpu_tier.h"
 #include "kernels/pfadn_layers.h"
 #include "kernels/reference/pfadn_layers.h"
+#include "layer_test_tensors.h"
 
 namespace {
 
 using namespace polar::kernels;
-
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-constexpr float kSentinel = -12345.0f;
-constexpr int kGuard = 2;
-
-struct Plane {
-  std::vector<float> buffer;
-  TensorView view;
-  Plane(int width, int height, int channels, int pixel_stride, float fill) {
-    const int full = width + 2 * kGuard;
-    buffer.assign(std::size_t(full) * (height + 2 * kGuard) * pixel_stride, fill);
-    view = {buffer.data() + (kGuard * full + kGuard) * pixel_stride, width, height, channels, pixel_stride,
-            std::ptrdiff_t(full) * pixel_stride};
-  }
-};
+using namespace polar::kernels::layer_test;
 
 void check(const PfadnLayerKernels &tier, int cin, int width, int height, unsigned seed) {
   SCOPED_TRACE(::testing::Message() << tier.name << " transposed conv " << cin << "->1 out " << width << "x"
                                     << height);
   std::mt19937 rng(seed);
+  const Tensor in = random_input(width / 2 + 2, height / 2 + 2, cin, round_up_channels(cin), rng);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  Plane in(width / 2 + 2, height / 2 + 2, cin, round_up_channels(cin), kNaN);
-  for (int y = 0; y < in.view.height; ++y)
-    for (int x = 0; x < in.view.width; ++x)
-      for (int c = 0; c < cin; ++c)
-        in.view.at(x, y)[c] = u(rng);
   std::vector<float> kernel(std::size_t(25) * cin);
   for (float &v : kernel)
     v = u(rng) * std::sqrt(3.0f / float(6 * cin));
-  Plane ref(width, height, 1, 1, kSentinel), got(width, height, 1, 1, kSentinel);
+  Tensor ref(width, height, 1, 1, kSentinel), got(width, height, 1, 1, kSentinel);
   TransposedConvArgs a;
   a.in = in.view;
   a.kernel = kernel.data();
@@ -62,8 +45,7 @@ void check(const PfadnLayerKernels &tier, int cin, int width, int height, unsign
   int bad = 0;
   for (std::size_t i = 0; i < ref.buffer.size(); ++i) {
     const float r = ref.buffer[i], g = got.buffer[i];
-    const bool ok = !std::isnan(g) && std::abs(g - r) <= 1e-5f * std::max(1.0f, std::abs(r));
-    if (!ok && ++bad <= 5)
+    if (!close(r, g) && ++bad <= 5)
       ADD_FAILURE() << "element " << i << ": reference " << r << ", tier " << g;
   }
   EXPECT_EQ(bad, 0);
