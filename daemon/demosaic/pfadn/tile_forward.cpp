@@ -113,56 +113,39 @@ struct TileTensors {
   }
 };
 
-// conv from `in` into the computed part of `out`, reading the window around it.
-void run_conv(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
-              const kernels::ConvWeights &w, bool relu) {
+// conv from `in` into the computed part of `out`, reading the window around it, through
+// the kernel entry of the two tensors' layouts (Args: its argument struct; InPart/OutPart:
+// the TileTensors views of that layout, sub/computed for HWC, planar_sub/planar_computed).
+template <class Args, class InPart, class OutPart>
+void run_conv_as(void (*kernel)(const Args &), InPart in_part, OutPart out_part, TileTensors &t, TileTensor in,
+                 TileTensor out, const kernels::ConvWeights &w, bool relu) {
   const int pad = (w.kh - 1) / 2;
   const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
-  kernels::Conv2dArgs a;
-  a.out = t.computed(out);
-  a.in = t.sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
+  Args a;
+  a.out = (t.*out_part)(out);
+  a.in = (t.*in_part)(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
   a.weights = &w;
   a.relu = relu;
-  k.conv2d(a);
+  kernel(a);
   t.zero_outside_image(out);
 }
 
-// The same for the planar entries: planar -> planar, HWC -> planar, planar -> HWC.
+// HWC -> HWC, planar -> planar, HWC -> planar, planar -> HWC.
+void run_conv(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
+              const kernels::ConvWeights &w, bool relu) {
+  run_conv_as(k.conv2d, &TileTensors::sub, &TileTensors::computed, t, in, out, w, relu);
+}
 void run_conv_planar(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
                      const kernels::ConvWeights &w, bool relu) {
-  const int pad = (w.kh - 1) / 2;
-  const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
-  kernels::PlanarConvArgs a;
-  a.out = t.planar_computed(out);
-  a.in = t.planar_sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
-  a.weights = &w;
-  a.relu = relu;
-  k.conv2d_planar(a);
-  t.zero_outside_image(out);
+  run_conv_as(k.conv2d_planar, &TileTensors::planar_sub, &TileTensors::planar_computed, t, in, out, w, relu);
 }
 void run_conv_hwc_to_planar(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
                             const kernels::ConvWeights &w, bool relu) {
-  const int pad = (w.kh - 1) / 2;
-  const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
-  kernels::HwcToPlanarConvArgs a;
-  a.out = t.planar_computed(out);
-  a.in = t.sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
-  a.weights = &w;
-  a.relu = relu;
-  k.conv2d_hwc_to_planar(a);
-  t.zero_outside_image(out);
+  run_conv_as(k.conv2d_hwc_to_planar, &TileTensors::sub, &TileTensors::planar_computed, t, in, out, w, relu);
 }
 void run_conv_planar_to_hwc(const kernels::PfadnLayerKernels &k, TileTensors &t, TileTensor in, TileTensor out,
                             const kernels::ConvWeights &w, bool relu) {
-  const int pad = (w.kh - 1) / 2;
-  const Span ox = t.plan.x.computed[out], oy = t.plan.y.computed[out];
-  kernels::PlanarToHwcConvArgs a;
-  a.out = t.computed(out);
-  a.in = t.planar_sub(in, ox.begin - pad, oy.begin - pad, ox.size() + w.kw - 1, oy.size() + w.kh - 1);
-  a.weights = &w;
-  a.relu = relu;
-  k.conv2d_planar_to_hwc(a);
-  t.zero_outside_image(out);
+  run_conv_as(k.conv2d_planar_to_hwc, &TileTensors::planar_sub, &TileTensors::computed, t, in, out, w, relu);
 }
 
 void copy_pixel(float *dst, const float *src, int floats) { std::memcpy(dst, src, std::size_t(floats) * sizeof(float)); }
