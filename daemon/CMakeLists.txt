@@ -2,6 +2,7 @@
 # folder, one library polar_<layer>, linked only to the layers below it.
 add_subdirectory(core)
 add_subdirectory(kernels)
+add_subdirectory(recording)
 add_subdirectory(demosaic)
 add_subdirectory(model_import)
 add_subdirectory(config)

@@ -15,6 +15,7 @@ set(POLAR_UNIT_LIBS_core polar_core)
 set(POLAR_UNIT_LIBS_kernels polar_kernels polar_demosaic polar_model_import)
 set(POLAR_UNIT_LIBS_demosaic polar_demosaic polar_model_import polar_scene)
 set(POLAR_UNIT_LIBS_scene polar_scene)
+set(POLAR_UNIT_LIBS_recording polar_recording)
 set(POLAR_UNIT_LIBS_model_import polar_model_import)
 set(POLAR_UNIT_LIBS_proto polar_proto)
 set(POLAR_UNIT_LIBS_config polar_config)
@@ -44,7 +45,7 @@ add_dependencies(polar_unit_tests ${POLAR_UNIT_TEST_TARGETS} polar-synth)
 
 file(GLOB POLAR_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 foreach(t ${POLAR_INTEGRATION_TESTS})
-  polar_add_gtest(${t} LABEL integration LIBS polar_camera polar_model_import polar_scene polar_test_support cppzmq)
+  polar_add_gtest(${t} LABEL integration LIBS polar_camera polar_model_import polar_scene polar_recording polar_test_support cppzmq)
 endforeach()
 
 # Fault injection (tests/faults/): hostile packets, clients and files against real processes,

@@ -18,5 +18,5 @@ add_executable(polar-fake-camera
 polar_strict(polar-fake-camera)
 target_include_directories(polar-fake-camera PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(polar-fake-camera PRIVATE polar_scene PkgConfig::ARAVIS PkgConfig::GLIB PkgConfig::GOBJECT)
+target_link_libraries(polar-fake-camera PRIVATE polar_scene polar_recording PkgConfig::ARAVIS PkgConfig::GLIB PkgConfig::GOBJECT)
 set_target_properties(polar-fake-camera PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)

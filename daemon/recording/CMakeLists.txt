@@ -1,0 +1,6 @@
+# recording: polard recordings (HDF5 files of raw mosaics and their metadata,
+# docs/recording.md): the writer, the reader and the writer thread behind a bounded queue.
+polar_layer_library(recording
+  SOURCES
+    recording_names.cpp
+  LIBS hdf5::hdf5 Threads::Threads)
