@@ -8,6 +8,7 @@ polar_layer_library(core
     input_file.cpp
     mosaic_io.cpp
     mosaic_phase.cpp
+    sensor_codes.cpp
     pixel_format.cpp
     staged_files.cpp
     quality_metrics.cpp
