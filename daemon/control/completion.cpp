@@ -19,6 +19,12 @@ void fill_result(Outcome &o, v1::SetFeatureReply r, const std::vector<v1::PlaneK
 void fill_result(Outcome &o, v1::ReloadConfigReply r, const std::vector<v1::PlaneKind> &) {
   *o.reply.mutable_reload_config() = std::move(r);
 }
+void fill_result(Outcome &o, v1::StartRecordingReply r, const std::vector<v1::PlaneKind> &) {
+  *o.reply.mutable_start_recording() = std::move(r);
+}
+void fill_result(Outcome &o, v1::StopRecordingReply r, const std::vector<v1::PlaneKind> &) {
+  *o.reply.mutable_stop_recording() = std::move(r);
+}
 // Runs on the completing thread, so quantising RAW never holds up the server thread.
 void fill_result(Outcome &o, SnapshotFrame frame, const std::vector<v1::PlaneKind> &kinds) {
   std::vector<publish::EncodedPlane> planes;
@@ -106,6 +112,8 @@ template <typename T> bool Completion<T>::expired() const {
 template class Completion<v1::GetFeatureReply>;
 template class Completion<v1::SetFeatureReply>;
 template class Completion<v1::ReloadConfigReply>;
+template class Completion<v1::StartRecordingReply>;
+template class Completion<v1::StopRecordingReply>;
 template class Completion<SnapshotFrame>;
 
 } // namespace polar::control

@@ -68,6 +68,8 @@ private:
 extern template class Completion<v1::GetFeatureReply>;
 extern template class Completion<v1::SetFeatureReply>;
 extern template class Completion<v1::ReloadConfigReply>;
+extern template class Completion<v1::StartRecordingReply>;
+extern template class Completion<v1::StopRecordingReply>;
 extern template class Completion<SnapshotFrame>;
 
 } // namespace polar::control

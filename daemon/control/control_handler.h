@@ -24,6 +24,15 @@ public:
   // name: an identifier; value: set, string <= 4096 bytes, floats finite (checked).
   virtual void set_feature(const v1::SetFeatureRequest &request, Completion<v1::SetFeatureReply> done) = 0;
   virtual void reload_config(const v1::ReloadConfigRequest &request, Completion<v1::ReloadConfigReply> done) = 0;
+  // The daemon-side recorder (issue 19). name: a file name (check_start_recording); what it
+  // may create, where, and whether one runs already is the handler's. A handler without a
+  // recorder answers UNSUPPORTED.
+  virtual void start_recording(const v1::StartRecordingRequest &, Completion<v1::StartRecordingReply> done) {
+    done(ControlError{v1::ERROR_CODE_UNSUPPORTED, "this daemon does not record", "start_recording"});
+  }
+  virtual void stop_recording(const v1::StopRecordingRequest &, Completion<v1::StopRecordingReply> done) {
+    done(ControlError{v1::ERROR_CODE_UNSUPPORTED, "this daemon does not record", "stop_recording"});
+  }
   // Complete with the next complete frame after this call. done.snapshot_planes() says
   // which planes the client wants; the request's timeout is done.deadline().
   virtual void snapshot(Completion<SnapshotFrame> done) = 0;

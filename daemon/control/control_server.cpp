@@ -399,6 +399,14 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
     return start_async<v1::ReloadConfigReply>(
         std::move(envelope), id, false, now + options.request_timeout, {},
         [&](Completion<v1::ReloadConfigReply> c) { handler.reload_config(request.reload_config(), std::move(c)); });
+  case v1::Request::kStartRecording:
+    return start_async<v1::StartRecordingReply>(
+        std::move(envelope), id, false, now + options.request_timeout, {},
+        [&](Completion<v1::StartRecordingReply> c) { handler.start_recording(request.start_recording(), std::move(c)); });
+  case v1::Request::kStopRecording:
+    return start_async<v1::StopRecordingReply>(
+        std::move(envelope), id, false, now + options.request_timeout, {},
+        [&](Completion<v1::StopRecordingReply> c) { handler.stop_recording(request.stop_recording(), std::move(c)); });
   case v1::Request::BODY_NOT_SET:
   default: // parse_request refused these already
     return send_error(std::move(envelope), id, error(v1::ERROR_CODE_INTERNAL, "request body not handled", "body"));

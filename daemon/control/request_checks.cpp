@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -39,6 +40,44 @@ std::optional<ControlError> check_feature_name(const std::string &name, const st
                            "' is not a feature name; accepted: letters, digits and '_', not starting "
                            "with a digit (e.g. ExposureTime)",
                        field);
+  return std::nullopt;
+}
+
+bool is_recording_name(const std::string &name) {
+  auto ends_with = [&](std::string_view suffix) {
+    return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  if (name.empty() || name.size() > kMaxRecordingNameBytes || name.front() == '.')
+    return false;
+  if (!std::all_of(name.begin(), name.end(), [](char c) {
+        return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
+               c == '-';
+      }))
+    return false;
+  return ends_with(".h5") || ends_with(".hdf5");
+}
+
+std::optional<ControlError> check_start_recording(const v1::StartRecordingRequest &r) {
+  const std::string field = "start_recording.name";
+  if (!is_recording_name(r.name())) {
+    // The value is echoed only when short and printable; the rule is what matters.
+    const bool printable = r.name().size() <= 64 && std::all_of(r.name().begin(), r.name().end(), [](char c) {
+                             return c >= 0x20 && c < 0x7f;
+                           });
+    return bad_request(field + (r.name().empty() ? std::string(" is empty") :
+                                printable        ? " '" + r.name() + "' is not a recording file name"
+                                                 : " is not a recording file name") +
+                           "; accepted: a file name (no directory) of 1 to " + std::to_string(kMaxRecordingNameBytes) +
+                           " characters A-Z a-z 0-9 . _ -, not starting with '.', ending in .h5 or .hdf5",
+                       field);
+  }
+  if (!std::isfinite(r.max_seconds()) || r.max_seconds() < 0 || r.max_seconds() > kMaxRecordingSeconds)
+    return bad_request("start_recording.max_seconds is not a number of seconds in [0, 1e7] (0: no limit)",
+                       "start_recording.max_seconds");
+  if (r.compression().size() > kMaxCompressionBytes)
+    return bad_request("start_recording.compression is " + std::to_string(r.compression().size()) +
+                           " bytes long; accepted: none, deflate[:N] or shuffle-deflate[:N]",
+                       "start_recording.compression");
   return std::nullopt;
 }
 
@@ -126,7 +165,9 @@ std::variant<v1::Request, RequestRefusal> parse_request(std::span<const std::uin
   std::optional<ControlError> e;
   switch (request.body_case()) {
   case v1::Request::kStatus:
-  case v1::Request::kReloadConfig: break;
+  case v1::Request::kReloadConfig:
+  case v1::Request::kStopRecording: break;
+  case v1::Request::kStartRecording: e = check_start_recording(request.start_recording()); break;
   case v1::Request::kSnapshot: e = check_snapshot(request.snapshot(), limits); break;
   case v1::Request::kGetFeature: e = check_get_feature(request.get_feature()); break;
   case v1::Request::kSetFeature: e = check_set_feature(request.set_feature()); break;
@@ -134,7 +175,7 @@ std::variant<v1::Request, RequestRefusal> parse_request(std::span<const std::uin
   default:
     e = ControlError{v1::ERROR_CODE_UNSUPPORTED,
                      "request body is not set or is a request kind this daemon does not know; accepted: "
-                     "status, snapshot, get_feature, set_feature, reload_config",
+                     "status, snapshot, get_feature, set_feature, reload_config, start_recording, stop_recording",
                      "body"};
   }
   if (e)

@@ -31,6 +31,17 @@ std::optional<ControlError> check_get_feature(const v1::GetFeatureRequest &reque
 // A feature name and a set value: strings of at most kMaxStringValueBytes, finite floats.
 std::optional<ControlError> check_set_feature(const v1::SetFeatureRequest &request);
 
+// A recording's file name (StartRecordingRequest.name): a name only, never a path, so the
+// daemon writes nowhere but its [record] directory: 1..kMaxRecordingNameBytes bytes of
+// [A-Za-z0-9._-], not starting with '.' (no "..", no hidden files), ending in ".h5" or ".hdf5".
+constexpr std::size_t kMaxRecordingNameBytes = 255;
+constexpr std::size_t kMaxCompressionBytes = 64;
+constexpr double kMaxRecordingSeconds = 1e7; // ~115 days: a typo's bound, not a policy
+bool is_recording_name(const std::string &name);
+// The name above, max_seconds finite in [0, kMaxRecordingSeconds], compression at most
+// kMaxCompressionBytes (its value is the daemon's to judge: recording/recording_file.h).
+std::optional<ControlError> check_start_recording(const v1::StartRecordingRequest &request);
+
 struct SnapshotLimits {
   std::chrono::milliseconds default_timeout{2000}; // what timeout_ms = 0 stands for
   std::chrono::milliseconds max_timeout{30000};

@@ -12,6 +12,8 @@ security::Role role_needed(v1::Request::BodyCase kind) {
     return security::Role::Read;
   case v1::Request::kSetFeature:
   case v1::Request::kReloadConfig:
+  case v1::Request::kStartRecording: // writes files on the daemon's disk
+  case v1::Request::kStopRecording:
   default: // a kind added later changes something until it is listed above
     return security::Role::Control;
   }
@@ -24,6 +26,8 @@ std::string_view request_kind_name(v1::Request::BodyCase kind) {
   case v1::Request::kGetFeature: return "get_feature";
   case v1::Request::kSetFeature: return "set_feature";
   case v1::Request::kReloadConfig: return "reload_config";
+  case v1::Request::kStartRecording: return "start_recording";
+  case v1::Request::kStopRecording: return "stop_recording";
   default: return "request";
   }
 }

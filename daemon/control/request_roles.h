@@ -7,7 +7,8 @@
 //
 //   subscribe  the publish stream only (no control request)
 //   read       + status, snapshot, get_feature
-//   control    + set_feature, reload_config, and any request kind not listed here
+//   control    + set_feature, reload_config, start_recording, stop_recording, and any
+//              request kind not listed here
 #include <optional>
 #include <string_view>
 
@@ -18,8 +19,8 @@
 namespace polar::control {
 
 security::Role role_needed(v1::Request::BodyCase kind);
-// "status", "snapshot", "get_feature", "set_feature", "reload_config" (the Request's
-// field names), or "request" for a kind this list does not know.
+// "status", "snapshot", "get_feature", "set_feature", "reload_config", "start_recording",
+// "stop_recording" (the Request's field names), or "request" for a kind this list does not know.
 std::string_view request_kind_name(v1::Request::BodyCase kind);
 
 // nullopt when `key` (the current table's entry for `public_z85`, nullopt when the key is

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <limits>
 #include <string>
+#include <span>
+#include <variant>
 
 #include <gtest/gtest.h>
 
@@ -122,6 +124,61 @@ TEST(RequestChecks, SnapshotPlanesAreKnownKindsListedOnce) {
     unknown.add_planes(v1::PlaneKind(kind));
     expect_error(check_snapshot(unknown, limits), v1::ERROR_CODE_BAD_REQUEST, "snapshot.planes[1]");
   }
+}
+
+// Recording names are file names in [record] directory, never paths: nothing that could
+// climb out of it, name another directory or hide a file passes.
+TEST(RequestChecks, RecordingNamesAreFileNamesOnly) {
+  for (const char *good : {"run1.h5", "a.hdf5", "2026-12-18_lab.A.h5", "x-y_z.h5"})
+    EXPECT_TRUE(is_recording_name(good)) << good;
+  const std::string nul_name("a\0b.h5", 6);
+  for (const std::string &bad :
+       {std::string(""), std::string(".h5"), std::string("..h5"), std::string("../x.h5"), std::string("/tmp/x.h5"),
+        std::string("dir/x.h5"), std::string(".hidden.h5"), std::string("x.h5/"), std::string("x.txt"),
+        std::string("x.h5.tmp"), std::string("x h5.h5"), std::string("x\\y.h5"), std::string("\xc3\xa9.h5"), nul_name,
+        std::string("..") , std::string(256 - 3, 'a') + ".h5"})
+    EXPECT_FALSE(is_recording_name(bad)) << bad;
+  EXPECT_TRUE(is_recording_name(std::string(255 - 3, 'a') + ".h5")) << "255 bytes is the limit";
+
+  v1::StartRecordingRequest r;
+  r.set_name("../../etc/passwd.h5");
+  expect_error(check_start_recording(r), v1::ERROR_CODE_BAD_REQUEST, "start_recording.name");
+  r.set_name("");
+  expect_error(check_start_recording(r), v1::ERROR_CODE_BAD_REQUEST, "start_recording.name");
+  r.set_name("ok.h5");
+  EXPECT_FALSE(check_start_recording(r));
+}
+
+TEST(RequestChecks, RecordingLimitsAreSane) {
+  v1::StartRecordingRequest r;
+  r.set_name("ok.h5");
+  r.set_max_frames(std::numeric_limits<std::uint64_t>::max());
+  r.set_max_seconds(60);
+  EXPECT_FALSE(check_start_recording(r));
+  for (double bad : {-1.0, 1e8, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    r.set_max_seconds(bad);
+    const auto e = check_start_recording(r);
+    ASSERT_TRUE(e) << bad;
+    EXPECT_EQ(e->field, "start_recording.max_seconds");
+  }
+  r.set_max_seconds(0);
+  r.set_compression(std::string(65, 'x'));
+  expect_error(check_start_recording(r), v1::ERROR_CODE_BAD_REQUEST, "start_recording.compression");
+}
+
+TEST(RequestChecks, ParseRequestRunsTheRecordingChecks) {
+  v1::Request request;
+  request.set_request_id(7);
+  request.mutable_start_recording()->set_name("a/b.h5");
+  std::string bytes = request.SerializeAsString();
+  auto parsed = parse_request(std::span(reinterpret_cast<const std::uint8_t *>(bytes.data()), bytes.size()), 65536, {});
+  ASSERT_TRUE(std::holds_alternative<RequestRefusal>(parsed));
+  EXPECT_EQ(std::get<RequestRefusal>(parsed).request_id, 7u);
+  EXPECT_EQ(std::get<RequestRefusal>(parsed).error.field, "start_recording.name");
+  request.mutable_stop_recording();
+  bytes = request.SerializeAsString();
+  parsed = parse_request(std::span(reinterpret_cast<const std::uint8_t *>(bytes.data()), bytes.size()), 65536, {});
+  EXPECT_TRUE(std::holds_alternative<v1::Request>(parsed));
 }
 
 } // namespace

@@ -23,6 +23,11 @@ TEST(RequestRoles, EachKindNeedsItsRole) {
   EXPECT_EQ(role_needed(v1::Request::kGetFeature), Role::Read);
   EXPECT_EQ(role_needed(v1::Request::kSetFeature), Role::Control);
   EXPECT_EQ(role_needed(v1::Request::kReloadConfig), Role::Control);
+  // Recordings write files on polard's disk: operator (control) only.
+  EXPECT_EQ(role_needed(v1::Request::kStartRecording), Role::Control);
+  EXPECT_EQ(role_needed(v1::Request::kStopRecording), Role::Control);
+  EXPECT_EQ(request_kind_name(v1::Request::kStartRecording), "start_recording");
+  EXPECT_EQ(request_kind_name(v1::Request::kStopRecording), "stop_recording");
   // A kind nobody listed yet changes something until shown otherwise.
   EXPECT_EQ(role_needed(v1::Request::BODY_NOT_SET), Role::Control);
   EXPECT_EQ(role_needed(v1::Request::BodyCase(99)), Role::Control);
@@ -32,7 +37,8 @@ TEST(RequestRoles, EachKindNeedsItsRole) {
 
 TEST(RequestRoles, EveryRoleAgainstEveryKind) {
   const v1::Request::BodyCase kinds[] = {v1::Request::kStatus, v1::Request::kSnapshot, v1::Request::kGetFeature,
-                                         v1::Request::kSetFeature, v1::Request::kReloadConfig};
+                                         v1::Request::kSetFeature, v1::Request::kReloadConfig,
+                                         v1::Request::kStartRecording, v1::Request::kStopRecording};
   for (Role role : {Role::Subscribe, Role::Read, Role::Control})
     for (auto kind : kinds) {
       const auto refusal = role_refusal(kind, "Yne@$w-vo<fVvi]a<NY6T1ed:M$fCG*[IaLV{hID", key(role, "k"));
