@@ -149,6 +149,23 @@ Status check_remote_access(const DaemonConfig &config) {
                        "to serve without authentication.");
 }
 
+Status check_record_directory(const std::string &directory) {
+  if (directory.empty())
+    return {};
+  const auto bad = [&](const std::string &why) {
+    return Status::error("[record] directory = '" + directory + "': " + why +
+                         "; accepted: an existing directory polard may write to");
+  };
+  struct stat st {};
+  if (::stat(directory.c_str(), &st) != 0)
+    return bad(std::strerror(errno));
+  if (!S_ISDIR(st.st_mode))
+    return bad("not a directory");
+  if (::access(directory.c_str(), W_OK | X_OK) != 0)
+    return bad(std::string("not writable: ") + std::strerror(errno));
+  return {};
+}
+
 Status check_daemon_environment(const DaemonConfig &config, const EnvironmentCheckOptions &options) {
   const std::string &source = config.source;
   for (const auto &e : config.publish.endpoints)
@@ -158,6 +175,8 @@ Status check_daemon_environment(const DaemonConfig &config, const EnvironmentChe
     return Status::error(source + ": " + s.message());
   if (auto s = check_remote_access(config); !s.ok())
     return s;
+  if (auto s = check_record_directory(config.record.directory); !s.ok())
+    return Status::error(source + ": " + s.message());
   if (config.demosaic.method == "pfadn") {
     const std::string path = config.demosaic.model.empty() ? default_model_path() : config.demosaic.model;
     auto model = pfadn::load_model_file(path);

@@ -12,6 +12,8 @@
 //   - an endpoint that is not loopback (endpoint_is_loopback(): '*', 0.0.0.0, an interface
 //     address) is served only with CURVE ([security] server_secret_key) or with
 //     [security] allow_insecure_remote = true (check_remote_access());
+//   - [record] directory, when set, is an existing directory this process may write to
+//     (check_record_directory());
 //   - optionally (check_ports), every tcp port is free to bind.
 // The error names the key, the value and what is accepted.
 #include "config/daemon_config.h"
@@ -26,6 +28,10 @@ struct EnvironmentCheckOptions {
 // The non-loopback rule alone: refuses a [publish] or [control] endpoint that other machines
 // can reach when CURVE is off and allow_insecure_remote is not set, saying how to fix it.
 Status check_remote_access(const DaemonConfig &config);
+
+// [record] directory (empty: nothing to check): exists, is a directory, is writable; the
+// error names the key, the value and why.
+Status check_record_directory(const std::string &directory);
 
 Status check_daemon_environment(const DaemonConfig &config, const EnvironmentCheckOptions &options = {});
 

@@ -16,6 +16,7 @@
 #include "core/input_file.h"
 #include "core/pixel_format.h"
 #include "demosaic/demosaic_factory.h"
+#include "recording/recording_file.h"
 
 namespace polar {
 namespace {
@@ -40,6 +41,7 @@ const std::map<std::string, std::set<std::string>> &schema() {
       {"control", {"endpoint", "max_request_bytes"}},
       {"log", {"level"}},
       {"security", {"server_secret_key", "authorized_keys", "allow_insecure_remote"}},
+      {"record", {"directory", "queue_frames", "compression"}},
   };
   return s;
 }
@@ -496,6 +498,20 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
                 ": set both [security] server_secret_key (the server's .key_secret file) and "
                 "[security] authorized_keys (the client keys it accepts) to turn CURVE on, or neither");
 
+  // [record]: where polard's recorder may write (the directory's existence and permissions
+  // are check_daemon_environment's), how far its writer may lag, and the default filter.
+  auto &rec = c.record;
+  r.string("record", "directory", rec.directory);
+  if (!rec.directory.empty() && (rec.directory.front() != '/' || rec.directory.size() > 4096))
+    r.fail("record", "directory", rec.directory, "an absolute directory path (starting with '/'), at most 4096 bytes");
+  r.integer("record", "queue_frames", rec.queue_frames, 1, 256);
+  if (auto v = r.raw("record", "compression")) {
+    if (auto parsed = recording::Compression::parse(*v); parsed.ok())
+      rec.compression = parsed->name();
+    else
+      r.fail("record", "compression", *v, "one of none, deflate, deflate:N, shuffle-deflate, shuffle-deflate:N (N 1..9)");
+  }
+
   if (!r.error().empty())
     return Status::error(r.error());
   return c;
@@ -578,6 +594,10 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
     add("security", "authorized_keys", c.security.authorized_keys);
   }
   add("security", "allow_insecure_remote", flag(c.security.allow_insecure_remote));
+  if (!c.record.directory.empty())
+    add("record", "directory", c.record.directory);
+  add("record", "queue_frames", std::to_string(c.record.queue_frames));
+  add("record", "compression", c.record.compression);
   std::stable_sort(out.begin(), out.end(), [](const ConfigEntry &a, const ConfigEntry &b) {
     return a.section != b.section ? a.section < b.section : a.key < b.key;
   });

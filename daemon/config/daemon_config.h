@@ -79,6 +79,14 @@ struct SecurityConfig {
   bool curve() const { return !server_secret_key.empty(); }
 };
 
+// [record]: polard's own recorder (StartRecordingRequest; pipeline/frame_recording.h). A
+// request names a file only; it is created in `directory`, never anywhere else.
+struct RecordConfig {
+  std::string directory;            // absolute path; empty: recording requests are refused naming the key
+  int queue_frames = 32;            // frames the writer thread may fall behind (each holds width*height*2 bytes)
+  std::string compression = "none"; // as recording::Compression::parse accepts it
+};
+
 struct DaemonConfig {
   std::string source; // file it came from, for messages
   CameraConfig camera;
@@ -87,6 +95,7 @@ struct DaemonConfig {
   PublishConfig publish;
   ControlConfig control;
   SecurityConfig security;
+  RecordConfig record;
   std::string log_level = "info";
 };
 

@@ -179,6 +179,25 @@ TEST_F(ConfigChecks, IpcDirectoriesMustExist) {
   EXPECT_TRUE(check_daemon_environment(parsed(base + "ipc://" + (dir_ / "pub.sock").string() + ", ipc://*, ipc://@p\n")).ok());
 }
 
+// Issue 19: the daemon-side recorder writes only in [record] directory, so it must be a
+// directory polard can write to, checked at start and by --check-config alike.
+TEST_F(ConfigChecks, TheRecordDirectoryMustBeAWritableDirectory) {
+  const std::string base = "[camera]\nserial = A\n[demosaic]\nmethod = bilinear\n[record]\ndirectory = ";
+  EXPECT_TRUE(check_daemon_environment(parsed(base + dir_.string() + "\n")).ok());
+  EXPECT_TRUE(check_daemon_environment(parsed("[camera]\nserial = A\n[demosaic]\nmethod = bilinear\n")).ok())
+      << "no [record] directory: nothing to check (requests are refused naming the key)";
+  expect_error(check_daemon_environment(parsed(base + (dir_ / "missing").string() + "\n")),
+               "t.conf: [record] directory = '" + (dir_ / "missing").string() +
+                   "': No such file or directory; accepted: an existing directory polard may write to");
+  write("plain", "");
+  expect_error(check_daemon_environment(parsed(base + (dir_ / "plain").string() + "\n")), "': not a directory");
+  if (::geteuid() != 0) { // root writes anywhere
+    fs::create_directories(dir_ / "ro");
+    fs::permissions(dir_ / "ro", fs::perms::owner_read | fs::perms::owner_exec);
+    expect_error(check_daemon_environment(parsed(base + (dir_ / "ro").string() + "\n")), "': not writable: ");
+  }
+}
+
 TEST_F(ConfigChecks, ThePfadnModelIsLoadedAndValidated) {
   const std::string base = "[camera]\nserial = A\n[demosaic]\nmethod = pfadn\n";
   expect_error(check_daemon_environment(parsed(base + "model = " + (dir_ / "none.pfadn").string() + "\n")),

@@ -281,6 +281,68 @@ TEST(DaemonConfig, EntriesListEffectiveKeysSorted) {
   EXPECT_EQ(config_entries(*again), entries);
 }
 
+// Issue 19: [record], the daemon-side recorder's keys; each bad value names key, value and
+// what is accepted.
+TEST(DaemonConfigRecord, KeysDefaultsAndBadValues) {
+  auto c = parse_daemon_config("[camera]\nserial=A\n", "t.conf");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->record.directory, "");
+  EXPECT_EQ(c->record.queue_frames, 32);
+  EXPECT_EQ(c->record.compression, "none");
+
+  c = parse_daemon_config("[camera]\nserial=A\n[record]\ndirectory = /srv/rec\nqueue_frames = 256\n"
+                          "compression = shuffle-deflate\n",
+                          "t.conf");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->record.directory, "/srv/rec");
+  EXPECT_EQ(c->record.queue_frames, 256);
+  EXPECT_EQ(c->record.compression, "shuffle-deflate:1") << "kept in the form recordings name it";
+
+  const BadCase cases[] = {
+      {"[camera]\nserial=A\n[record]\ndirectory = rec\n",
+       "t.conf: [record] directory = 'rec' is invalid: expected an absolute directory path"},
+      {"[camera]\nserial=A\n[record]\ndirectory = ../x\n", "[record] directory = '../x' is invalid"},
+      {"[camera]\nserial=A\n[record]\nqueue_frames = 0\n",
+       "[record] queue_frames = '0' is invalid: expected a decimal integer in [1, 256]"},
+      {"[camera]\nserial=A\n[record]\nqueue_frames = 257\n", "[record] queue_frames = '257' is invalid"},
+      {"[camera]\nserial=A\n[record]\nqueue_frames = 0x10\n", "[record] queue_frames = '0x10' is invalid"},
+      {"[camera]\nserial=A\n[record]\ncompression = zstd\n",
+       "[record] compression = 'zstd' is invalid: expected one of none, deflate, deflate:N, shuffle-deflate, "
+       "shuffle-deflate:N (N 1..9)"},
+      {"[camera]\nserial=A\n[record]\ncompression = deflate:10\n", "[record] compression = 'deflate:10' is invalid"},
+      {"[camera]\nserial=A\n[record]\nfile = x.h5\n", "unknown key 'file' in [record]; accepted keys: compression, "
+                                                         "directory, queue_frames"},
+  };
+  for (const auto &bad : cases) {
+    auto r = parse_daemon_config(bad.text, "t.conf");
+    ASSERT_FALSE(r.ok()) << bad.text;
+    EXPECT_NE(r.message().find(bad.expected), std::string::npos) << "expected '" << bad.expected << "' in: " << r.message();
+  }
+}
+
+TEST(DaemonConfigRecord, EntriesListTheRecordKeysAndRoundTrip) {
+  auto c = parse_daemon_config("[camera]\nserial=A\n[record]\ndirectory=/srv/rec\ncompression=deflate:4\n", "t.conf");
+  ASSERT_TRUE(c.ok()) << c.message();
+  std::string text, section;
+  int record_keys = 0;
+  for (const auto &e : config_entries(*c)) {
+    record_keys += e.section == "record";
+    if (e.section != section)
+      text += "[" + (section = e.section) + "]\n";
+    text += e.key + "=" + e.value + "\n";
+  }
+  EXPECT_EQ(record_keys, 3);
+  auto again = parse_daemon_config(text, "roundtrip.conf");
+  ASSERT_TRUE(again.ok()) << again.message() << "\n" << text;
+  EXPECT_EQ(again->record.directory, "/srv/rec");
+  EXPECT_EQ(again->record.compression, "deflate:4");
+  // Unset, the directory is not listed (like the [security] files).
+  c = parse_daemon_config("[camera]\nserial=A\n", "t.conf");
+  ASSERT_TRUE(c.ok());
+  for (const auto &e : config_entries(*c))
+    EXPECT_FALSE(e.section == "record" && e.key == "directory");
+}
+
 } // namespace
 } // namespace polar
 
