@@ -18,6 +18,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python side: subscriber client, tests (Debian's python3, /usr/bin/python3)
   python3 python3-numpy python3-zmq python3-protobuf python3-opencv
+  # the polard package (client/python): recordings (h5py), its install test (venv, pip)
+  python3-h5py python3-venv python3-pip
   # training pipeline and its tests (docs/training.md): PyTorch on CPU, progress bars,
   # tcmalloc (glibc malloc trains several times slower here), free-licensed photos
   python3-torch python3-tqdm libtcmalloc-minimal4 mate-backgrounds lomiri-wallpapers
