@@ -2,5 +2,8 @@
 # docs/recording.md): the writer, the reader and the writer thread behind a bounded queue.
 polar_layer_library(recording
   SOURCES
+    recording_layout.cpp
     recording_names.cpp
+    recording_reader.cpp
+    recording_writer.cpp
   LIBS hdf5::hdf5 Threads::Threads)
