@@ -2,6 +2,7 @@
 # docs/recording.md): the writer, the reader and the writer thread behind a bounded queue.
 polar_layer_library(recording
   SOURCES
+    frame_recorder.cpp
     recording_layout.cpp
     recording_names.cpp
     recording_reader.cpp
