@@ -15,6 +15,7 @@ polar_layer_library(camera
     frame_ids.cpp
     frame_queue.cpp
     frame_ring.cpp
+    frame_tap.cpp
     reconnect_backoff.cpp
     stream_socket_pin.cpp
     worker_capabilities.cpp

@@ -45,6 +45,8 @@ public:
   // `frame`'s previous storage is recycled (see FrameQueue). False on timeout or stop.
   bool next_frame(RawFrame &frame, std::chrono::milliseconds timeout) { return queue().pop(frame, timeout); }
   FrameQueue &queue();
+  // Every good frame this supervisor delivers, before its queue (camera/frame_tap.h).
+  FrameTap &frame_tap() { return queue().tap(); }
 
   CameraState state() const;
   CameraStatus status() const;

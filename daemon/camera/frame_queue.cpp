@@ -9,6 +9,7 @@ FrameQueue::FrameQueue(int capacity, DropPolicy policy)
     : capacity_(std::max(capacity, 1)), policy_(policy), ring_(std::size_t(capacity_)) {}
 
 bool FrameQueue::push(RawFrame &frame) {
+  tap_.deliver(frame); // on the producer's thread, outside the queue's lock
   {
     std::lock_guard lock(mutex_);
     if (count_ == capacity_) {

@@ -14,6 +14,7 @@
 #include <mutex>
 #include <vector>
 
+#include "camera/frame_tap.h"
 #include "camera/raw_frame.h"
 #include "config/daemon_config.h"
 
@@ -24,7 +25,7 @@ public:
   // capacity is clamped to at least 1.
   explicit FrameQueue(int capacity, DropPolicy policy = DropPolicy::DropOldest);
 
-  // Queues `frame` (by swap). Afterwards `frame` holds reusable storage: the displaced
+  // Queues `frame` (by swap), after showing it to the tap (camera/frame_tap.h). Afterwards `frame` holds reusable storage: the displaced
   // oldest frame, the rejected one, or an empty recycled frame. Returns false when a
   // frame was dropped because the queue was full.
   bool push(RawFrame &frame);
@@ -42,6 +43,9 @@ public:
   // Discards queued frames (e.g. after a geometry change), counting nothing.
   void clear();
 
+  // Sees every frame pushed, before the queue can drop it (the daemon-side recorder).
+  FrameTap &tap() { return tap_; }
+
   int capacity() const { return capacity_; }
   int size() const;
   std::uint64_t dropped() const;
@@ -55,6 +59,7 @@ private:
   int head_ = 0, count_ = 0;
   std::uint64_t dropped_ = 0;
   bool closed_ = false;
+  FrameTap tap_;
 };
 
 } // namespace polar::camera
