@@ -2,6 +2,12 @@
 # unit tests (tests/unit/client/).
 polar_layer_library(client
   SOURCES
+    batch_command.cpp
+    batch_image_dir.cpp
+    batch_progress.cpp
+    batch_runner.cpp
+    batch_sink.cpp
+    batch_source.cpp
     command_model.cpp
     config_summary.cpp
     control_client.cpp

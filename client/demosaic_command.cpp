@@ -1,5 +1,6 @@
 // polarctl demosaic: the offline path (README, "Using it offline") — a raw mosaic file in,
-// float TIFF planes and PNG previews out, with any method, model and mosaic phase.
+// float TIFF planes and PNG previews out, with any method, model and mosaic phase; with
+// --output, batch reprocessing of a recording or a directory of mosaics (client/batch_command.h).
 // Hostile input is bounded: the input's (and the truth files') declared size is checked
 // against --max-pixels from the header before decoding (core/image_header.h); the outputs
 // are staged under temporary names and renamed into place only when all were written
@@ -10,6 +11,8 @@
 #include <iomanip>
 #include <iostream>
 
+#include "batch_command.h"
+#include "batch_source.h"
 #include "commands.h"
 #include "core/mosaic_io.h"
 #include "core/quality_metrics.h"
@@ -62,17 +65,38 @@ const MethodOption kMethodOptions[] = {
     {"precision", "pfadn", [](const std::string &m) { return m == "pfadn"; }},
 };
 
+// Options of one mode only: the single file (--output-dir) or the batch (--output).
+const char *const kSingleOnly[] = {"output-dir", "truth-dir", "all-planes", "no-previews"};
+const char *const kBatchOnly[] = {"overwrite", "max-frames", "progress-every", "compression"};
+
 } // namespace
 
 int demosaic_command(Args args) {
-  OptionParser p("polarctl demosaic --input RAW.png|.tiff --output-dir DIR [--method M] [options]",
+  OptionParser p("polarctl demosaic --input RAW.png|.tiff --output-dir DIR [--method M] [options]\n"
+                 "       polarctl demosaic --input REC.h5|DIR --output OUT.h5|DIR [--method M] [options]",
                  "Demosaics one raw IMX250MZR mosaic offline. Writes intensity.tiff (S0 in [0,2] of full\n"
                  "scale), aolp.tiff (radians, [-pi/2, pi/2)), dolp.tiff ([0,1]) as 32-bit float TIFF,\n"
                  "and previews intensity.png, aolp.png, dolp.png, composite.png. Outputs are written\n"
                  "under temporary names and renamed into place once all are complete, so a failed run\n"
-                 "leaves none. An option the chosen method does not use is a usage error.");
-  p.add_value("input", "FILE", "raw mosaic: 8/16-bit grayscale PNG or TIFF, or 32-bit float TIFF");
-  p.add_value("output-dir", "DIR", "where the planes and previews go (created if missing)");
+                 "leaves none. An option the chosen method does not use is a usage error.\n"
+                 "\n"
+                 "With --output: batch reprocessing. Every frame of a recording (REC.h5) or of a\n"
+                 "directory of mosaics (polarctl record's frameNNNNNN/ layout, or *.png/*.tif files in\n"
+                 "name order) is demosaiced on the pool at full speed (reading, computing and writing\n"
+                 "overlap) into OUT.h5 (the input's /mosaic and /frames, planes s0, aolp, dolp under\n"
+                 "/planes, the settings in the config attribute) or OUT/<frame>/{intensity,aolp,dolp}.tiff.\n"
+                 "A rerun with the same arguments continues after the last complete frame; Ctrl-C stops\n"
+                 "after the frames in flight. Progress: a bar on a terminal, else a line per N frames.");
+  p.add_value("input", "FILE|DIR",
+              "raw mosaic: 8/16-bit grayscale PNG or TIFF, or 32-bit float TIFF; with --output also a\n"
+              "recording (*.h5, *.hdf5) or a directory of mosaics");
+  p.add_value("output-dir", "DIR", "where the planes and previews of one mosaic go (created if missing)");
+  p.add_value("output", "OUT.h5|DIR", "batch mode: the output recording (*.h5, *.hdf5) or directory");
+  p.add_flag("overwrite", "batch mode: start the output over instead of continuing it");
+  p.add_value("max-frames", "N", "batch mode: at most N frames in this run (a rerun continues)");
+  p.add_value("progress-every", "N", "batch mode: a progress line every N frames when not on a terminal", "10");
+  p.add_value("compression", "C",
+              "batch mode, OUT.h5: none, deflate[:N], shuffle-deflate[:N] (default: the input recording's)");
   p.add_value("method", "M", "demosaic method: " + polar::demosaic_method_list(), "bilinear");
   p.add_value("model", "FILE", "PFADN model file (method pfadn only; default: the model shipped with polard)");
   p.add_value("phase", "P",
@@ -96,11 +120,25 @@ int demosaic_command(Args args) {
     std::cerr << "polarctl demosaic: unexpected argument '" << p.positional().front() << "'\n";
     return 2;
   }
-  for (const char *required : {"input", "output-dir"})
-    if (!p.has(required)) {
-      std::cerr << "polarctl demosaic: --" << required << " is required\n" << "(run with --help for all options)\n";
-      return 2;
-    }
+  const bool batch = p.has("output");
+  if (!p.has("input") || (!batch && !p.has("output-dir"))) {
+    std::cerr << "polarctl demosaic: --" << (p.has("input") ? "output-dir (or --output)" : "input") << " is required\n"
+              << "(run with --help for all options)\n";
+    return 2;
+  }
+  for (const char *name : batch ? kSingleOnly : kBatchOnly)
+    if (p.has(name))
+      return p.usage_error("--" + std::string(name) + (batch ? " is for one image file (--output-dir); batch mode "
+                                                               "(--output) does not use it"
+                                                             : " is used only in batch mode (--output)"));
+  std::error_code ec;
+  const std::string input = *p.value("input");
+  if (!batch && (is_recording_path(input) || std::filesystem::is_directory(input, ec)))
+    return p.usage_error("--input '" + input + "' is a recording or a directory: batch mode writes --output OUT.h5|DIR");
+  if (batch && is_recording_path(input))
+    for (const char *name : {"bits", "phase"})
+      if (p.has(name))
+        return p.usage_error("--" + std::string(name) + ": a recording carries its own (pixel_bits, each frame's phase)");
 
   std::string error;
   polar::DemosaicSettings settings;
@@ -140,7 +178,28 @@ int demosaic_command(Args args) {
     return 2;
   }
 
-  auto mosaic = polar::read_mosaic_file(*p.value("input"), file_options);
+  if (batch) {
+    BatchCommand command;
+    command.input = input;
+    command.output = *p.value("output");
+    command.settings = settings;
+    command.bits = file_options.bits;
+    command.phase = *phase;
+    command.limits = file_options.limits;
+    command.compression = p.value("compression").value_or("");
+    command.overwrite = p.has("overwrite");
+    if (auto n = p.integer("max-frames", 1, 1L << 40, error))
+      command.max_frames = std::uint64_t(*n);
+    if (auto n = p.integer("progress-every", 1, 1L << 30, error))
+      command.progress_every = std::uint64_t(*n);
+    if (!error.empty()) {
+      std::cerr << "polarctl demosaic: " << error << "\n";
+      return 2;
+    }
+    return run_batch_command(command);
+  }
+
+  auto mosaic = polar::read_mosaic_file(input, file_options);
   if (!mosaic.ok())
     return fail(mosaic.message());
   auto demosaicer = polar::make_demosaicer(settings, polar::kernels::select_kernel_set());
@@ -154,7 +213,6 @@ int demosaic_command(Args args) {
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
   const std::string dir = *p.value("output-dir");
-  std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec)
     return fail("cannot create output directory '" + dir + "': " + ec.message());

@@ -1,0 +1,179 @@
+// The output sinks of polarctl demosaic's batch mode (client/batch_sink.h): a recording
+// (RecordingWriter, create or resume) and a directory of per-frame TIFF planes.
+#include <array>
+#include <filesystem>
+#include <span>
+
+#include "batch_sink.h"
+#include "core/mosaic_io.h"
+#include "core/staged_files.h"
+
+namespace polarctl {
+namespace {
+
+namespace fs = std::filesystem;
+using polar::Status;
+using polar::recording::RecordingInfo;
+using polar::recording::RecordingReader;
+using polar::recording::RecordingWriter;
+
+// RecordingInfo.planes of an output recording, in the order write() passes them.
+const std::vector<std::string> kOutputPlanes = {"s0", "aolp", "dolp"};
+
+std::string overwrite_hint(const std::string &path) {
+  return "; --overwrite starts '" + path + "' over";
+}
+
+class RecordingSink final : public BatchSink {
+public:
+  RecordingSink(std::unique_ptr<RecordingWriter> writer, std::uint64_t done, bool complete)
+      : writer_(std::move(writer)), done_(done), complete_(complete) {}
+  std::uint64_t frames_done() const override { return done_; }
+  bool complete() const override { return complete_; }
+  Status write(std::uint64_t, const BatchFrame &frame, const polar::PolarPlanes &planes) override {
+    const std::array<std::span<const float>, 3> spans = {planes.s0.span(), planes.aolp.span(), planes.dolp.span()};
+    return writer_->append(frame.record, frame.codes, spans);
+  }
+  Status finish(bool complete) override {
+    if (!writer_)
+      return Status();
+    auto s = writer_->close(complete);
+    writer_.reset();
+    return s;
+  }
+
+private:
+  std::unique_ptr<RecordingWriter> writer_; // null when an earlier run completed the file
+  std::uint64_t done_ = 0;
+  bool complete_ = false;
+};
+
+polar::Result<std::unique_ptr<BatchSink>> open_recording_sink(const std::string &path, const BatchSource &source,
+                                                              const BatchSinkOptions &options) {
+  RecordingInfo info = source.info();
+  info.source = "polarctl demosaic";
+  info.created_utc.clear();
+  info.config = options.settings_text;
+  info.compression = options.compression;
+  info.planes = kOutputPlanes;
+  std::error_code ec;
+  const bool exists = fs::exists(path, ec);
+  if (exists && options.overwrite && !fs::remove(path, ec))
+    return Status::error("--output '" + path + "': cannot remove it for --overwrite: " + ec.message());
+  if (!exists || options.overwrite) {
+    auto writer = RecordingWriter::create(path, info);
+    if (!writer.ok())
+      return Status::error("--output '" + path + "': " + writer.message());
+    // The input's losses stay on record: the output is the same recording, reprocessed.
+    for (const auto &loss : source.losses())
+      if (auto s = (*writer)->add_loss(loss); !s.ok())
+        return Status::error("--output '" + path + "': " + s.message());
+    return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(std::move(*writer), 0, false));
+  }
+  // Resume: the same settings and input, or nothing (a file of mixed settings would look
+  // like one run's).
+  std::uint64_t done = 0;
+  {
+    auto existing = RecordingReader::open(path);
+    if (!existing.ok())
+      return Status::error("--output '" + path + "' exists and cannot be resumed: " + existing.message() +
+                           overwrite_hint(path));
+    const RecordingInfo &old = (*existing)->info();
+    if (old.config != info.config)
+      return Status::error("--output '" + path +
+                           "' was made with other settings or from another input (its config attribute differs: "
+                           "method, model, precision, tile or input)" +
+                           overwrite_hint(path));
+    if (old.width != info.width || old.height != info.height || old.pixel_bits != info.pixel_bits)
+      return Status::error("--output '" + path + "' holds " + std::to_string(old.width) + "x" +
+                           std::to_string(old.height) + " " + std::to_string(old.pixel_bits) +
+                           "-bit frames, the input " + std::to_string(info.width) + "x" + std::to_string(info.height) +
+                           " " + std::to_string(info.pixel_bits) + "-bit" + overwrite_hint(path));
+    done = (*existing)->frames();
+    if (done > source.frames())
+      return Status::error("--output '" + path + "' has " + std::to_string(done) + " frames, the input only " +
+                           std::to_string(source.frames()) + overwrite_hint(path));
+    if ((*existing)->complete())
+      return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(nullptr, done, true));
+    info.created_utc = old.created_utc;
+    info.compression = old.compression; // the file's filters are fixed at creation
+  }
+  auto writer = RecordingWriter::resume(path, info);
+  if (!writer.ok())
+    return Status::error("--output '" + path + "' cannot be resumed: " + writer.message() + overwrite_hint(path));
+  done = (*writer)->frames();
+  return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(std::move(*writer), done, false));
+}
+
+// OUT/<frame name>/intensity.tiff, aolp.tiff, dolp.tiff, each frame's three staged together
+// (core/staged_files.h), so a frame directory with all three is a finished frame.
+class DirectorySink final : public BatchSink {
+public:
+  DirectorySink(std::string dir, const BatchSource &source, std::uint64_t done)
+      : dir_(std::move(dir)), source_(source), done_(done) {}
+  std::uint64_t frames_done() const override { return done_; }
+  bool complete() const override { return done_ == source_.frames(); }
+  Status write(std::uint64_t index, const BatchFrame &, const polar::PolarPlanes &planes) override {
+    const std::string frame_dir = dir_ + "/" + source_.frame_name(index);
+    std::error_code ec;
+    fs::create_directories(frame_dir, ec);
+    if (ec)
+      return Status::error("cannot create '" + frame_dir + "': " + ec.message());
+    polar::StagedFiles staged(frame_dir);
+    const std::pair<const char *, const polar::ImageF *> outputs[] = {
+        {"intensity.tiff", &planes.s0}, {"aolp.tiff", &planes.aolp}, {"dolp.tiff", &planes.dolp}};
+    for (const auto &[name, plane] : outputs) {
+      auto bytes = polar::encode_float_tiff(*plane);
+      if (!bytes.ok())
+        return Status::error("could not write '" + frame_dir + "/" + name + "': " + bytes.message());
+      if (auto s = staged.add(name, *bytes); !s.ok())
+        return s;
+    }
+    return staged.commit();
+  }
+  Status finish(bool) override { return Status(); }
+
+private:
+  std::string dir_;
+  const BatchSource &source_;
+  std::uint64_t done_ = 0;
+};
+
+} // namespace
+
+std::string batch_settings_text(const std::string &input, const std::string &method, const std::string &model,
+                                const std::string &precision, int tile, const std::string &input_config) {
+  std::string text = "[polarctl demosaic]\ninput = " + input + "\nmethod = " + method + "\n";
+  if (!model.empty())
+    text += "model = " + model + "\nprecision = " + precision + "\ntile = " + std::to_string(tile) + "\n";
+  text += "planes = s0 aolp dolp\n";
+  if (!input_config.empty())
+    text += "[input config]\n" + input_config;
+  return text;
+}
+
+polar::Result<std::unique_ptr<BatchSink>> open_batch_sink(const std::string &path, const BatchSource &source,
+                                                          const BatchSinkOptions &options) {
+  if (is_recording_path(path))
+    return open_recording_sink(path, source, options);
+  std::error_code ec;
+  if (fs::exists(path, ec) && !fs::is_directory(path, ec))
+    return Status::error("--output '" + path + "' is neither a recording (*.h5, *.hdf5) nor a directory");
+  if (options.overwrite)
+    for (std::uint64_t i = 0; i < source.frames(); ++i)
+      fs::remove_all(fs::path(path) / source.frame_name(i), ec);
+  fs::create_directories(path, ec);
+  if (ec)
+    return Status::error("cannot create --output directory '" + path + "': " + ec.message());
+  std::uint64_t done = 0;
+  while (done < source.frames()) {
+    const fs::path frame = fs::path(path) / source.frame_name(done);
+    if (!fs::exists(frame / "intensity.tiff", ec) || !fs::exists(frame / "aolp.tiff", ec) ||
+        !fs::exists(frame / "dolp.tiff", ec))
+      break;
+    ++done;
+  }
+  return std::unique_ptr<BatchSink>(std::make_unique<DirectorySink>(path, source, done));
+}
+
+} // namespace polarctl
