@@ -27,6 +27,7 @@ FORMAT_NAME = "polard-recording"
 FORMAT_VERSION = 1
 PIXEL_BITS = (8, 10, 12, 16)
 MAX_SIDE = 65536  # the writer's limit on width and height (recording_file.h)
+MAX_PIXELS = 1 << 28  # the C++ reader's limit on one frame (recording_layout.h kMaxPixels)
 
 # /frames and /losses rows (recording_file.h FrameRecord, LossRecord): field -> (kind, bytes).
 FRAME_FIELDS = {
@@ -117,6 +118,8 @@ class Recording:
         for name, side in (("width", self.width), ("height", self.height)):
             if not 1 <= side <= MAX_SIDE:
                 raise self._error("%s is %d; accepted: 1..%d" % (name, side, MAX_SIDE))
+        if self.width * self.height > MAX_PIXELS:
+            raise self._error("size %dx%d is more than %d pixels a frame" % (self.width, self.height, MAX_PIXELS))
 
         self._mosaic = self._dataset("mosaic", h5py)
         if self._mosaic.dtype != np.dtype("uint16") and not (self._mosaic.dtype.kind == "u"
@@ -133,19 +136,28 @@ class Recording:
                 raise self._error("/losses is not a dataset")
             self._check_compound("/losses", self._losses, LOSS_FIELDS)
 
+        # The planes: those the root attribute "planes" lists ("s0,aolp,dolp"), in its order, as
+        # the C++ reader takes them; a file without the attribute (written with h5py, say): every
+        # dataset of /planes, by name.
         self._planes = {}
         group = f.get("planes")
-        if group is not None:
-            if not isinstance(group, h5py.Group):
-                raise self._error("/planes is not a group")
-            for name, d in group.items():
-                if not isinstance(d, h5py.Dataset):
-                    raise self._error("/planes/%s is not a dataset" % name)
-                if d.dtype != np.dtype("float32") and not (d.dtype.kind == "f" and d.dtype.itemsize == 4):
-                    raise self._error("/planes/%s holds %s; accepted: float32" % (name, d.dtype))
-                self._check_frames_shape("/planes/" + name, d)
-                self._planes[name] = d
-        self.planes = sorted(self._planes)
+        if group is not None and not isinstance(group, h5py.Group):
+            raise self._error("/planes is not a group")
+        listed = self.info.get("planes")
+        if listed is not None and not isinstance(listed, str):
+            raise self._error("root attribute planes is %r; accepted: names separated by commas" % (listed,))
+        names = [n for n in listed.split(",") if n] if listed is not None else sorted(group or [])
+        for name in names:
+            d = group.get(name) if group is not None else None
+            if d is None:
+                raise self._error("the attribute planes names %s but /planes/%s is missing" % (name, name))
+            if not isinstance(d, h5py.Dataset):
+                raise self._error("/planes/%s is not a dataset" % name)
+            if d.dtype != np.dtype("float32") and not (d.dtype.kind == "f" and d.dtype.itemsize == 4):
+                raise self._error("/planes/%s holds %s; accepted: float32" % (name, d.dtype))
+            self._check_frames_shape("/planes/" + name, d)
+            self._planes[name] = d
+        self.planes = names
 
         # Complete frames: a frame's row is written after its mosaic and planes, so a killed
         # writer may leave one more mosaic (or plane) than rows, never a row without its data.
@@ -212,10 +224,16 @@ class Recording:
             raise IndexError("frame %d: %s has %d complete frame(s)" % (i, self.path, n))
         return j
 
+    def _read(self, name, d, j):
+        try:
+            return d[j]
+        except (OSError, ValueError) as e:  # a damaged chunk, a filter HDF5 lacks
+            raise self._error("%s frame %d cannot be read: %s" % (name, j, e))
+
     def metadata(self, i):
         """The /frames row of frame i as a dict (ints and floats; "phase" = (phase_dx, phase_dy))."""
         j = self._index(i)
-        row = self._frames[j]
+        row = self._read("/frames", self._frames, j)
         meta = {"index": j}
         for field in row.dtype.names:
             meta[field] = row[field].item()
@@ -225,7 +243,7 @@ class Recording:
     def codes(self, i, check=True):
         """Sensor codes of frame i: uint16 (height, width). check: refuse codes above 2^pixel_bits - 1."""
         j = self._index(i)
-        codes = np.asarray(self._mosaic[j], dtype=np.uint16)
+        codes = np.asarray(self._read("/mosaic", self._mosaic, j), dtype=np.uint16)
         if check and self.bits < 16:
             top = int(codes.max()) if codes.size else 0
             if top > (1 << self.bits) - 1:
@@ -246,7 +264,8 @@ class Recording:
         d = self._planes.get(name)
         if d is None:
             raise KeyError("%s has no plane %r (it has: %s)" % (self.path, name, ", ".join(self.planes) or "none"))
-        return np.asarray(d[self._index(i)], dtype=np.float32)
+        j = self._index(i)
+        return np.asarray(self._read("/planes/" + name, d, j), dtype=np.float32)
 
     def table(self):
         """Every complete frame's /frames row as one numpy structured array (for analysis)."""

@@ -1,0 +1,237 @@
+#!/usr/bin/python3
+"""The polard package as a user gets it: `pip install ./client/python` into a fresh
+`python3 -m venv --system-site-packages` in a temporary folder, with PIP_NO_INDEX=1 (so the
+install fails if pip would fetch anything: the build backend or a dependency), then the two
+five-line scripts of the README (README.md and client/python/README.md carry the same two,
+taken from there) run by that venv's Python outside the checkout: the read script on an
+h5py-written recording and, when polarctl record writes HDF5, on one from polard's C++ writer;
+the subscribe script against polard serving polar-fake-camera. Also the console scripts, the
+old file names, and an editable install.
+
+Run by CTest (client/CMakeLists.txt, client.python_package) as /usr/bin/python3 with
+POLAR_BUILD_DIR set; by hand:
+POLAR_BUILD_DIR=build /usr/bin/python3 client/python/tests/test_package.py
+Exit status 0 passed, 1 failed, 77 (CTest's skip code) when nothing could run here."""
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+PYTHON_DIR = HERE.parent
+REPO = HERE.parents[2]
+BUILD = Path(os.environ.get("POLAR_BUILD_DIR", REPO / "build"))
+SKIP = 77
+READMES = (REPO / "README.md", PYTHON_DIR / "README.md")
+
+sys.path.insert(0, str(HERE))  # recording_layout, test_polar_subscriber's fixture
+
+
+def missing_prerequisites():
+    for m in ("numpy", "h5py", "zmq", "google.protobuf", "venv", "ensurepip"):
+        try:
+            if importlib.util.find_spec(m) is None:
+                return "Python module %r not importable by %s" % (m, sys.executable)
+        except ModuleNotFoundError:
+            return "Python module %r not importable by %s" % (m, sys.executable)
+    return None
+
+
+def readme_script(name):
+    """The ```python block after '<!-- tested by ...test_package.py: NAME -->', the same in both READMEs."""
+    found = []
+    for readme in READMES:
+        m = re.search(r"<!-- tested by [^>]*test_package\.py: %s -->\n```python\n(.*?)```" % name,
+                      readme.read_text(), re.S)
+        if m is None:
+            raise AssertionError("%s has no '%s' script marked for test_package.py" % (readme, name))
+        found.append(m.group(1))
+    if found[0] != found[1]:
+        raise AssertionError("the '%s' scripts of %s and %s differ" % (name, READMES[0], READMES[1]))
+    return found[0]
+
+
+def user_env():
+    """The environment of a user of the installed package: nothing pointing into this checkout."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("PYTHONPATH", "POLAR_BUILD_DIR", "POLAR_PROTO_PYTHON_DIR", "VIRTUAL_ENV")}
+    env.update(PIP_NO_INDEX="1", PIP_DISABLE_PIP_VERSION_CHECK="1", PYTHONDONTWRITEBYTECODE="1")
+    return env
+
+
+def make_venv(directory):
+    r = subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(directory)],
+                       capture_output=True, text=True, timeout=300)
+    if r.returncode != 0:
+        raise RuntimeError("python3 -m venv failed:\n" + r.stdout + r.stderr)
+    return directory / "bin"
+
+
+class Installed(unittest.TestCase):
+    """One venv with `pip install ./client/python` for the class (and the subscribe test below)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="polard-package-test-")
+        cls.dir = Path(cls.tmp.name)
+        cls.bin = make_venv(cls.dir / "venv")
+        # The README's command, from the checkout's root.
+        r = subprocess.run([str(cls.bin / "pip"), "install", "./client/python"], cwd=str(REPO),
+                           capture_output=True, text=True, timeout=600, env=user_env())
+        if r.returncode != 0:
+            cls.tmp.cleanup()
+            raise RuntimeError("pip install ./client/python failed:\n" + r.stdout + r.stderr)
+        cls.pip_output = r.stdout + r.stderr
+        cls.work = cls.dir / "work"  # a folder outside the checkout: nothing imports from it
+        cls.work.mkdir()
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def run_python(self, code, *args, timeout=120):
+        return subprocess.run([str(self.bin / "python"), "-c", code] + list(args), cwd=str(self.work),
+                              capture_output=True, text=True, timeout=timeout, env=user_env())
+
+
+class Install(Installed):
+    def test_the_package_comes_from_the_venv_with_its_protobuf_modules(self):
+        self.assertIn("Successfully installed polard-0.1.0", self.pip_output)
+        r = self.run_python("import polard, polard.subscriber as s, polard.recording, polard.curve\n"
+                            "f, c = s.load_protos()\n"
+                            "print(polard.__file__); print(f.__file__); print(c.__file__)")
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        site = str(self.dir / "venv" / "lib")
+        lines = r.stdout.split()
+        self.assertEqual(len(lines), 3, r.stdout)
+        for line in lines:
+            self.assertTrue(line.startswith(site), "%s is not in the venv (%s)" % (line, site))
+        self.assertTrue(lines[1].endswith("polard/_proto/polar/v1/frame_pb2.py"), lines[1])
+
+    def test_the_read_script_on_an_h5py_written_recording(self):
+        import recording_layout as layout
+        layout.write_recording(str(self.work / "REC.h5"), frames=3, width=8, height=6, bits=12, phase=(1, 1))
+        r = self.run_python(readme_script("read"))
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        lines = r.stdout.splitlines()
+        self.assertEqual(lines[0], "PY19 Mono12p 3 frames, 0 lost")
+        self.assertEqual(len(lines), 4, r.stdout)
+        for i, line in enumerate(lines[1:]):
+            seq, t = layout.frame_row(i)[1], layout.frame_row(i)[3]
+            top = int(layout.frame_codes(i, 6, 8, 12).max())
+            self.assertEqual(line, "%d %d (1, 1) (6, 8) %d" % (seq, t, top))
+
+    def test_console_scripts_and_the_old_names(self):
+        import recording_layout as layout
+        layout.write_recording(str(self.work / "summary.h5"), frames=2)
+        r = subprocess.run([str(self.bin / "polar-recording"), "summary.h5"], cwd=str(self.work),
+                           capture_output=True, text=True, timeout=60, env=user_env())
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("PY19, Mono12p 8x6 (12 bit), 2 frame(s)", r.stdout)
+        for command in ("polar-subscriber", "polar-viewer"):
+            r = subprocess.run([str(self.bin / command), "--help"], capture_output=True, text=True, timeout=60,
+                               env=user_env())
+            self.assertEqual(r.returncode, 0, command + ": " + r.stdout + r.stderr)
+            self.assertIn("--control", r.stdout)
+        # The old names (bench/live, scripts, docs): the files run, and import as the same modules.
+        for old in ("polar_subscriber.py", "polar_viewer.py"):
+            r = subprocess.run(["/usr/bin/python3", str(PYTHON_DIR / old), "--help"], capture_output=True,
+                               text=True, timeout=60)
+            self.assertEqual(r.returncode, 0, old + ": " + r.stdout + r.stderr)
+        r = subprocess.run(["/usr/bin/python3", "-c", "import sys; sys.path.insert(0, %r)\n"
+                            "import polar_subscriber, polar_curve, polar_viewer, polard.subscriber, polard.curve\n"
+                            "assert polar_subscriber is polard.subscriber and polar_curve is polard.curve\n"
+                            "assert polar_viewer.polar_subscriber is polard.subscriber\n"
+                            "assert polar_subscriber.PolarWireError is polar_curve.PolarWireError" % str(PYTHON_DIR)],
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+
+    def test_an_editable_install_imports_the_checkout(self):
+        bin_ = make_venv(self.dir / "venv-editable")
+        r = subprocess.run([str(bin_ / "pip"), "install", "-e", "./client/python"], cwd=str(REPO),
+                           capture_output=True, text=True, timeout=600, env=user_env())
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        r = subprocess.run([str(bin_ / "python"), "-c", "import polard.recording; print(polard.recording.__file__)"],
+                           cwd=str(self.work), capture_output=True, text=True, timeout=60, env=user_env())
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertEqual(r.stdout.strip(), str(PYTHON_DIR / "polard" / "recording.py"))
+
+
+class LiveDaemon(Installed):
+    """The subscribe script against polard + polar-fake-camera (test_polar_subscriber's fixture), and
+    the read script on a recording polard's C++ writer made (polarctl record -o REC.h5)."""
+
+    @classmethod
+    def setUpClass(cls):
+        binaries = ("tests/polar-fake-camera", "daemon/polard", "client/polarctl")
+        missing = [b for b in binaries if not (BUILD / b).is_file()]
+        if missing:
+            raise unittest.SkipTest("%s not built (POLAR_BUILD_DIR=%s)" % (", ".join(missing), BUILD))
+        super().setUpClass()
+        from test_polar_subscriber import DaemonFixture
+
+        class Daemon(DaemonFixture):
+            planes = "intensity,aolp,dolp,raw"
+        cls.daemon = Daemon
+        try:
+            Daemon.setUpClass()
+        except Exception:
+            super().tearDownClass()
+            raise
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.daemon.tearDownClass()
+        super().tearDownClass()
+
+    def test_the_subscribe_script(self):
+        script = readme_script("subscribe")
+        self.assertIn('"tcp://127.0.0.1:5556"', script)
+        r = self.run_python(script.replace('"tcp://127.0.0.1:5556"', repr(self.daemon.control)), timeout=180)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        lines = r.stdout.splitlines()
+        self.assertEqual(len(lines), 5, r.stdout)
+        sequences = []
+        for line in lines:
+            seq, frame_id, shape, mean = re.fullmatch(r"(\d+) (\d+) (\(256, 320\)) (\S+)", line).groups()
+            self.assertGreater(float(mean), 0.0)  # the spheres scene is polarized
+            sequences.append(int(seq))
+        self.assertEqual(sequences, sorted(sequences))
+
+    def test_the_read_script_on_a_recording_of_polarctl_record(self):
+        help_text = subprocess.run([str(BUILD / "client/polarctl"), "record", "--help"], capture_output=True,
+                                   text=True, timeout=60).stdout
+        if ".h5" not in help_text:
+            self.skipTest("this polarctl record writes no HDF5 (-o REC.h5)")
+        r = subprocess.run([str(BUILD / "client/polarctl"), "record", "--endpoint", self.daemon.control,
+                            "-o", str(self.work / "REC.h5"), "--frames", "3"],
+                           capture_output=True, text=True, timeout=180)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        r = self.run_python(readme_script("read"))
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        lines = r.stdout.splitlines()
+        self.assertEqual(lines[0], "%s Mono12p 3 frames, 0 lost" % self.daemon.serial)
+        self.assertEqual(len(lines), 4, r.stdout)
+        for line in lines[1:]:
+            seq, t, phase, shape, top = re.fullmatch(r"(\d+) (\d+) (\(\d, \d\)) (\(256, 320\)) (\d+)", line).groups()
+            self.assertLessEqual(int(top), 4095)
+            self.assertGreater(int(top), 0)
+
+
+def main():
+    why = missing_prerequisites()
+    if why:
+        print("skipped: " + why)
+        return SKIP
+    result = unittest.main(module=__name__, exit=False, verbosity=2).result
+    if not result.wasSuccessful():
+        return 1
+    return SKIP if result.testsRun and len(result.skipped) == result.testsRun else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
