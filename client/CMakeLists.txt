@@ -65,3 +65,23 @@ if(POLAR_CLIENT_PYTHON)
     LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 120
     ENVIRONMENT "POLAR_BUILD_DIR=${PROJECT_BINARY_DIR};POLAR_PROTO_PYTHON_DIR=${PROJECT_BINARY_DIR}/proto/python;PYTHONDONTWRITEBYTECODE=1")
 endif()
+# polard.recording (client/python/polard/recording.py) on files written with h5py in the
+# layout of recording/recording_file.h: no polard, no camera.
+if(POLAR_CLIENT_PYTHON)
+  add_test(NAME client.python_recording
+           COMMAND ${POLAR_CLIENT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/tests/test_recording.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(client.python_recording PROPERTIES
+    LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 120 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
+# The package as users install it: pip install ./client/python (offline) into a fresh venv in a
+# temporary folder, the README's two five-line scripts (one against polard + fake camera, one
+# on a recording), console scripts, old file names, editable install.
+if(POLAR_CLIENT_PYTHON)
+  add_test(NAME client.python_package
+           COMMAND ${POLAR_CLIENT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python/tests/test_package.py
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(client.python_package PROPERTIES
+    LABELS integration RESOURCE_LOCK gvcp_loopback SKIP_RETURN_CODE 77 TIMEOUT 600
+    ENVIRONMENT "POLAR_BUILD_DIR=${PROJECT_BINARY_DIR};POLAR_PROTO_PYTHON_DIR=${PROJECT_BINARY_DIR}/proto/python;PYTHONDONTWRITEBYTECODE=1")
+endif()
