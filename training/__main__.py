@@ -237,7 +237,8 @@ def main(argv=None):
     p = sub.add_parser("finetune", help="fine-tune a model on recorded frames (or synthetic data)")
     p.add_argument("out")
     p.add_argument("--init", required=True, help="model file (.pfadn) or checkpoint (.pt) to start from")
-    p.add_argument("--recorded", help="directory of recorded frames (docs/training.md); default synthetic")
+    p.add_argument("--recorded", help="directory of recorded frames, or a recording REC.h5 with truth_* planes "
+                                       "(docs/training.md); default synthetic")
     p.add_argument("--val-fraction", type=float, default=0.25)
     p.add_argument("--camera-serial", default="", help="the camera this model is for (provenance)")
     _recipe_args(p, ft)

@@ -9,12 +9,22 @@ Layout: a directory with one sub-directory per recorded frame, each holding
   meta.json                  optional: {"bits": 12, "phase": "90-45/135-0" or "dx,dy"}
 which is the layout polar-synth writes and `polarctl demosaic --truth-dir` reads. Without
 meta.json a 16-bit file is taken as full 16-bit scale and the phase as the sensor's own
-(90-45/135-0). Frames are split into training and validation by a hash of the directory
-name (val_fraction of them for validation, at least one of each when there are two or more).
+(90-45/135-0).
+
+Or a polard recording REC.h5 (`polarctl record -o REC.h5`, docs/recording.md), read through
+the polard package (client/python, polard.recording): each complete frame is one training
+frame, its sensor codes normalised by the file's pixel_bits, its phase from its /frames row,
+and the ground truth from the planes truth_s0, truth_aolp and optionally truth_dolp
+(/planes/<name>, float32 [N, H, W], the units above; docs/training.md shows how to add them).
+
+Frames are split into training and validation by a hash of the frame's name (the directory
+name; REC#000012 for frame 12 of REC.h5): val_fraction of them for validation, at least one
+of each when there are two or more.
 """
 import hashlib
 import json
 import os
+import sys
 from collections import OrderedDict
 from pathlib import Path
 
@@ -25,6 +35,8 @@ from .image_header import DEFAULT_MAX_PIXELS, ImageHeaderError, check_image_file
 from .synthetic import SENSOR_CELL
 
 MAX_META_BYTES = 64 << 10
+RECORDING_SUFFIXES = (".h5", ".hdf5")
+TRUTH_PLANES = ("truth_s0", "truth_aolp")  # and optionally truth_dolp
 
 
 class RecordedDataError(Exception):
@@ -132,6 +144,63 @@ class RecordedFrame:
         return m, s0, aolp, dolp
 
 
+def _recording_module():
+    """polard.recording: the installed package, else the one of this checkout (client/python)."""
+    try:
+        from polard import recording
+    except ImportError:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "client" / "python"))
+        from polard import recording
+    return recording
+
+
+def is_recording(path):
+    return Path(path).suffix.lower() in RECORDING_SUFFIXES and Path(path).is_file()
+
+
+class RecordingFrame:
+    """Frame `index` of a polard recording, with its ground truth from the truth_* planes."""
+
+    def __init__(self, path, index, bits, phase):
+        self.dir = Path(path)  # what error messages name, as for a frame directory
+        self.index = index
+        self.name = "%s#%06d" % (self.dir.stem, index)
+        self.bits = bits
+        self.phase = phase
+        self.mosaic_path = self.dir
+
+    def load(self):
+        recording = _recording_module()
+        try:
+            with recording.Recording(self.dir) as rec:
+                m = rec.mosaic(self.index)
+                s0, aolp = (rec.plane(self.index, k) for k in TRUTH_PLANES)
+                dolp = rec.plane(self.index, "truth_dolp") if "truth_dolp" in rec.planes else np.ones_like(s0)
+        except (recording.RecordingError, KeyError, IndexError) as e:
+            raise RecordedDataError("%s frame %d: %s" % (self.dir, self.index, e))
+        return m, s0, aolp, dolp
+
+
+def recording_frames(path):
+    """RecordingFrame for every complete frame of the recording at `path` (which must carry the truth)."""
+    recording = _recording_module()
+    try:
+        with recording.Recording(path) as rec:
+            missing = [k for k in TRUTH_PLANES if k not in rec.planes]
+            if missing:
+                raise RecordedDataError(
+                    "%s has no %s plane (its planes: %s): fine-tuning needs the ground truth as /planes/truth_s0 "
+                    "and /planes/truth_aolp (float32 [frames, height, width], optional truth_dolp) listed in the "
+                    "root attribute planes (docs/training.md)" % (path, " or ".join(missing),
+                                                                  ", ".join(rec.planes) or "none"))
+            frames = [RecordingFrame(path, i, rec.bits, rec.metadata(i)["phase"]) for i in range(len(rec))]
+    except recording.RecordingError as e:
+        raise RecordedDataError(str(e))
+    if not frames:
+        raise RecordedDataError("%s holds no complete frames" % path)
+    return frames
+
+
 def _is_validation(name, fraction):
     return int(hashlib.sha1(name.encode()).hexdigest()[:8], 16) % 1000 < fraction * 1000
 
@@ -139,9 +208,13 @@ def _is_validation(name, fraction):
 class RecordedDataset:
     def __init__(self, root, split="train", val_fraction=0.25, cache_frames=4):
         root = Path(root)
-        if not root.is_dir():
-            raise RecordedDataError("recorded data directory %s does not exist" % root)
-        frames = [RecordedFrame(d) for d in sorted(root.iterdir()) if (d / "truth_s0.tiff").is_file()]
+        if is_recording(root):
+            frames = recording_frames(root)
+        elif not root.is_dir():
+            raise RecordedDataError("recorded data %s is neither a directory of frames nor a recording (%s)"
+                                    % (root, ", ".join(RECORDING_SUFFIXES)))
+        else:
+            frames = [RecordedFrame(d) for d in sorted(root.iterdir()) if (d / "truth_s0.tiff").is_file()]
         if not frames:
             raise RecordedDataError("%s holds no frame directories with truth_s0.tiff" % root)
         val = [f for f in frames if _is_validation(f.name, val_fraction)]
@@ -200,5 +273,7 @@ class RecordedDataset:
 
 
 def describe(root):
+    if is_recording(root):
+        return "recorded frames from the recording %s (%d frames)" % (os.path.abspath(root), len(recording_frames(root)))
     frames = [d for d in sorted(Path(root).iterdir()) if (d / "truth_s0.tiff").is_file()]
     return "recorded frames from %s (%d frames)" % (os.path.abspath(root), len(frames))
