@@ -75,6 +75,8 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)), started_(Clock
 
 Daemon::~Daemon() {
   control_.reset(); // no more handler calls
+  if (recording_)
+    recording_->shutdown();
   if (pipeline_)
     pipeline_->stop();
   if (camera_)
@@ -111,6 +113,17 @@ std::string remote_endpoints(const DaemonConfig &c) {
   std::string text;
   for (std::size_t i = 0; i < remote.size(); ++i)
     text += (i == 0 ? "" : i + 1 == remote.size() ? " and " : ", ") + remote[i];
+  return text;
+}
+
+// The effective config as key-file text: what recordings keep as their "config" attribute.
+std::string config_text(const DaemonConfig &c) {
+  std::string text, section;
+  for (const auto &e : config_entries(c)) {
+    if (e.section != section)
+      text += (text.empty() ? "[" : "\n[") + (section = e.section) + "]\n";
+    text += e.key + " = " + e.value + "\n";
+  }
   return text;
 }
 
@@ -175,6 +188,8 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
   if (!pipeline.ok())
     return pipeline.status();
   d->pipeline_ = std::move(*pipeline);
+
+  d->recording_ = std::make_unique<FrameRecording>(*d->camera_, c.record, config_text(c));
 
   auto control = control::ControlServer::start(d->context_, c.control, *d, control_options);
   if (!control.ok())
@@ -249,6 +264,7 @@ int Daemon::run() {
   }
   systemd_.stopping();
   control_.reset();
+  recording_->shutdown(); // the queued frames written and the file closed before the camera stops
   pipeline_->stop();
   camera_->stop();
   log_info("polard", "stopped");
@@ -332,6 +348,8 @@ v1::StatusReply Daemon::status() {
   // The control server adds its own counters to these.
   r.mutable_control()->set_snapshots_waited(snapshots_waited_);
   fill_security_stats(*r.mutable_security());
+  if (auto recording = recording_->status())
+    *r.mutable_recording() = std::move(*recording);
   return r;
 }
 
@@ -419,7 +437,7 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
   std::lock_guard lock(config_mutex_);
   const auto before = config_entries(config_);
   const auto after = config_entries(*fresh);
-  bool camera_changed = false, needs_restart = false;
+  bool camera_changed = false, needs_restart = false, record_changed = false;
   auto value_of = [](const std::vector<ConfigEntry> &entries, const ConfigEntry &key) -> const std::string * {
     for (const auto &e : entries)
       if (e.section == key.section && e.key == key.key)
@@ -439,12 +457,14 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
       camera_changed = true;
     else if (k.section == "security" && k.key == "authorized_keys" && keys_apply)
       continue; // re-read below, as on every reload
+    else if (k.section == "record")
+      record_changed = true; // the next recording's
     else if (k.section != "log")
       needs_restart = true;
   }
   if (needs_restart)
-    reply.add_warnings("changes outside [camera] and [log] (and [camera] serial) take effect at the next start "
-                       "of polard (systemctl restart polard@" + config_.camera.serial + ")");
+    reply.add_warnings("changes outside [camera], [log] and [record] (and [camera] serial) take effect at the next "
+                       "start of polard (systemctl restart polard@" + config_.camera.serial + ")");
   *reply.mutable_config() = config_summary(*fresh);
   if (dry_run)
     return reply;
@@ -458,6 +478,10 @@ v1::ReloadConfigReply Daemon::reload(bool dry_run, std::string &error) {
     config_.camera = cam;
   }
   config_.log_level = fresh->log_level;
+  if (record_changed) {
+    config_.record = fresh->record;
+    recording_->reconfigure(config_.record, config_text(config_)); // a running recording keeps its own
+  }
   if (keys_apply) {
     const std::string changes = key_changes(authorized_keys_, (*security_files)->keys);
     authorized_keys_ = (*security_files)->keys;
@@ -486,6 +510,15 @@ void Daemon::snapshot(control::Completion<control::SnapshotFrame> done) {
   if (camera_->state() != camera::CameraState::Streaming)
     ++snapshots_waited_;
   pipeline_->request_snapshot(std::move(done));
+}
+
+void Daemon::start_recording(const v1::StartRecordingRequest &request,
+                             control::Completion<v1::StartRecordingReply> done) {
+  done(recording_->start(request));
+}
+
+void Daemon::stop_recording(const v1::StopRecordingRequest &, control::Completion<v1::StopRecordingReply> done) {
+  recording_->stop(std::move(done));
 }
 
 control::ControlError Daemon::snapshot_expired(std::chrono::milliseconds timeout) {

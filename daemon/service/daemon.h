@@ -23,6 +23,7 @@
 #include "control/control_server.h"
 #include "kernels/kernel_set.h"
 #include "pipeline/frame_pipeline.h"
+#include "pipeline/frame_recording.h"
 #include "publish/frame_publisher.h"
 #include "security/zap_authenticator.h"
 #include "service/systemd_notifier.h"
@@ -53,6 +54,10 @@ public:
   void reload_config(const v1::ReloadConfigRequest &request,
                      control::Completion<v1::ReloadConfigReply> done) override;
   void snapshot(control::Completion<control::SnapshotFrame> done) override;
+  void start_recording(const v1::StartRecordingRequest &request,
+                       control::Completion<v1::StartRecordingReply> done) override;
+  void stop_recording(const v1::StopRecordingRequest &request,
+                      control::Completion<v1::StopRecordingReply> done) override;
   control::ControlError snapshot_expired(std::chrono::milliseconds timeout) override;
 
 private:
@@ -74,6 +79,7 @@ private:
   std::unique_ptr<publish::FramePublisher> publisher_;
   std::unique_ptr<camera::CameraSupervisor> camera_;
   std::unique_ptr<FramePipeline> pipeline_;
+  std::unique_ptr<FrameRecording> recording_; // on camera_'s frame tap; ends before the camera stops
   std::unique_ptr<control::ControlServer> control_;
   SystemdNotifier systemd_;
   std::uint64_t snapshots_waited_ = 0; // control server thread only
