@@ -30,6 +30,7 @@ polar_layer_library(client
     preview_images.cpp
     publish_endpoint.cpp
     record_command.cpp
+    record_on_daemon_command.cpp
     recorded_frame.cpp
     refusal_messages.cpp
     reload_command.cpp

@@ -16,6 +16,7 @@ int monitor_command(Args args);  // one status line per second until Ctrl-C
 int get_command(Args args);      // read camera features
 int set_command(Args args);      // set one camera feature
 int record_command(Args args);   // N raw mosaics from the stream to a directory
+int record_on_daemon_command(Args args); // record --on-daemon: polard records itself (dispatched by main)
 int reload_command(Args args);   // polard re-reads its config (and authorised keys)
 int keygen_command(Args args);   // a CURVE key pair (PREFIX.key, PREFIX.key_secret)
 

@@ -1,5 +1,6 @@
 // polarctl: the client side of polard: status, snapshot, monitor, get/set, record talk to
 // a running daemon; demosaic and model work offline.
+#include <algorithm>
 #include <iostream>
 #include <string_view>
 #include <vector>
@@ -48,6 +49,9 @@ int main(int argc, char **argv) {
     std::cout << "polarctl " << POLAR_VERSION << "\n";
     return 0;
   }
+  // `record --on-daemon`: polard records itself (client/record_on_daemon_command.cpp).
+  if (name == "record" && std::find(args.begin(), args.end(), "--on-daemon") != args.end())
+    return polarctl::record_on_daemon_command(polarctl::Args(args).subspan(1));
   for (const auto &c : kCommands)
     if (c.name == name)
       return c.run(polarctl::Args(args).subspan(1));
