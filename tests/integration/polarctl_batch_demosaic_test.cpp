@@ -1,0 +1,172 @@
+// polarctl demosaic --input REC.h5 --output OUT.h5 as a user runs it: a real polarctl on a
+// recording written here, killed with SIGKILL mid-run and rerun with the same arguments
+// (the result equals one uninterrupted run, frame for frame and bit for bit), a complete
+// output left alone, and the usage errors of the batch options.
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <gtest/gtest.h>
+#include <random>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "child_process.h"
+#include "recording/recording_file.h"
+
+namespace polar {
+namespace {
+
+namespace fs = std::filesystem;
+using recording::RecordingInfo;
+using recording::RecordingReader;
+using recording::RecordingWriter;
+using test::binary;
+using test::run_command;
+
+constexpr int kWidth = 320, kHeight = 256, kFrames = 24;
+
+class PolarctlBatchDemosaic : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("polarctl-batch-" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    RecordingInfo info;
+    info.source = "polarctl_batch_demosaic_test";
+    info.camera_serial = "BATCH1";
+    info.pixel_format = "Mono12p";
+    info.pixel_bits = 12;
+    info.width = kWidth;
+    info.height = kHeight;
+    auto writer = RecordingWriter::create((dir_ / "rec.h5").string(), info);
+    ASSERT_TRUE(writer.ok()) << writer.message();
+    std::mt19937 rng(99);
+    std::uniform_int_distribution<int> noise(0, 300);
+    std::vector<std::uint16_t> codes(std::size_t(kWidth) * kHeight);
+    for (int i = 0; i < kFrames; ++i) {
+      for (int y = 0; y < kHeight; ++y)
+        for (int x = 0; x < kWidth; ++x)
+          codes[std::size_t(y) * kWidth + x] =
+              std::uint16_t(1500 + 1000 * std::sin(0.05 * (x + 3 * i)) * std::cos(0.04 * y) + noise(rng));
+      recording::FrameRecord r;
+      r.frame_id = r.sequence = std::uint64_t(i + 1);
+      r.phase = MosaicPhase{std::uint8_t(i & 1), 0};
+      ASSERT_TRUE((*writer)->append(r, codes).ok());
+    }
+    ASSERT_TRUE((*writer)->close(true).ok());
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string at(const std::string &name) { return (dir_ / name).string(); }
+  static std::vector<std::string> demosaic(const std::string &output, std::vector<std::string> extra = {}) {
+    std::vector<std::string> argv = {binary("client/polarctl"), "demosaic", "--input", at("rec.h5"), "--output",
+                                     output, "--method", "pfadn", "--threads", "2"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return argv;
+  }
+  static fs::path dir_;
+};
+fs::path PolarctlBatchDemosaic::dir_;
+
+// Every frame's codes, record and planes of `a` and `b` are identical.
+void expect_same_recording(const std::string &a_path, const std::string &b_path) {
+  auto a = RecordingReader::open(a_path);
+  auto b = RecordingReader::open(b_path);
+  ASSERT_TRUE(a.ok()) << a.message();
+  ASSERT_TRUE(b.ok()) << b.message();
+  ASSERT_EQ((*a)->frames(), (*b)->frames());
+  EXPECT_EQ((*a)->complete(), (*b)->complete());
+  EXPECT_EQ((*a)->info().config, (*b)->info().config);
+  std::vector<std::uint16_t> ca, cb;
+  std::vector<float> pa, pb;
+  for (std::uint64_t i = 0; i < (*a)->frames(); ++i) {
+    ASSERT_TRUE((*a)->read_codes(i, ca).ok() && (*b)->read_codes(i, cb).ok());
+    EXPECT_EQ(ca, cb) << "frame " << i;
+    EXPECT_EQ((*a)->record(i)->sequence, (*b)->record(i)->sequence);
+    for (const char *plane : {"s0", "aolp", "dolp"}) {
+      ASSERT_TRUE((*a)->read_plane(i, plane, pa).ok() && (*b)->read_plane(i, plane, pb).ok());
+      EXPECT_EQ(pa, pb) << plane << " of frame " << i;
+    }
+  }
+}
+
+TEST_F(PolarctlBatchDemosaic, KilledRunResumedEqualsOneRun) {
+  auto one = run_command(demosaic(at("one.h5")));
+  ASSERT_EQ(one.exit_code, 0) << one.out;
+  EXPECT_NE(one.out.find("demosaiced 24 frames of 320x256 with pfadn (fp32)"), std::string::npos) << one.out;
+  EXPECT_NE(one.out.find("(24/24 frames, complete)"), std::string::npos) << one.out;
+  // Not a terminal: plain progress lines.
+  EXPECT_NE(one.out.find("10/24 frames, "), std::string::npos) << one.out;
+
+  {
+    test::ChildProcess killed(demosaic(at("killed.h5"), {"--progress-every", "1"}));
+    ASSERT_TRUE(killed.wait_for_output("5/24 frames", std::chrono::seconds(120))) << killed.output();
+    ::kill(killed.pid(), SIGKILL);
+    (void)killed.stop(SIGKILL, std::chrono::seconds(10));
+  }
+  {
+    auto partial = RecordingReader::open(at("killed.h5"));
+    ASSERT_TRUE(partial.ok()) << partial.message();
+    EXPECT_GE((*partial)->frames(), 5u);
+    EXPECT_LT((*partial)->frames(), std::uint64_t(kFrames)) << "the run was not killed mid-way";
+    EXPECT_FALSE((*partial)->complete());
+  }
+  auto resumed = run_command(demosaic(at("killed.h5")));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.out;
+  EXPECT_NE(resumed.out.find("resuming " + at("killed.h5") + " after frame "), std::string::npos) << resumed.out;
+  expect_same_recording(at("one.h5"), at("killed.h5"));
+
+  auto again = run_command(demosaic(at("killed.h5")));
+  ASSERT_EQ(again.exit_code, 0) << again.out;
+  EXPECT_NE(again.out.find("already complete (24 frames); nothing to do"), std::string::npos) << again.out;
+}
+
+TEST_F(PolarctlBatchDemosaic, MaxFramesThenRerunEqualsOneRun) {
+  auto one = run_command(demosaic(at("one-b.h5"), {"--precision", "fp32"}));
+  ASSERT_EQ(one.exit_code, 0) << one.out;
+  auto part = run_command(demosaic(at("parts.h5"), {"--precision", "fp32", "--max-frames", "7"}));
+  ASSERT_EQ(part.exit_code, 0) << part.out;
+  EXPECT_NE(part.out.find("--max-frames reached: rerun the same command to continue after frame 7"),
+            std::string::npos)
+      << part.out;
+  auto rest = run_command(demosaic(at("parts.h5"), {"--precision", "fp32"}));
+  ASSERT_EQ(rest.exit_code, 0) << rest.out;
+  expect_same_recording(at("one-b.h5"), at("parts.h5"));
+
+  // Other settings on the same output: refused, naming --overwrite; with it, redone.
+  auto other = run_command(demosaic(at("parts.h5"), {"--precision", "fp32", "--model", at("../nope.pfadn")}));
+  EXPECT_EQ(other.exit_code, 1) << other.out;
+  auto bilinear = run_command({binary("client/polarctl"), "demosaic", "--input", at("rec.h5"), "--output",
+                               at("parts.h5"), "--method", "bilinear"});
+  EXPECT_EQ(bilinear.exit_code, 1) << bilinear.out;
+  EXPECT_NE(bilinear.out.find("other settings"), std::string::npos) << bilinear.out;
+  EXPECT_NE(bilinear.out.find("--overwrite"), std::string::npos) << bilinear.out;
+  auto overwritten = run_command({binary("client/polarctl"), "demosaic", "--input", at("rec.h5"), "--output",
+                                  at("parts.h5"), "--method", "bilinear", "--overwrite"});
+  EXPECT_EQ(overwritten.exit_code, 0) << overwritten.out;
+}
+
+TEST_F(PolarctlBatchDemosaic, BatchUsageErrorsExitTwo) {
+  const std::string polarctl = binary("client/polarctl");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--input", at("rec.h5"), "--output-dir", at("x")}, "batch mode writes --output"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--bits", "12"}, "a recording carries its own"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--no-previews"}, "--no-previews is for one image file"},
+      {{"--input", at("rec.h5"), "--output-dir", at("x"), "--overwrite"}, "used only in batch mode"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--max-frames", "0"}, "--max-frames '0'"},
+  };
+  for (const auto &[args, needle] : cases) {
+    std::vector<std::string> argv = {polarctl, "demosaic"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    auto r = run_command(argv);
+    EXPECT_EQ(r.exit_code, 2) << needle << "\n" << r.out;
+    EXPECT_NE(r.out.find(needle), std::string::npos) << r.out;
+  }
+  auto missing = run_command({polarctl, "demosaic", "--input", at("missing.h5"), "--output", at("x.h5")});
+  EXPECT_EQ(missing.exit_code, 1) << missing.out;
+  EXPECT_NE(missing.out.find("missing.h5"), std::string::npos) << missing.out;
+  EXPECT_FALSE(fs::exists(at("x.h5")));
+}
+
+} // namespace
+} // namespace polar
