@@ -220,6 +220,25 @@ class LiveDaemon(Installed):
             seq, t, phase, shape, top = re.fullmatch(r"(\d+) (\d+) (\(\d, \d\)) (\(256, 320\)) (\d+)", line).groups()
             self.assertLessEqual(int(top), 4095)
             self.assertGreater(int(top), 0)
+        # The C++ writer's frames, as this reader gives them, against the stream's raw plane: the
+        # fake camera's scene is still and noiseless, so every frame has the same codes.
+        import numpy as np
+        sys.path.insert(0, str(PYTHON_DIR))
+        from polard.recording import Recording
+        from polard.subscriber import Subscriber
+        with Subscriber(self.daemon.publish, self.daemon.serial, timeout=15) as sub:
+            header, planes = sub.receive()
+        raw = np.rint(planes["raw"] * 4095).astype(np.uint16)
+        with Recording(self.work / "REC.h5") as rec:
+            self.assertTrue(rec.complete)
+            self.assertEqual((rec.bits, rec.width, rec.height, rec.info["camera_serial"]), (12, 320, 256, self.daemon.serial))
+            self.assertEqual(rec.losses, [])
+            previous = None
+            for codes, meta in rec:
+                np.testing.assert_array_equal(codes, raw)
+                if previous is not None:  # consecutive, or the gap counted on the frame
+                    self.assertEqual(meta["sequence"], previous + 1 + meta["lost_before"])
+                previous = meta["sequence"]
 
 
 def main():
