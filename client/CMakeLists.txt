@@ -21,6 +21,7 @@ polar_layer_library(client
     frame_subscriber.cpp
     handshake_monitor.cpp
     handshake_probe.cpp
+    info_command.cpp
     json_text.cpp
     key_file_choice.cpp
     keygen_command.cpp
@@ -30,6 +31,7 @@ polar_layer_library(client
     preview_images.cpp
     publish_endpoint.cpp
     record_command.cpp
+    record_hdf5.cpp
     record_on_daemon_command.cpp
     recorded_frame.cpp
     refusal_messages.cpp

@@ -15,7 +15,8 @@ int snapshot_command(Args args); // the next full frame to files
 int monitor_command(Args args);  // one status line per second until Ctrl-C
 int get_command(Args args);      // read camera features
 int set_command(Args args);      // set one camera feature
-int record_command(Args args);   // N raw mosaics from the stream to a directory
+int record_command(Args args);   // raw mosaics from the stream to an HDF5 recording or a directory
+int info_command(Args args);     // summary of an HDF5 recording
 int record_on_daemon_command(Args args); // record --on-daemon: polard records itself (dispatched by main)
 int reload_command(Args args);   // polard re-reads its config (and authorised keys)
 int keygen_command(Args args);   // a CURVE key pair (PREFIX.key, PREFIX.key_secret)

@@ -1,5 +1,8 @@
-// polarctl record: N raw mosaics from polard's published stream to a directory, in the
-// recorded-frame layout of training/recorded.py, with an index and gap report.
+// polarctl record: raw mosaics from polard's published stream to an HDF5 recording
+// (-o REC.h5, record_hdf5.h) or to a directory in the recorded-frame layout of
+// training/recorded.py, with an index and gap report.
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +14,7 @@
 #include "config_summary.h"
 #include "frame_subscriber.h"
 #include "publish_endpoint.h"
+#include "record_hdf5.h"
 #include "recorded_frame.h"
 #include "sequence_gaps.h"
 #include "stop_signal.h"
@@ -57,38 +61,90 @@ bool write_index(const std::string &dir, const std::string &serial, const std::s
   return bool(out);
 }
 
+std::string config_text(const polar::v1::ConfigSummary &config) {
+  std::string text, section;
+  for (const auto &e : config.entries()) {
+    if (e.section() != section) {
+      section = e.section();
+      text += (text.empty() ? "[" : "\n[") + section + "]\n";
+    }
+    text += e.key() + " = " + e.value() + "\n";
+  }
+  return text;
+}
+
 } // namespace
 
 int record_command(Args args) {
-  OptionParser p("polarctl record (--endpoint URL | --serial S) -o DIR --frames N",
-                 "Records N raw mosaics from polard's stream <serial>/polar (its [publish] planes must\n"
-                 "include raw) into DIR, in the recorded-frame layout the training pipeline reads\n"
-                 "(docs/training.md): DIR/frame000001/mosaic.png (16-bit sensor codes) and meta.json\n"
-                 "({\"bits\", \"phase\": \"dx,dy\", \"header\": the FrameHeader}), ..., plus DIR/index.json\n"
-                 "(frames, sequence gaps). To fine-tune, add truth_s0.tiff and truth_aolp.tiff to each\n"
-                 "frame directory. Lost messages (sequence gaps) are reported, not fatal.\n"
-                 "--timeout is also the longest wait for each frame.");
+  // `record --on-daemon` (polard writes the file itself) never gets here: polarctl_main.cpp
+  // dispatches it to record_on_daemon_command.cpp, which has its own options.
+  OptionParser p("polarctl record (--endpoint URL | --serial S) -o REC.h5|DIR [--frames N | --seconds S]",
+                 "Records raw mosaics from polard's stream <serial>/polar (its [publish] planes must\n"
+                 "include raw).\n"
+                 "-o REC.h5 (or .hdf5): one HDF5 file (docs/recording.md) of sensor codes and per-frame\n"
+                 "metadata, written on its own thread behind a bounded queue (--queue): frames it cannot\n"
+                 "take are counted and written into the file as losses, like sequence gaps. Until\n"
+                 "--frames N, --seconds S or Ctrl-C (the file is then marked incomplete, and readable up\n"
+                 "to its last frame). A progress line on a terminal.\n"
+                 "-o DIR: the recorded-frame layout the training pipeline reads (docs/training.md):\n"
+                 "DIR/frame000001/mosaic.png (16-bit sensor codes) and meta.json ({\"bits\", \"phase\":\n"
+                 "\"dx,dy\", \"header\": the FrameHeader}), ..., plus DIR/index.json (frames, sequence\n"
+                 "gaps); --frames N is required. To fine-tune, add truth_s0.tiff and truth_aolp.tiff to\n"
+                 "each frame directory.\n"
+                 "Lost messages (sequence gaps) are reported, not fatal. --timeout is also the longest\n"
+                 "wait for each frame.");
   add_target_options(p);
-  p.add_value("output-dir", "DIR", "an empty or new directory for the recording");
+  p.add_value("output-dir", "REC.h5|DIR", "a new HDF5 recording (.h5, .hdf5), or an empty or new directory");
   p.add_alias("-o", "output-dir");
   p.add_value("frames", "N", "number of frames to record, 1 to 1000000");
+  p.add_value("seconds", "S", "REC.h5: record for S seconds from the first frame (0.001 to 1e6)");
+  p.add_value("compression", "C",
+              "REC.h5: none (default), deflate[:N], shuffle-deflate[:N] (HDF5's built-in filters, N 1..9)");
+  p.add_value("queue", "N", "REC.h5: frames the writer thread may fall behind, 1 to 4096 (default 32)");
   p.add_value("publish-endpoint", "URL", "subscribe here instead of the endpoint polard reports in its status");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
   if (!p.positional().empty())
     return p.usage_error("unexpected argument '" + p.positional().front() + "'");
-  if (!p.has("output-dir") || !p.has("frames"))
-    return p.usage_error(std::string(p.has("output-dir") ? "--frames N" : "-o DIR") + " is required");
+  if (!p.has("output-dir"))
+    return p.usage_error("-o REC.h5 or -o DIR is required");
+  const std::string dir = *p.value("output-dir");
+  const bool hdf5 = is_hdf5_output(dir);
   std::string error;
-  const long frames = p.integer("frames", 1, 1000000, error).value_or(0);
+  Hdf5RecordOptions h5;
+  h5.path = dir;
+  if (p.has("frames"))
+    h5.frames = p.integer("frames", 1, 1000000, error);
+  if (error.empty() && p.has("seconds"))
+    h5.seconds = p.real("seconds", 0.001, 1e6, error);
+  if (error.empty() && p.has("queue"))
+    h5.queue_frames = std::size_t(p.integer("queue", 1, 4096, error).value_or(1));
   if (!error.empty())
     return p.usage_error(error);
+  if (p.has("compression")) {
+    auto compression = polar::recording::Compression::parse(*p.value("compression"));
+    if (!compression)
+      return p.usage_error("--compression: " + compression.message());
+    h5.compression = *compression;
+  }
+  if (!hdf5) {
+    for (const char *only : {"seconds", "compression", "queue"})
+      if (p.has(only))
+        return p.usage_error(std::string("--") + only + " is for an HDF5 recording (-o REC.h5); -o '" + dir +
+                             "' is a directory");
+    if (!h5.frames)
+      return p.usage_error("--frames N is required with -o DIR");
+  }
+  const long frames = h5.frames.value_or(0);
   auto target = parse_target(p);
   if (!target)
     return 2;
-  const std::string dir = *p.value("output-dir");
   std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
+  if (hdf5 && fs::exists(dir, ec)) {
+    std::cerr << "polarctl record: -o '" << dir << "' exists; a recording is never overwritten\n";
+    return 1;
+  }
+  if (!hdf5 && fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
     std::cerr << "polarctl record: -o '" << dir << "' is not empty; give a new or empty directory\n";
     return 1;
   }
@@ -113,6 +169,17 @@ int record_command(Args args) {
       p.value("publish-endpoint")
           .value_or(reachable_publish_endpoint(status.config().publish_endpoint(), target->control_endpoint));
   const std::string topic = serial + "/polar";
+  if (hdf5) {
+    auto subscriber = FrameSubscriber::open(endpoint, topic, kReceiveHwm, target->curve_client());
+    if (!subscriber.ok()) {
+      std::cerr << "polarctl record: " << subscriber.message() << "\n";
+      return 1;
+    }
+    h5.timeout = target->timeout;
+    h5.config = config_text(status.config());
+    h5.progress = ::isatty(STDERR_FILENO) == 1;
+    return record_to_hdf5(h5, **subscriber, topic);
+  }
   fs::create_directories(dir, ec);
   if (ec) {
     std::cerr << "polarctl record: cannot create '" << dir << "': " << ec.message() << "\n";

@@ -1,0 +1,179 @@
+#include "record_hdf5.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "recorded_frame.h"
+#include "recording/frame_recorder.h"
+#include "sequence_gaps.h"
+#include "stop_signal.h"
+
+namespace polarctl {
+
+namespace rec = polar::recording;
+
+bool is_hdf5_output(const std::string &path) {
+  auto ends = [&](const std::string &suffix) {
+    return path.size() > suffix.size() && path.compare(path.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  return ends(".h5") || ends(".hdf5");
+}
+
+namespace {
+
+int raw_plane_index(const polar::v1::FrameHeader &h) {
+  for (int i = 0; i < h.planes_size(); ++i)
+    if (h.planes(i).kind() == polar::v1::PLANE_KIND_RAW)
+      return i;
+  return -1;
+}
+
+rec::FrameRecord frame_record(const polar::v1::FrameHeader &h, std::uint64_t lost_before) {
+  rec::FrameRecord r;
+  r.frame_id = h.frame_id();
+  r.sequence = h.sequence();
+  // The publisher's start time changes exactly when polard restarts: the session of the stream.
+  r.session = h.publisher_start_ns();
+  r.timestamp_ns = h.timestamp_ns();
+  r.host_timestamp_ns = h.host_timestamp_ns();
+  r.exposure_us = h.exposure_us();
+  r.gain_db = h.gain_db();
+  r.phase = polar::MosaicPhase{std::uint8_t(h.mosaic_phase().dx() & 1), std::uint8_t(h.mosaic_phase().dy() & 1)};
+  r.lost_before = lost_before;
+  return r;
+}
+
+void print_progress(const rec::FrameRecorder::Stats &s, double seconds) {
+  std::fprintf(stderr, "\rrecording: %llu frames, %.1f fps, %llu lost, queue %zu/%zu   ",
+               static_cast<unsigned long long>(s.written), seconds > 0 ? double(s.written) / seconds : 0.0,
+               static_cast<unsigned long long>(s.lost), s.queue_depth, s.capacity);
+  std::fflush(stderr);
+}
+
+} // namespace
+
+int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, const std::string &topic) {
+  const StopSignal stop;
+  SequenceTracker tracker;
+  std::unique_ptr<rec::FrameRecorder> recorder;
+  rec::RecordingInfo info;
+  std::uint64_t offered = 0;
+  bool interrupted = false, failed = false;
+  using clock = std::chrono::steady_clock;
+  clock::time_point first{}, last_progress{};
+
+  for (;;) {
+    if (o.frames && offered >= std::uint64_t(*o.frames))
+      break;
+    if (recorder && o.seconds && clock::now() - first >= std::chrono::duration<double>(*o.seconds))
+      break;
+    auto frame = subscriber.next(o.timeout);
+    if (stop.requested()) {
+      interrupted = true;
+      break;
+    }
+    if (!frame.ok()) {
+      std::cerr << (o.progress ? "\n" : "") << "polarctl record: " << frame.message() << "\n";
+      failed = true;
+      break;
+    }
+    const auto &h = frame->header;
+    const int raw_at = raw_plane_index(h);
+    if (raw_at < 0) {
+      std::cerr << "polarctl record: the messages on " << topic << " carry no raw plane; add raw to [publish] planes= "
+                << "in polard's config and restart it\n";
+      failed = true;
+      break;
+    }
+    auto codes = raw_codes(h, h.planes(raw_at), frame->planes[std::size_t(raw_at)]);
+    if (!codes.ok()) {
+      std::cerr << "polarctl record: " << codes.message() << "\n";
+      failed = true;
+      break;
+    }
+
+    if (!recorder) {
+      // The first frame says what the file holds: one camera, one format and size.
+      info.source = "polarctl record";
+      info.camera_serial = h.camera_serial();
+      info.camera_vendor = h.camera_vendor();
+      info.camera_model = h.camera_model();
+      info.pixel_format = h.pixel_format();
+      info.pixel_bits = codes->bits;
+      info.width = codes->width;
+      info.height = codes->height;
+      info.config = o.config;
+      info.compression = o.compression;
+      auto writer = rec::RecordingWriter::create(o.path, info);
+      if (!writer.ok()) {
+        std::cerr << "polarctl record: " << writer.message() << "\n";
+        return 1;
+      }
+      recorder = rec::FrameRecorder::start(std::move(*writer), o.queue_frames);
+      first = clock::now();
+    } else if (codes->width != info.width || codes->height != info.height || codes->bits != info.pixel_bits ||
+               h.pixel_format() != info.pixel_format) {
+      std::cerr << (o.progress ? "\n" : "") << "polarctl record: the stream changed from " << info.pixel_format << " "
+                << info.width << "x" << info.height << " to " << h.pixel_format() << " " << codes->width << "x"
+                << codes->height << "; a recording holds one format and size: stopped\n";
+      failed = true;
+      break;
+    }
+
+    std::uint64_t lost_before = 0;
+    if (auto event = tracker.check(h)) {
+      if (!o.progress)
+        std::cout << event->text() << std::endl;
+      if (event->kind == SequenceEvent::Kind::Lost) {
+        recorder->note_loss({event->after_sequence, event->missing, rec::LossCause::SequenceGap});
+        lost_before = event->missing;
+      } else {
+        // A restarted polard numbers from 1 again: what it sent before this frame is lost to us.
+        const std::uint64_t missing = h.sequence() > 0 ? h.sequence() - 1 : 0;
+        recorder->note_loss({event->after_sequence, missing, rec::LossCause::SourceRestarted});
+        lost_before = missing;
+      }
+    }
+    recorder->offer(frame_record(h, lost_before), std::move(codes->codes));
+    ++offered;
+    if (recorder->stats().failed()) {
+      failed = true;
+      break;
+    }
+    if (o.progress && clock::now() - last_progress > std::chrono::milliseconds(500)) {
+      last_progress = clock::now();
+      print_progress(recorder->stats(), std::chrono::duration<double>(last_progress - first).count());
+    }
+  }
+
+  if (!recorder) {
+    std::cerr << "polarctl record: no frame arrived; " << o.path << " was not created\n";
+    return 1;
+  }
+  const bool complete = !interrupted && !failed;
+  const polar::Status finished = recorder->finish(complete);
+  const auto s = recorder->stats();
+  const double seconds = std::chrono::duration<double>(clock::now() - first).count();
+  if (o.progress) {
+    print_progress(s, seconds);
+    std::fputc('\n', stderr);
+  }
+  if (!finished.ok()) {
+    std::cerr << "polarctl record: writing stopped: " << finished.message() << "\n";
+    failed = true;
+  }
+  std::cout << "recorded " << s.written << " frame(s) of " << topic << " to " << o.path << " ("
+            << info.compression.name() << "), " << s.lost << " lost (" << s.queue_full << " to a full writer queue, "
+            << tracker.lost() << " in sequence gaps); write ms p50 " << s.write_ms_median << ", p99 " << s.write_ms_p99
+            << (complete ? "" : "; marked incomplete") << "\n";
+  if (interrupted)
+    std::cerr << "polarctl record: stopped by a signal after " << s.written << " frame(s); " << o.path
+              << " is readable up to its last complete frame\n";
+  if (failed)
+    return 1;
+  return interrupted && (o.frames || o.seconds) ? 1 : 0;
+}
+
+} // namespace polarctl
