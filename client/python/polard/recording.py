@@ -28,6 +28,7 @@ FORMAT_VERSION = 1
 PIXEL_BITS = (8, 10, 12, 16)
 MAX_SIDE = 65536  # the writer's limit on width and height (recording_file.h)
 MAX_PIXELS = 1 << 28  # the C++ reader's limit on one frame (recording_layout.h kMaxPixels)
+MAX_ATTRIBUTE_VALUES = 1 << 15  # root attributes are scalars; a hostile array is not read
 
 # /frames and /losses rows (recording_file.h FrameRecord, LossRecord): field -> (kind, bytes).
 FRAME_FIELDS = {
@@ -97,7 +98,16 @@ class Recording:
     def _check(self):
         h5py = _h5py()
         f = self._file
-        self.info = {k: _plain(v) for k, v in f.attrs.items()}
+        self.info = {}
+        for name in f.attrs:
+            try:
+                space = f.attrs.get_id(name).shape
+                if int(np.prod(space, dtype=np.int64)) > MAX_ATTRIBUTE_VALUES:
+                    raise self._error("root attribute %s holds %s values; accepted: at most %d"
+                                      % (name, "x".join(map(str, space)), MAX_ATTRIBUTE_VALUES))
+                self.info[name] = _plain(f.attrs[name])
+            except (OSError, TypeError, ValueError) as e:  # a type h5py cannot read, a damaged heap
+                raise self._error("root attribute %s cannot be read: %s" % (name, e))
         fmt = self.info.get("polard_format")
         if fmt != FORMAT_NAME:
             raise self._error("root attribute polard_format is %r, not %r: not a polard recording"
@@ -111,6 +121,11 @@ class Recording:
         if self.info["polard_format_version"] != FORMAT_VERSION:
             raise self._error("polard_format_version is %d; this reader reads version %d (a newer polard "
                               "wrote it: update client/python)" % (self.info["polard_format_version"], FORMAT_VERSION))
+        for name in ("complete", "frames_lost"):
+            value = self.info.get(name, 0)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0 or (name == "complete" and value > 1):
+                raise self._error("root attribute %s is %r; accepted: %s"
+                                  % (name, value, "0 or 1" if name == "complete" else "an integer >= 0"))
         self.bits = self.info["pixel_bits"]
         if self.bits not in PIXEL_BITS:
             raise self._error("pixel_bits is %d; accepted: %s" % (self.bits, ", ".join(map(str, PIXEL_BITS))))

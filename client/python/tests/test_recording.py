@@ -234,6 +234,15 @@ class HostileFiles(Files):
         self.refused(r"root attribute camera_serial is 5; accepted: str",
                      lambda f: f.attrs.create("camera_serial", np.int32(5)))
 
+    def test_complete_frames_lost_and_array_attributes(self):
+        import numpy as np
+        self.refused(r"root attribute complete is 2; accepted: 0 or 1",
+                     lambda f: f.attrs.create("complete", np.uint8(2)))
+        self.refused(r"root attribute frames_lost is -1; accepted: an integer >= 0",
+                     lambda f: f.attrs.create("frames_lost", np.int64(-1)))
+        self.refused(r"root attribute extra holds 40000 values; accepted: at most 32768",
+                     lambda f: f.attrs.create("extra", np.zeros(40000, np.uint8)))
+
     def test_pixel_bits(self):
         import numpy as np
         self.refused(r"pixel_bits is 11; accepted: 8, 10, 12, 16", lambda f: f.attrs.create("pixel_bits", np.int32(11)))
