@@ -181,13 +181,21 @@ Status check_interface(const std::string &name) {
                        (present.empty() ? std::string("none found") : present));
 }
 
-FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene)
+FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene,
+                       std::unique_ptr<RecordingReplay> replay)
     : options_(options), scene_(scene),
       renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads(),
-                options.prerender) {}
+                options.prerender),
+      replay_(std::move(replay)) {
+  // A replay's sensor is its window shifted by the recorded phase (OffsetX/Y = dx/dy), so
+  // that WidthMax/HeightMax are the recorded size.
+  sensor_width_ = replay_ ? replay_->info().width + replay_->info().phase.dx : scene.sensor_width();
+  sensor_height_ = replay_ ? replay_->info().height + replay_->info().phase.dy : scene.sensor_height();
+}
 
 Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &options, const scene::Scene &scene,
-                                                      const std::string &genicam_xml) {
+                                                      const std::string &genicam_xml,
+                                                      std::unique_ptr<RecordingReplay> replay) {
   const auto ipv4 = interface_ipv4(options.interface_name);
   if (!ipv4)
     return check_interface(options.interface_name);
@@ -201,7 +209,7 @@ Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &o
   if (!xml_file)
     return xml_file.status();
 
-  std::unique_ptr<FakeCamera> self(new FakeCamera(options, scene));
+  std::unique_ptr<FakeCamera> self(new FakeCamera(options, scene, std::move(replay)));
   // The loss ratio is a construct property, so the stream thread never sees it change
   // under it; later changes (stalls) happen on that thread.
   self->gv_camera_ = ARV_GV_FAKE_CAMERA(g_object_new(ARV_TYPE_GV_FAKE_CAMERA, "interface-name",
@@ -259,13 +267,13 @@ void FakeCamera::initialise_registers() {
   write_string(reg::kModelName, reg::kStringLength, "PolarFake IMX250MZR");
   write_string(reg::kFirmwareVersion, reg::kStringLength, std::string("polar-fake-camera ") + POLAR_VERSION);
   write_string(reg::kSensorName, reg::kStringLength, "Sony IMX250MZR");
-  write_string(reg::kManufacturerInfo, 48, "polard synthetic polarization scenes");
-  write_string(reg::kSceneName, reg::kStringLength, options_.scene);
+  write_string(reg::kManufacturerInfo, 48, replay_ ? "polard recording replay" : "polard synthetic polarization scenes");
+  write_string(reg::kSceneName, reg::kStringLength, replay_ ? "replay" : options_.scene);
   write_register(reg::kSceneSeedHigh, std::uint32_t(options_.seed >> 32));
   write_register(reg::kSceneSeedLow, std::uint32_t(options_.seed));
 
-  write_register(reg::kSensorWidth, std::uint32_t(scene_.sensor_width()));
-  write_register(reg::kSensorHeight, std::uint32_t(scene_.sensor_height()));
+  write_register(reg::kSensorWidth, std::uint32_t(sensor_width_));
+  write_register(reg::kSensorHeight, std::uint32_t(sensor_height_));
   write_register(reg::kWidth, std::uint32_t(options_.width));
   write_register(reg::kHeight, std::uint32_t(options_.height));
   write_register(reg::kOffsetX, std::uint32_t(options_.offset_x));
@@ -275,8 +283,12 @@ void FakeCamera::initialise_registers() {
   write_register(reg::kPixelFormat, *pixel_format_code(options_.pixel_format));
   write_register(reg::kFramePeriodUs, std::uint32_t(std::lround(1e6 / options_.fps)));
   write_register(reg::kFrameRateEnable, 1);
-  write_register(reg::kExposureUs, std::uint32_t(kNominalExposureUs));
-  write_register(reg::kGainCentiDb, 0);
+  // A replay shows the first frame's recorded exposure and gain (within the XML's ranges);
+  // the frames are served as recorded whatever a client sets.
+  const double exposure_us = replay_ ? std::clamp(replay_->info().exposure_us, 20.0, 1e6) : kNominalExposureUs;
+  const double gain_db = replay_ ? std::clamp(replay_->info().gain_db, 0.0, 48.0) : 0.0;
+  write_register(reg::kExposureUs, std::uint32_t(std::lround(exposure_us)));
+  write_register(reg::kGainCentiDb, std::uint32_t(std::lround(gain_db * 100)));
   write_register(reg::kGainMode, 1); // GainAuto Off
   write_register(reg::kTemperatureMilliC, std::uint32_t(std::lround(kIdleTemperatureC * 1000)));
   write_register(reg::kFrameIndexHigh, 0);
@@ -299,6 +311,9 @@ FakeCameraStats FakeCamera::stats() const {
   s.last_index = last_index_.load();
   s.last_render_ms = renderer_.last_render_ms();
   s.prerendered = renderer_.prerendered();
+  s.replay_ended = replay_ended_.load();
+  if (replay_)
+    s.last_render_ms = replay_->last_read_ms();
   return s;
 }
 
@@ -384,14 +399,24 @@ void FakeCamera::fill(ArvBuffer *buffer) {
   }
 
   const CaptureSettings settings = read_settings();
-  Status st = renderer_.take(index, settings, frame_bytes_);
+  std::optional<std::uint64_t> recorded;
+  if (replay_) {
+    recorded = replay_->recorded_frame(index);
+    if (!recorded) { // --replay-once, and a client started acquisition again after the end
+      apply_lost_ratio(1.0);
+      end_replay();
+      return;
+    }
+  }
+  Status st = replay_ ? check_replay_settings(settings) : Status();
+  if (st)
+    st = replay_ ? replay_->take(*recorded, frame_bytes_) : renderer_.take(index, settings, frame_bytes_);
   apply_lost_ratio(options_.lost_ratio);
 
   // ArvGvFakeCamera only calls us when its buffer holds the payload of the current
   // registers, and sends exactly that many bytes.
   const auto &r = settings.region;
-  const bool size_known = r.width > 0 && r.height > 0 && r.width <= scene_.sensor_width() &&
-                          r.height <= scene_.sensor_height();
+  const bool size_known = r.width > 0 && r.height > 0 && r.width <= sensor_width_ && r.height <= sensor_height_;
   const std::size_t payload = size_known ? aravis_payload_bytes(r.width, r.height, settings.pixel_format) : 0;
   // arv_buffer_get_data() hands out a const view; a fill pattern is where the data is made.
   auto *data = static_cast<std::uint8_t *>(const_cast<void *>(arv_buffer_get_data(buffer, nullptr)));
@@ -410,7 +435,48 @@ void FakeCamera::fill(ArvBuffer *buffer) {
     }
   }
 
-  renderer_.prefetch(index_after(produced + 1, next_index_), settings);
+  if (!replay_)
+    renderer_.prefetch(index_after(produced + 1, next_index_), settings);
+  else if (!replay_->loops() && *recorded + 1 == replay_->info().frames)
+    end_replay(); // this last frame still goes out: ArvGvFakeCamera sends what we filled
+}
+
+Status FakeCamera::check_replay_settings(const CaptureSettings &s) const {
+  const ReplayInfo &info = replay_->info();
+  const auto differs = [&](const char *feature, std::int64_t value, std::int64_t recorded) {
+    return Status::error("replay of '" + info.path + "': " + feature + " is " + std::to_string(value) +
+                         ", the recording's is " + std::to_string(recorded) + " (" + std::to_string(info.width) + "x" +
+                         std::to_string(info.height) + " " + info.pixel_format + ", phase " + info.phase.name() +
+                         "); a replayed camera serves the recorded window and format only");
+  };
+  if (s.region.width != info.width)
+    return differs("Width", s.region.width, info.width);
+  if (s.region.height != info.height)
+    return differs("Height", s.region.height, info.height);
+  if (s.region.offset_x != info.phase.dx)
+    return differs("OffsetX", s.region.offset_x, info.phase.dx);
+  if (s.region.offset_y != info.phase.dy)
+    return differs("OffsetY", s.region.offset_y, info.phase.dy);
+  if (s.region.reverse_x || s.region.reverse_y)
+    return differs(s.region.reverse_x ? "ReverseX" : "ReverseY", 1, 0);
+  if (s.pixel_format != info.pixel_format_code) {
+    const auto name = pixel_format_name(s.pixel_format);
+    return Status::error("replay of '" + info.path + "': PixelFormat is " +
+                         (name ? std::string(*name) : "code " + std::to_string(s.pixel_format)) +
+                         ", the recording's is " + info.pixel_format +
+                         "; a replayed camera serves the recorded window and format only");
+  }
+  return {};
+}
+
+void FakeCamera::end_replay() {
+  // Acquisition off: ArvGvFakeCamera stops calling us until a client starts it again.
+  write_register(reg::kAcquisition, 0);
+  if (!replay_ended_.exchange(true)) {
+    std::printf("polar-fake-camera: replay of %s ended after %llu frames; sending no more frames\n",
+                replay_->info().path.c_str(), static_cast<unsigned long long>(replay_->info().frames));
+    std::fflush(stdout);
+  }
 }
 
 } // namespace polar::fake_camera

@@ -1,7 +1,8 @@
 #pragma once
 // One Aravis ArvGvFakeCamera serving our IMX250MZR-like GenICam description, whose fill
-// callback renders the synthetic scene (through FrameRenderer) and injects the faults the
-// options ask for (packet loss, a stall, a frame-id jump).
+// callback renders the synthetic scene (through FrameRenderer), or serves a recording's
+// frames (--replay, through RecordingReplay), and injects the faults the options ask for
+// (packet loss, a stall, a frame-id jump).
 //
 // Threads: ArvGvFakeCamera runs one thread that answers GVCP, paces frames and calls the
 // fill callback; everything the callback touches (registers, the loss ratio property,
@@ -18,6 +19,7 @@
 #include "core/status.h"
 #include "fake_camera_options.h"
 #include "frame_renderer.h"
+#include "recording_replay.h"
 #include "scene/scene.h"
 
 typedef struct _ArvGvFakeCamera ArvGvFakeCamera;
@@ -33,6 +35,7 @@ struct FakeCameraStats {
   std::uint64_t last_index = 0;
   double last_render_ms = 0.0;
   int prerendered = 0; // --prerender: frames kept for the current settings
+  bool replay_ended = false; // --replay-once: the last recorded frame was sent
 };
 
 // Error unless `name` is the name or IPv4 address of an interface here (ArvGvFakeCamera
@@ -43,8 +46,11 @@ class FakeCamera {
 public:
   // Starts serving. `genicam_xml` is the description clients download. Errors: the GVCP
   // port could not be bound (another camera serves that address), the XML was refused.
+  // With `replay` (--replay), the frames are the recording's; `options` must have been
+  // fitted to it (fit_options_to_replay).
   static Result<std::unique_ptr<FakeCamera>> start(const FakeCameraOptions &options, const scene::Scene &scene,
-                                                   const std::string &genicam_xml);
+                                                   const std::string &genicam_xml,
+                                                   std::unique_ptr<RecordingReplay> replay = nullptr);
   ~FakeCamera(); // stops serving; returns within a frame render
   FakeCamera(const FakeCamera &) = delete;
   FakeCamera &operator=(const FakeCamera &) = delete;
@@ -54,10 +60,14 @@ public:
   FakeCameraStats stats() const;
 
 private:
-  FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene);
+  FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene, std::unique_ptr<RecordingReplay> replay);
   static void fill_pattern_callback(ArvBuffer *buffer, void *self, unsigned exposure_us, unsigned gain,
                                     unsigned pixel_format);
   void fill(ArvBuffer *buffer);
+  // --replay: an error naming the register when a client changed the window or format.
+  Status check_replay_settings(const CaptureSettings &settings) const;
+  // --replay-once after the last frame: stop acquisition and say so (once).
+  void end_replay();
   void initialise_registers();
   CaptureSettings read_settings() const;
   std::uint32_t read_register(std::uint32_t address) const;
@@ -69,6 +79,8 @@ private:
   const FakeCameraOptions options_;
   const scene::Scene &scene_;
   FrameRenderer renderer_;
+  const std::unique_ptr<RecordingReplay> replay_; // null unless --replay
+  int sensor_width_ = 0, sensor_height_ = 0;      // the scene's, or the recording's window + phase
   ArvGvFakeCamera *gv_camera_ = nullptr;
   ArvFakeCamera *camera_ = nullptr; // owned by gv_camera_
 
@@ -92,6 +104,7 @@ private:
   std::atomic<std::uint64_t> frames_sent_{0};
   std::atomic<std::uint64_t> frames_failed_{0};
   std::atomic<std::uint64_t> last_index_{0};
+  std::atomic<bool> replay_ended_{false};
 };
 
 } // namespace polar::fake_camera

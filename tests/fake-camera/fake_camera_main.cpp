@@ -9,6 +9,7 @@
 #include "fake_camera.h"
 #include "fake_camera_options.h"
 #include "genicam_xml.h"
+#include "recording_replay.h"
 #include "scene/scene.h"
 
 namespace {
@@ -87,13 +88,30 @@ int main(int argc, char **argv) {
     return kExitBadOptions;
   }
 
+  // --replay: the recording is opened and checked before serving, so a missing or hostile
+  // file is a bad option (exit 2) with the reason, not a camera that sends black frames.
+  std::unique_ptr<polar::fake_camera::RecordingReplay> replay;
+  if (!options->replay_path.empty()) {
+    auto opened = polar::fake_camera::RecordingReplay::open(options->replay_path, !options->replay_once);
+    if (!opened) {
+      std::fprintf(stderr, "polar-fake-camera: %s\n", opened.message().c_str());
+      return kExitBadOptions;
+    }
+    if (polar::Status st = polar::fake_camera::fit_options_to_replay(*options, (*opened)->info()); !st) {
+      std::fprintf(stderr, "polar-fake-camera: %s\n", st.message().c_str());
+      return kExitBadOptions;
+    }
+    std::printf("polar-fake-camera: %s\n", polar::fake_camera::describe_replay((*opened)->info(), *options).c_str());
+    replay = std::move(*opened);
+  }
+
   auto scene = polar::scene::make_scene({.name = options->scene, .seed = options->seed});
   if (!scene) {
     std::fprintf(stderr, "polar-fake-camera: %s\n", scene.message().c_str());
     return kExitBadOptions;
   }
 
-  auto camera = FakeCamera::start(*options, **scene, std::string(polar::fake_camera::kGenicamXml));
+  auto camera = FakeCamera::start(*options, **scene, std::string(polar::fake_camera::kGenicamXml), std::move(replay));
   if (!camera) {
     std::fprintf(stderr, "polar-fake-camera: %s\n", camera.message().c_str());
     return kExitCannotServe;
@@ -109,9 +127,13 @@ int main(int argc, char **argv) {
   if (options->prerender > 0)
     g_timeout_add(100, watch_prerender, &prerender);
 
-  std::printf("polar-fake-camera: serving %s on %s (interface %s, scene %s, seed %llu)\n",
-              (*camera)->device_id().c_str(), (*camera)->address().c_str(), options->interface_name.c_str(),
-              options->scene.c_str(), static_cast<unsigned long long>(options->seed));
+  if (options->replay_path.empty())
+    std::printf("polar-fake-camera: serving %s on %s (interface %s, scene %s, seed %llu)\n",
+                (*camera)->device_id().c_str(), (*camera)->address().c_str(), options->interface_name.c_str(),
+                options->scene.c_str(), static_cast<unsigned long long>(options->seed));
+  else
+    std::printf("polar-fake-camera: serving %s on %s (interface %s, replay %s)\n", (*camera)->device_id().c_str(),
+                (*camera)->address().c_str(), options->interface_name.c_str(), options->replay_path.c_str());
   std::fflush(stdout);
 
   g_main_loop_run(loop);

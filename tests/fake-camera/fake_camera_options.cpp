@@ -190,6 +190,25 @@ const std::vector<OptionSpec> &option_specs() {
        [](FakeCameraOptions &o, std::string_view v) { return set_integer<int>("render-threads", v, 1, 256, o.render_threads); }},
       {"prerender", true,
        [](FakeCameraOptions &o, std::string_view v) { return set_integer<int>("prerender", v, 1, 64, o.prerender); }},
+      {"replay", true,
+       [](FakeCameraOptions &o, std::string_view v) -> Status {
+         if (v.empty())
+           return bad("replay", v, "the path of a polard recording (.h5, docs/recording.md)");
+         o.replay_path = std::string(v);
+         return {};
+       }},
+      {"replay-once", false,
+       [](FakeCameraOptions &o, std::string_view) -> Status {
+         o.replay_once = true;
+         return {};
+       }},
+      {"replay-rate", true,
+       [](FakeCameraOptions &o, std::string_view v) -> Status {
+         if (v != "recorded")
+           return bad("replay-rate", v, "recorded (the rate of the recording's host timestamps; --fps F for another)");
+         o.replay_rate_recorded = true;
+         return {};
+       }},
       {"stats", true,
        [](FakeCameraOptions &o, std::string_view v) {
          return set_double("stats", v, 0.0, 3600.0, true, o.stats_interval_s);
@@ -215,6 +234,7 @@ std::string option_names() {
 Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::string> &args) {
   FakeCameraOptions o;
   bool seen_stall_seconds = false, seen_jump_size = false, seen_width = false, seen_height = false;
+  std::vector<std::string> scene_options; // given, and of no use to a replay
   for (std::size_t i = 0; i < args.size(); ++i) {
     std::string_view arg = args[i];
     if (arg.substr(0, 2) != "--")
@@ -248,7 +268,13 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
     seen_jump_size |= name == "frame-id-jump-size";
     seen_width |= name == "width";
     seen_height |= name == "height";
+    o.offset_given |= name == "offset-x" || name == "offset-y";
+    o.pixel_format_given |= name == "pixel-format";
+    o.fps_given |= name == "fps";
+    if (name == "scene" || name == "seed" || name == "noise" || name == "prerender")
+      scene_options.push_back("--" + std::string(name));
   }
+  o.window_given = seen_width || seen_height;
   if (o.help)
     return o;
   if (o.serial.empty())
@@ -257,6 +283,14 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
     return Status::error("option --stall-seconds needs --stall-after N (the frame count after which to stall)");
   if (seen_jump_size && !o.frame_id_jump_after)
     return Status::error("option --frame-id-jump-size needs --frame-id-jump N (the frame count after which to jump)");
+  if (o.replay_path.empty() && (o.replay_once || o.replay_rate_recorded))
+    return Status::error(std::string("option --") + (o.replay_once ? "replay-once" : "replay-rate") +
+                         " needs --replay FILE (the recording to serve)");
+  if (!o.replay_path.empty() && !scene_options.empty())
+    return Status::error("option " + scene_options.front() +
+                         " has no effect with --replay (the frames are the recording's, not a scene's)");
+  if (o.replay_rate_recorded && o.fps_given)
+    return Status::error("options --fps and --replay-rate recorded: give one rate, not both");
   if (seen_width != seen_height)
     return Status::error(std::string("option --") + (seen_width ? "width" : "height") + " needs --" +
                          (seen_width ? "height" : "width") + " too (the initial window is given as a pair)");
@@ -308,6 +342,12 @@ std::string fake_camera_usage() {
        "  --render-threads N      threads rendering each frame (default: CPU count, at most 8)\n"
        "  --prerender N           render N frames once (each the first time it is sent), then serve\n"
        "                          copies in a loop: frame index i shows scene frame i mod N [1, 64]\n"
+       "  --replay FILE           serve the frames of a polard recording (docs/recording.md) in a loop:\n"
+       "                          frame index i shows recorded frame i mod N, in the recorded size,\n"
+       "                          pixel format and mosaic phase (given ones that differ are refused)\n"
+       "  --replay-once           serve each recorded frame once, then stop sending (and say so)\n"
+       "  --replay-rate recorded  at the recording's mean rate (its host timestamps; the default\n"
+       "                          with --replay unless --fps F is given)\n"
        "  --stats S               print frame statistics every S seconds\n"
        "  --help                  this text\n"
        "Prints 'polar-fake-camera: serving Aravis-Fake-<serial> on <address>' when ready.\n"

@@ -35,6 +35,14 @@ struct FakeCameraOptions {
   int render_threads = 0; // 0: automatic
   int prerender = 0;      // N > 0: serve N renders in a loop (frame index i shows scene frame i mod N)
   double stats_interval_s = 0.0; // 0: no periodic statistics line
+  // --replay FILE: serve a polard recording's frames instead of the scene (recording_replay.h),
+  // in a loop or, with --replay-once, once; at the recorded rate unless --fps is given.
+  std::string replay_path;
+  bool replay_once = false;
+  bool replay_rate_recorded = false; // --replay-rate recorded: the recorded rate or an error
+  // Which window, format and rate options were given: a replay takes them from the recording
+  // and refuses given ones that disagree.
+  bool window_given = false, offset_given = false, pixel_format_given = false, fps_given = false;
   bool help = false;
 };
 
