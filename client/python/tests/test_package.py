@@ -150,6 +150,30 @@ class Install(Installed):
                            capture_output=True, text=True, timeout=60)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
 
+    def test_an_sdist_builds_a_wheel_that_carries_the_protobuf_modules(self):
+        import tarfile
+        import zipfile
+        out = self.dir / "sdist"
+        out.mkdir()
+        r = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, %r)\nimport polard_backend\n"
+                            "print(polard_backend.build_sdist(%r))" % (str(PYTHON_DIR / "backend"), str(out))],
+                           capture_output=True, text=True, timeout=120)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        with tarfile.open(out / r.stdout.strip()) as tar:
+            names = tar.getnames()
+            self.assertIn("polard-0.1.0/proto/polar/v1/control.proto", names)
+            self.assertIn("polard-0.1.0/PKG-INFO", names)
+            tar.extractall(out)
+        r = subprocess.run([str(self.bin / "pip"), "wheel", "--no-deps", "-w", str(out / "wheels"),
+                            str(out / "polard-0.1.0")], cwd=str(self.work), capture_output=True, text=True,
+                           timeout=600, env=user_env())
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        with zipfile.ZipFile(out / "wheels" / "polard-0.1.0-py3-none-any.whl") as z:
+            names = z.namelist()
+        for name in ("polard/recording.py", "polard/_proto/polar/v1/frame_pb2.py",
+                     "polard/_proto/polar/v1/control_pb2.py", "polard-0.1.0.dist-info/entry_points.txt"):
+            self.assertIn(name, names)
+
     def test_an_editable_install_imports_the_checkout(self):
         bin_ = make_venv(self.dir / "venv-editable")
         r = subprocess.run([str(bin_ / "pip"), "install", "-e", "./client/python"], cwd=str(REPO),
