@@ -83,6 +83,9 @@ class Recording:
         try:
             self._file = h5py.File(self.path, "r", **options)
         except (OSError, ValueError) as e:
+            if "unable to lock file" in str(e):
+                raise RecordingError("%s: another process holds it open for writing (a recording in progress?): "
+                                     "Recording(path, locking=False) reads its complete frames (%s)" % (self.path, e))
             raise RecordingError("%s: cannot open as HDF5 (%s); is it a polard recording (docs/recording.md)?"
                                  % (self.path, e))
         try:

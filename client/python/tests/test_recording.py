@@ -155,6 +155,31 @@ class Reading(Files):
                 np.testing.assert_array_equal(rec.plane(i, "dolp"), codes.astype("float32"))
                 self.assertEqual(meta["sequence"], i + 1)
 
+    def test_a_file_still_being_written(self):
+        import recording_layout as layout
+        from polard.recording import Recording, RecordingError
+        child = subprocess.Popen([sys.executable, "-c", (
+            "import sys, time; sys.path[:0] = %r\n"
+            "import recording_layout as L\n"
+            "w = L.LayoutWriter(%r)\n"
+            "for i in range(3):\n"
+            "    w.append(L.frame_codes(i, 6, 8, 12), L.frame_row(i))\n"
+            "print('written', flush=True)\n"
+            "sys.stdin.read()\n") % ([str(HERE)], self.path())],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        try:
+            self.assertEqual(child.stdout.readline().strip(), "written")
+            if os.environ.get("HDF5_USE_FILE_LOCKING", "").upper() != "FALSE":  # HDF5's lock, unless turned off
+                with self.assertRaisesRegex(RecordingError, "another process holds it open for writing.*locking=False"):
+                    Recording(self.path())
+            with Recording(self.path(), locking=False) as rec:
+                self.assertEqual((len(rec), rec.complete), (3, False))
+                self.assertEqual(rec.frame(2)[1]["sequence"], 3)
+        finally:
+            child.stdin.close()
+            child.wait()
+            child.stdout.close()
+
     def test_fixed_length_string_attributes_read_as_str(self):
         import numpy as np
         import recording_layout as layout
