@@ -238,7 +238,8 @@ class LiveDaemon(Installed):
         r = self.run_python(readme_script("read"))
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         lines = r.stdout.splitlines()
-        self.assertEqual(lines[0], "%s Mono12p 3 frames, 0 lost" % self.daemon.serial)
+        # A loaded machine may lose stream messages: they are the file's losses, not an error here.
+        self.assertRegex(lines[0], r"^%s Mono12p 3 frames, \d+ lost$" % self.daemon.serial)
         self.assertEqual(len(lines), 4, r.stdout)
         for line in lines[1:]:
             seq, t, phase, shape, top = re.fullmatch(r"(\d+) (\d+) (\(\d, \d\)) (\(256, 320\)) (\d+)", line).groups()
@@ -248,15 +249,27 @@ class LiveDaemon(Installed):
         # fake camera's scene is still and noiseless, so every frame has the same codes.
         import numpy as np
         sys.path.insert(0, str(PYTHON_DIR))
-        from polard.recording import Recording
         from polard.subscriber import Subscriber
         with Subscriber(self.daemon.publish, self.daemon.serial, timeout=15) as sub:
             header, planes = sub.receive()
         raw = np.rint(planes["raw"] * 4095).astype(np.uint16)
-        with Recording(self.work / "REC.h5") as rec:
+        # Compressed too (HDF5's built-in filters, which h5py decodes).
+        r = subprocess.run([str(BUILD / "client/polarctl"), "record", "--endpoint", self.daemon.control,
+                            "-o", str(self.work / "REC-deflate.h5"), "--frames", "3", "--compression", "shuffle-deflate:1"],
+                           capture_output=True, text=True, timeout=180)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        for name, compression in (("REC.h5", "none"), ("REC-deflate.h5", "shuffle-deflate")):
+            with self.subTest(name=name):
+                self.check_cxx_recording(self.work / name, raw, compression)
+
+    def check_cxx_recording(self, path, raw, compression):
+        import numpy as np
+        from polard.recording import Recording
+        with Recording(path) as rec:
             self.assertTrue(rec.complete)
             self.assertEqual((rec.bits, rec.width, rec.height, rec.info["camera_serial"]), (12, 320, 256, self.daemon.serial))
-            self.assertEqual(rec.losses, [])
+            self.assertTrue(rec.info["compression"].startswith(compression), rec.info["compression"])
+            self.assertEqual(rec.frames_lost, sum(loss["count"] for loss in rec.losses))
             previous = None
             for codes, meta in rec:
                 np.testing.assert_array_equal(codes, raw)

@@ -156,7 +156,6 @@ class Reading(Files):
                 self.assertEqual(meta["sequence"], i + 1)
 
     def test_a_file_still_being_written(self):
-        import recording_layout as layout
         from polard.recording import Recording, RecordingError
         child = subprocess.Popen([sys.executable, "-c", (
             "import sys, time; sys.path[:0] = %r\n"
