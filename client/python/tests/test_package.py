@@ -261,6 +261,27 @@ class LiveDaemon(Installed):
         for name, compression in (("REC.h5", "none"), ("REC-deflate.h5", "shuffle-deflate")):
             with self.subTest(name=name):
                 self.check_cxx_recording(self.work / name, raw, compression)
+        # polarctl demosaic's batch output (planes s0, aolp, dolp beside the input's mosaic and rows),
+        # against the planes polard published for the same codes with the same method.
+        help_text = subprocess.run([str(BUILD / "client/polarctl"), "demosaic", "--help"], capture_output=True,
+                                   text=True, timeout=60).stdout
+        if "OUT.h5" not in help_text:
+            return
+        r = subprocess.run([str(BUILD / "client/polarctl"), "demosaic", "--input", str(self.work / "REC.h5"),
+                            "--output", str(self.work / "OUT.h5"), "--method", "bilinear"],
+                           capture_output=True, text=True, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        from polard.recording import Recording
+        with Recording(self.work / "REC.h5") as rec, Recording(self.work / "OUT.h5") as out:
+            self.assertEqual(len(out), len(rec))
+            self.assertEqual(out.planes, ["s0", "aolp", "dolp"])
+            for i in range(len(out)):
+                np.testing.assert_array_equal(out.codes(i), rec.codes(i))
+                self.assertEqual(out.metadata(i), rec.metadata(i))
+                s0, dolp = out.plane(i, "s0"), out.plane(i, "dolp")
+                self.assertEqual((s0.dtype, s0.shape), (np.dtype(np.float32), (256, 320)))
+                np.testing.assert_allclose(s0, planes["intensity"], atol=1e-3)
+                np.testing.assert_allclose(dolp, planes["dolp"], atol=1e-3)
 
     def check_cxx_recording(self, path, raw, compression):
         import numpy as np
