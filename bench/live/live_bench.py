@@ -2,7 +2,8 @@
 """polar-live-bench: live PFADN throughput as users see it.
 
 Starts polar-fake-camera in replay mode (--prerender: N full-resolution frames rendered once,
-then served from memory, so rendering does not take the cores from polard), polard on it with
+then served from memory, so rendering does not take the cores from polard; or --replay FILE: a
+polard recording served as the camera's frames, read ahead from the file), polard on it with
 PFADN at each thread count and precision asked for, and subscribes with the real subscriber
 (client/python/polar_subscriber.py). Prints, per run: published fps, end-to-end latency p50/p99
 (host arrival of the camera buffer, FrameHeader.host_timestamp_ns, CLOCK_REALTIME, to the
@@ -111,15 +112,26 @@ def run_one(args, threads, precision, overload, serial):
     """One configuration: camera + polard + subscriber; returns a dict of figures or None."""
     from polar_subscriber import Subscriber, load_protos
     frame_pb2, control_pb2 = load_protos(args.proto_python)
-    camera = Child([args.fake_camera, "--serial", serial, "--fps", str(args.fps), "--width", str(args.width),
-                    "--height", str(args.height), "--pixel-format", args.pixel_format, "--prerender",
-                    str(args.prerender), "--render-threads", "2"])
+    if args.replay:
+        # The recording fixes the size and format; the rate is the recorded one unless --fps.
+        argv = [args.fake_camera, "--serial", serial, "--replay", args.replay]
+        if args.fps is not None:
+            argv += ["--fps", str(args.fps)]
+    else:
+        argv = [args.fake_camera, "--serial", serial, "--fps", str(args.fps), "--width", str(args.width),
+                "--height", str(args.height), "--pixel-format", args.pixel_format, "--prerender",
+                str(args.prerender), "--render-threads", "2"]
+    camera = Child(argv)
     daemon = None
     workdir = tempfile.mkdtemp(prefix="polar-live-bench-")
     try:
         if not camera.wait_for(r"polar-fake-camera: serving", 30):
             print("  fake camera did not start:\n" + camera.output())
             return None
+        camera_rate = args.fps
+        if args.replay:
+            m = camera.wait_for(r"replaying .* at ([0-9.]+) fps", 1)
+            camera_rate = float(m.group(1)) if m else float("nan")
         config = os.path.join(workdir, serial + ".conf")
         with open(config, "w") as f:
             f.write("[camera]\nserial = %s\nlost_after_s = 10\n"
@@ -134,8 +146,9 @@ def run_one(args, threads, precision, overload, serial):
             print("  polard did not start:\n" + daemon.output())
             return None
         publish, control = m.group(1), m.group(2)
-        # Measure once the camera only copies frames (all N rendered) and the warm-up is over.
-        if not camera.wait_for(r"frames pre-rendered", 120):
+        # Measure once the camera only copies frames (all N rendered; a replay reads ahead from
+        # the start) and the warm-up is over.
+        if not args.replay and not camera.wait_for(r"frames pre-rendered", 120):
             print("  the fake camera never finished pre-rendering:\n" + camera.output())
             return None
         sub = Subscriber(publish, serial, timeout=30, proto_python=args.proto_python)
@@ -181,7 +194,7 @@ def run_one(args, threads, precision, overload, serial):
     return {
         "threads": threads, "precision": precision, "overload": overload,
         "frames": len(records), "fps": (len(records) - 1) / span if span > 0 else float("nan"),
-        "camera_fps": camera_fps,
+        "camera_fps": camera_fps, "camera_rate": camera_rate,
         "p50": percentile(latencies, 0.5), "p99": percentile(latencies, 0.99), "max": max(latencies),
         "drops": drops, "out_of_order": out_of_order, "lost_after_publishing": lost_after_publishing,
         "processing_p50": st.processing.p50_ns / 1e6, "processing_p99": st.processing.p99_ns / 1e6,
@@ -212,11 +225,15 @@ def main():
     p.add_argument("--threads", default="1,2", help="polard worker threads to run, comma-separated (default 1,2)")
     p.add_argument("--precisions", default="fp32", help="[demosaic] precision values, comma-separated (fp32, bf16)")
     p.add_argument("--overload", default="latest", help="[demosaic] overload values, comma-separated (latest, queue)")
-    p.add_argument("--fps", type=float, default=5.0, help="camera frame rate (default %(default)s)")
+    p.add_argument("--fps", type=float, default=None,
+                   help="camera frame rate (default 5; with --replay the recorded rate)")
     p.add_argument("--width", type=int, default=2448)
     p.add_argument("--height", type=int, default=2048)
     p.add_argument("--pixel-format", default="Mono12p")
     p.add_argument("--prerender", type=int, default=8, help="frames the camera renders once and replays")
+    p.add_argument("--replay", metavar="FILE", default=None,
+                   help="serve a polard recording (REC.h5) instead of rendered frames: its size, format and "
+                        "rate (polar-fake-camera --replay; tests/fake-camera/README.md)")
     p.add_argument("--planes", default="intensity", help="[publish] planes (default %(default)s)")
     p.add_argument("--dtype", default="f32", help="[publish] dtype (default %(default)s)")
     p.add_argument("--warm-up", type=float, default=5.0, help="seconds received before measuring")
@@ -224,6 +241,14 @@ def main():
     p.add_argument("--demosaic-line", action="append", default=[],
                    help="an extra [demosaic] line, e.g. 'tile = 256' (repeatable)")
     args = p.parse_args()
+    if args.replay:
+        given = [o for o in ("--width", "--height", "--pixel-format", "--prerender") if o in sys.argv[1:]]
+        if given:
+            p.error("%s: a replay serves the recording's size and format (leave them out)" % ", ".join(given))
+        if not os.path.isfile(args.replay):
+            p.error("--replay %s: no such file" % args.replay)
+    elif args.fps is None:
+        args.fps = 5.0
     args.fake_camera = os.path.join(args.build_dir, "tests", "polar-fake-camera")
     args.polard = os.path.join(args.build_dir, "daemon", "polard")
     args.proto_python = os.path.join(args.build_dir, "proto", "python")
@@ -231,9 +256,14 @@ def main():
         if not os.access(path, os.X_OK):
             sys.exit("polar-live-bench: %s is not built (cmake --build %s)" % (path, args.build_dir))
 
-    print("polar-live-bench: fake camera %dx%d %s at %g fps (%d frames replayed), PFADN, planes %s %s; "
-          "%d cores here" % (args.width, args.height, args.pixel_format, args.fps, args.prerender, args.planes,
-                              args.dtype, os.cpu_count()))
+    if args.replay:
+        print("polar-live-bench: fake camera replaying %s at %s, PFADN, planes %s %s; %d cores here"
+              % (args.replay, "%g fps" % args.fps if args.fps else "the recorded rate", args.planes, args.dtype,
+                 os.cpu_count()))
+    else:
+        print("polar-live-bench: fake camera %dx%d %s at %g fps (%d frames replayed), PFADN, planes %s %s; "
+              "%d cores here" % (args.width, args.height, args.pixel_format, args.fps, args.prerender, args.planes,
+                                  args.dtype, os.cpu_count()))
     print("latency = subscriber receipt (planes decoded) - FrameHeader.host_timestamp_ns (buffer arrival "
           "on the host), both CLOCK_REALTIME on this host")
     results = []
@@ -247,7 +277,7 @@ def main():
                 sys.stdout.flush()
                 r = run_one(args, threads, precision, overload, serial)
                 if r:
-                    print_result(r, args.fps)
+                    print_result(r, r["camera_rate"])
                     results.append(r)
                 sys.stdout.flush()
 
