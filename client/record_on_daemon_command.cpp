@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <thread>
 #include <unistd.h>
 #include <vector>
 
@@ -45,7 +46,18 @@ int stop_recording(const DaemonTarget &target) {
   auto reply = ask_daemon(target, request, "record");
   if (!reply)
     return 1;
-  return report_end(reply->reply.stop_recording().recording());
+  polar::v1::RecordingStatus r = reply->reply.stop_recording().recording();
+  // Still writing its queued frames: the end shows in status.
+  while (r.active()) {
+    std::this_thread::sleep_for(kPollInterval);
+    auto status = ask_daemon(target, status_request("record --on-daemon --stop"), "record");
+    if (!status)
+      return 1;
+    if (status->reply.status().recording().file() != r.file())
+      break;
+    r = status->reply.status().recording();
+  }
+  return report_end(r);
 }
 
 } // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <ctime>
+#include <future>
 #include <sys/stat.h>
 #include <utility>
 
@@ -14,6 +15,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr auto kEndPoll = std::chrono::milliseconds(50);
+constexpr auto kCountersSettle = std::chrono::milliseconds(250);
+constexpr auto kStopMargin = std::chrono::milliseconds(500); // answer a stop this long before its deadline
 
 control::ControlError refusal(v1::ErrorCode code, std::string message, std::string field) {
   return control::ControlError{code, std::move(message), std::move(field)};
@@ -99,8 +102,12 @@ control::ControlResult<v1::StartRecordingReply> FrameRecording::start(const v1::
   const camera::CameraStatus cam = camera_.status();
   if (cam.state != camera::CameraState::Streaming || !cam.geometry || !cam.geometry->format)
     return refusal(v1::ERROR_CODE_UNAVAILABLE,
-                   "the camera is not streaming (state " + std::string(camera::camera_state_name(cam.state)) +
-                       "): a recording takes its size and pixel format from the camera's frames; retry once it streams",
+                   cam.state != camera::CameraState::Streaming
+                       ? "the camera is not streaming (state " + std::string(camera::camera_state_name(cam.state)) +
+                             "): a recording takes its size and pixel format from the camera's frames; retry once "
+                             "it streams"
+                       : std::string("the camera's frame size and pixel format are not known yet (it has just "
+                                     "started streaming); retry in a moment"),
                    "start_recording");
   const std::string path = config_.directory + (config_.directory.back() == '/' ? "" : "/") + request.name();
   struct stat st {};
@@ -237,8 +244,40 @@ void FrameRecording::run_end(std::shared_ptr<Session> s) {
   }
   lock.unlock();
   camera_.frame_tap().clear(); // no call of on_frame runs after this
+  // The camera worker reports its counters every 200 ms: losses up to the last frame are
+  // written as a last row once they have had time to arrive.
+  std::this_thread::sleep_for(kCountersSettle);
+  if (const std::uint64_t upstream = upstream_losses(camera_.status().counters); upstream > s->upstream_seen)
+    s->recorder->note_loss({s->last_sequence.load(), upstream - s->upstream_seen, recording::LossCause::SequenceGap});
   const bool complete = s->ended_by != "error";
-  const Status finished = s->recorder->finish(complete);
+  // Writing what is queued can outlast a stop request's timeout (a slow disk, deflate): the
+  // stops are answered shortly before their deadline with the figures so far (active, ended_by
+  // set; polarctl then waits in status for the end), else with the final ones.
+  auto closing = std::async(std::launch::async, [&] { return s->recorder->finish(complete); });
+  for (;;) {
+    lock.lock();
+    auto earliest = Clock::time_point::max();
+    for (const auto &done : s->stops)
+      earliest = std::min(earliest, done.deadline());
+    lock.unlock();
+    const auto answer_by = earliest == Clock::time_point::max() ? Clock::now() + kEndPoll : earliest - kStopMargin;
+    if (closing.wait_until(std::min(answer_by, Clock::now() + kEndPoll)) == std::future_status::ready)
+      break;
+    if (Clock::now() < answer_by)
+      continue;
+    lock.lock();
+    auto early = std::move(s->stops);
+    s->stops.clear();
+    v1::RecordingStatus now = status_of(*s);
+    now.set_ended_by(s->ended_by); // ending: the queued frames are being written
+    lock.unlock();
+    for (auto &done : early) {
+      v1::StopRecordingReply reply;
+      *reply.mutable_recording() = now;
+      done(std::move(reply));
+    }
+  }
+  const Status finished = closing.get();
   const auto stats = s->recorder->stats();
 
   lock.lock();

@@ -49,7 +49,9 @@ public:
   // compression), BUSY (a recording runs or is being finished).
   control::ControlResult<v1::StartRecordingReply> start(const v1::StartRecordingRequest &request);
   // Ends the running recording; `done` gets the final figures once the file is closed (from
-  // the end thread). None running: UNAVAILABLE.
+  // the end thread), or, when writing the queued frames takes until shortly before its
+  // deadline, the figures so far (active still true, ended_by "stopped"). None running:
+  // UNAVAILABLE.
   void stop(control::Completion<v1::StopRecordingReply> done);
   // The running recording, else the last one since start; nullopt if none was started.
   std::optional<v1::RecordingStatus> status() const;
