@@ -224,6 +224,7 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
   std::optional<std::uint64_t> last;
   std::set<std::uint64_t> recorded_seen;
   bool wrapped = false;
+  std::uint64_t first_index = 0, first_host_ns = 0, last_host_ns = 0;
   for (int n = 0; n < int(3 * kFrames); ++n) {
     auto r = receive(sub);
     ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
@@ -232,12 +233,43 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
     if (last) {
       EXPECT_GT(*index, *last) << "published out of order";
     }
+    if (!last) {
+      first_index = *index;
+      first_host_ns = r->header.host_timestamp_ns();
+    }
     last = index;
+    last_host_ns = r->header.host_timestamp_ns();
     recorded_seen.insert(*index % kFrames);
     wrapped |= *index >= kFrames;
   }
   EXPECT_EQ(recorded_seen.size(), kFrames) << "every recorded frame was published";
   EXPECT_TRUE(wrapped) << "the replay looped";
+  // At the recorded 20 fps (50 ms a frame; the fake camera's default would be 100 ms): the
+  // mean period over the frame indices, with room for a late frame on a loaded machine.
+  ASSERT_GT(*last, first_index);
+  const double period_ms = double(last_host_ns - first_host_ns) / 1e6 / double(*last - first_index);
+  EXPECT_GT(period_ms, 45.0);
+  EXPECT_LT(period_ms, 80.0);
+}
+
+// A client that changes the window (polard's [camera] width) gets black frames, and the
+// camera says why, naming the feature, its value and the recording's.
+TEST_F(FakeCameraReplayTest, AClientChangingTheWindowIsToldTheRecordedOne) {
+  const std::string path = (dir_ / "window.h5").string();
+  ASSERT_EQ(write_recording(path, 2, MosaicPhase{}).size(), 2u);
+  const std::string serial = test::unique_serial("PR", "W");
+  start_replay(serial, {"--replay", path});
+  ASSERT_FALSE(HasFatalFailure());
+  const fs::path config = dir_ / (serial + ".conf");
+  std::ofstream(config) << "[camera]\nserial = " << serial
+                        << "\nwidth = 160\n[demosaic]\nmethod = bilinear\nthreads = 1\n"
+                           "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = raw\n"
+                           "[control]\nendpoint = tcp://127.0.0.1:*\n";
+  std::string error;
+  daemon_ = test::start_polard(config.string(), endpoints_, error);
+  ASSERT_TRUE(daemon_) << error;
+  EXPECT_TRUE(camera_->wait_for_output("replay of '" + path + "': Width is 160, the recording's is 320", 20s))
+      << outputs();
 }
 
 // Once: the recorded frames 0..N-1 in order, then nothing; the camera says it ended. polard
@@ -252,7 +284,7 @@ TEST_F(FakeCameraReplayTest, OnceServesEachRecordedFrameThenStops) {
   ASSERT_FALSE(HasFatalFailure());
   auto sub = subscribe(serial, 20000);
   std::this_thread::sleep_for(300ms); // the subscription reaches polard
-  start_replay(serial, {"--replay", path, "--replay-once", "--fps", "10", "--stats", "1"});
+  start_replay(serial, {"--replay", path, "--replay-once", "--fps", "10"});
   ASSERT_FALSE(HasFatalFailure());
 
   fake_camera::FrameIndexUnwrapper unwrap;
