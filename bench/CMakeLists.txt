@@ -41,3 +41,10 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/polar-live-bench
      FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 add_custom_target(polar-live-bench SOURCES live/live_bench.py)
 add_dependencies(polar-live-bench polard polar-fake-camera polar_proto_python)
+
+# Batch reprocessing (polarctl demosaic --input REC.h5 --output OUT.h5, client/batch_runner.h)
+# against the engine's in-memory ms/frame, side by side in one run, with the ratio.
+add_executable(polar-batch-bench batch/main.cpp)
+polar_strict(polar-batch-bench)
+target_link_libraries(polar-batch-bench PRIVATE polar_client polar_model_import)
+target_compile_definitions(polar-batch-bench PRIVATE POLAR_SHARED_DIR="${POLAR_SHARED_DIR}")

@@ -90,7 +90,9 @@ int run_batch_command(const BatchCommand &command) {
             << std::fixed << std::setprecision(1) << result->seconds << " s";
   if (result->written)
     std::cout << ": " << std::setprecision(1) << 1000.0 * result->seconds / double(result->written) << " ms/frame, "
-              << std::setprecision(2) << double(result->written) / result->seconds << " fps";
+              << std::setprecision(2) << double(result->written) / result->seconds << " fps (reading "
+              << std::setprecision(1) << 1000.0 * result->read_seconds / double(result->written) << ", writing "
+              << 1000.0 * result->write_seconds / double(result->written) << " ms/frame beside it)";
   std::cout << " -> " << command.output << " (" << done << "/" << (*source)->frames() << " frames"
             << (result->finished ? ", complete" : "") << ")\n";
   if (!result->finished)

@@ -33,6 +33,7 @@ struct Exchange {
   bool reader_done = false;
   bool abort = false; // a write error: the reader stops
   Status read_error;
+  double read_seconds = 0;
 };
 
 void read_frames(const BatchSource &source, polar::FrameDemosaicer &demosaicer, std::uint64_t first,
@@ -52,6 +53,7 @@ void read_frames(const BatchSource &source, polar::FrameDemosaicer &demosaicer, 
       x.free.pop_front();
     }
     slot->index = i;
+    const auto read_start = Clock::now();
     Status s = source.read(i, slot->frame);
     if (s.ok() && slot->frame.codes.size() != std::size_t(width) * std::size_t(height))
       s = Status::error("frame " + std::to_string(i) + ": " + std::to_string(slot->frame.codes.size()) +
@@ -72,6 +74,7 @@ void read_frames(const BatchSource &source, polar::FrameDemosaicer &demosaicer, 
     {
       std::lock_guard lock(x.mutex);
       ++x.submitted;
+      x.read_seconds += std::chrono::duration<double>(Clock::now() - read_start).count();
     }
     demosaicer.submit(slot->mosaic, slot->frame.record.phase, slot->planes, [slot, &x](Status status) {
       std::lock_guard lock(x.mutex);
@@ -122,8 +125,11 @@ polar::Result<BatchResult> run_batch(const BatchSource &source, BatchSink &sink,
       Status s = slot->status;
       if (!s.ok())
         s = Status::error(source.frame_name(slot->index) + ": " + s.message());
-      else
+      else {
+        const auto write_start = Clock::now();
         s = sink.write(slot->index, slot->frame, slot->planes);
+        result.write_seconds += std::chrono::duration<double>(Clock::now() - write_start).count();
+      }
       if (!s.ok()) {
         error = s;
         std::lock_guard lock(x.mutex);
@@ -142,6 +148,7 @@ polar::Result<BatchResult> run_batch(const BatchSource &source, BatchSink &sink,
     x.changed.notify_all();
   }
   reader.join();
+  result.read_seconds = x.read_seconds;
   result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   if (error.ok() && !x.read_error.ok())
     error = x.read_error;

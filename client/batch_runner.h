@@ -34,6 +34,10 @@ struct BatchRunOptions {
 struct BatchResult {
   std::uint64_t written = 0; // frames this run
   double seconds = 0;        // wall time of this run, first read to last write
+  // Wall time the reader spent reading and normalising frames, and the writer writing them:
+  // what the batch adds to the demosaicer's own time (it overlaps the computing, but on a
+  // machine whose cores all compute it takes CPU from the workers).
+  double read_seconds = 0, write_seconds = 0;
   bool finished = false;     // every input frame is in the output
   bool stopped = false;      // stop_requested ended it early
 };
