@@ -198,11 +198,25 @@ class LiveDaemon(Installed):
         super().setUpClass()
         from test_polar_subscriber import DaemonFixture
 
+        # polard's own recorder ([record] directory), when this build has it.
+        r = subprocess.run([str(BUILD / "client/polarctl"), "record", "--on-daemon", "x.h5", "--help"],
+                           capture_output=True, text=True, timeout=60)
+        cls.record_dir = cls.dir / "daemon-recordings" if "[record] directory" in r.stdout else None
+        if cls.record_dir is not None:
+            cls.record_dir.mkdir()
+
         class Daemon(DaemonFixture):
             planes = "intensity,aolp,dolp,raw"
+            security = "[record]\ndirectory = %s\n" % cls.record_dir if cls.record_dir else ""
         cls.daemon = Daemon
         try:
-            Daemon.setUpClass()
+            try:
+                Daemon.setUpClass()
+            except RuntimeError as e:
+                if "unknown group [record]" not in str(e):
+                    raise
+                Daemon.security, cls.record_dir = "", None  # a polard older than its polarctl
+                Daemon.setUpClass()
         except Exception:
             super().tearDownClass()
             raise
@@ -211,6 +225,24 @@ class LiveDaemon(Installed):
     def tearDownClass(cls):
         cls.daemon.tearDownClass()
         super().tearDownClass()
+
+    def stream_codes(self):
+        """The raw plane of one published frame as sensor codes (the scene is still and noiseless)."""
+        import numpy as np
+        sys.path.insert(0, str(PYTHON_DIR))
+        from polard.subscriber import Subscriber
+        with Subscriber(self.daemon.publish, self.daemon.serial, timeout=15) as sub:
+            header, planes = sub.receive()
+        return np.rint(planes["raw"] * 4095).astype(np.uint16), planes
+
+    def test_a_recording_polard_made_itself(self):
+        if self.record_dir is None:
+            self.skipTest("this polarctl or polard has no record --on-daemon")
+        r = subprocess.run([str(BUILD / "client/polarctl"), "record", "--on-daemon", "daemon.h5", "--frames", "3",
+                            "--endpoint", self.daemon.control], capture_output=True, text=True, timeout=180)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        raw, _ = self.stream_codes()
+        self.check_cxx_recording(self.record_dir / "daemon.h5", raw, "none")
 
     def test_the_subscribe_script(self):
         script = readme_script("subscribe")
@@ -248,11 +280,7 @@ class LiveDaemon(Installed):
         # The C++ writer's frames, as this reader gives them, against the stream's raw plane: the
         # fake camera's scene is still and noiseless, so every frame has the same codes.
         import numpy as np
-        sys.path.insert(0, str(PYTHON_DIR))
-        from polard.subscriber import Subscriber
-        with Subscriber(self.daemon.publish, self.daemon.serial, timeout=15) as sub:
-            header, planes = sub.receive()
-        raw = np.rint(planes["raw"] * 4095).astype(np.uint16)
+        raw, planes = self.stream_codes()
         # Compressed too (HDF5's built-in filters, which h5py decodes).
         r = subprocess.run([str(BUILD / "client/polarctl"), "record", "--endpoint", self.daemon.control,
                             "-o", str(self.work / "REC-deflate.h5"), "--frames", "3", "--compression", "shuffle-deflate:1"],
