@@ -185,6 +185,65 @@ class Install(Installed):
         self.assertEqual(r.stdout.strip(), str(PYTHON_DIR / "polard" / "recording.py"))
 
 
+class CxxReaderAgrees(unittest.TestCase):
+    """polard's C++ reader (polarctl info --json) and polard.recording on the same h5py-written files:
+    the layout helper of these tests is the layout the C++ side reads."""
+
+    def setUp(self):
+        polarctl = BUILD / "client/polarctl"
+        if not polarctl.is_file():
+            self.skipTest("client/polarctl is not built (POLAR_BUILD_DIR=%s)" % BUILD)
+        r = subprocess.run([str(polarctl), "info", "--help"], capture_output=True, text=True, timeout=60)
+        if "--json" not in r.stdout + r.stderr:
+            self.skipTest("this polarctl has no info --json")
+        self.tmp = tempfile.TemporaryDirectory(prefix="polard-package-cxx-")
+        self.addCleanup(self.tmp.cleanup)
+
+    def info(self, path):
+        import json
+        r = subprocess.run([str(BUILD / "client/polarctl"), "info", "--json", str(path)], capture_output=True,
+                           text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        return json.loads(r.stdout)
+
+    def test_a_complete_file_and_one_left_by_a_killed_writer(self):
+        import numpy as np
+        import recording_layout as layout
+        sys.path.insert(0, str(PYTHON_DIR))
+        from polard.recording import Recording
+        path = Path(self.tmp.name) / "rec.h5"
+        w = layout.LayoutWriter(str(path), planes=("s0", "dolp"))
+        for i in range(3):
+            codes = layout.frame_codes(i, 6, 8, 12)
+            w.append(codes, layout.frame_row(i, (1, 0)), {"s0": codes.astype(np.float32), "dolp": codes / 4095.0})
+        w.add_loss(3, 2, 1)
+        w.add_loss(3, 4, 2)
+        w.close(complete=True)
+        killed = Path(self.tmp.name) / "killed.h5"
+        w = layout.LayoutWriter(str(killed))
+        for i in range(4):
+            w.append(layout.frame_codes(i, 6, 8, 12), layout.frame_row(i), row_too=i < 3)
+        w.f.close()  # no complete = 1: as a killed writer leaves it, the fourth row missing
+        for p, complete in ((path, True), (killed, False)):
+            with self.subTest(file=p.name):
+                cxx = self.info(p)
+                with Recording(p) as rec:
+                    self.assertEqual(cxx["frames"], len(rec))
+                    self.assertEqual(cxx["complete"], rec.complete)
+                    self.assertEqual(rec.complete, complete)
+                    self.assertEqual(cxx["planes"], rec.planes)
+                    self.assertEqual(cxx["frames_lost"], rec.frames_lost)
+                    by_cause = {}
+                    for loss in rec.losses:
+                        by_cause[loss["cause"]] = by_cause.get(loss["cause"], 0) + loss["count"]
+                    self.assertEqual({k: v for k, v in cxx["lost_by_cause"].items() if v}, by_cause)
+                    for key in ("camera_serial", "pixel_format", "pixel_bits", "width", "height", "source",
+                                "created_utc", "compression"):
+                        self.assertEqual(cxx[key], rec.info[key], key)
+                    self.assertEqual((cxx["first_sequence"], cxx["last_sequence"]),
+                                     (rec.metadata(0)["sequence"], rec.metadata(-1)["sequence"]))
+
+
 class LiveDaemon(Installed):
     """The subscribe script against polard + polar-fake-camera (test_polar_subscriber's fixture), and
     the read script on a recording polard's C++ writer made (polarctl record -o REC.h5)."""
