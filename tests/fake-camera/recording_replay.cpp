@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "capture_settings.h"
+#include "core/sensor_codes.h"
 #include "recording/recording_file.h"
 
 namespace polar::fake_camera {
@@ -14,19 +15,6 @@ constexpr double kMinFps = 1.0, kMaxFps = 1000.0; // the XML's AcquisitionFrameR
 
 std::string with_file(const std::string &path, const std::string &what) {
   return "option --replay: recording '" + path + "': " + what;
-}
-
-// Sensor codes as the camera's bytes. encode_mosaic() of code / (2^bits - 1) gives every
-// code back exactly (float holds 24 bits; the encoder rounds to nearest); codes above the
-// format's range clamp to its largest code.
-void encode_codes(const PixelFormatInfo &format, const std::vector<std::uint16_t> &codes, int width, int height,
-                  ImageF &normalised, std::vector<std::uint8_t> &bytes) {
-  normalised.resize(width, height);
-  const float full = float((1u << format.bits) - 1u);
-  float *out = normalised.data();
-  for (std::size_t i = 0; i < codes.size(); ++i)
-    out[i] = float(codes[i]) / full;
-  encode_mosaic(format, normalised, bytes);
 }
 
 std::string text(double v) {
@@ -138,7 +126,9 @@ Status RecordingReplay::read(std::uint64_t frame, std::vector<std::uint8_t> &byt
   if (codes_.size() != pixels)
     return Status::error("replay of '" + info_.path + "', frame " + std::to_string(frame) + ": " +
                          std::to_string(codes_.size()) + " codes, expected " + std::to_string(pixels));
-  encode_codes(*info_.format, codes_, info_.width, info_.height, normalised_, bytes);
+  // Exact for every format; a code above 2^bits - 1 (a hostile file) is an error naming it.
+  if (Status st = encode_codes(*info_.format, codes_, info_.width, info_.height, bytes); !st)
+    return Status::error("replay of '" + info_.path + "', frame " + std::to_string(frame) + ": " + st.message());
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   std::lock_guard lock(mutex_);
   last_read_ms_ = ms;

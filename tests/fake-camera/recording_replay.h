@@ -17,7 +17,6 @@
 #include <thread>
 #include <vector>
 
-#include "core/image.h"
 #include "core/mosaic_phase.h"
 #include "core/pixel_format.h"
 #include "core/status.h"
@@ -103,7 +102,6 @@ private:
   double last_read_ms_ = 0.0;
 
   std::vector<std::uint16_t> codes_; // worker only
-  ImageF normalised_;                // worker only
   std::thread worker_;
 };
 

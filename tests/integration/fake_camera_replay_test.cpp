@@ -45,14 +45,14 @@ using Codes = std::vector<std::uint16_t>;
 // at 20 fps with `phase`. Returns the codes written.
 std::vector<Codes> write_recording(const std::string &path, std::uint64_t frames, MosaicPhase phase,
                                    int width = kWidth, int height = kHeight,
-                                   const std::string &pixel_format = "Mono12p") {
+                                   const std::string &pixel_format = "Mono12p", int bits = kBits) {
   recording::RecordingInfo info;
   info.source = "fake_camera_replay_test";
   info.camera_vendor = "polard";
   info.camera_model = "test";
   info.camera_serial = "R3";
   info.pixel_format = pixel_format;
-  info.pixel_bits = kBits;
+  info.pixel_bits = bits;
   info.width = width;
   info.height = height;
   auto writer = recording::RecordingWriter::create(path, info);
@@ -64,9 +64,9 @@ std::vector<Codes> write_recording(const std::string &path, std::uint64_t frames
   for (std::uint64_t f = 0; f < frames; ++f) {
     Codes codes(std::size_t(width) * std::size_t(height));
     for (auto &c : codes)
-      c = std::uint16_t(rng() % (1u << kBits));
+      c = std::uint16_t(rng() % (1u << bits));
     codes[0] = 0;
-    codes[1] = (1u << kBits) - 1;
+    codes[1] = std::uint16_t((1u << bits) - 1);
     codes[2] = std::uint16_t(f);
     recording::FrameRecord r;
     r.frame_id = 100 + f;
@@ -169,12 +169,13 @@ protected:
   }
   // Checks one published frame against the recording; returns the camera's frame index.
   std::optional<std::uint64_t> check_frame(const Received &r, const std::vector<Codes> &recorded,
-                                           fake_camera::FrameIndexUnwrapper &unwrap, MosaicPhase phase) {
+                                           fake_camera::FrameIndexUnwrapper &unwrap, MosaicPhase phase,
+                                           const std::string &pixel_format = "Mono12p", int bits = kBits) {
     const auto &h = r.header;
     EXPECT_EQ(h.roi().width(), std::uint32_t(kWidth));
     EXPECT_EQ(h.roi().height(), std::uint32_t(kHeight));
-    EXPECT_EQ(h.pixel_format(), "Mono12p");
-    EXPECT_EQ(h.pixel_bits(), std::uint32_t(kBits));
+    EXPECT_EQ(h.pixel_format(), pixel_format);
+    EXPECT_EQ(h.pixel_bits(), std::uint32_t(bits));
     EXPECT_EQ(h.mosaic_phase().dx(), phase.dx);
     EXPECT_EQ(h.mosaic_phase().dy(), phase.dy);
     const auto index = unwrap.index_for(h.frame_id());
@@ -250,6 +251,39 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
   const double period_ms = double(last_host_ns - first_host_ns) / 1e6 / double(*last - first_index);
   EXPECT_GT(period_ms, 45.0);
   EXPECT_LT(period_ms, 80.0);
+}
+
+// Every packing the camera offers comes back as the recorded codes (8, 10 and 16 bits, the
+// GigE Vision 12-bit packing and a vendor's polarized code), each frame in order.
+TEST_F(FakeCameraReplayTest, EveryPackingPublishesTheRecordedCodes) {
+  const std::vector<std::pair<std::string, int>> formats = {
+      {"Mono8", 8}, {"Mono10p", 10}, {"Mono12Packed", 12}, {"Mono16", 16}, {"PolarizeMono12p", 12}};
+  for (const auto &[format, bits] : formats) {
+    SCOPED_TRACE(format);
+    const std::string path = (dir_ / (format + ".h5")).string();
+    const auto recorded = write_recording(path, 2, MosaicPhase{0, 1}, kWidth, kHeight, format, bits);
+    ASSERT_EQ(recorded.size(), 2u);
+    const std::string serial = test::unique_serial("PR", "F");
+    start_replay(serial, {"--replay", path});
+    ASSERT_FALSE(HasFatalFailure());
+    start_daemon(serial);
+    ASSERT_FALSE(HasFatalFailure());
+    auto sub = subscribe(serial);
+    fake_camera::FrameIndexUnwrapper unwrap;
+    std::optional<std::uint64_t> last;
+    for (int n = 0; n < 3; ++n) {
+      auto r = receive(sub);
+      ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
+      const auto index = check_frame(*r, recorded, unwrap, MosaicPhase{0, 1}, format, bits);
+      ASSERT_TRUE(index);
+      if (last) {
+        EXPECT_GT(*index, *last);
+      }
+      last = index;
+    }
+    daemon_.reset();
+    camera_.reset();
+  }
 }
 
 // A client that changes the window (polard's [camera] width) gets black frames, and the
