@@ -289,6 +289,10 @@ class Recording:
         """Every complete frame's /frames row as one numpy structured array (for analysis)."""
         return self._frames[:self._count]
 
+    def __getitem__(self, i):
+        """rec[i] is rec.frame(i)."""
+        return self.frame(i)
+
     def __iter__(self):
         for i in range(self._count):
             yield self.frame(i)

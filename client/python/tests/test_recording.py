@@ -74,6 +74,8 @@ class Reading(Files):
                                     "lost_before": 0, "phase": (1, 0)})
             self.assertIs(type(meta["timestamp_ns"]), int)
             self.assertEqual(rec.metadata(-1)["lost_before"], 2)
+            self.assertEqual(rec[-1][1], rec.metadata(2))
+            np.testing.assert_array_equal(rec[0][0], layout.frame_codes(0, 4, 10, 12))
             self.assertEqual([m["sequence"] for _, m in rec], [1, 2, 3])
             for i, (c, _) in enumerate(rec):
                 np.testing.assert_array_equal(c, layout.frame_codes(i, 4, 10, 12))
