@@ -75,6 +75,13 @@ int status_command(Args args) {
             << (s.demosaic().precision().empty() ? "" : ", " + s.demosaic().precision()) << "\n";
   if (s.has_camera_temperature_c())
     std::cout << "temperature " << s.camera_temperature_c() << " °C\n";
+  if (s.has_recording()) { // polard's own recorder (record --on-daemon)
+    const auto &r = s.recording();
+    std::cout << "recording   " << (r.active() ? "to " : "ended (" + r.ended_by() + "): ") << r.file() << ", "
+              << r.frames_written() << " frames written, " << r.frames_lost() << " lost, writer queue "
+              << r.queue_depth() << " / " << r.queue_capacity() << (r.error().empty() ? "" : ", error: " + r.error())
+              << "\n";
+  }
   std::cout << "uptime      " << s.uptime_s() << " s, polard " << s.daemon_version() << "\n";
   for (const auto &t : s.topics())
     std::cout << "topic       " << t << " on " << s.config().publish_endpoint() << "\n";
