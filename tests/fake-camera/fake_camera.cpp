@@ -312,8 +312,10 @@ FakeCameraStats FakeCamera::stats() const {
   s.last_render_ms = renderer_.last_render_ms();
   s.prerendered = renderer_.prerendered();
   s.replay_ended = replay_ended_.load();
-  if (replay_)
+  if (replay_) {
     s.last_render_ms = replay_->last_read_ms();
+    s.replay_waits = replay_->waits();
+  }
   return s;
 }
 

@@ -36,6 +36,7 @@ struct FakeCameraStats {
   double last_render_ms = 0.0;
   int prerendered = 0; // --prerender: frames kept for the current settings
   bool replay_ended = false; // --replay-once: the last recorded frame was sent
+  std::uint64_t replay_waits = 0; // --replay: frames the camera thread waited for (RecordingReplay::waits)
 };
 
 // Error unless `name` is the name or IPv4 address of an interface here (ArvGvFakeCamera

@@ -27,6 +27,7 @@ gboolean quit_on_signal(gpointer loop) {
 struct StatsPrinter {
   FakeCamera *camera;
   double interval_s;
+  bool replay;
   std::uint64_t last_produced = 0;
   std::uint64_t last_sent = 0;
 };
@@ -37,10 +38,13 @@ gboolean print_stats(gpointer data) {
   if (s.frames_produced == p->last_produced)
     return G_SOURCE_CONTINUE; // idle: nothing to report
   std::printf("polar-fake-camera: %.1f fps produced, %.1f fps sent, last index %llu, render %.1f ms, %llu failed, "
-              "%d pre-rendered\n",
+              "%d pre-rendered",
               double(s.frames_produced - p->last_produced) / p->interval_s,
               double(s.frames_sent - p->last_sent) / p->interval_s, static_cast<unsigned long long>(s.last_index),
               s.last_render_ms, static_cast<unsigned long long>(s.frames_failed), s.prerendered);
+  if (p->replay) // render = read + encode; a wait = a frame not read ahead in time
+    std::printf(", %llu replay waits", static_cast<unsigned long long>(s.replay_waits));
+  std::printf("\n");
   std::fflush(stdout);
   p->last_produced = s.frames_produced;
   p->last_sent = s.frames_sent;
@@ -120,7 +124,7 @@ int main(int argc, char **argv) {
   GMainLoop *loop = g_main_loop_new(nullptr, FALSE);
   g_unix_signal_add(SIGTERM, quit_on_signal, loop);
   g_unix_signal_add(SIGINT, quit_on_signal, loop);
-  StatsPrinter printer{camera->get(), options->stats_interval_s};
+  StatsPrinter printer{camera->get(), options->stats_interval_s, !options->replay_path.empty()};
   if (options->stats_interval_s > 0)
     g_timeout_add(guint(options->stats_interval_s * 1000), print_stats, &printer);
   PrerenderWatch prerender{camera->get(), options->prerender};

@@ -118,6 +118,11 @@ double RecordingReplay::last_read_ms() const {
   return last_read_ms_;
 }
 
+std::uint64_t RecordingReplay::waits() const {
+  std::lock_guard lock(mutex_);
+  return waits_;
+}
+
 Status RecordingReplay::read(std::uint64_t frame, std::vector<std::uint8_t> &bytes) {
   const auto start = std::chrono::steady_clock::now();
   if (Status st = reader_->read_codes(frame, codes_); !st)
@@ -182,6 +187,8 @@ Status RecordingReplay::take(std::uint64_t frame, std::vector<std::uint8_t> &out
     ++generation_;
     changed_.notify_all();
   }
+  if (!queued())
+    ++waits_;
   changed_.wait(lock, [&] { return stop_ || queued(); });
   if (stop_)
     return Status::error("replay of '" + info_.path + "' stopped");

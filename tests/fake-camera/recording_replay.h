@@ -71,6 +71,9 @@ public:
 
   // Wall time of the last read + encode, in milliseconds.
   double last_read_ms() const;
+  // take() calls that found their frame not read yet and waited for it (the first frame, a
+  // jump, or a worker slower than the camera: the file or the encode cannot keep up).
+  std::uint64_t waits() const;
 
 private:
   RecordingReplay(std::unique_ptr<recording::RecordingReader> reader, ReplayInfo info, bool loop, int read_ahead);
@@ -100,6 +103,7 @@ private:
   std::uint64_t reading_generation_ = 0;
   bool stop_ = false;
   double last_read_ms_ = 0.0;
+  std::uint64_t waits_ = 0;
 
   std::vector<std::uint16_t> codes_; // worker only
   std::thread worker_;
