@@ -50,6 +50,14 @@ public:
     ++calls;
     done(ControlError{v1::ERROR_CODE_UNAVAILABLE, "no camera in this test", {}});
   }
+  void start_recording(const v1::StartRecordingRequest &, Completion<v1::StartRecordingReply> done) override {
+    ++calls;
+    done(v1::StartRecordingReply());
+  }
+  void stop_recording(const v1::StopRecordingRequest &, Completion<v1::StopRecordingReply> done) override {
+    ++calls;
+    done(v1::StopRecordingReply());
+  }
 };
 
 security::CurveKeyPair keys() {
@@ -116,6 +124,8 @@ protected:
       r.mutable_set_feature()->set_name("ExposureTime");
       r.mutable_set_feature()->mutable_value()->set_float_value(1000.0);
       break;
+    case 5: r.mutable_start_recording()->set_name("run.h5"); break;
+    case 6: r.mutable_stop_recording(); break;
     default: r.mutable_reload_config(); break;
     }
     return r;
@@ -139,6 +149,9 @@ TEST_F(ControlServerRolesTest, RefusalsNeverReachTheHandlerAndAreCounted) {
       {"sub", 0, false},    {"sub", 1, false},    {"sub", 2, false},    {"sub", 3, false},   {"sub", 4, false},
       {"reader", 0, true},  {"reader", 1, true},  {"reader", 2, true},  {"reader", 3, false}, {"reader", 4, false},
       {"admin", 0, true},   {"admin", 1, true},   {"admin", 2, true},   {"admin", 3, true},  {"admin", 4, true},
+      // Recordings write files on polard's disk: control only.
+      {"sub", 5, false},    {"sub", 6, false},    {"reader", 5, false}, {"reader", 6, false},
+      {"admin", 5, true},   {"admin", 6, true},
   };
   int allowed = 0, denied = 0;
   for (const auto &c : cases) {
