@@ -247,6 +247,7 @@ std::string describe_replay(const ReplayInfo &info, const FakeCameraOptions &o) 
     s += " (the recorded rate" + std::string(*info.recorded_fps == o.fps ? "" : ", clamped to [1, 1000]") + ")";
   else
     s += " (no recorded rate: the default)";
+  s += "; recorded from " + info.camera;
   if (!info.complete)
     s += "; the recording is incomplete (its writer did not close it)";
   if (info.phase_varies)

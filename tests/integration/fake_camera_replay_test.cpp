@@ -253,6 +253,37 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
   EXPECT_LT(period_ms, 80.0);
 }
 
+// A frame-id jump (indices skipped once) is a frame the worker did not read ahead: after
+// index 7 (recorded frame 2) the worker holds recorded frames 3, 4, 0, 1; the jump of 9
+// makes the next index 17, recorded frame 2 again, which it reads at once, and goes on from
+// there, still index mod N.
+TEST_F(FakeCameraReplayTest, AFrameIdJumpShowsTheRecordedFrameOfTheNewIndex) {
+  const std::string path = (dir_ / "jump.h5").string();
+  const auto recorded = write_recording(path, kFrames, MosaicPhase{});
+  ASSERT_EQ(recorded.size(), kFrames);
+  const std::string serial = test::unique_serial("PR", "J");
+  start_replay(serial, {"--replay", path, "--frame-id-jump", "8", "--frame-id-jump-size", "9"});
+  ASSERT_FALSE(HasFatalFailure());
+  start_daemon(serial);
+  ASSERT_FALSE(HasFatalFailure());
+  auto sub = subscribe(serial);
+  fake_camera::FrameIndexUnwrapper unwrap;
+  std::optional<std::uint64_t> last;
+  bool jumped = false;
+  for (int n = 0; n < 16 && !(jumped && *last >= 22); ++n) {
+    auto r = receive(sub);
+    ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
+    const auto index = check_frame(*r, recorded, unwrap, MosaicPhase{});
+    ASSERT_TRUE(index);
+    if (last) {
+      EXPECT_GT(*index, *last);
+    }
+    jumped |= *index >= 17; // the ninth frame produced is index 8 + 9
+    last = index;
+  }
+  EXPECT_TRUE(jumped) << "no frame after the jump" << outputs();
+}
+
 // Every packing the camera offers comes back as the recorded codes (8, 10 and 16 bits, the
 // GigE Vision 12-bit packing and a vendor's polarized code), each frame in order.
 TEST_F(FakeCameraReplayTest, EveryPackingPublishesTheRecordedCodes) {
