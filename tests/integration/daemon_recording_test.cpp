@@ -10,6 +10,8 @@
 // running; and polarctl record --on-daemon end to end.
 #include <array>
 #include <chrono>
+#include <csignal>
+#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -271,6 +273,45 @@ TEST_F(DaemonRecordingTest, RequestsThatMayNotBeAreRefusedNamingWhy) {
   expect_error(start_recording("nodir.h5", 1), v1::ERROR_CODE_UNAVAILABLE, "record.directory",
                "[record] directory is not set");
   EXPECT_FALSE(fs::exists(rec_dir_ / "nodir.h5"));
+}
+
+// polard stopping (SIGTERM) ends the recording cleanly: the queued frames are written and the
+// file is closed complete. Killed (SIGKILL), it leaves every frame flushed before the kill
+// readable (the writer's crash safety: recording/recording_file.h).
+TEST_F(DaemonRecordingTest, StoppingOrKillingPolardLeavesAReadableRecording) {
+  ASSERT_NO_FATAL_FAILURE(start());
+  auto wait_frames = [&](std::uint64_t n) {
+    const auto deadline = std::chrono::steady_clock::now() + 20s;
+    while (status().recording().frames_written() < n && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(100ms);
+    return status().recording().frames_written();
+  };
+  ASSERT_TRUE(start_recording("term.h5", 0).has_start_recording());
+  ASSERT_GE(wait_frames(5), 5u);
+  EXPECT_EQ(daemon_->stop(SIGTERM, 15s), std::optional<int>(0)) << daemon_->output();
+  EXPECT_NE(daemon_->output().find("term.h5: "), std::string::npos) << daemon_->output();
+  auto reader = recording::RecordingReader::open((rec_dir_ / "term.h5").string());
+  ASSERT_TRUE(reader.ok()) << reader.message();
+  EXPECT_TRUE((*reader)->complete()) << "closed by the shutdown";
+  EXPECT_GE((*reader)->frames(), 5u);
+
+  std::string error;
+  daemon_ = test::start_polard(config_.string(), endpoints_, error);
+  ASSERT_TRUE(daemon_) << error;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (status().frames_received() < 3 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(start_recording("kill.h5", 0).has_start_recording());
+  const std::uint64_t before_kill = wait_frames(5);
+  ASSERT_GE(before_kill, 5u);
+  daemon_->stop(SIGKILL, 5s);
+  auto killed = recording::RecordingReader::open((rec_dir_ / "kill.h5").string());
+  ASSERT_TRUE(killed.ok()) << killed.message();
+  EXPECT_FALSE((*killed)->complete());
+  EXPECT_GE((*killed)->frames(), before_kill) << "a frame status counted as written is in the file";
+  std::vector<std::uint16_t> codes;
+  for (std::uint64_t i = 0; i < (*killed)->frames(); ++i)
+    EXPECT_TRUE((*killed)->read_codes(i, codes).ok()) << "frame " << i;
 }
 
 } // namespace
