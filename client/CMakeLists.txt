@@ -3,6 +3,7 @@
 polar_layer_library(client
   SOURCES
     batch_command.cpp
+    batch_hdf5_guard.cpp
     batch_image_dir.cpp
     batch_progress.cpp
     batch_runner.cpp

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <span>
 
+#include "batch_hdf5_guard.h"
 #include "batch_sink.h"
 #include "core/mosaic_io.h"
 #include "core/staged_files.h"
@@ -31,12 +32,14 @@ public:
   std::uint64_t frames_done() const override { return done_; }
   bool complete() const override { return complete_; }
   Status write(std::uint64_t, const BatchFrame &frame, const polar::PolarPlanes &planes) override {
+    const auto guard = batch_hdf5_guard();
     const std::array<std::span<const float>, 3> spans = {planes.s0.span(), planes.aolp.span(), planes.dolp.span()};
     return writer_->append(frame.record, frame.codes, spans);
   }
   Status finish(bool complete) override {
     if (!writer_)
       return Status();
+    const auto guard = batch_hdf5_guard();
     auto s = writer_->close(complete);
     writer_.reset();
     return s;

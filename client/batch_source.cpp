@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "batch_hdf5_guard.h"
 #include "batch_image_dir.h"
 
 namespace polarctl {
@@ -27,6 +28,7 @@ public:
     return name;
   }
   polar::Status read(std::uint64_t index, BatchFrame &frame) const override {
+    const auto guard = batch_hdf5_guard();
     auto record = reader_->record(index);
     if (!record.ok())
       return polar::Status::error(path_ + ": frame " + std::to_string(index) + ": " + record.message());

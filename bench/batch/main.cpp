@@ -17,6 +17,7 @@
 // $POLAR_SHARED_DIR/models/PFADN_camera_model_14_11.h5 (default: ../shared beside the source
 // tree, as bench/pfadn does); without either the bench says so and skips (exit 0).
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -26,6 +27,7 @@
 #include <filesystem>
 #include <mutex>
 #include <random>
+#include <span>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -289,6 +291,39 @@ int main(int argc, char **argv) {
   const double mem2 = in_memory_seconds(**demosaicer, mosaics, o.frames, o.slots, planes);
   const double mem2_cpu = cpu_seconds() - cpu0;
 
+  // What writing alone costs: the batch's output frames (codes and three planes) appended
+  // to a recording with nothing computing beside it, for a part of the frames.
+  const int write_frames = std::min(o.frames, 20);
+  double write_wall = 0, write_cpu = 0;
+  {
+    const std::string only = (dir / "write-only.h5").string();
+    fs::remove(only);
+    polar::recording::RecordingInfo info = (*source)->info();
+    info.planes = {"s0", "aolp", "dolp"};
+    info.compression = *compression;
+    auto writer = polar::recording::RecordingWriter::create(only, info);
+    if (!writer.ok()) {
+      std::fprintf(stderr, "polar-batch-bench: %s\n", writer.message().c_str());
+      return 1;
+    }
+    const polar::PolarPlanes &p = planes.front();
+    const std::array<std::span<const float>, 3> spans = {p.s0.span(), p.aolp.span(), p.dolp.span()};
+    cpu0 = cpu_seconds();
+    const auto start = Clock::now();
+    for (int i = 0; i < write_frames; ++i) {
+      polar::recording::FrameRecord r;
+      r.frame_id = r.sequence = std::uint64_t(i + 1);
+      if (auto s = (*writer)->append(r, codes[std::size_t(i) % codes.size()], spans); !s.ok()) {
+        std::fprintf(stderr, "polar-batch-bench: %s\n", s.message().c_str());
+        return 1;
+      }
+    }
+    (void)(*writer)->close(true);
+    write_wall = std::chrono::duration<double>(Clock::now() - start).count();
+    write_cpu = cpu_seconds() - cpu0;
+    fs::remove(only);
+  }
+
   const double n = o.frames;
   const double mem_ms = 1000.0 * (mem1 + mem2) / (2 * n), batch_ms = 1000.0 * batch->seconds / n;
   std::error_code ec;
@@ -297,7 +332,13 @@ int main(int argc, char **argv) {
   std::printf("%-28s %10.1f %10.2f %12.3f\n", "in memory (before)", 1000.0 * mem1 / n, n / mem1, mem1_cpu / n);
   std::printf("%-28s %10.1f %10.2f %12.3f\n", "batch REC.h5 -> OUT.h5", batch_ms, n / batch->seconds, batch_cpu / n);
   std::printf("%-28s %10.1f %10.2f %12.3f\n", "in memory (after)", 1000.0 * mem2 / n, n / mem2, mem2_cpu / n);
+  std::printf("%-28s %10.1f %10.2f %12.3f   (%d frames, nothing computing)\n", "writing OUT.h5 only",
+              1000.0 * write_wall / write_frames, write_frames / write_wall, write_cpu / write_frames, write_frames);
+  const double mem_cpu = (mem1_cpu + mem2_cpu) / (2 * n);
   std::printf("\nbatch / in memory (mean of before and after): %.3f  (goal: <= 1.10)\n", batch_ms / mem_ms);
+  std::printf("CPU per frame: batch / in memory %.3f; writing alone takes %.3f s = %.0f%% of the computing's %.3f s, "
+              "which the batch needs on top when every core computes\n",
+              batch_cpu / n / mem_cpu, write_cpu / write_frames, 100.0 * write_cpu / write_frames / mem_cpu, mem_cpu);
   std::printf("files: REC.h5 %.0f MB read, OUT.h5 %.0f MB written (%.0f MB/s)\n", in_mb, out_mb,
               out_mb / batch->seconds);
   std::printf("beside the computing, per frame: reading + normalising %.1f ms, writing %.1f ms (wall, on their own "
