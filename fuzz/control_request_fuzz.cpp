@@ -3,10 +3,12 @@
 // after the ZeroMQ framing (control/request_checks.h). Beyond "no crash, no leak, no UB" it
 // checks what the server relies on: a refusal names its problem with a real error code, and
 // an accepted request's body is one the handler can take as the checks promise.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <span>
+#include <string>
 
 #include <google/protobuf/stubs/logging.h>
 
@@ -41,8 +43,18 @@ void check_accepted(const v1::Request &r) {
     require(r.snapshot().timeout_ms() <= std::uint64_t(kLimits.max_timeout.count()));
     require(std::size_t(r.snapshot().planes_size()) <= 6);
     break;
+  case v1::Request::kStartRecording: {
+    // The daemon joins the name to its [record] directory: it must be a file name only.
+    const std::string &name = r.start_recording().name();
+    require(is_recording_name(name));
+    require(name.find('/') == std::string::npos && name.front() != '.');
+    require(std::isfinite(r.start_recording().max_seconds()) && r.start_recording().max_seconds() >= 0);
+    require(r.start_recording().compression().size() <= kMaxCompressionBytes);
+    break;
+  }
   case v1::Request::kStatus:
-  case v1::Request::kReloadConfig: break;
+  case v1::Request::kReloadConfig:
+  case v1::Request::kStopRecording: break;
   default: std::abort(); // an unknown body must have been refused
   }
 }
