@@ -9,6 +9,7 @@
 #include <string>
 
 #include "config/daemon_config.h"
+#include "recording/recording_file.h"
 
 namespace {
 
@@ -31,6 +32,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
   require(!config->publish.endpoints.empty());
   require(config->control.max_request_bytes > 0);
   require(config->queue.depth > 0);
+  // [record]: where polard may write recordings, and how far its writer may lag.
+  require(config->record.directory.empty() || config->record.directory.front() == '/');
+  require(config->record.queue_frames >= 1 && config->record.queue_frames <= 256);
+  require(polar::recording::Compression::parse(config->record.compression).ok());
   // The listing status shows and a reload diffs: every key once, sorted.
   const auto entries = polar::config_entries(*config);
   for (std::size_t i = 1; i < entries.size(); ++i)
