@@ -183,7 +183,7 @@ Status check_interface(const std::string &name) {
 
 FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene,
                        std::unique_ptr<RecordingReplay> replay)
-    : options_(options), scene_(scene),
+    : options_(options),
       renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads(),
                 options.prerender),
       replay_(std::move(replay)) {

@@ -78,7 +78,6 @@ private:
   std::uint64_t index_after(std::uint64_t produced, std::uint64_t next_index) const;
 
   const FakeCameraOptions options_;
-  const scene::Scene &scene_;
   FrameRenderer renderer_;
   const std::unique_ptr<RecordingReplay> replay_; // null unless --replay
   int sensor_width_ = 0, sensor_height_ = 0;      // the scene's, or the recording's window + phase
