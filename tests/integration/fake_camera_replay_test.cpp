@@ -3,6 +3,7 @@
 // like any camera and publishes its raw plane, and the published codes are the recorded
 // ones, frame for frame, in order (and in loop order). Also: a missing, hostile or
 // unservable recording, and options that disagree with it, are refused with the reason.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -225,7 +226,8 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
   std::optional<std::uint64_t> last;
   std::set<std::uint64_t> recorded_seen;
   bool wrapped = false;
-  std::uint64_t first_index = 0, first_host_ns = 0, last_host_ns = 0;
+  std::uint64_t last_host_ns = 0;
+  std::vector<double> intervals_ms; // between frames of consecutive indices
   for (int n = 0; n < int(3 * kFrames); ++n) {
     auto r = receive(sub);
     ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
@@ -233,10 +235,8 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
     ASSERT_TRUE(index);
     if (last) {
       EXPECT_GT(*index, *last) << "published out of order";
-    }
-    if (!last) {
-      first_index = *index;
-      first_host_ns = r->header.host_timestamp_ns();
+      if (*index == *last + 1)
+        intervals_ms.push_back(double(r->header.host_timestamp_ns() - last_host_ns) / 1e6);
     }
     last = index;
     last_host_ns = r->header.host_timestamp_ns();
@@ -246,11 +246,14 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
   EXPECT_EQ(recorded_seen.size(), kFrames) << "every recorded frame was published";
   EXPECT_TRUE(wrapped) << "the replay looped";
   // At the recorded 20 fps (50 ms a frame; the fake camera's default would be 100 ms): the
-  // mean period over the frame indices, with room for a late frame on a loaded machine.
-  ASSERT_GT(*last, first_index);
-  const double period_ms = double(last_host_ns - first_host_ns) / 1e6 / double(*last - first_index);
-  EXPECT_GT(period_ms, 45.0);
-  EXPECT_LT(period_ms, 80.0);
+  // median host interval between consecutive frames (a late frame on a loaded machine goes
+  // out a period later, so the mean would drift, the median not).
+  ASSERT_GE(intervals_ms.size(), 3u);
+  std::nth_element(intervals_ms.begin(), intervals_ms.begin() + std::ptrdiff_t(intervals_ms.size() / 2),
+                   intervals_ms.end());
+  const double median_ms = intervals_ms[intervals_ms.size() / 2];
+  EXPECT_GT(median_ms, 35.0);
+  EXPECT_LT(median_ms, 70.0);
 }
 
 // A frame-id jump (indices skipped once) is a frame the worker did not read ahead: after
@@ -349,7 +352,7 @@ TEST_F(FakeCameraReplayTest, OnceServesEachRecordedFrameThenStops) {
   ASSERT_FALSE(HasFatalFailure());
   auto sub = subscribe(serial, 20000);
   std::this_thread::sleep_for(300ms); // the subscription reaches polard
-  start_replay(serial, {"--replay", path, "--replay-once", "--fps", "10"});
+  start_replay(serial, {"--replay", path, "--replay-once", "--fps", "5"});
   ASSERT_FALSE(HasFatalFailure());
 
   fake_camera::FrameIndexUnwrapper unwrap;
