@@ -314,5 +314,32 @@ TEST_F(DaemonRecordingTest, StoppingOrKillingPolardLeavesAReadableRecording) {
     EXPECT_TRUE((*killed)->read_codes(i, codes).ok()) << "frame " << i;
 }
 
+// The camera's frames change size mid-recording (a client sets Width): the recording cannot
+// take them, so it ends with an error naming the change; the frames before stay readable.
+TEST_F(DaemonRecordingTest, AGeometryChangeEndsTheRecordingWithTheReason) {
+  ASSERT_NO_FATAL_FAILURE(start());
+  ASSERT_TRUE(start_recording("geometry.h5", 0).has_start_recording());
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while (status().recording().frames_written() < 3 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(100ms);
+  v1::Request set;
+  set.set_request_id(5);
+  set.mutable_set_feature()->set_name("Width");
+  set.mutable_set_feature()->mutable_value()->set_int_value(512);
+  const auto reply = ask(set);
+  ASSERT_TRUE(reply.has_set_feature()) << reply.error().message();
+  const auto end = wait_for_end(20s);
+  EXPECT_FALSE(end.active());
+  EXPECT_EQ(end.ended_by(), "error");
+  EXPECT_NE(end.error().find("the camera's frames changed to 512x768 Mono12p (the recording is 1024x768 Mono12p)"),
+            std::string::npos)
+      << end.error();
+  auto reader = recording::RecordingReader::open((rec_dir_ / "geometry.h5").string());
+  ASSERT_TRUE(reader.ok()) << reader.message();
+  EXPECT_FALSE((*reader)->complete()) << "an error leaves it marked incomplete";
+  EXPECT_EQ((*reader)->frames(), end.frames_written());
+  EXPECT_EQ((*reader)->info().width, 1024);
+}
+
 } // namespace
 } // namespace polar
