@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <array>
 #include <optional>
 #include <random>
 #include <set>
@@ -23,6 +24,7 @@
 #include "child_process.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
+#include "polar/v1/control.pb.h"
 #include "polar/v1/frame.pb.h"
 #include "recording/recording_file.h"
 #include "../fake-camera/frame_index.h"
@@ -201,6 +203,30 @@ protected:
     return index;
   }
 
+  v1::Reply ask(const v1::Request &request) {
+    zmq::socket_t dealer(context_, zmq::socket_type::dealer);
+    dealer.set(zmq::sockopt::linger, 0);
+    dealer.set(zmq::sockopt::rcvtimeo, 10000);
+    dealer.connect(endpoints_.control);
+    std::string bytes;
+    request.SerializeToString(&bytes);
+    std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(bytes)};
+    EXPECT_TRUE(zmq::send_multipart(dealer, parts));
+    std::vector<zmq::message_t> reply;
+    v1::Reply r;
+    if (!zmq::recv_multipart(dealer, std::back_inserter(reply)) || reply.empty())
+      ADD_FAILURE() << "no control reply";
+    else
+      EXPECT_TRUE(r.ParseFromArray(reply.back().data(), int(reply.back().size())));
+    return r;
+  }
+  v1::StatusReply status() {
+    v1::Request r;
+    r.set_request_id(1);
+    r.mutable_status();
+    return ask(r).status();
+  }
+
   test::DaemonEndpoints endpoints_;
   zmq::context_t context_{1};
 };
@@ -285,6 +311,63 @@ TEST_F(FakeCameraReplayTest, AFrameIdJumpShowsTheRecordedFrameOfTheNewIndex) {
     last = index;
   }
   EXPECT_TRUE(jumped) << "no frame after the jump" << outputs();
+}
+
+// Record -> replay -> record: polard's own recorder ([record], start_recording) on the
+// replayed camera writes a file whose every frame holds the original recording's codes of
+// the frame the camera showed (index mod N), with the recorded size, format and phase.
+TEST_F(FakeCameraReplayTest, ARecordingOfTheReplayHoldsTheRecordedFrames) {
+  const MosaicPhase phase{1, 0};
+  const std::string path = (dir_ / "original.h5").string();
+  const auto recorded = write_recording(path, kFrames, phase);
+  ASSERT_EQ(recorded.size(), kFrames);
+  const std::string serial = test::unique_serial("PR", "R");
+  start_replay(serial, {"--replay", path});
+  ASSERT_FALSE(HasFatalFailure());
+  const fs::path rec_dir = dir_ / "rec";
+  fs::create_directories(rec_dir);
+  std::string error;
+  daemon_ = test::start_polard(write_config(serial, "[record]\ndirectory = " + rec_dir.string() + "\n", "raw"),
+                               endpoints_, error);
+  ASSERT_TRUE(daemon_) << error;
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  while ((status().state() != v1::CAMERA_STATE_STREAMING || status().frames_received() < 3) &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(100ms);
+  ASSERT_EQ(status().state(), v1::CAMERA_STATE_STREAMING) << outputs();
+
+  constexpr std::uint64_t kAgain = 8;
+  v1::Request start;
+  start.set_request_id(2);
+  start.mutable_start_recording()->set_name("again.h5");
+  start.mutable_start_recording()->set_max_frames(kAgain);
+  const v1::Reply started = ask(start);
+  ASSERT_FALSE(started.has_error()) << started.error().message();
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  while (status().recording().active() && std::chrono::steady_clock::now() < end)
+    std::this_thread::sleep_for(100ms);
+  ASSERT_FALSE(status().recording().active()) << outputs();
+
+  auto again = recording::RecordingReader::open((rec_dir / "again.h5").string());
+  ASSERT_TRUE(again.ok()) << again.message();
+  const auto &info = (*again)->info();
+  EXPECT_EQ(info.width, kWidth);
+  EXPECT_EQ(info.height, kHeight);
+  EXPECT_EQ(info.pixel_format, "Mono12p");
+  EXPECT_EQ(info.pixel_bits, kBits);
+  ASSERT_EQ((*again)->frames(), kAgain);
+  fake_camera::FrameIndexUnwrapper unwrap;
+  Codes codes;
+  for (std::uint64_t i = 0; i < kAgain; ++i) {
+    auto r = (*again)->record(i);
+    ASSERT_TRUE(r.ok()) << r.message();
+    EXPECT_EQ(r->phase, phase);
+    const auto index = unwrap.index_for(r->frame_id);
+    ASSERT_TRUE(index) << "frame id " << r->frame_id;
+    ASSERT_TRUE((*again)->read_codes(i, codes).ok());
+    EXPECT_TRUE(codes == recorded[std::size_t(*index % kFrames)])
+        << "frame " << i << " (camera index " << *index << ", recorded frame " << *index % kFrames << ")";
+  }
 }
 
 // Every packing the camera offers comes back as the recorded codes (8, 10 and 16 bits, the
