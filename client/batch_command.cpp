@@ -32,6 +32,11 @@ std::string absolute(const std::string &path) {
 } // namespace
 
 int run_batch_command(const BatchCommand &command) {
+  // The output must not be the input (nor the input's directory): --overwrite would delete it.
+  std::error_code ec;
+  if (absolute(command.input) == absolute(command.output) ||
+      std::filesystem::equivalent(command.input, command.output, ec))
+    return fail("--output '" + command.output + "' is the input itself; write the results somewhere else");
   BatchSourceOptions source_options;
   source_options.bits = command.bits;
   source_options.phase = command.phase;

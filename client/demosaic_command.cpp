@@ -122,8 +122,9 @@ int demosaic_command(Args args) {
   }
   const bool batch = p.has("output");
   if (!p.has("input") || (!batch && !p.has("output-dir"))) {
-    std::cerr << "polarctl demosaic: --" << (p.has("input") ? "output-dir (or --output)" : "input") << " is required\n"
-              << "(run with --help for all options)\n";
+    std::cerr << "polarctl demosaic: "
+              << (p.has("input") ? "--output-dir is required (or --output for batch mode)" : "--input is required")
+              << "\n(run with --help for all options)\n";
     return 2;
   }
   for (const char *name : batch ? kSingleOnly : kBatchOnly)

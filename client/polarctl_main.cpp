@@ -24,7 +24,7 @@ constexpr Command kCommands[] = {
     {"reload", polarctl::reload_command, "make polard re-read its config and authorised keys (like SIGHUP)"},
     {"record", polarctl::record_command, "record raw mosaics + metadata from the stream to REC.h5 or a directory"},
     {"info", polarctl::info_command, "summarise a recording (REC.h5): camera, frames, rate, losses, compression"},
-    {"demosaic", polarctl::demosaic_command, "demosaic a raw mosaic file offline (planes + previews)"},
+    {"demosaic", polarctl::demosaic_command, "demosaic offline: a raw mosaic file, or a recording / directory (--output)"},
     {"model", polarctl::model_command, "PFADN model files: import-keras, info"},
     {"keygen", polarctl::keygen_command, "CURVE key pair for polard or a client (PREFIX.key, PREFIX.key_secret)"},
 };

@@ -1,7 +1,8 @@
 // polarctl demosaic --input REC.h5 --output OUT.h5 as a user runs it: a real polarctl on a
 // recording written here, killed with SIGKILL mid-run and rerun with the same arguments
 // (the result equals one uninterrupted run, frame for frame and bit for bit), a complete
-// output left alone, and the usage errors of the batch options.
+// output left alone, an output that is the input refused, and the usage errors of the batch
+// options.
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -161,6 +162,12 @@ TEST_F(PolarctlBatchDemosaic, BatchUsageErrorsExitTwo) {
     auto r = run_command(argv);
     EXPECT_EQ(r.exit_code, 2) << needle << "\n" << r.out;
     EXPECT_NE(r.out.find(needle), std::string::npos) << r.out;
+  }
+  for (const std::string &output : {at("rec.h5"), at("../") + dir_.filename().string() + "/rec.h5"}) {
+    auto same = run_command({polarctl, "demosaic", "--input", at("rec.h5"), "--output", output, "--overwrite"});
+    EXPECT_EQ(same.exit_code, 1) << same.out;
+    EXPECT_NE(same.out.find("is the input itself"), std::string::npos) << same.out;
+    EXPECT_TRUE(fs::exists(at("rec.h5")));
   }
   auto missing = run_command({polarctl, "demosaic", "--input", at("missing.h5"), "--output", at("x.h5")});
   EXPECT_EQ(missing.exit_code, 1) << missing.out;
