@@ -4,9 +4,12 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <deque>
 #include <mutex>
+#include <sys/mman.h>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 namespace polarctl {
@@ -88,6 +91,30 @@ void read_frames(const BatchSource &source, polar::FrameDemosaicer &demosaicer, 
   x.changed.notify_all();
 }
 
+// A slot is ~130 MB at 2448x2048 (codes, mosaic, five planes). Touched first in 4 KiB pages
+// that is ~33,000 page faults per slot, measured at ~20 us each on the development VM (a
+// tenth of a 100-frame batch's CPU beside the computing); in 2 MiB pages, where the kernel's
+// transparent huge pages are "madvise", a few dozen.
+void advise_huge_pages(const void *data, std::size_t bytes) {
+  const std::uintptr_t page = std::uintptr_t(::sysconf(_SC_PAGESIZE));
+  const std::uintptr_t begin = (std::uintptr_t(data) + page - 1) / page * page;
+  const std::uintptr_t end = (std::uintptr_t(data) + bytes) / page * page;
+  if (end > begin)
+    (void)::madvise(reinterpret_cast<void *>(begin), end - begin, MADV_HUGEPAGE); // advice only
+}
+
+// Sizes a slot's buffers before their first touch, so that the advice applies to them.
+void prepare_slot(Slot &slot, int width, int height) {
+  const std::size_t n = std::size_t(width) * std::size_t(height);
+  slot.frame.codes.reserve(n); // allocated, not yet touched
+  advise_huge_pages(slot.frame.codes.data(), n * sizeof(std::uint16_t));
+  slot.mosaic.resize(width, height);
+  slot.planes.resize(width, height);
+  for (polar::ImageF *image : {&slot.mosaic, &slot.planes.s0, &slot.planes.s1, &slot.planes.s2, &slot.planes.aolp,
+                               &slot.planes.dolp})
+    advise_huge_pages(image->data(), image->bytes());
+}
+
 } // namespace
 
 polar::Result<BatchResult> run_batch(const BatchSource &source, BatchSink &sink, polar::FrameDemosaicer &demosaicer,
@@ -99,10 +126,12 @@ polar::Result<BatchResult> run_batch(const BatchSource &source, BatchSink &sink,
     end = std::min(end, first + options.max_frames);
   std::vector<Slot> slots(std::size_t(std::max(2, options.slots)));
   Exchange x;
-  for (auto &s : slots)
-    x.free.push_back(&s);
-
   const auto start = Clock::now();
+  for (auto &s : slots) {
+    prepare_slot(s, source.info().width, source.info().height);
+    x.free.push_back(&s);
+  }
+
   std::thread reader(read_frames, std::cref(source), std::ref(demosaicer), first, end, std::cref(options), std::ref(x));
   Status error;
   std::uint64_t delivered = 0;
