@@ -48,3 +48,15 @@ add_executable(polar-batch-bench batch/main.cpp)
 polar_strict(polar-batch-bench)
 target_link_libraries(polar-batch-bench PRIVATE polar_client polar_model_import)
 target_compile_definitions(polar-batch-bench PRIVATE POLAR_SHARED_DIR="${POLAR_SHARED_DIR}")
+
+# Recording (bench/record/): the writer's ceiling per compression (polar-record-writer-bench),
+# and polard's own recorder on the fake camera at full resolution (polar-record-bench, a script
+# that runs both): frames written/lost, MB/s, write ms p50/p99, ratio. bench/record/README.md.
+add_executable(polar-record-writer-bench record/writer_bench.cpp)
+polar_strict(polar-record-writer-bench)
+target_link_libraries(polar-record-writer-bench PRIVATE polar_recording polar_scene)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/polar-record-bench
+     CONTENT "#!/bin/sh\nexec /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/record/record_bench.py --build-dir ${PROJECT_BINARY_DIR} \"$@\"\n"
+     FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+add_custom_target(polar-record-bench SOURCES record/record_bench.py)
+add_dependencies(polar-record-bench polard polar-fake-camera polarctl polar-record-writer-bench)
