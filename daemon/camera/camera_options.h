@@ -53,6 +53,9 @@ struct CameraCounters {
   std::uint64_t frames_mismatch = 0;   // complete but not of the configured size/format
   std::uint64_t frames_other = 0;      // aborted, wrong packet id, ...
   std::uint64_t frames_dropped = 0;    // good, but the queue was full (see DropPolicy)
+  // Of those, dropped before this supervisor's FrameQueue (and its FrameTap) saw them: Process
+  // isolation, inside the worker (its queue, or no free shared-memory slot); 0 in Thread.
+  std::uint64_t frames_dropped_before_queue = 0;
   std::uint64_t frames_missing = 0;    // ids the camera skipped: sent, never arrived (camera/frame_ids.h)
   std::uint64_t stream_underruns = 0;  // Aravis had no free buffer for a frame
   std::uint64_t losses = 0;            // sessions lost while streaming

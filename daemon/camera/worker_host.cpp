@@ -102,6 +102,7 @@ CameraStatus WorkerHost::status() const {
   c.worker_restarts = own_.worker_restarts;
   c.frames_rejected = own_.frames_rejected;
   c.frames_missing += own_.frames_missing;
+  c.frames_dropped_before_queue = c.frames_dropped; // the workers' drops, before queue_ and its tap
   c.frames_dropped += queue_.dropped();
   s.counters = c;
   s.session = sessions_base_ + worker_status_.session;

@@ -22,11 +22,12 @@ control::ControlError refusal(v1::ErrorCode code, std::string message, std::stri
   return control::ControlError{code, std::move(message), std::move(field)};
 }
 
-// Frames the camera lost before polard had them (incomplete, timed out, of the wrong size,
-// never arrived, refused from the worker): a recording's upstream losses.
+// Frames lost before the tap saw them (incomplete, timed out, of the wrong size, never
+// arrived, refused from the worker, dropped inside the camera worker): a recording's upstream
+// losses. (The drops of polard's own queue come after the tap: the recording has those frames.)
 std::uint64_t upstream_losses(const camera::CameraCounters &c) {
   return c.frames_incomplete + c.frames_timeout + c.frames_mismatch + c.frames_other + c.frames_missing +
-         c.frames_rejected;
+         c.frames_rejected + c.frames_dropped_before_queue;
 }
 
 std::string utc_now() {

@@ -198,6 +198,10 @@ TEST_F(DaemonRecordingTest, RecordsEveryCameraFrameWhileThePipelineSkips) {
     EXPECT_GT(high, 0) << "frame " << i << " is black";
   }
   EXPECT_EQ(end.first_sequence(), r.record(0)->sequence);
+  const auto text = test::run_command({test::binary("client/polarctl"), "status", "--endpoint", endpoints_.control}, 20s);
+  EXPECT_NE(text.out.find("recording   ended (max_frames): " + (rec_dir_ / "run.h5").string() + ", 60 frames written"),
+            std::string::npos)
+      << text.out;
   // Every camera frame missing between the recorded ones is counted in the file (upstream losses
   // are attributed when the end thread sees the camera's counters, a frame or two after the gap,
   // or as a last row after the last frame: compared in sum).
