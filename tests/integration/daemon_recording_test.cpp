@@ -255,6 +255,18 @@ TEST_F(DaemonRecordingTest, RequestsThatMayNotBeAreRefusedNamingWhy) {
   EXPECT_NE(cli.out.find("polard recorded " + (rec_dir_ / "cli.h5").string() + ": 8 frames written, "),
             std::string::npos)
       << cli.out;
+  // Ctrl-C stops the recording polarctl started, and prints the final figures.
+  {
+    test::ChildProcess interrupted({test::binary("client/polarctl"), "record", "--on-daemon", "sigint.h5", "--endpoint",
+                                    endpoints_.control});
+    ASSERT_TRUE(interrupted.wait_for_output("polard records to", 20s)) << interrupted.output();
+    const auto until = std::chrono::steady_clock::now() + 20s;
+    while (status().recording().frames_written() < 3 && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(100ms);
+    EXPECT_EQ(interrupted.stop(SIGINT, 20s), std::optional<int>(0)) << interrupted.output();
+    EXPECT_NE(interrupted.output().find("(ended: stopped)"), std::string::npos) << interrupted.output();
+    EXPECT_FALSE(status().recording().active());
+  }
   auto usage = test::run_command({test::binary("client/polarctl"), "record", "--on-daemon", "--endpoint",
                                   endpoints_.control},
                                  20s);
