@@ -290,7 +290,11 @@ Status RecordingWriter::close(bool complete) {
   if (attributes)
     attributes = layout::write_u64(m.file.get(), "frames_lost", m.lost);
   m.planes.clear();
-  const bool closed = m.mosaic.close() & m.frames.close() & m.losses.close() & m.file.close();
+  // Every handle is closed, whatever the others did (no short-circuit).
+  bool closed = m.mosaic.close();
+  closed = m.frames.close() && closed;
+  closed = m.losses.close() && closed;
+  closed = m.file.close() && closed;
   if (!attributes)
     return m.fail(attributes.message());
   if (!closed)

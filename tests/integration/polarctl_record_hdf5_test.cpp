@@ -5,9 +5,11 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <gtest/gtest.h>
 #include <string>
+#include <sys/mount.h>
 #include <thread>
 #include <vector>
 
@@ -241,6 +243,38 @@ TEST_F(PolarctlRecordHdf5Test, AKilledRecorderLeavesEveryCompleteFrameReadable) 
   EXPECT_FALSE((*interrupted)->complete());
   EXPECT_GE((*interrupted)->frames(), 3u);
   expect_camera_frames(**interrupted);
+}
+
+// A full disk stops the recording with the error named, never silently; the frames before it stay.
+TEST_F(PolarctlRecordHdf5Test, AFullDiskStopsTheRecordingAndSaysSo) {
+  const fs::path mnt = dir_ / "tmpfs";
+  fs::create_directories(mnt);
+  if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=2m") != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs here (" << std::strerror(errno) << ")";
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { ::umount2(p.c_str(), MNT_DETACH); }
+  } unmount{mnt};
+  const std::string serial = test::unique_serial("RH", "D");
+  ASSERT_NO_FATAL_FAILURE(start_camera(serial, {"--fps", "30"}));
+  const std::string control = start_daemon(serial);
+  ASSERT_FALSE(control.empty());
+
+  // 320x256 codes are 160 KB a frame: about 12 fit in 2 MB.
+  const fs::path file = mnt / "full.h5";
+  auto record = polarctl({"record", "--endpoint", control, "-o", file.string(), "--frames", "100"});
+  EXPECT_EQ(record.exit_code, 1) << record.out;
+  EXPECT_NE(record.out.find("polarctl record: writing stopped: recording " + file.string() + ": cannot"),
+            std::string::npos)
+      << record.out;
+  EXPECT_NE(record.out.find("(disk full?)"), std::string::npos) << record.out;
+  EXPECT_NE(record.out.find("marked incomplete"), std::string::npos) << record.out;
+  auto reader = recording::RecordingReader::open(file.string());
+  ASSERT_TRUE(reader.ok()) << reader.message();
+  EXPECT_FALSE((*reader)->complete());
+  EXPECT_GE((*reader)->frames(), 5u);
+  EXPECT_LT((*reader)->frames(), 100u);
+  expect_camera_frames(**reader);
 }
 
 } // namespace
