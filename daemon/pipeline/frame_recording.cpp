@@ -255,26 +255,27 @@ void FrameRecording::run_end(std::shared_ptr<Session> s) {
   // stops are answered shortly before their deadline with the figures so far (active, ended_by
   // set; polarctl then waits in status for the end), else with the final ones.
   auto closing = std::async(std::launch::async, [&] { return s->recorder->finish(complete); });
-  for (;;) {
+  while (closing.wait_for(kEndPoll) != std::future_status::ready) {
+    std::vector<control::Completion<v1::StopRecordingReply>> due;
+    v1::RecordingStatus so_far;
     lock.lock();
-    auto earliest = Clock::time_point::max();
-    for (const auto &done : s->stops)
-      earliest = std::min(earliest, done.deadline());
+    const auto now = Clock::now();
+    for (auto it = s->stops.begin(); it != s->stops.end();) {
+      if (it->deadline() - kStopMargin <= now) {
+        due.push_back(std::move(*it));
+        it = s->stops.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    if (!due.empty()) {
+      so_far = status_of(*s);
+      so_far.set_ended_by(s->ended_by); // still active: the queued frames are being written
+    }
     lock.unlock();
-    const auto answer_by = earliest == Clock::time_point::max() ? Clock::now() + kEndPoll : earliest - kStopMargin;
-    if (closing.wait_until(std::min(answer_by, Clock::now() + kEndPoll)) == std::future_status::ready)
-      break;
-    if (Clock::now() < answer_by)
-      continue;
-    lock.lock();
-    auto early = std::move(s->stops);
-    s->stops.clear();
-    v1::RecordingStatus now = status_of(*s);
-    now.set_ended_by(s->ended_by); // ending: the queued frames are being written
-    lock.unlock();
-    for (auto &done : early) {
+    for (auto &done : due) {
       v1::StopRecordingReply reply;
-      *reply.mutable_recording() = now;
+      *reply.mutable_recording() = so_far;
       done(std::move(reply));
     }
   }
