@@ -53,11 +53,15 @@ int run_batch_command(const BatchCommand &command) {
   const std::string precision(polar::kernels::precision_name(command.settings.precision));
 
   BatchSinkOptions sink_options;
+  auto planes = parse_batch_planes(command.planes);
+  if (!planes.ok())
+    return fail(planes.message());
+  sink_options.planes = *planes;
   sink_options.overwrite = command.overwrite;
   sink_options.settings_text = batch_settings_text(
       absolute(command.input), command.settings.method,
       pfadn ? absolute(command.settings.model.empty() ? polar::default_model_path() : command.settings.model) : "",
-      precision, command.settings.tile, info.config);
+      precision, command.settings.tile, info.config, sink_options.planes);
   sink_options.compression = info.compression;
   if (!command.compression.empty()) {
     auto c = polar::recording::Compression::parse(command.compression);

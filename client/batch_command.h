@@ -4,6 +4,7 @@
 // mode stays in demosaic_command.cpp, which parses the options of both and calls this.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/image_header.h"
 #include "core/mosaic_phase.h"
@@ -18,6 +19,7 @@ struct BatchCommand {
   polar::MosaicPhase phase{};    // image files only
   polar::ImageLimits limits{};   // image files only
   std::string compression;       // empty: the input recording's (none for image files)
+  std::string planes = "s0,aolp,dolp";
   bool overwrite = false;
   std::uint64_t max_frames = 0;  // 0: all
   std::uint64_t progress_every = 10;

@@ -1,6 +1,6 @@
 // The output sinks of polarctl demosaic's batch mode (client/batch_sink.h): a recording
 // (RecordingWriter, create or resume) and a directory of per-frame TIFF planes.
-#include <array>
+#include <algorithm>
 #include <filesystem>
 #include <span>
 
@@ -18,8 +18,8 @@ using polar::recording::RecordingInfo;
 using polar::recording::RecordingReader;
 using polar::recording::RecordingWriter;
 
-// RecordingInfo.planes of an output recording, in the order write() passes them.
-const std::vector<std::string> kOutputPlanes = {"s0", "aolp", "dolp"};
+// A directory output's file for a plane: the one-file mode's names (s0 is intensity.tiff).
+std::string plane_file(const std::string &plane) { return (plane == "s0" ? "intensity" : plane) + ".tiff"; }
 
 std::string overwrite_hint(const std::string &path) {
   return "; --overwrite starts '" + path + "' over";
@@ -27,14 +27,17 @@ std::string overwrite_hint(const std::string &path) {
 
 class RecordingSink final : public BatchSink {
 public:
-  RecordingSink(std::unique_ptr<RecordingWriter> writer, std::uint64_t done, bool complete)
-      : writer_(std::move(writer)), done_(done), complete_(complete) {}
+  RecordingSink(std::unique_ptr<RecordingWriter> writer, std::vector<std::string> planes, std::uint64_t done,
+                bool complete)
+      : writer_(std::move(writer)), planes_(std::move(planes)), done_(done), complete_(complete) {}
   std::uint64_t frames_done() const override { return done_; }
   bool complete() const override { return complete_; }
   Status write(std::uint64_t, const BatchFrame &frame, const polar::PolarPlanes &planes) override {
+    spans_.clear();
+    for (const auto &name : planes_)
+      spans_.push_back(batch_plane(planes, name).span());
     const auto guard = batch_hdf5_guard();
-    const std::array<std::span<const float>, 3> spans = {planes.s0.span(), planes.aolp.span(), planes.dolp.span()};
-    return writer_->append(frame.record, frame.codes, spans);
+    return writer_->append(frame.record, frame.codes, spans_);
   }
   Status finish(bool complete) override {
     if (!writer_)
@@ -47,6 +50,8 @@ public:
 
 private:
   std::unique_ptr<RecordingWriter> writer_; // null when an earlier run completed the file
+  std::vector<std::string> planes_;          // RecordingInfo.planes, in its order
+  std::vector<std::span<const float>> spans_;
   std::uint64_t done_ = 0;
   bool complete_ = false;
 };
@@ -58,7 +63,7 @@ polar::Result<std::unique_ptr<BatchSink>> open_recording_sink(const std::string 
   info.created_utc.clear();
   info.config = options.settings_text;
   info.compression = options.compression;
-  info.planes = kOutputPlanes;
+  info.planes = options.planes;
   std::error_code ec;
   const bool exists = fs::exists(path, ec);
   if (exists && options.overwrite && !fs::remove(path, ec))
@@ -71,7 +76,7 @@ polar::Result<std::unique_ptr<BatchSink>> open_recording_sink(const std::string 
     for (const auto &loss : source.losses())
       if (auto s = (*writer)->add_loss(loss); !s.ok())
         return Status::error("--output '" + path + "': " + s.message());
-    return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(std::move(*writer), 0, false));
+    return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(std::move(*writer), options.planes, 0, false));
   }
   // Resume: the same settings and input, or nothing (a file of mixed settings would look
   // like one run's).
@@ -97,7 +102,7 @@ polar::Result<std::unique_ptr<BatchSink>> open_recording_sink(const std::string 
       return Status::error("--output '" + path + "' has " + std::to_string(done) + " frames, the input only " +
                            std::to_string(source.frames()) + overwrite_hint(path));
     if ((*existing)->complete())
-      return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(nullptr, done, true));
+      return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(nullptr, options.planes, done, true));
     info.created_utc = old.created_utc;
     info.compression = old.compression; // the file's filters are fixed at creation
   }
@@ -105,15 +110,16 @@ polar::Result<std::unique_ptr<BatchSink>> open_recording_sink(const std::string 
   if (!writer.ok())
     return Status::error("--output '" + path + "' cannot be resumed: " + writer.message() + overwrite_hint(path));
   done = (*writer)->frames();
-  return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(std::move(*writer), done, false));
+  return std::unique_ptr<BatchSink>(std::make_unique<RecordingSink>(std::move(*writer), options.planes, done, false));
 }
 
-// OUT/<frame name>/intensity.tiff, aolp.tiff, dolp.tiff, each frame's three staged together
-// (core/staged_files.h), so a frame directory with all three is a finished frame.
+// OUT/<frame name>/intensity.tiff, aolp.tiff, dolp.tiff (or the --planes), each frame's
+// files staged together (core/staged_files.h), so a frame directory with all of them is a
+// finished frame.
 class DirectorySink final : public BatchSink {
 public:
-  DirectorySink(std::string dir, const BatchSource &source, std::uint64_t done)
-      : dir_(std::move(dir)), source_(source), done_(done) {}
+  DirectorySink(std::string dir, const BatchSource &source, std::vector<std::string> planes, std::uint64_t done)
+      : dir_(std::move(dir)), source_(source), planes_(std::move(planes)), done_(done) {}
   std::uint64_t frames_done() const override { return done_; }
   bool complete() const override { return done_ == source_.frames(); }
   Status write(std::uint64_t index, const BatchFrame &, const polar::PolarPlanes &planes) override {
@@ -123,10 +129,9 @@ public:
     if (ec)
       return Status::error("cannot create '" + frame_dir + "': " + ec.message());
     polar::StagedFiles staged(frame_dir);
-    const std::pair<const char *, const polar::ImageF *> outputs[] = {
-        {"intensity.tiff", &planes.s0}, {"aolp.tiff", &planes.aolp}, {"dolp.tiff", &planes.dolp}};
-    for (const auto &[name, plane] : outputs) {
-      auto bytes = polar::encode_float_tiff(*plane);
+    for (const auto &plane : planes_) {
+      const std::string name = plane_file(plane);
+      auto bytes = polar::encode_float_tiff(batch_plane(planes, plane));
       if (!bytes.ok())
         return Status::error("could not write '" + frame_dir + "/" + name + "': " + bytes.message());
       if (auto s = staged.add(name, *bytes); !s.ok())
@@ -139,17 +144,52 @@ public:
 private:
   std::string dir_;
   const BatchSource &source_;
+  std::vector<std::string> planes_;
   std::uint64_t done_ = 0;
 };
 
 } // namespace
 
+polar::Result<std::vector<std::string>> parse_batch_planes(const std::string &text) {
+  std::vector<std::string> planes;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    const std::string name = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (name != "s0" && name != "s1" && name != "s2" && name != "aolp" && name != "dolp")
+      return Status::error("--planes '" + text + "': '" + name + "' is not a plane; accepted: " + kBatchPlaneNames +
+                           ", comma-separated");
+    if (std::find(planes.begin(), planes.end(), name) != planes.end())
+      return Status::error("--planes '" + text + "': '" + name + "' is named twice");
+    planes.push_back(name);
+    if (comma == std::string::npos)
+      return planes;
+    start = comma + 1;
+  }
+}
+
+const polar::ImageF &batch_plane(const polar::PolarPlanes &planes, const std::string &name) {
+  if (name == "s1")
+    return planes.s1;
+  if (name == "s2")
+    return planes.s2;
+  if (name == "aolp")
+    return planes.aolp;
+  if (name == "dolp")
+    return planes.dolp;
+  return planes.s0;
+}
+
 std::string batch_settings_text(const std::string &input, const std::string &method, const std::string &model,
-                                const std::string &precision, int tile, const std::string &input_config) {
+                                const std::string &precision, int tile, const std::string &input_config,
+                                const std::vector<std::string> &planes) {
   std::string text = "[polarctl demosaic]\ninput = " + input + "\nmethod = " + method + "\n";
   if (!model.empty())
     text += "model = " + model + "\nprecision = " + precision + "\ntile = " + std::to_string(tile) + "\n";
-  text += "planes = s0 aolp dolp\n";
+  text += "planes =";
+  for (const auto &p : planes)
+    text += " " + p;
+  text += "\n";
   if (!input_config.empty())
     text += "[input config]\n" + input_config;
   return text;
@@ -169,14 +209,14 @@ polar::Result<std::unique_ptr<BatchSink>> open_batch_sink(const std::string &pat
   if (ec)
     return Status::error("cannot create --output directory '" + path + "': " + ec.message());
   std::uint64_t done = 0;
-  while (done < source.frames()) {
-    const fs::path frame = fs::path(path) / source.frame_name(done);
-    if (!fs::exists(frame / "intensity.tiff", ec) || !fs::exists(frame / "aolp.tiff", ec) ||
-        !fs::exists(frame / "dolp.tiff", ec))
-      break;
+  const auto finished = [&](std::uint64_t index) {
+    const fs::path frame = fs::path(path) / source.frame_name(index);
+    return std::all_of(options.planes.begin(), options.planes.end(),
+                       [&](const std::string &plane) { return fs::exists(frame / plane_file(plane), ec); });
+  };
+  while (done < source.frames() && finished(done))
     ++done;
-  }
-  return std::unique_ptr<BatchSink>(std::make_unique<DirectorySink>(path, source, done));
+  return std::unique_ptr<BatchSink>(std::make_unique<DirectorySink>(path, source, options.planes, done));
 }
 
 } // namespace polarctl

@@ -1,13 +1,14 @@
 #pragma once
 // Where polarctl demosaic's batch mode puts its results: an output recording (OUT.h5: the
-// input's /mosaic and /frames rows copied, the planes s0, aolp, dolp under /planes, the
-// settings in the config attribute) or a directory (one subdirectory per frame with
-// intensity.tiff, aolp.tiff, dolp.tiff). Both are resumable: a rerun with the same
+// input's /mosaic and /frames rows copied, the planes (s0, aolp, dolp unless --planes says
+// otherwise) under /planes, the settings in the config attribute) or a directory (one
+// subdirectory per frame with intensity.tiff, aolp.tiff, dolp.tiff). Both are resumable: a rerun with the same
 // arguments continues after the last complete frame (RecordingWriter::resume; for a
 // directory, the frames whose files are all in place), --overwrite starts over.
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "batch_source.h"
 #include "core/polar_planes.h"
@@ -28,7 +29,19 @@ public:
   virtual polar::Status finish(bool complete) = 0;
 };
 
+// The planes an output holds by default, and every name --planes accepts (core/polar_planes.h).
+inline const std::vector<std::string> kDefaultBatchPlanes = {"s0", "aolp", "dolp"};
+inline constexpr const char *kBatchPlaneNames = "s0, s1, s2, aolp, dolp";
+// "aolp,dolp" -> {"aolp", "dolp"}; the error names the value, a duplicate or an unknown name
+// and the accepted ones.
+polar::Result<std::vector<std::string>> parse_batch_planes(const std::string &text);
+// The plane of `planes` called `name` (one of kBatchPlaneNames).
+const polar::ImageF &batch_plane(const polar::PolarPlanes &planes, const std::string &name);
+
 struct BatchSinkOptions {
+  // What each frame's output holds: /planes/<name> of OUT.h5, or <name>.tiff of a directory
+  // output (s0 as intensity.tiff, as the one-file mode names it).
+  std::vector<std::string> planes = kDefaultBatchPlanes;
   // The config attribute of an output recording: the batch settings (method, model,
   // precision, input) and the input's own config (batch_settings_text()).
   std::string settings_text;
@@ -40,7 +53,8 @@ struct BatchSinkOptions {
 // "[input config]" line: what an output recording's config attribute holds, and what a
 // resume compares (so a rerun with other settings is refused, not mixed into one file).
 std::string batch_settings_text(const std::string &input, const std::string &method, const std::string &model,
-                                const std::string &precision, int tile, const std::string &input_config);
+                                const std::string &precision, int tile, const std::string &input_config,
+                                const std::vector<std::string> &planes = kDefaultBatchPlanes);
 
 // An output recording when `path` ends .h5/.hdf5, else an output directory. The error names
 // the output, why it cannot be resumed (other settings, other input size, more frames than

@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "batch_command.h"
+#include "batch_sink.h"
 #include "batch_source.h"
 #include "commands.h"
 #include "core/mosaic_io.h"
@@ -66,8 +67,8 @@ const MethodOption kMethodOptions[] = {
 };
 
 // Options of one mode only: the single file (--output-dir) or the batch (--output).
-const char *const kSingleOnly[] = {"output-dir", "truth-dir", "all-planes", "no-previews"};
-const char *const kBatchOnly[] = {"overwrite", "max-frames", "progress-every", "compression"};
+const std::vector<std::string> kSingleOnly = {"output-dir", "truth-dir", "all-planes", "no-previews"};
+const std::vector<std::string> kBatchOnly = {"overwrite", "max-frames", "progress-every", "compression", "planes"};
 
 } // namespace
 
@@ -95,6 +96,10 @@ int demosaic_command(Args args) {
   p.add_flag("overwrite", "batch mode: start the output over instead of continuing it");
   p.add_value("max-frames", "N", "batch mode: at most N frames in this run (a rerun continues)");
   p.add_value("progress-every", "N", "batch mode: a progress line every N frames when not on a terminal", "10");
+  p.add_value("planes", "LIST",
+              "batch mode: the planes each frame's output holds, of " + std::string(kBatchPlaneNames) +
+                  " (s0 is intensity.tiff in a directory)",
+              "s0,aolp,dolp");
   p.add_value("compression", "C",
               "batch mode, OUT.h5: none, deflate[:N], shuffle-deflate[:N] (default: the input recording's)");
   p.add_value("method", "M", "demosaic method: " + polar::demosaic_method_list(), "bilinear");
@@ -127,9 +132,9 @@ int demosaic_command(Args args) {
               << "\n(run with --help for all options)\n";
     return 2;
   }
-  for (const char *name : batch ? kSingleOnly : kBatchOnly)
+  for (const std::string &name : batch ? kSingleOnly : kBatchOnly)
     if (p.has(name))
-      return p.usage_error("--" + std::string(name) + (batch ? " is for one image file (--output-dir); batch mode "
+      return p.usage_error("--" + name + (batch ? " is for one image file (--output-dir); batch mode "
                                                                "(--output) does not use it"
                                                              : " is used only in batch mode (--output)"));
   std::error_code ec;
@@ -188,6 +193,9 @@ int demosaic_command(Args args) {
     command.phase = *phase;
     command.limits = file_options.limits;
     command.compression = p.value("compression").value_or("");
+    command.planes = *p.value("planes");
+    if (auto planes = parse_batch_planes(command.planes); !planes.ok())
+      return p.usage_error(planes.message());
     command.overwrite = p.has("overwrite");
     if (auto n = p.integer("max-frames", 1, 1L << 40, error))
       command.max_frames = std::uint64_t(*n);

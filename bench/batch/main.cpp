@@ -12,6 +12,7 @@
 //
 //   polar-batch-bench [--frames N] [--width W --height H] [--threads T] [--precision fp32|bf16]
 //                     [--model FILE.pfadn] [--dir DIR] [--compression C] [--distinct K]
+//                     [--planes s0,aolp,dolp]
 //
 // Without --model the authors' camera model is imported from
 // $POLAR_SHARED_DIR/models/PFADN_camera_model_14_11.h5 (default: ../shared beside the source
@@ -48,7 +49,7 @@ using Clock = std::chrono::steady_clock;
 
 struct Options {
   int frames = 100, width = 2448, height = 2048, threads = 0, distinct = 4, slots = 4;
-  std::string precision = "fp32", model, dir, compression = "none";
+  std::string precision = "fp32", model, dir, compression = "none", planes = "s0,aolp,dolp";
 };
 
 [[noreturn]] void usage(const char *message) {
@@ -95,6 +96,8 @@ Options parse(int argc, char **argv) {
       o.dir = v;
     else if (a == "--compression")
       o.compression = v;
+    else if (a == "--planes")
+      o.planes = v;
     else
       usage(("unknown option " + a).c_str());
   }
@@ -199,6 +202,9 @@ int main(int argc, char **argv) {
   if (!precision)
     usage(("--precision '" + o.precision + "' is not one of " + std::string(polar::kernels::precision_names())).c_str());
   settings.precision = *precision;
+  auto out_planes = polarctl::parse_batch_planes(o.planes);
+  if (!out_planes.ok())
+    usage(out_planes.message().c_str());
   auto compression = polar::recording::Compression::parse(o.compression);
   if (!compression.ok())
     usage(compression.message().c_str());
@@ -250,9 +256,9 @@ int main(int argc, char **argv) {
   const auto &desc = (*demosaicer)->description();
   std::printf("PFADN batch reprocessing vs in memory: %d frames of %dx%d (12-bit, %d distinct), model %s\n", o.frames,
               o.width, o.height, o.distinct, origin.c_str());
-  std::printf("tier %s, precision %s, %d threads, %d frames in flight, compression %s, files in %s\n",
+  std::printf("tier %s, precision %s, %d threads, %d frames in flight, compression %s, output planes %s, files in %s\n",
               desc.kernel_tier.c_str(), o.precision.c_str(), desc.threads, o.slots, compression->name().c_str(),
-              dir.c_str());
+              o.planes.c_str(), dir.c_str());
   std::printf("times: wall clock; the machine may be shared (load average: see uptime)\n\n");
 
   // Warm-up: page in the weights and scratch of every worker.
@@ -271,7 +277,8 @@ int main(int argc, char **argv) {
   polarctl::BatchSinkOptions so;
   so.overwrite = true;
   so.compression = *compression;
-  so.settings_text = polarctl::batch_settings_text(rec, "pfadn", model_path, o.precision, settings.tile, "");
+  so.planes = *out_planes;
+  so.settings_text = polarctl::batch_settings_text(rec, "pfadn", model_path, o.precision, settings.tile, "", so.planes);
   auto sink = polarctl::open_batch_sink(out, **source, so);
   if (!sink.ok()) {
     std::fprintf(stderr, "polar-batch-bench: %s\n", sink.message().c_str());
@@ -299,7 +306,7 @@ int main(int argc, char **argv) {
     const std::string only = (dir / "write-only.h5").string();
     fs::remove(only);
     polar::recording::RecordingInfo info = (*source)->info();
-    info.planes = {"s0", "aolp", "dolp"};
+    info.planes = *out_planes;
     info.compression = *compression;
     auto writer = polar::recording::RecordingWriter::create(only, info);
     if (!writer.ok()) {
@@ -307,7 +314,9 @@ int main(int argc, char **argv) {
       return 1;
     }
     const polar::PolarPlanes &p = planes.front();
-    const std::array<std::span<const float>, 3> spans = {p.s0.span(), p.aolp.span(), p.dolp.span()};
+    std::vector<std::span<const float>> spans;
+    for (const auto &name : *out_planes)
+      spans.push_back(polarctl::batch_plane(p, name).span());
     cpu0 = cpu_seconds();
     const auto start = Clock::now();
     for (int i = 0; i < write_frames; ++i) {

@@ -155,6 +155,8 @@ TEST_F(PolarctlBatchDemosaic, BatchUsageErrorsExitTwo) {
       {{"--input", at("rec.h5"), "--output", at("x.h5"), "--no-previews"}, "--no-previews is for one image file"},
       {{"--input", at("rec.h5"), "--output-dir", at("x"), "--overwrite"}, "used only in batch mode"},
       {{"--input", at("rec.h5"), "--output", at("x.h5"), "--max-frames", "0"}, "--max-frames '0'"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--planes", "s0,s9"}, "'s9' is not a plane"},
+      {{"--input", at("rec.h5"), "--output-dir", at("x"), "--planes", "s0"}, "used only in batch mode"},
   };
   for (const auto &[args, needle] : cases) {
     std::vector<std::string> argv = {polarctl, "demosaic"};

@@ -1,8 +1,8 @@
 // polarctl demosaic's batch mode (client/batch_*.h): a 5-frame recording through the batch
 // loop into OUT.h5 equals a per-frame in-memory demosaic of the same codes (bilinear and
 // PFADN); a partial run (--max-frames) resumed gives the same file content as one run;
-// directory inputs (recorded-frame layout, plain PNGs) and directory outputs; bad inputs
-// and refused resumes are named; the progress texts.
+// directory inputs (recorded-frame layout, plain PNGs) and directory outputs; --planes;
+// bad inputs and refused resumes are named; the progress texts.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -383,6 +383,49 @@ TEST_F(BatchDemosaicTest, StopRequestEndsAfterTheFramesInFlight) {
   ASSERT_TRUE(out.ok());
   EXPECT_EQ((*out)->frames(), 2u);
   EXPECT_FALSE((*out)->complete());
+}
+
+TEST_F(BatchDemosaicTest, PlanesChooseWhatTheOutputHolds) {
+  const auto rec = make_recording();
+  auto source = open_batch_source(rec, {});
+  ASSERT_TRUE(source.ok());
+  auto planes = parse_batch_planes("dolp,s1");
+  ASSERT_TRUE(planes.ok()) << planes.message();
+  BatchSinkOptions so;
+  so.planes = *planes;
+  so.settings_text = batch_settings_text(rec, "bilinear", "", "fp32", 320, "", so.planes);
+  EXPECT_NE(so.settings_text.find("planes = dolp s1\n"), std::string::npos) << so.settings_text;
+  auto d = demosaicer("bilinear");
+  for (const std::string output : {"out.h5", "out-dir"}) {
+    auto sink = open_batch_sink(path(output), **source, so);
+    ASSERT_TRUE(sink.ok()) << sink.message();
+    ASSERT_TRUE(run_batch(**source, **sink, *d, {}).ok());
+  }
+  auto out = RecordingReader::open(path("out.h5"));
+  ASSERT_TRUE(out.ok());
+  EXPECT_EQ((*out)->info().planes, (std::vector<std::string>{"dolp", "s1"}));
+  polar::ImageF mosaic(kWidth, kHeight);
+  const auto codes = frame_codes(4);
+  for (std::size_t k = 0; k < codes.size(); ++k)
+    mosaic.data()[k] = float(codes[k]) * (1.0f / 4095.0f);
+  polar::PolarPlanes expected;
+  ASSERT_TRUE(d->run(mosaic, frame_record(4).phase, expected).ok());
+  std::vector<float> plane;
+  ASSERT_TRUE((*out)->read_plane(4, "s1", plane).ok());
+  EXPECT_TRUE(std::equal(plane.begin(), plane.end(), expected.s1.data()));
+  EXPECT_FALSE((*out)->read_plane(4, "aolp", plane).ok());
+  EXPECT_TRUE(fs::exists(path("out-dir/frame000005/s1.tiff")));
+  EXPECT_TRUE(fs::exists(path("out-dir/frame000005/dolp.tiff")));
+  EXPECT_FALSE(fs::exists(path("out-dir/frame000005/intensity.tiff")));
+
+  auto s0 = parse_batch_planes("s0");
+  ASSERT_TRUE(s0.ok());
+  EXPECT_EQ(*s0, std::vector<std::string>{"s0"});
+  for (const char *bad : {"", "s0,", "s3", "aolp,aolp", "s0;dolp"}) {
+    auto r = parse_batch_planes(bad);
+    EXPECT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.message().find("--planes '" + std::string(bad) + "'"), std::string::npos) << r.message();
+  }
 }
 
 TEST(BatchProgressText, BarLineAndDurations) {
