@@ -36,6 +36,8 @@ if(NOT Protobuf_PROTOC_EXECUTABLE)
   message(FATAL_ERROR "protoc not found: apt-get install protobuf-compiler")
 endif()
 polar_require_package(HDF5 libhdf5-dev COMPONENTS C)
+# zlib: the recording layer compresses /mosaic chunks on several threads (HDF5's deflate format).
+polar_require_package(ZLIB zlib1g-dev)
 polar_require_package(GTest "libgtest-dev libgmock-dev")
 polar_require_package(benchmark libbenchmark-dev)
 find_package(Threads REQUIRED)

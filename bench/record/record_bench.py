@@ -148,7 +148,10 @@ def main():
         print(out)
         for line in out.splitlines():
             f = line.split()
-            if len(f) >= 7 and f[0] == "clean":
+            # The FrameRecorder row ("C xN", what polard's recorder runs) wins over the one-thread one.
+            if len(f) >= 8 and f[0] == "clean" and f[2].startswith("x"):
+                ceiling[f[1]] = float(f[7])
+            elif len(f) >= 7 and f[0] == "clean" and f[1] not in ceiling:
                 ceiling[f[1]] = float(f[6])
 
     serial = "RB%d" % os.getpid()

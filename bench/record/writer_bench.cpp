@@ -3,7 +3,9 @@
 // appended with RecordingWriter as fast as it goes, per compression, noiseless (the fake
 // camera's default) and with sensor noise (what a real camera's frames compress like).
 // Prints per-frame append ms p50/p99, MB/s of sensor codes, the file's ratio and the frame rate
-// the writer sustains, side by side with the rate asked for. bench/record/README.md.
+// the writer sustains, side by side with the rate asked for; for a compression also through
+// FrameRecorder, its chunks compressed on --encoders threads ("xN" rows: ms is the writer's part
+// only, max fps the whole pipeline's). bench/record/README.md.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,6 +16,7 @@
 
 #include "core/pixel_format.h"
 #include "core/sensor_codes.h"
+#include "recording/frame_recorder.h"
 #include "recording/recording_file.h"
 #include "scene/render.h"
 #include "scene/scene.h"
@@ -24,7 +27,7 @@ namespace fs = std::filesystem;
 using namespace polar;
 
 struct Options {
-  int width = 2448, height = 2048, frames = 48, distinct = 4;
+  int width = 2448, height = 2048, frames = 48, distinct = 4, encoders = 0;
   double fps = 24;
   std::string dir = fs::temp_directory_path().string();
   std::vector<std::string> compressions = {"none", "deflate:1", "shuffle-deflate:1"};
@@ -37,7 +40,7 @@ double percentile(std::vector<double> v, double q) {
 
 int usage() {
   std::fprintf(stderr, "usage: polar-record-writer-bench [--frames N] [--width W --height H] [--fps F] [--dir DIR]\n"
-                       "                                 [--compression C[,C...]]\n");
+                       "                                 [--compression C[,C...]] [--encoders N]\n");
   return 2;
 }
 
@@ -58,6 +61,8 @@ int main(int argc, char **argv) {
       o.height = std::atoi(v.c_str());
     else if (a == "--fps")
       o.fps = std::atof(v.c_str());
+    else if (a == "--encoders")
+      o.encoders = std::atoi(v.c_str());
     else if (a == "--dir")
       o.dir = v;
     else if (a == "--compression") {
@@ -117,37 +122,61 @@ int main(int argc, char **argv) {
       info.height = o.height;
       info.compression = *compression;
       const std::string path = o.dir + "/polar-record-writer-bench-" + std::to_string(::getpid()) + ".h5";
-      fs::remove(path);
-      auto writer = recording::RecordingWriter::create(path, info);
-      if (!writer) {
-        std::fprintf(stderr, "%s\n", writer.message().c_str());
-        return 1;
-      }
-      std::vector<double> ms;
-      const auto start = std::chrono::steady_clock::now();
-      for (int i = 0; i < o.frames; ++i) {
-        recording::FrameRecord r;
-        r.sequence = std::uint64_t(i) + 1;
-        const auto t0 = std::chrono::steady_clock::now();
-        if (Status s = (*writer)->append(r, frames[std::size_t(i % o.distinct)]); !s) {
-          std::fprintf(stderr, "%s\n", s.message().c_str());
+      // Through RecordingWriter on this thread, then (compressed) through FrameRecorder's encoders.
+      for (const bool recorder : {false, true}) {
+        if (recorder && compression->kind == recording::Compression::Kind::None)
+          continue;
+        fs::remove(path);
+        auto writer = recording::RecordingWriter::create(path, info);
+        if (!writer) {
+          std::fprintf(stderr, "%s\n", writer.message().c_str());
           return 1;
         }
-        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        std::vector<double> ms;
+        int encoders = 0;
+        const auto start = std::chrono::steady_clock::now();
+        if (!recorder) {
+          for (int i = 0; i < o.frames; ++i) {
+            recording::FrameRecord r;
+            r.sequence = std::uint64_t(i) + 1;
+            const auto t0 = std::chrono::steady_clock::now();
+            if (Status s = (*writer)->append(r, frames[std::size_t(i % o.distinct)]); !s) {
+              std::fprintf(stderr, "%s\n", s.message().c_str());
+              return 1;
+            }
+            ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+          }
+          if (Status s = (*writer)->close(true); !s) {
+            std::fprintf(stderr, "%s\n", s.message().c_str());
+            return 1;
+          }
+        } else {
+          // A queue as deep as the run: nothing is dropped, the pipeline's rate is measured.
+          auto rec = recording::FrameRecorder::start(std::move(*writer), std::size_t(o.frames), o.encoders);
+          encoders = rec->stats().encoders;
+          for (int i = 0; i < o.frames; ++i) {
+            recording::FrameRecord r;
+            r.sequence = std::uint64_t(i) + 1;
+            rec->offer(r, frames[std::size_t(i % o.distinct)]);
+          }
+          if (Status s = rec->finish(true); !s) {
+            std::fprintf(stderr, "%s\n", s.message().c_str());
+            return 1;
+          }
+          const auto stats = rec->stats();
+          ms = {stats.write_ms_median, stats.write_ms_p99};
+        }
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double ratio = mb_per_frame * o.frames * 1e6 / double(fs::file_size(path));
+        fs::remove(path);
+        const double max_fps = o.frames / seconds;
+        const std::string label = compression->name() + (recorder ? " x" + std::to_string(encoders) : "");
+        std::printf("%-8s %-20s %9.1f %9.1f %9.0f %8.2f %11.1f %.2fx %s\n", noise ? "noisy" : "clean",
+                    label.c_str(), recorder ? ms[0] : percentile(ms, 0.5), recorder ? ms[1] : percentile(ms, 0.99),
+                    mb_per_frame * o.frames / seconds, ratio, max_fps, max_fps / o.fps,
+                    max_fps >= o.fps ? "keeps up" : "DISK/CPU-BOUND: loses frames at this rate");
+        std::fflush(stdout);
       }
-      if (Status s = (*writer)->close(true); !s) {
-        std::fprintf(stderr, "%s\n", s.message().c_str());
-        return 1;
-      }
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      const double ratio = mb_per_frame * o.frames * 1e6 / double(fs::file_size(path));
-      fs::remove(path);
-      const double max_fps = o.frames / seconds;
-      std::printf("%-8s %-20s %9.1f %9.1f %9.0f %8.2f %11.1f %.2fx %s\n", noise ? "noisy" : "clean",
-                  compression->name().c_str(), percentile(ms, 0.5), percentile(ms, 0.99),
-                  mb_per_frame * o.frames / seconds, ratio, max_fps, max_fps / o.fps,
-                  max_fps >= o.fps ? "keeps up" : "DISK/CPU-BOUND: loses frames at this rate");
-      std::fflush(stdout);
     }
   }
   std::printf("\n(page cache included: the writer does not fsync; 'max fps' is frames / wall time of the run)\n");

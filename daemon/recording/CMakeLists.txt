@@ -3,8 +3,9 @@
 polar_layer_library(recording
   SOURCES
     frame_recorder.cpp
+    mosaic_chunk.cpp
     recording_layout.cpp
     recording_names.cpp
     recording_reader.cpp
     recording_writer.cpp
-  LIBS hdf5::hdf5 Threads::Threads)
+  LIBS hdf5::hdf5 ZLIB::ZLIB Threads::Threads)

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 
+#include "recording/mosaic_chunk.h"
+
 namespace polar::recording {
 
 namespace {
@@ -13,17 +15,23 @@ constexpr std::size_t kSpareBuffers = 4;
 } // namespace
 
 std::unique_ptr<FrameRecorder> FrameRecorder::start(std::unique_ptr<RecordingWriter> writer,
-                                                    std::size_t queue_frames) {
-  return std::unique_ptr<FrameRecorder>(new FrameRecorder(std::move(writer), queue_frames));
+                                                    std::size_t queue_frames, int encoders) {
+  return std::unique_ptr<FrameRecorder>(new FrameRecorder(std::move(writer), queue_frames, encoders));
 }
 
-FrameRecorder::FrameRecorder(std::unique_ptr<RecordingWriter> writer, std::size_t queue_frames)
+FrameRecorder::FrameRecorder(std::unique_ptr<RecordingWriter> writer, std::size_t queue_frames, int encoders)
     : writer_(std::move(writer)), capacity_(std::max<std::size_t>(queue_frames, 1)) {
   stats_.capacity = capacity_;
   stats_.written = writer_->frames(); // a resumed file's frames
   stats_.lost = writer_->frames_lost();
   write_ms_.reserve(kTimings);
+  if (writer_->info().compression.kind != Compression::Kind::None) {
+    const int cores = int(std::max(1u, std::thread::hardware_concurrency()));
+    stats_.encoders = encoders > 0 ? std::min(encoders, 8) : std::clamp(cores / 2, 1, 8);
+  }
   thread_ = std::thread([this] { run(); });
+  for (int i = 0; i < stats_.encoders; ++i)
+    encoders_.emplace_back([this] { encode(); });
 }
 
 FrameRecorder::~FrameRecorder() { (void)finish(false); }
@@ -60,9 +68,11 @@ bool FrameRecorder::offer(FrameRecord record, std::vector<std::uint16_t> codes,
   item.record = record;
   item.codes = std::move(codes);
   item.planes = std::move(planes);
+  if (stats_.encoders > 0)
+    item.chunk_state = Item::Chunk::Waiting;
   queue_.push_back(std::move(item));
   ++queued_frames_;
-  wake_.notify_one();
+  wake_.notify_all();
   return true;
 }
 
@@ -75,7 +85,7 @@ void FrameRecorder::note_loss(LossRecord loss) {
   item.is_loss = true;
   item.loss = loss;
   queue_.push_back(std::move(item));
-  wake_.notify_one();
+  wake_.notify_all();
 }
 
 std::vector<std::uint16_t> FrameRecorder::spare_codes() {
@@ -87,10 +97,42 @@ std::vector<std::uint16_t> FrameRecorder::spare_codes() {
   return codes;
 }
 
+// Compresses the oldest waiting frame's chunk, any number of these side by side; the writer
+// thread takes the frames in order once each is ready. Items are not moved while encoded: a
+// deque keeps its elements in place when the ends change, and the writer pops only ready ones.
+void FrameRecorder::encode() {
+  pthread_setname_np(pthread_self(), "polar-rec-zip");
+  const Compression compression = writer_->info().compression;
+  const std::uint16_t max_code = std::uint16_t((1u << writer_->info().pixel_bits) - 1);
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    Item *next = nullptr;
+    wake_.wait(lock, [&] {
+      for (Item &item : queue_)
+        if (item.chunk_state == Item::Chunk::Waiting) {
+          next = &item;
+          return true;
+        }
+      return stopping_;
+    });
+    if (!next)
+      return;
+    next->chunk_state = Item::Chunk::Encoding;
+    const bool failed = stats_.failed();
+    lock.unlock();
+    // After a failure nothing more is written: the frame is only marked ready to be discarded.
+    Status encoded = failed ? Status() : encode_mosaic_chunk(compression, next->codes, max_code, next->chunk);
+    lock.lock();
+    next->encoded = std::move(encoded);
+    next->chunk_state = Item::Chunk::Ready;
+    wake_.notify_all();
+  }
+}
+
 void FrameRecorder::set_paused(bool paused) {
   std::lock_guard lock(mutex_);
   paused_ = paused;
-  wake_.notify_one();
+  wake_.notify_all();
 }
 
 FrameRecorder::Stats FrameRecorder::stats() const {
@@ -110,8 +152,8 @@ void FrameRecorder::run() {
   pthread_setname_np(pthread_self(), "polar-recorder");
   std::unique_lock lock(mutex_);
   for (;;) {
-    wake_.wait(lock, [this] { return stopping_ || (!queue_.empty() && !paused_); });
-    if (queue_.empty() || (paused_ && !stopping_)) {
+    wake_.wait(lock, [this] { return (stopping_ || !paused_) && (queue_.empty() ? stopping_ : ready(queue_.front())); });
+    if (queue_.empty() || !ready(queue_.front()) || (paused_ && !stopping_)) {
       if (stopping_)
         return;
       continue;
@@ -130,7 +172,13 @@ void FrameRecorder::run() {
         written = writer_->add_loss(item.loss);
       } else {
         std::vector<std::span<const float>> planes(item.planes.begin(), item.planes.end());
-        written = writer_->append(item.record, item.codes, planes);
+        if (item.chunk_state == Item::Chunk::None)
+          written = writer_->append(item.record, item.codes, planes);
+        else if (!item.encoded)
+          written = Status::error("recording: frame " + std::to_string(item.record.sequence) + ": " +
+                                  item.encoded.message());
+        else
+          written = writer_->append_chunk(item.record, item.chunk, planes);
       }
       ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
@@ -170,9 +218,11 @@ Status FrameRecorder::finish(bool complete) {
       pending_drops_ = 0;
     }
     stopping_ = true;
-    wake_.notify_one();
+    wake_.notify_all();
   }
   thread_.join();
+  for (std::thread &t : encoders_)
+    t.join();
   std::lock_guard lock(mutex_);
   Status closed = writer_->close(complete && !stats_.failed());
   if (stats_.failed())

@@ -28,13 +28,19 @@ public:
     std::size_t queue_depth = 0;  // frames waiting to be written
     std::size_t capacity = 0;     // queue_frames
     std::uint64_t bytes = 0;      // sensor code bytes written (before compression)
-    double write_ms_median = 0, write_ms_p99 = 0; // per frame, over the last 1024 frames
+    double write_ms_median = 0, write_ms_p99 = 0; // per frame, over the last 1024 frames (the writer's
+                                                  // time; a compressed frame's encoding is not in it)
+    int encoders = 0;             // threads compressing /mosaic chunks (0: compression none)
     std::string first_error;      // empty while every write succeeded
     bool failed() const { return !first_error.empty(); }
   };
 
   // Starts the writer thread ("polar-recorder") on `writer`; queue_frames >= 1 (0 is taken as 1).
-  static std::unique_ptr<FrameRecorder> start(std::unique_ptr<RecordingWriter> writer, std::size_t queue_frames);
+  // With compression, `encoders` threads ("polar-rec-zip") compress queued frames' chunks side by
+  // side (recording/mosaic_chunk.h), written in order by the writer thread: zlib on one core is
+  // far slower than a camera. 0: half the cores, 1..8; ignored for compression none.
+  static std::unique_ptr<FrameRecorder> start(std::unique_ptr<RecordingWriter> writer, std::size_t queue_frames,
+                                              int encoders = 0);
   ~FrameRecorder(); // finish(false) if finish() was not called
   FrameRecorder(const FrameRecorder &) = delete;
   FrameRecorder &operator=(const FrameRecorder &) = delete;
@@ -61,14 +67,19 @@ public:
 
 private:
   struct Item {
+    enum class Chunk { None, Waiting, Encoding, Ready } chunk_state = Chunk::None;
     bool is_loss = false;
     LossRecord loss;
     FrameRecord record;
     std::vector<std::uint16_t> codes;
     std::vector<std::vector<float>> planes;
+    std::vector<std::uint8_t> chunk; // the encoded /mosaic chunk (compression only)
+    Status encoded;
   };
-  FrameRecorder(std::unique_ptr<RecordingWriter> writer, std::size_t queue_frames);
+  FrameRecorder(std::unique_ptr<RecordingWriter> writer, std::size_t queue_frames, int encoders);
   void run();
+  void encode();
+  bool ready(const Item &item) const { return item.chunk_state == Item::Chunk::None || item.chunk_state == Item::Chunk::Ready; }
   void fail_locked(const std::string &message);
 
   std::unique_ptr<RecordingWriter> writer_;
@@ -89,6 +100,7 @@ private:
   std::vector<double> write_ms_; // ring of the last 1024
   std::size_t write_ms_next_ = 0;
   std::thread thread_;
+  std::vector<std::thread> encoders_;
 };
 
 } // namespace polar::recording

@@ -99,6 +99,13 @@ public:
   // name, each width*height, or empty when the file has none). Flushes the file afterwards.
   Status append(const FrameRecord &record, std::span<const std::uint16_t> codes,
                 std::span<const std::span<const float>> planes = {});
+  // Appends one frame whose /mosaic chunk is already filtered (recording/mosaic_chunk.h,
+  // encode_mosaic_chunk with this file's compression; not for compression none): written with
+  // H5Dwrite_chunk, so several threads can compress while one writes. Same order and flushes
+  // as append().
+  Status append_chunk(const FrameRecord &record, std::span<const std::uint8_t> chunk,
+                      std::span<const std::span<const float>> planes = {});
+  const RecordingInfo &info() const;
   Status add_loss(const LossRecord &loss); // also adds to frames_lost
   std::uint64_t frames() const;
   std::uint64_t frames_lost() const;

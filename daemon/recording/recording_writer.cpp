@@ -24,6 +24,13 @@ struct RecordingWriter::Impl {
   bool closed = false;
 
   Status fail(const std::string &what) const { return Status::error("recording " + path + ": " + what); }
+
+  // The frame's pixels (write_mosaic(dataset, index), then the planes), a flush, its /frames
+  // row, a flush: a kill at any point leaves the frames before it complete.
+  Status check_frame(const FrameRecord &record, std::span<const std::span<const float>> planes) const;
+  template <typename WriteMosaic>
+  Status write_frame(const FrameRecord &record, std::span<const std::span<const float>> frame_planes,
+                     WriteMosaic write_mosaic);
 };
 
 namespace {
@@ -104,6 +111,29 @@ Status check_same(const RecordingInfo &file, const RecordingInfo &want) {
 }
 
 } // namespace
+
+template <typename WriteMosaic>
+Status RecordingWriter::Impl::write_frame(const FrameRecord &record, std::span<const std::span<const float>> frame_planes,
+                                          WriteMosaic write_mosaic) {
+  QuietHdf5Errors quiet;
+  const std::array<hsize_t, 2> image{hsize_t(info.height), hsize_t(info.width)};
+  const std::uint64_t index = frames_written;
+  if (!write_mosaic(mosaic.get(), index))
+    return fail("cannot write /mosaic frame " + std::to_string(index) + " (disk full?)");
+  for (std::size_t p = 0; p < frame_planes.size(); ++p)
+    if (!append_row(planes[p].get(), H5T_NATIVE_FLOAT, index, image, frame_planes[p].data()))
+      return fail("cannot write /planes/" + info.planes[p] + " frame " + std::to_string(index) + " (disk full?)");
+  // The pixels reach the file before the row that makes the frame complete (crash safety).
+  if (H5Fflush(file.get(), H5F_SCOPE_LOCAL) < 0)
+    return fail("cannot flush frame " + std::to_string(index) + " (disk full?)");
+  const FrameRow row = layout::to_row(record);
+  if (!append_row(frames.get(), frame_memory.get(), index, {}, &row))
+    return fail("cannot write /frames row " + std::to_string(index) + " (disk full?)");
+  if (H5Fflush(file.get(), H5F_SCOPE_LOCAL) < 0)
+    return fail("cannot flush frame " + std::to_string(index) + " (disk full?)");
+  frames_written = index + 1;
+  return {};
+}
 
 RecordingWriter::RecordingWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
@@ -217,16 +247,12 @@ Result<std::unique_ptr<RecordingWriter>> RecordingWriter::resume(const std::stri
   return std::unique_ptr<RecordingWriter>(new RecordingWriter(std::move(impl)));
 }
 
-Status RecordingWriter::append(const FrameRecord &record, std::span<const std::uint16_t> codes,
-                               std::span<const std::span<const float>> planes) {
-  Impl &m = *impl_;
+// What append() and append_chunk() check alike: open, and planes of the recording's size.
+Status RecordingWriter::Impl::check_frame(const FrameRecord &record, std::span<const std::span<const float>> planes) const {
+  const Impl &m = *this;
   if (m.closed)
     return m.fail("is closed; no frame can be appended");
   const std::size_t pixels = std::size_t(m.info.width) * std::size_t(m.info.height);
-  if (codes.size() != pixels)
-    return m.fail("frame " + std::to_string(record.sequence) + " has " + std::to_string(codes.size()) +
-                  " codes; the recording's " + std::to_string(m.info.width) + "x" + std::to_string(m.info.height) +
-                  " needs " + std::to_string(pixels));
   if (planes.size() != m.info.planes.size())
     return m.fail("frame " + std::to_string(record.sequence) + " has " + std::to_string(planes.size()) +
                   " planes; the recording has " + std::to_string(m.info.planes.size()) + " (" +
@@ -235,30 +261,47 @@ Status RecordingWriter::append(const FrameRecord &record, std::span<const std::u
     if (planes[p].size() != pixels)
       return m.fail("plane " + m.info.planes[p] + " of frame " + std::to_string(record.sequence) + " has " +
                     std::to_string(planes[p].size()) + " values, needs " + std::to_string(pixels));
+  return {};
+}
+
+Status RecordingWriter::append(const FrameRecord &record, std::span<const std::uint16_t> codes,
+                               std::span<const std::span<const float>> planes) {
+  Impl &m = *impl_;
+  if (Status s = m.check_frame(record, planes); !s)
+    return s;
+  const std::size_t pixels = std::size_t(m.info.width) * std::size_t(m.info.height);
+  if (codes.size() != pixels)
+    return m.fail("frame " + std::to_string(record.sequence) + " has " + std::to_string(codes.size()) +
+                  " codes; the recording's " + std::to_string(m.info.width) + "x" + std::to_string(m.info.height) +
+                  " needs " + std::to_string(pixels));
   // A code outside the format's range would be silent corruption of the file: refuse it.
   if (const auto top = std::max_element(codes.begin(), codes.end()); top != codes.end() && *top > m.max_code)
     return m.fail("frame " + std::to_string(record.sequence) + " has code " + std::to_string(*top) + " above " +
                   std::to_string(m.max_code) + " (pixel_bits " + std::to_string(m.info.pixel_bits) + ")");
-
-  QuietHdf5Errors quiet;
-  const std::array<hsize_t, 2> image{hsize_t(m.info.height), hsize_t(m.info.width)};
-  const std::uint64_t index = m.frames_written;
-  if (!append_row(m.mosaic.get(), H5T_NATIVE_UINT16, index, image, codes.data()))
-    return m.fail("cannot write /mosaic frame " + std::to_string(index) + " (disk full?)");
-  for (std::size_t p = 0; p < planes.size(); ++p)
-    if (!append_row(m.planes[p].get(), H5T_NATIVE_FLOAT, index, image, planes[p].data()))
-      return m.fail("cannot write /planes/" + m.info.planes[p] + " frame " + std::to_string(index) + " (disk full?)");
-  // The pixels reach the file before the row that makes the frame complete (crash safety).
-  if (H5Fflush(m.file.get(), H5F_SCOPE_LOCAL) < 0)
-    return m.fail("cannot flush frame " + std::to_string(index) + " (disk full?)");
-  const FrameRow row = layout::to_row(record);
-  if (!append_row(m.frames.get(), m.frame_memory.get(), index, {}, &row))
-    return m.fail("cannot write /frames row " + std::to_string(index) + " (disk full?)");
-  if (H5Fflush(m.file.get(), H5F_SCOPE_LOCAL) < 0)
-    return m.fail("cannot flush frame " + std::to_string(index) + " (disk full?)");
-  m.frames_written = index + 1;
-  return {};
+  return m.write_frame(record, planes, [&](hid_t mosaic, std::uint64_t index) {
+    const std::array<hsize_t, 2> image{hsize_t(m.info.height), hsize_t(m.info.width)};
+    return append_row(mosaic, H5T_NATIVE_UINT16, index, image, codes.data());
+  });
 }
+
+Status RecordingWriter::append_chunk(const FrameRecord &record, std::span<const std::uint8_t> chunk,
+                                     std::span<const std::span<const float>> planes) {
+  Impl &m = *impl_;
+  if (Status s = m.check_frame(record, planes); !s)
+    return s;
+  if (m.info.compression.kind == Compression::Kind::None)
+    return m.fail("has compression none: append the codes (append_chunk is for filtered chunks)");
+  if (chunk.empty())
+    return m.fail("frame " + std::to_string(record.sequence) + " has an empty chunk");
+  return m.write_frame(record, planes, [&](hid_t mosaic, std::uint64_t index) {
+    const std::array<hsize_t, 3> dims{index + 1, hsize_t(m.info.height), hsize_t(m.info.width)};
+    const std::array<hsize_t, 3> offset{index, 0, 0};
+    return H5Dset_extent(mosaic, dims.data()) >= 0 &&
+           H5Dwrite_chunk(mosaic, H5P_DEFAULT, 0, offset.data(), chunk.size(), chunk.data()) >= 0;
+  });
+}
+
+const RecordingInfo &RecordingWriter::info() const { return impl_->info; }
 
 Status RecordingWriter::add_loss(const LossRecord &loss) {
   Impl &m = *impl_;

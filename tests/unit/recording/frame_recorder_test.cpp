@@ -80,6 +80,53 @@ TEST_F(FrameRecorderTest, EveryOfferedFrameIsWrittenInOrder) {
   }
 }
 
+// Compressed: chunks encoded on several threads, written in order, read back through HDF5's
+// own filters (so the encoding is exactly what the filter pipeline stores).
+TEST_F(FrameRecorderTest, CompressedFramesAreEncodedSideBySideAndWrittenInOrder) {
+  for (const char *compression : {"deflate:1", "shuffle-deflate:3"}) {
+    SCOPED_TRACE(compression);
+    fs::remove(file());
+    info_.compression = *Compression::parse(compression);
+    auto w = RecordingWriter::create(file(), info_);
+    ASSERT_TRUE(w.ok()) << w.message();
+    auto recorder = FrameRecorder::start(std::move(*w), 64, 3);
+    EXPECT_EQ(recorder->stats().encoders, 3);
+    for (std::uint64_t s = 1; s <= 50; ++s)
+      ASSERT_TRUE(recorder->offer(record(s), codes(s)));
+    ASSERT_TRUE(recorder->finish(true).ok());
+    EXPECT_EQ(recorder->stats().written, 50u);
+    auto r = RecordingReader::open(file());
+    ASSERT_TRUE(r.ok()) << r.message();
+    ASSERT_EQ((*r)->frames(), 50u);
+    std::vector<std::uint16_t> got;
+    for (std::uint64_t i = 0; i < 50; ++i) {
+      ASSERT_TRUE((*r)->read_codes(i, got).ok());
+      EXPECT_EQ(got, codes(i + 1)) << "frame " << i;
+      EXPECT_EQ((*r)->record(i)->sequence, i + 1);
+    }
+  }
+}
+
+TEST_F(FrameRecorderTest, ACompressedFrameWithABadCodeStopsRecording) {
+  info_.compression = *Compression::parse("shuffle-deflate:1");
+  info_.pixel_format = "Mono12";
+  info_.pixel_bits = 12;
+  auto w = RecordingWriter::create(file(), info_);
+  ASSERT_TRUE(w.ok()) << w.message();
+  auto recorder = FrameRecorder::start(std::move(*w), 8, 2);
+  ASSERT_TRUE(recorder->offer(record(1), codes(1)));
+  std::vector<std::uint16_t> bad = codes(2);
+  bad[4] = 4096;
+  ASSERT_TRUE(recorder->offer(record(2), std::move(bad)));
+  Status finished = recorder->finish(true);
+  ASSERT_FALSE(finished.ok());
+  EXPECT_NE(finished.message().find("frame 2: code 4096 above 4095"), std::string::npos) << finished.message();
+  auto r = RecordingReader::open(file());
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ((*r)->frames(), 1u);
+  EXPECT_FALSE((*r)->complete());
+}
+
 TEST_F(FrameRecorderTest, AFullQueueDropsCountsAndWritesTheLoss) {
   auto recorder = start(2);
   recorder->set_paused(true);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "recording/hdf5_handle.h"
+#include "recording/mosaic_chunk.h"
 
 namespace polar::recording {
 namespace {
@@ -231,6 +232,40 @@ TEST_F(RecordingFileTest, AppendRefusesWrongSizesAndCodesAboveTheRange) {
   ASSERT_FALSE(above.ok());
   EXPECT_NE(above.message().find("code 4096 above 4095"), std::string::npos) << above.message();
   EXPECT_EQ((*w)->frames(), 0u);
+}
+
+TEST_F(RecordingFileTest, PreEncodedChunksReadBackThroughHdf5sFilters) {
+  for (const char *compression : {"deflate:1", "deflate:9", "shuffle-deflate:1", "shuffle-deflate:5"}) {
+    SCOPED_TRACE(compression);
+    RecordingInfo info = small_info({"s0"});
+    info.compression = *Compression::parse(compression);
+    const std::string file = path(std::string("chunk-") + compression + ".h5");
+    auto w = RecordingWriter::create(file, info);
+    ASSERT_TRUE(w.ok()) << w.message();
+    EXPECT_EQ((*w)->info().compression.name(), info.compression.name());
+    for (std::uint64_t i = 0; i < 4; ++i) {
+      const auto codes = frame_codes(info, std::uint32_t(i));
+      std::vector<std::uint8_t> chunk;
+      ASSERT_TRUE(encode_mosaic_chunk(info.compression, codes, 4095, chunk).ok());
+      std::vector<float> plane(codes.size());
+      for (std::size_t k = 0; k < codes.size(); ++k)
+        plane[k] = float(codes[k]) * 0.5f;
+      const std::span<const float> planes[] = {plane};
+      ASSERT_TRUE((*w)->append_chunk(frame_record(i), chunk, planes).ok());
+    }
+    ASSERT_TRUE((*w)->close(true).ok());
+    auto r = RecordingReader::open(file);
+    ASSERT_TRUE(r.ok()) << r.message();
+    expect_frames(**r, 4);
+  }
+  auto none = RecordingWriter::create(path("none.h5"), small_info());
+  ASSERT_TRUE(none.ok());
+  const std::uint8_t byte = 0;
+  Status refused = (*none)->append_chunk(frame_record(0), std::span<const std::uint8_t>(&byte, 1));
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("has compression none"), std::string::npos) << refused.message();
+  std::vector<std::uint8_t> chunk;
+  EXPECT_FALSE(encode_mosaic_chunk(Compression{}, frame_codes(small_info(), 0), 4095, chunk).ok());
 }
 
 TEST_F(RecordingFileTest, ResumeCutsBackToCompleteFramesAndAppends) {
