@@ -26,7 +26,9 @@ using recording::RecordingWriter;
 using test::binary;
 using test::run_command;
 
-constexpr int kWidth = 320, kHeight = 256, kFrames = 24;
+// Enough frames at one thread that a kill or SIGINT after the first few lands mid-run even on
+// a fast machine (~60 ms a frame here).
+constexpr int kWidth = 320, kHeight = 256, kFrames = 64;
 
 class PolarctlBatchDemosaic : public ::testing::Test {
 protected:
@@ -61,7 +63,7 @@ protected:
   static std::string at(const std::string &name) { return (dir_ / name).string(); }
   static std::vector<std::string> demosaic(const std::string &output, std::vector<std::string> extra = {}) {
     std::vector<std::string> argv = {binary("client/polarctl"), "demosaic", "--input", at("rec.h5"), "--output",
-                                     output, "--method", "pfadn", "--threads", "2"};
+                                     output, "--method", "pfadn", "--threads", "1"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     return argv;
   }
@@ -94,14 +96,14 @@ void expect_same_recording(const std::string &a_path, const std::string &b_path)
 TEST_F(PolarctlBatchDemosaic, KilledRunResumedEqualsOneRun) {
   auto one = run_command(demosaic(at("one.h5")));
   ASSERT_EQ(one.exit_code, 0) << one.out;
-  EXPECT_NE(one.out.find("demosaiced 24 frames of 320x256 with pfadn (fp32)"), std::string::npos) << one.out;
-  EXPECT_NE(one.out.find("(24/24 frames, complete)"), std::string::npos) << one.out;
+  EXPECT_NE(one.out.find("demosaiced 64 frames of 320x256 with pfadn (fp32)"), std::string::npos) << one.out;
+  EXPECT_NE(one.out.find("(64/64 frames, complete)"), std::string::npos) << one.out;
   // Not a terminal: plain progress lines.
-  EXPECT_NE(one.out.find("10/24 frames, "), std::string::npos) << one.out;
+  EXPECT_NE(one.out.find("10/64 frames, "), std::string::npos) << one.out;
 
   {
     test::ChildProcess killed(demosaic(at("killed.h5"), {"--progress-every", "1"}));
-    ASSERT_TRUE(killed.wait_for_output("5/24 frames", std::chrono::seconds(120))) << killed.output();
+    ASSERT_TRUE(killed.wait_for_output("5/64 frames", std::chrono::seconds(120))) << killed.output();
     ::kill(killed.pid(), SIGKILL);
     (void)killed.stop(SIGKILL, std::chrono::seconds(10));
   }
@@ -119,7 +121,28 @@ TEST_F(PolarctlBatchDemosaic, KilledRunResumedEqualsOneRun) {
 
   auto again = run_command(demosaic(at("killed.h5")));
   ASSERT_EQ(again.exit_code, 0) << again.out;
-  EXPECT_NE(again.out.find("already complete (24 frames); nothing to do"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("already complete (64 frames); nothing to do"), std::string::npos) << again.out;
+}
+
+TEST_F(PolarctlBatchDemosaic, SigintStopsAfterTheFramesInFlightAndTheRerunFinishes) {
+  {
+    test::ChildProcess run(demosaic(at("interrupted.h5"), {"--progress-every", "1"}));
+    ASSERT_TRUE(run.wait_for_output("3/64 frames", std::chrono::seconds(120))) << run.output();
+    const auto code = run.stop(SIGINT, std::chrono::seconds(60));
+    ASSERT_TRUE(code.has_value()) << run.output();
+    EXPECT_EQ(*code, 0) << run.output();
+    EXPECT_NE(run.output().find("stopped: rerun the same command to continue after frame "), std::string::npos)
+        << run.output();
+  }
+  {
+    auto partial = RecordingReader::open(at("interrupted.h5"));
+    ASSERT_TRUE(partial.ok()) << partial.message();
+    EXPECT_GE((*partial)->frames(), 3u);
+    EXPECT_FALSE((*partial)->complete());
+  }
+  auto rest = run_command(demosaic(at("interrupted.h5")));
+  ASSERT_EQ(rest.exit_code, 0) << rest.out;
+  EXPECT_NE(rest.out.find("(64/64 frames, complete)"), std::string::npos) << rest.out;
 }
 
 TEST_F(PolarctlBatchDemosaic, MaxFramesThenRerunEqualsOneRun) {
