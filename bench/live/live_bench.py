@@ -19,69 +19,19 @@ Documented in bench/live/README.md. Not a test: it asserts nothing.
 """
 import argparse
 import os
-import re
-import signal
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(SOURCE, "client", "python"))
+sys.path.insert(0, os.path.dirname(HERE))
 
 FRAME_ID_PERIOD = 65535  # GigE Vision 1.x block ids 1..65535 (tests/fake-camera/frame_index.h)
 
 
-class Child:
-    """A process whose output is collected by a thread; killed and reaped on close()."""
-
-    def __init__(self, argv):
-        self.argv = argv
-        self.proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1)
-        self.lines = []
-        self.cond = threading.Condition()
-        self.thread = threading.Thread(target=self._read, daemon=True)
-        self.thread.start()
-
-    def _read(self):
-        for line in self.proc.stdout:
-            with self.cond:
-                self.lines.append(line.rstrip("\n"))
-                self.cond.notify_all()
-        with self.cond:
-            self.cond.notify_all()
-
-    def wait_for(self, pattern, timeout):
-        """The first match of regex `pattern` in a line, or None after `timeout` s or exit."""
-        rx = re.compile(pattern)
-        deadline = time.monotonic() + timeout
-        with self.cond:
-            seen = 0
-            while True:
-                for line in self.lines[seen:]:
-                    m = rx.search(line)
-                    if m:
-                        return m
-                seen = len(self.lines)
-                left = deadline - time.monotonic()
-                if left <= 0 or self.proc.poll() is not None:
-                    return None
-                self.cond.wait(min(left, 0.2))
-
-    def output(self):
-        with self.cond:
-            return "\n".join(self.lines[-40:])
-
-    def close(self):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+from bench_child import Child  # noqa: E402  (bench/, put on sys.path above)
 
 
 def percentile(values, q):
