@@ -14,6 +14,7 @@
 #include <zmq_addon.hpp>
 
 #include "child_process.h"
+#include "control_request.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
 #include "core/quality_metrics.h"
@@ -56,30 +57,10 @@ protected:
   }
 
   v1::Reply control(const std::string &endpoint, const v1::Request &request) {
-    zmq::socket_t dealer(context_, zmq::socket_type::dealer);
-    dealer.set(zmq::sockopt::linger, 0);
-    dealer.set(zmq::sockopt::rcvtimeo, 10000);
-    dealer.connect(endpoint);
-    std::string bytes;
-    request.SerializeToString(&bytes);
-    std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(bytes)};
-    EXPECT_TRUE(zmq::send_multipart(dealer, parts));
-    std::vector<zmq::message_t> reply;
-    v1::Reply r;
-    if (!zmq::recv_multipart(dealer, std::back_inserter(reply)) || reply.empty()) {
-      ADD_FAILURE() << "no control reply";
-      return r;
-    }
-    EXPECT_TRUE(r.ParseFromArray(reply.back().data(), int(reply.back().size())));
-    return r;
+    return test::ask_control(context_, endpoint, request);
   }
 
-  v1::StatusReply status(const std::string &endpoint) {
-    v1::Request req;
-    req.set_request_id(1);
-    req.mutable_status();
-    return control(endpoint, req).status();
-  }
+  v1::StatusReply status(const std::string &endpoint) { return test::ask_status(context_, endpoint); }
 
   // After the camera was killed: whether status says it is lost (or reopening) within 10 s.
   bool wait_until_lost(const std::string &endpoint) {

@@ -22,6 +22,7 @@
 #include <zmq_addon.hpp>
 
 #include "child_process.h"
+#include "control_request.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
 #include "polar/v1/control.pb.h"
@@ -203,29 +204,8 @@ protected:
     return index;
   }
 
-  v1::Reply ask(const v1::Request &request) {
-    zmq::socket_t dealer(context_, zmq::socket_type::dealer);
-    dealer.set(zmq::sockopt::linger, 0);
-    dealer.set(zmq::sockopt::rcvtimeo, 10000);
-    dealer.connect(endpoints_.control);
-    std::string bytes;
-    request.SerializeToString(&bytes);
-    std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(bytes)};
-    EXPECT_TRUE(zmq::send_multipart(dealer, parts));
-    std::vector<zmq::message_t> reply;
-    v1::Reply r;
-    if (!zmq::recv_multipart(dealer, std::back_inserter(reply)) || reply.empty())
-      ADD_FAILURE() << "no control reply";
-    else
-      EXPECT_TRUE(r.ParseFromArray(reply.back().data(), int(reply.back().size())));
-    return r;
-  }
-  v1::StatusReply status() {
-    v1::Request r;
-    r.set_request_id(1);
-    r.mutable_status();
-    return ask(r).status();
-  }
+  v1::Reply ask(const v1::Request &request) { return test::ask_control(context_, endpoints_.control, request); }
+  v1::StatusReply status() { return test::ask_status(context_, endpoints_.control); }
 
   test::DaemonEndpoints endpoints_;
   zmq::context_t context_{1};

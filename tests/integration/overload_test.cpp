@@ -16,6 +16,7 @@
 #include <zmq_addon.hpp>
 
 #include "child_process.h"
+#include "control_request.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
 #include "polar/v1/control.pb.h"
@@ -51,26 +52,8 @@ protected:
     ASSERT_TRUE(daemon_) << error;
   }
 
-  v1::StatusReply status() {
-    zmq::socket_t dealer(context_, zmq::socket_type::dealer);
-    dealer.set(zmq::sockopt::linger, 0);
-    dealer.set(zmq::sockopt::rcvtimeo, 10000);
-    dealer.connect(endpoints_.control);
-    v1::Request req;
-    req.set_request_id(1);
-    req.mutable_status();
-    std::string bytes;
-    req.SerializeToString(&bytes);
-    std::array<zmq::const_buffer, 2> parts = {zmq::buffer(std::string_view()), zmq::buffer(bytes)};
-    EXPECT_TRUE(zmq::send_multipart(dealer, parts));
-    std::vector<zmq::message_t> reply;
-    v1::Reply r;
-    if (!zmq::recv_multipart(dealer, std::back_inserter(reply)) || reply.empty())
-      ADD_FAILURE() << "no status reply";
-    else
-      EXPECT_TRUE(r.ParseFromArray(reply.back().data(), int(reply.back().size())));
-    return r.status();
-  }
+  v1::StatusReply status() { return test::ask_status(context_, endpoints_.control); }
+
 
   // Receives `frames` messages after `warm_up` more; returns their camera frame indices in
   // arrival order (the ids unwrapped) and the last header.
