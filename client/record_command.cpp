@@ -1,4 +1,4 @@
-// polarctl record: raw mosaics from polard's published stream to an HDF5 recording
+// polarctl record: raw mosaics (and, with --planes, published planes) from polard's published stream to an HDF5 recording
 // (-o REC.h5, record_hdf5.h) or to a directory in the recorded-frame layout of
 // training/recorded.py, with an index and gap report.
 #include <unistd.h>
@@ -73,19 +73,49 @@ std::string config_text(const polar::v1::ConfigSummary &config) {
   return text;
 }
 
+// --planes LIST: [publish] planes names (config_summary.h plane_kind_named), raw excepted (it
+// is /mosaic already), each once.
+polar::Result<std::vector<RecordedPlane>> parse_planes(const std::string &list) {
+  std::string accepted;
+  for (int k = polar::v1::PlaneKind_MIN; k <= polar::v1::PlaneKind_MAX; ++k)
+    if (k != polar::v1::PLANE_KIND_UNSPECIFIED && k != polar::v1::PLANE_KIND_RAW && polar::v1::PlaneKind_IsValid(k))
+      accepted += (accepted.empty() ? "" : ", ") + plane_name(polar::v1::PlaneKind(k));
+  std::vector<RecordedPlane> out;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = list.find(',', start);
+    const std::string name = list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto kind = plane_kind_named(name);
+    if (!kind)
+      return polar::Status::error("'" + name + "' is not a plane; accepted: " + accepted + ", comma-separated");
+    if (*kind == polar::v1::PLANE_KIND_RAW)
+      return polar::Status::error("'raw' is always recorded (as /mosaic, sensor codes); accepted: " + accepted);
+    for (const RecordedPlane &p : out)
+      if (p.kind == *kind)
+        return polar::Status::error("'" + name + "' is listed twice");
+    out.push_back({name, *kind});
+    if (comma == std::string::npos)
+      return out;
+    start = comma + 1;
+  }
+}
+
 } // namespace
 
 int record_command(Args args) {
   // `record --on-daemon` (polard writes the file itself) never gets here: polarctl_main.cpp
   // dispatches it to record_on_daemon_command.cpp, which has its own options.
-  OptionParser p("polarctl record (--endpoint URL | --serial S) -o REC.h5|DIR [--frames N | --seconds S]",
+  OptionParser p("polarctl record (--endpoint URL | --serial S) -o REC.h5|DIR [--frames N | --seconds S] "
+                 "[--planes LIST]",
                  "Records raw mosaics from polard's stream <serial>/polar (its [publish] planes must\n"
                  "include raw).\n"
                  "-o REC.h5 (or .hdf5): one HDF5 file (docs/recording.md) of sensor codes and per-frame\n"
                  "metadata, written on its own thread behind a bounded queue (--queue): frames it cannot\n"
                  "take are counted and written into the file as losses, like sequence gaps. Until\n"
                  "--frames N, --seconds S or Ctrl-C (the file is then marked incomplete, and readable up\n"
-                 "to its last frame). A progress line on a terminal.\n"
+                 "to its last frame). A progress line on a terminal. --planes intensity,aolp,dolp also\n"
+                 "keeps those published planes beside the mosaic, as float32 physical values in\n"
+                 "/planes/<name>; polard must publish them, at the raw mosaic's size.\n"
                  "-o DIR: the recorded-frame layout the training pipeline reads (docs/training.md):\n"
                  "DIR/frame000001/mosaic.png (16-bit sensor codes) and meta.json ({\"bits\", \"phase\":\n"
                  "\"dx,dy\", \"header\": the FrameHeader}), ..., plus DIR/index.json (frames, sequence\n"
@@ -101,6 +131,9 @@ int record_command(Args args) {
   p.add_value("compression", "C",
               "REC.h5: none (default), deflate[:N], shuffle-deflate[:N] (HDF5's built-in filters, N 1..9)");
   p.add_value("queue", "N", "REC.h5: frames the writer thread may fall behind, 1 to 4096 (default 32)");
+  p.add_value("planes", "LIST",
+              "REC.h5: published planes to store too, comma-separated [publish] planes names (intensity, aolp, "
+              "dolp, s1, s2), each the raw mosaic's size");
   p.add_value("publish-endpoint", "URL", "subscribe here instead of the endpoint polard reports in its status");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
@@ -127,8 +160,14 @@ int record_command(Args args) {
       return p.usage_error("--compression: " + compression.message());
     h5.compression = *compression;
   }
+  if (p.has("planes")) {
+    auto planes = parse_planes(*p.value("planes"));
+    if (!planes.ok())
+      return p.usage_error("--planes: " + planes.message());
+    h5.planes = std::move(*planes);
+  }
   if (!hdf5) {
-    for (const char *only : {"seconds", "compression", "queue"})
+    for (const char *only : {"seconds", "compression", "queue", "planes"})
       if (p.has(only))
         return p.usage_error(std::string("--") + only + " is for an HDF5 recording (-o REC.h5); -o '" + dir +
                              "' is a directory");
@@ -165,6 +204,15 @@ int record_command(Args args) {
               << " and restart polard\n";
     return 1;
   }
+  for (const RecordedPlane &wanted : h5.planes)
+    if (std::find(planes.begin(), planes.end(), wanted.kind) == planes.end()) {
+      std::cerr << "polarctl record: --planes " << wanted.name << ": polard's stream " << serial
+                << "/polar has no " << wanted.name << " plane (it publishes " << plane_names(planes) << "); add "
+                << wanted.name << " to [publish] planes= in "
+                << (status.config().path().empty() ? std::string("its config file") : status.config().path())
+                << " and restart polard\n";
+      return 1;
+    }
   const std::string endpoint =
       p.value("publish-endpoint")
           .value_or(reachable_publish_endpoint(status.config().publish_endpoint(), target->control_endpoint));

@@ -23,11 +23,37 @@ bool is_hdf5_output(const std::string &path) {
 
 namespace {
 
-int raw_plane_index(const polar::v1::FrameHeader &h) {
+int plane_index(const polar::v1::FrameHeader &h, polar::v1::PlaneKind kind) {
   for (int i = 0; i < h.planes_size(); ++i)
-    if (h.planes(i).kind() == polar::v1::PLANE_KIND_RAW)
+    if (h.planes(i).kind() == kind)
       return i;
   return -1;
+}
+
+// The --planes planes of one message, checked against the raw mosaic's size.
+polar::Result<std::vector<std::vector<float>>> recorded_planes(const std::vector<RecordedPlane> &wanted,
+                                                               const PublishedFrame &frame, const RawCodes &codes,
+                                                               const std::string &topic) {
+  std::vector<std::vector<float>> out;
+  out.reserve(wanted.size());
+  for (const RecordedPlane &p : wanted) {
+    const int at = plane_index(frame.header, p.kind);
+    if (at < 0)
+      return polar::Status::error("the messages on " + topic + " carry no " + p.name + " plane (--planes); add it to " +
+                                  "[publish] planes= in polard's config and restart it");
+    const auto &d = frame.header.planes(at);
+    if (d.width() != std::uint32_t(codes.width) || d.height() != std::uint32_t(codes.height))
+      return polar::Status::error("plane " + p.name + " is " + std::to_string(d.width()) + "x" +
+                                  std::to_string(d.height()) + " but the raw mosaic " + std::to_string(codes.width) +
+                                  "x" + std::to_string(codes.height) +
+                                  "; --planes records only planes of the raw mosaic's size (not a preview or "
+                                  "downscaled stream)");
+    auto values = plane_values(p.name, d, frame.planes[std::size_t(at)]);
+    if (!values.ok())
+      return values.status();
+    out.push_back(std::move(*values));
+  }
+  return out;
 }
 
 rec::FrameRecord frame_record(const polar::v1::FrameHeader &h, std::uint64_t lost_before) {
@@ -60,7 +86,7 @@ int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, cons
   std::unique_ptr<rec::FrameRecorder> recorder;
   rec::RecordingInfo info;
   std::uint64_t offered = 0;
-  bool interrupted = false, failed = false;
+  bool interrupted = false, failed = false, received = false;
   using clock = std::chrono::steady_clock;
   clock::time_point first{}, last_progress{};
 
@@ -79,8 +105,9 @@ int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, cons
       failed = true;
       break;
     }
+    received = true;
     const auto &h = frame->header;
-    const int raw_at = raw_plane_index(h);
+    const int raw_at = plane_index(h, polar::v1::PLANE_KIND_RAW);
     if (raw_at < 0) {
       std::cerr << "polarctl record: the messages on " << topic << " carry no raw plane; add raw to [publish] planes= "
                 << "in polard's config and restart it\n";
@@ -90,6 +117,12 @@ int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, cons
     auto codes = raw_codes(h, h.planes(raw_at), frame->planes[std::size_t(raw_at)]);
     if (!codes.ok()) {
       std::cerr << "polarctl record: " << codes.message() << "\n";
+      failed = true;
+      break;
+    }
+    auto planes = recorded_planes(o.planes, *frame, *codes, topic);
+    if (!planes.ok()) {
+      std::cerr << (o.progress ? "\n" : "") << "polarctl record: " << planes.message() << "\n";
       failed = true;
       break;
     }
@@ -106,6 +139,8 @@ int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, cons
       info.height = codes->height;
       info.config = o.config;
       info.compression = o.compression;
+      for (const RecordedPlane &p : o.planes)
+        info.planes.push_back(p.name);
       auto writer = rec::RecordingWriter::create(o.path, info);
       if (!writer.ok()) {
         std::cerr << "polarctl record: " << writer.message() << "\n";
@@ -136,7 +171,7 @@ int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, cons
         lost_before = missing;
       }
     }
-    recorder->offer(frame_record(h, lost_before), std::move(codes->codes));
+    recorder->offer(frame_record(h, lost_before), std::move(codes->codes), std::move(*planes));
     ++offered;
     if (recorder->stats().failed()) {
       failed = true;
@@ -149,7 +184,8 @@ int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, cons
   }
 
   if (!recorder) {
-    std::cerr << "polarctl record: no frame arrived; " << o.path << " was not created\n";
+    std::cerr << "polarctl record: " << (received ? "nothing recorded; " : "no frame arrived; ") << o.path
+              << " was not created\n";
     return 1;
   }
   const bool complete = !interrupted && !failed;

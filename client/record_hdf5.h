@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "frame_subscriber.h"
 #include "recording/recording_file.h"
@@ -14,6 +15,12 @@ namespace polarctl {
 
 // True for an -o that names an HDF5 recording (ends .h5 or .hdf5) rather than a directory.
 bool is_hdf5_output(const std::string &path);
+
+// A published plane kept beside the mosaic in /planes/<name> (--planes).
+struct RecordedPlane {
+  std::string name; // the [publish] planes spelling (config_summary.h plane_name), also the dataset name
+  polar::v1::PlaneKind kind = polar::v1::PLANE_KIND_UNSPECIFIED;
+};
 
 struct Hdf5RecordOptions {
   std::string path;
@@ -24,6 +31,9 @@ struct Hdf5RecordOptions {
   std::chrono::milliseconds timeout{5000}; // longest wait for each frame
   std::string config;                      // polard's effective config, kept in the file
   bool progress = false;                   // a progress line on stderr (a terminal)
+  // Published planes to store as float32 physical values, each the raw mosaic's size (a frame
+  // whose plane is another size stops the recording with a message saying so).
+  std::vector<RecordedPlane> planes;
 };
 
 // Records until the limit, a signal (the file is then marked incomplete) or an error. Exit status:

@@ -68,6 +68,43 @@ polar::Result<RawCodes> raw_codes(const polar::v1::FrameHeader &header, const po
   return out;
 }
 
+polar::Result<std::vector<float>> plane_values(const std::string &name, const polar::v1::PlaneDescriptor &d,
+                                               const zmq::message_t &part) {
+  const std::string what = "plane " + name + " (" + std::to_string(d.width()) + "x" + std::to_string(d.height()) +
+                           ", dtype " + std::to_string(int(d.dtype())) + ")";
+  const std::size_t size = dtype_size(d.dtype());
+  if (size == 0)
+    return polar::Status::error(what + ": unknown dtype");
+  const std::uint64_t n = std::uint64_t(d.width()) * d.height(); // < 2^64: two 32-bit factors
+  if (n == 0)
+    return polar::Status::error(what + ": empty");
+  if (n > polar::kDefaultMaxImagePixels) // before n * size, which could overflow
+    return polar::Status::error(what + ": more than the limit of " + std::to_string(polar::kDefaultMaxImagePixels) +
+                                " pixels");
+  if (d.byte_size() != n * size || part.size() != n * size)
+    return polar::Status::error(what + ": byte_size " + std::to_string(d.byte_size()) + " and a part of " +
+                                std::to_string(part.size()) + " bytes, not " + std::to_string(n * size));
+  if (d.scale() == 0 || !std::isfinite(d.scale()) || !std::isfinite(d.offset()))
+    return polar::Status::error(what + ": scale " + std::to_string(d.scale()) + ", offset " +
+                                std::to_string(d.offset()) + " (malformed)");
+  const auto *data = static_cast<const std::uint8_t *>(part.data());
+  std::vector<float> out(n);
+  if (d.dtype() == polar::v1::PLANE_DTYPE_F32 && d.scale() == 1 && d.offset() == 0) {
+    std::memcpy(out.data(), data, n * sizeof(float)); // the usual case: the values as sent
+    return out;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    double stored = 0;
+    switch (d.dtype()) {
+    case polar::v1::PLANE_DTYPE_F32: stored = stored_at<float>(data, i); break;
+    case polar::v1::PLANE_DTYPE_U16: stored = stored_at<std::uint16_t>(data, i); break;
+    default: stored = stored_at<std::uint8_t>(data, i); break;
+    }
+    out[i] = float(stored * d.scale() + d.offset());
+  }
+  return out;
+}
+
 std::string json_string(const std::string &text) {
   std::string out = "\"";
   for (const char c : text) {

@@ -29,6 +29,13 @@ struct RawCodes {
 polar::Result<RawCodes> raw_codes(const polar::v1::FrameHeader &header, const polar::v1::PlaneDescriptor &raw,
                                   const zmq::message_t &part);
 
+// Physical values (stored * scale + offset, proto/polar/v1/frame.proto) of a published plane
+// part as float32, row-major, for /planes/<name> of a recording. `name` is for the errors: an
+// unknown dtype, a part or byte_size that is not width*height*sizeof(dtype), an empty plane or
+// one over the image pixel cap, a scale of 0 or a non-finite scale/offset.
+polar::Result<std::vector<float>> plane_values(const std::string &name, const polar::v1::PlaneDescriptor &descriptor,
+                                               const zmq::message_t &part);
+
 // Writes DIR/<name>/mosaic.png and meta.json (the directory is created), each to a
 // temporary name renamed into place once both are written (core/staged_files.h): a failed
 // write leaves neither.

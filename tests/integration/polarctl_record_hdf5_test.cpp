@@ -8,10 +8,14 @@
 #include <cstring>
 #include <filesystem>
 #include <gtest/gtest.h>
+#include <iterator>
+#include <optional>
 #include <string>
 #include <sys/mount.h>
 #include <thread>
 #include <vector>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
 
 #include "../fake-camera/capture_settings.h"
 #include "../fake-camera/frame_index.h"
@@ -20,6 +24,7 @@
 #include "core/sensor_codes.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
+#include "polar/v1/frame.pb.h"
 #include "recording/recording_file.h"
 #include "scene/render.h"
 #include "scene/scene.h"
@@ -110,9 +115,9 @@ class PolarctlRecordHdf5Test : public test::LiveDaemonTest {
 protected:
   PolarctlRecordHdf5Test() : LiveDaemonTest("polarctl-record-h5") {}
 
-  std::string start_daemon(const std::string &serial) {
-    const std::string config = write_config(serial, "", "intensity,raw");
-    test::DaemonEndpoints endpoints;
+  std::string start_daemon(const std::string &serial, const std::string &planes = "intensity,raw") {
+    const std::string config = write_config(serial, "", planes);
+    test::DaemonEndpoints &endpoints = endpoints_;
     std::string error;
     daemon_ = test::start_polard(config, endpoints, error);
     if (!daemon_) {
@@ -122,6 +127,7 @@ protected:
     EXPECT_TRUE(daemon_->wait_for_output("streaming", 30s)) << daemon_->output();
     return endpoints.control;
   }
+  test::DaemonEndpoints endpoints_;
 };
 
 TEST_F(PolarctlRecordHdf5Test, RecordsTheCamerasFramesBitForBitAndInfoSummarisesThem) {
@@ -187,6 +193,107 @@ TEST_F(PolarctlRecordHdf5Test, RecordsTheCamerasFramesBitForBitAndInfoSummarises
   auto not_rec = polarctl({"info", (dir_ / "missing.h5").string()});
   EXPECT_EQ(not_rec.exit_code, 1) << not_rec.out;
   EXPECT_NE(not_rec.out.find("does not exist"), std::string::npos) << not_rec.out;
+}
+
+// One published message as this test's own subscriber received it.
+struct Published {
+  v1::FrameHeader header;
+  std::vector<zmq::message_t> parts;
+};
+
+std::optional<Published> receive(zmq::socket_t &sub) {
+  std::vector<zmq::message_t> parts;
+  if (!zmq::recv_multipart(sub, std::back_inserter(parts)) || parts.size() < 2)
+    return std::nullopt;
+  Published p;
+  if (!p.header.ParseFromArray(parts[1].data(), int(parts[1].size())) ||
+      std::size_t(p.header.planes_size()) + 2 != parts.size())
+    return std::nullopt;
+  for (std::size_t i = 2; i < parts.size(); ++i)
+    p.parts.push_back(std::move(parts[i]));
+  return p;
+}
+
+// --planes intensity,aolp,dolp: /planes/<name> of every recorded frame is the plane polard
+// published in that message (F32: the very floats), read back with RecordingReader::read_plane.
+TEST_F(PolarctlRecordHdf5Test, PlanesAreStoredAsPublished) {
+  const std::string serial = test::unique_serial("RH", "P");
+  ASSERT_NO_FATAL_FAILURE(start_camera(serial));
+  const std::string control = start_daemon(serial, "intensity,aolp,dolp,raw");
+  ASSERT_FALSE(control.empty());
+
+  // Our own subscriber, joined (one message received) before polarctl subscribes.
+  zmq::context_t context(1);
+  zmq::socket_t sub(context, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::rcvtimeo, 15000);
+  sub.set(zmq::sockopt::rcvhwm, 0);
+  sub.set(zmq::sockopt::subscribe, serial + "/polar");
+  sub.connect(endpoints_.publish);
+  ASSERT_TRUE(receive(sub).has_value()) << daemon_->output();
+
+  const fs::path file = dir_ / "planes.h5";
+  auto record = polarctl({"record", "--endpoint", control, "-o", file.string(), "--frames", "3", "--planes",
+                          "intensity,aolp,dolp"});
+  ASSERT_EQ(record.exit_code, 0) << record.out << "\npolard:\n" << daemon_->output();
+  auto reader = recording::RecordingReader::open(file.string());
+  ASSERT_TRUE(reader.ok()) << reader.message();
+  const recording::RecordingReader &r = **reader;
+  ASSERT_EQ(r.frames(), 3u);
+  EXPECT_EQ(r.info().planes, (std::vector<std::string>{"intensity", "aolp", "dolp"}));
+  expect_camera_frames(r);
+
+  const std::vector<std::pair<std::string, v1::PlaneKind>> kinds = {
+      {"intensity", v1::PLANE_KIND_INTENSITY}, {"aolp", v1::PLANE_KIND_AOLP}, {"dolp", v1::PLANE_KIND_DOLP}};
+  std::vector<float> plane;
+  for (std::uint64_t i = 0; i < r.frames(); ++i) {
+    SCOPED_TRACE("frame " + std::to_string(i));
+    auto rec = r.record(i);
+    ASSERT_TRUE(rec.ok()) << rec.message();
+    std::optional<Published> message;
+    while (!message || message->header.sequence() < rec->sequence) {
+      message = receive(sub);
+      ASSERT_TRUE(message.has_value()) << "no published message with sequence " << rec->sequence;
+    }
+    ASSERT_EQ(message->header.sequence(), rec->sequence) << "our subscriber lost it";
+    for (const auto &[name, kind] : kinds) {
+      SCOPED_TRACE(name);
+      int at = -1;
+      for (int k = 0; k < message->header.planes_size(); ++k)
+        if (message->header.planes(k).kind() == kind)
+          at = k;
+      ASSERT_GE(at, 0);
+      const auto &d = message->header.planes(at);
+      ASSERT_EQ(d.dtype(), v1::PLANE_DTYPE_F32);
+      ASSERT_EQ(d.width(), std::uint32_t(r.info().width));
+      ASSERT_EQ(d.height(), std::uint32_t(r.info().height));
+      ASSERT_TRUE(r.read_plane(i, name, plane).ok());
+      const zmq::message_t &part = message->parts[std::size_t(at)];
+      ASSERT_EQ(part.size(), plane.size() * sizeof(float));
+      // Bit for bit (NaN included): F32 planes are sent with scale 1, offset 0.
+      EXPECT_EQ(std::memcmp(part.data(), plane.data(), part.size()), 0);
+    }
+  }
+
+  // A name polard's config does not know is a usage error naming it; a known one it does not
+  // publish is refused before subscribing, naming what it publishes.
+  auto bad = polarctl({"record", "--endpoint", control, "-o", (dir_ / "bad.h5").string(), "--frames", "1",
+                       "--planes", "intensity,phase"});
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("--planes: 'phase' is not a plane; accepted: intensity, aolp, dolp, s1, s2"),
+            std::string::npos)
+      << bad.out;
+  auto unpublished = polarctl({"record", "--endpoint", control, "-o", (dir_ / "s1.h5").string(), "--frames", "1",
+                               "--planes", "dolp,s1"});
+  EXPECT_EQ(unpublished.exit_code, 1) << unpublished.out;
+  EXPECT_NE(unpublished.out.find("--planes s1: polard's stream " + serial +
+                                 "/polar has no s1 plane (it publishes intensity, aolp, dolp, raw)"),
+            std::string::npos)
+      << unpublished.out;
+  EXPECT_FALSE(fs::exists(dir_ / "s1.h5"));
+  auto on_dir = polarctl({"record", "--endpoint", control, "-o", (dir_ / "d").string(), "--frames", "1",
+                          "--planes", "dolp"});
+  EXPECT_EQ(on_dir.exit_code, 2) << on_dir.out;
+  EXPECT_NE(on_dir.out.find("--planes is for an HDF5 recording"), std::string::npos) << on_dir.out;
 }
 
 // Waits until the file being written holds at least `frames` complete frames (read without

@@ -17,6 +17,17 @@ TEST(ConfigSummary, PlaneNamesInConfigSpelling) {
   EXPECT_EQ(plane_names(c.planes()), "intensity, aolp, s1, raw");
 }
 
+TEST(ConfigSummary, PlaneKindsByConfigName) {
+  for (const char *name : {"intensity", "aolp", "dolp", "s1", "s2", "raw"}) {
+    auto kind = plane_kind_named(name);
+    ASSERT_TRUE(kind.has_value()) << name;
+    EXPECT_EQ(plane_name(*kind), name);
+  }
+  EXPECT_EQ(plane_kind_named("intensity"), polar::v1::PLANE_KIND_INTENSITY);
+  for (const char *name : {"", "unspecified", "s0", "phase", "Intensity", "PLANE_KIND_AOLP", "dolp "})
+    EXPECT_FALSE(plane_kind_named(name).has_value()) << "'" << name << "'";
+}
+
 TEST(ConfigSummary, ConfigValuesBySectionAndKey) {
   polar::v1::ConfigSummary c;
   auto add = [&](const char *section, const char *key, const char *value) {

@@ -110,6 +110,73 @@ TEST(RecordedFrame, MalformedPlanesAreErrorsThatSayWhy) {
   }
 }
 
+// polarctl record --planes: a published plane part to float32 physical values.
+polar::v1::PlaneDescriptor plane_descriptor(polar::v1::PlaneDtype dtype, std::uint32_t w, std::uint32_t h,
+                                            double scale, double offset, std::size_t sample) {
+  polar::v1::PlaneDescriptor d;
+  d.set_kind(polar::v1::PLANE_KIND_AOLP);
+  d.set_dtype(dtype);
+  d.set_width(w);
+  d.set_height(h);
+  d.set_scale(scale);
+  d.set_offset(offset);
+  d.set_byte_size(std::uint64_t(w) * h * sample);
+  return d;
+}
+
+TEST(RecordedFrame, PlaneValuesArePhysicalFloatsOfEveryDtype) {
+  const std::vector<float> f32 = {0.5f, -1.25f, std::numeric_limits<float>::quiet_NaN(), 3.0f};
+  auto same = plane_values("aolp", plane_descriptor(polar::v1::PLANE_DTYPE_F32, 2, 2, 1, 0, 4), part_of(f32));
+  ASSERT_TRUE(same.ok()) << same.message();
+  EXPECT_EQ(std::memcmp(same->data(), f32.data(), f32.size() * sizeof(float)), 0);
+  auto scaled = plane_values("aolp", plane_descriptor(polar::v1::PLANE_DTYPE_F32, 4, 1, 2, 1, 4), part_of(f32));
+  ASSERT_TRUE(scaled.ok()) << scaled.message();
+  EXPECT_EQ((*scaled)[0], 2.0f);
+  EXPECT_EQ((*scaled)[1], -1.5f);
+  const double pi = 3.141592653589793;
+  const std::vector<std::uint16_t> u16 = {0, 32768, 65535};
+  auto angles = plane_values("aolp", plane_descriptor(polar::v1::PLANE_DTYPE_U16, 3, 1, pi / 65536, -pi / 2, 2),
+                             part_of(u16));
+  ASSERT_TRUE(angles.ok()) << angles.message();
+  for (std::size_t i = 0; i < u16.size(); ++i)
+    EXPECT_EQ((*angles)[i], float(u16[i] * (pi / 65536) - pi / 2)) << i;
+  const std::vector<std::uint8_t> u8 = {0, 51, 255};
+  auto dolp = plane_values("dolp", plane_descriptor(polar::v1::PLANE_DTYPE_U8, 1, 3, 1.0 / 255, 0, 1), part_of(u8));
+  ASSERT_TRUE(dolp.ok()) << dolp.message();
+  EXPECT_EQ((*dolp)[1], float(51.0 / 255));
+  EXPECT_EQ((*dolp)[2], 1.0f);
+}
+
+TEST(RecordedFrame, HostilePlaneDescriptorsAreErrorsNamingThePlane) {
+  const std::vector<std::uint16_t> four(4, 1);
+  struct Case {
+    polar::v1::PlaneDescriptor d;
+    const char *says;
+  };
+  auto d = [](polar::v1::PlaneDtype t, std::uint32_t w, std::uint32_t h, double scale, std::size_t sample) {
+    return plane_descriptor(t, w, h, scale, 0, sample);
+  };
+  auto wrong_byte_size = d(polar::v1::PLANE_DTYPE_U16, 2, 2, 1, 2);
+  wrong_byte_size.set_byte_size(6);
+  auto nan_offset = d(polar::v1::PLANE_DTYPE_U16, 2, 2, 1, 2);
+  nan_offset.set_offset(std::numeric_limits<double>::quiet_NaN());
+  const Case cases[] = {
+      {d(polar::v1::PLANE_DTYPE_U16, 3, 2, 1, 2), "not 12"},          // the part is 8 bytes
+      {wrong_byte_size, "byte_size 6"},
+      {d(polar::v1::PLANE_DTYPE_U16, 0, 4, 1, 2), "empty"},
+      {d(polar::v1::PLANE_DTYPE_U16, 0xffffffffu, 0xffffffffu, 1, 2), "more than the limit"}, // no overflow
+      {d(polar::v1::PLANE_DTYPE_U16, 2, 2, 0, 2), "malformed"},
+      {nan_offset, "malformed"},
+      {d(polar::v1::PlaneDtype(77), 2, 2, 1, 2), "unknown dtype"},
+  };
+  for (const Case &c : cases) {
+    auto v = plane_values("dolp", c.d, part_of(four));
+    ASSERT_FALSE(v.ok()) << c.says;
+    EXPECT_NE(v.message().find("plane dolp ("), std::string::npos) << v.message();
+    EXPECT_NE(v.message().find(c.says), std::string::npos) << v.message();
+  }
+}
+
 // A plane over the image cap is refused, so polarctl record writes nothing that polarctl
 // demosaic refuses with its default --max-pixels.
 TEST(RecordedFrame, PlanesOverTheImageCapAreRefused) {
