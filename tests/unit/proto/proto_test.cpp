@@ -212,10 +212,12 @@ TEST(ProtoSchema, FrameFieldNumbersAreStable) {
 TEST(ProtoSchema, ControlFieldNumbersAreStable) {
   expect_field_numbers(pv::Request::descriptor(),
                        {{"request_id", 1}, {"client", 2}, {"status", 10}, {"snapshot", 11},
-                        {"get_feature", 12}, {"set_feature", 13}, {"reload_config", 14}});
+                        {"get_feature", 12}, {"set_feature", 13}, {"reload_config", 14},
+                        {"start_recording", 15}, {"stop_recording", 16}});
   expect_field_numbers(pv::Reply::descriptor(),
                        {{"request_id", 1}, {"error", 2}, {"status", 10}, {"snapshot", 11},
-                        {"get_feature", 12}, {"set_feature", 13}, {"reload_config", 14}});
+                        {"get_feature", 12}, {"set_feature", 13}, {"reload_config", 14},
+                        {"start_recording", 15}, {"stop_recording", 16}});
   expect_field_numbers(pv::FeatureValue::descriptor(),
                        {{"int_value", 1}, {"float_value", 2}, {"bool_value", 3}, {"string_value", 4}});
   expect_enum_values(pv::ErrorCode_descriptor(),
@@ -225,7 +227,8 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
                       {"ERROR_CODE_UNSUPPORTED", 7}, {"ERROR_CODE_UNAVAILABLE", 8},
                       {"ERROR_CODE_READ_ONLY", 9}, {"ERROR_CODE_PERMISSION_DENIED", 10}});
   expect_field_numbers(pv::StatusReply::descriptor(),
-                       {{"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36}});
+                       {{"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36},
+                        {"overload", 37}, {"processing", 38}, {"recording", 39}});
   expect_field_numbers(pv::SecurityStats::descriptor(),
                        {{"mechanism", 1}, {"insecure_remote", 2}, {"authorized_keys", 3}, {"subscribe_denied", 4},
                         {"control_denied", 5}, {"requests_denied", 6}, {"subscribers", 7},
@@ -237,9 +240,9 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
                       {"CAMERA_STATE_REOPENING", 5}});
   // The request kinds and their replies are one oneof each, so exactly one can be set.
   ASSERT_EQ(pv::Request::descriptor()->oneof_decl_count(), 1);
-  EXPECT_EQ(pv::Request::descriptor()->oneof_decl(0)->field_count(), 5);
+  EXPECT_EQ(pv::Request::descriptor()->oneof_decl(0)->field_count(), 7);
   ASSERT_EQ(pv::Reply::descriptor()->oneof_decl_count(), 1);
-  EXPECT_EQ(pv::Reply::descriptor()->oneof_decl(0)->field_count(), 6); // error + 5 replies
+  EXPECT_EQ(pv::Reply::descriptor()->oneof_decl(0)->field_count(), 8); // error + 7 replies
   expect_growth_range_reserved(pv::Request::descriptor());
   expect_growth_range_reserved(pv::Reply::descriptor());
   expect_growth_range_reserved(pv::StatusReply::descriptor());
@@ -495,12 +498,12 @@ TEST(ProtoCompatibility, UnknownEnumValueIsKeptSoThePlaneCanBeSkipped) {
 }
 
 TEST(ProtoCompatibility, UnknownRequestKindParsesWithNoBody) {
-  // A newer client's request kind (field 15 of the oneof): the server sees no body and
-  // answers UNSUPPORTED with the request id.
+  // A newer client's request kind (field 17 of the oneof, the first free one): the server
+  // sees no body and answers UNSUPPORTED with the request id.
   std::string bytes;
   append_tag(bytes, 1, 0);
   append_varint(bytes, 77);
-  append_length_delimited(bytes, 15, bytes_of({0x08, 0x01}));
+  append_length_delimited(bytes, 17, bytes_of({0x08, 0x01}));
   pv::Request request;
   ASSERT_TRUE(request.ParseFromString(bytes));
   EXPECT_EQ(request.request_id(), 77u);
