@@ -10,7 +10,7 @@
 //                     sensor codes 0 .. 2^pixel_bits - 1
 //   /frames           compound [N] (FrameRecord below), chunked, maxshape [unlimited]
 //   /losses           compound [M] (LossRecord below), chunked, maxshape [unlimited]
-//   /planes/<name>    optional float32 [N, height, width] per published plane (e.g. "s0",
+//   /planes/<name>    optional float32 [N, height, width] per published plane (e.g. "intensity",
 //                     "aolp", "dolp"), one chunk per frame
 //
 // Crash safety: a frame is appended as /mosaic (and planes) first, then its /frames row,
