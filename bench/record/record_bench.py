@@ -73,6 +73,8 @@ def main():
     p.add_argument("--compressions", default="none,shuffle-deflate:1,deflate:1",
                    help="comma-separated (default %(default)s)")
     p.add_argument("--queue", type=int, default=32, help="[record] queue_frames (default %(default)s)")
+    p.add_argument("--packet-size", type=int, default=0,
+                   help="[camera] packet_size (default 0: negotiated, 1400 on loopback; the fake camera takes up to 16404)")
     p.add_argument("--writer-frames", type=int, default=48, help="frames per run of the writer bench (0: skip it)")
     p.add_argument("--dir", default=None, help="where the recordings go (default: a new directory in $TMPDIR)")
     p.add_argument("--keep", action="store_true", help="keep the recordings")
@@ -121,11 +123,11 @@ def main():
         config = os.path.join(workdir, serial + ".conf")
         with open(config, "w") as f:
             # The lightest processing polard has, so the recorder is what is measured.
-            f.write("[camera]\nserial = %s\nlost_after_s = 10\n"
+            f.write("[camera]\nserial = %s\nlost_after_s = 10\npacket_size = %d\n"
                     "[demosaic]\nmethod = bilinear\nthreads = 1\noverload = latest\n"
                     "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = intensity\n"
                     "[control]\nendpoint = tcp://127.0.0.1:*\n"
-                    "[record]\ndirectory = %s\nqueue_frames = %d\n" % (serial, workdir, args.queue))
+                    "[record]\ndirectory = %s\nqueue_frames = %d\n" % (serial, args.packet_size, workdir, args.queue))
         daemon = Child([args.polard, "--config", config])
         m = daemon.wait_for(r"publishing on (\S+), control on ([^\s,]+)", 60)
         if not m:
