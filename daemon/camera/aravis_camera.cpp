@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <set>
 #include <tuple>
@@ -48,6 +49,12 @@ void prepare_for(ArvCamera *camera, std::string_view feature) {
 
 // net.core.rmem_max caps the socket buffer Aravis asks for (SO_RCVBUF); a frame that does
 // not fit is lost whenever the receiver thread is late. Warned once per payload size.
+gint socket_buffer_bytes(std::uint64_t payload) {
+  constexpr std::uint64_t kFloor = 1u << 20;
+  constexpr std::uint64_t kMax = std::uint64_t(std::numeric_limits<gint>::max());
+  return gint(std::min(std::max(payload * 2, kFloor), kMax));
+}
+
 void warn_if_socket_buffer_small(std::uint64_t payload, const LogFn &log) {
   static std::mutex mutex;
   static std::set<std::uint64_t> warned;
@@ -696,9 +703,13 @@ Status AravisCamera::start_streaming(int buffers) {
   }
   stream_.reset(stream);
   if (ARV_IS_GV_STREAM(stream)) {
-    // The kernel's default socket buffer holds a fraction of a frame: most frames would
-    // time out. AUTO sizes it to the payload (capped by net.core.rmem_max).
-    g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_AUTO, nullptr);
+    // The kernel's default socket buffer holds a fraction of a frame: most frames would time
+    // out. Aravis' AUTO sizes it to one payload, which for a frame of a few packets holds
+    // fewer packets than the frame has once the kernel charges each packet's overhead (every
+    // frame incomplete: CameraSupervisorTest.FramesOfAFewPacketsStream). So: twice the
+    // payload, at least 1 MiB; the kernel caps it at net.core.rmem_max.
+    g_object_set(stream, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size",
+                 socket_buffer_bytes(payload_), nullptr);
     warn_if_socket_buffer_small(payload_, log_);
     const std::uint16_t local_port = arv_gv_stream_get_port(ARV_GV_STREAM(stream));
     Status pinned = source_port ? pin_stream_socket(local_port, info_.address, *source_port)

@@ -393,6 +393,33 @@ TEST_F(CameraSupervisorTest, StalledCameraIsTreatedAsLostAndReopened) {
   EXPECT_EQ(supervisor.status().counters.reconnects, 1u);
 }
 
+// A frame of a few packets (64x48 Mono12p: 4608 bytes, 4 packets) must stream like a large
+// one: a receive buffer sized to one payload holds fewer packets than that once the kernel
+// charges each packet's overhead, and every frame would time out.
+TEST_F(CameraSupervisorTest, FramesOfAFewPacketsStream) {
+  const std::string serial = unique_serial("CW");
+  auto camera = start_camera(serial, {"--fps", "20"});
+  REQUIRE_CAMERA(camera);
+  CameraConfig config = small_config(serial);
+  config.width = 64;
+  config.height = 48;
+  CameraSupervisor supervisor(config, options(kQuiet, 8));
+  supervisor.start();
+  FrameChecker checker;
+  RawFrame f;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(next(supervisor, f)) << "frame " << i << ", state " << camera_state_name(supervisor.state())
+                                     << ", last error " << supervisor.status().last_error;
+    EXPECT_EQ(f.geometry.width, 64);
+    EXPECT_EQ(f.geometry.height, 48);
+    EXPECT_EQ(checker.mismatch(f), "");
+  }
+  const CameraStatus st = supervisor.status();
+  EXPECT_EQ(st.counters.losses, 0u) << st.last_error;
+  EXPECT_LE(st.counters.frames_incomplete + st.counters.frames_timeout, 2u)
+      << "incomplete " << st.counters.frames_incomplete << ", timed out " << st.counters.frames_timeout;
+}
+
 TEST_F(CameraSupervisorTest, PacketLossIsCountedAndNeverDelivered) {
   const std::string serial = unique_serial("CL");
   auto camera = start_camera(serial, {"--fps", "30", "--lost-ratio", "0.01"});
