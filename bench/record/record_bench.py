@@ -73,6 +73,8 @@ def main():
     p.add_argument("--compressions", default="none,shuffle-deflate:1,deflate:1",
                    help="comma-separated (default %(default)s)")
     p.add_argument("--queue", type=int, default=32, help="[record] queue_frames (default %(default)s)")
+    p.add_argument("--method", default="superpixel",
+                   help="polard's [demosaic] method beside the recorder, 1 thread (default %(default)s)")
     p.add_argument("--packet-size", type=int, default=0,
                    help="[camera] packet_size (default 0: negotiated, 1400 on loopback; the fake camera takes up to 16404)")
     p.add_argument("--writer-frames", type=int, default=48, help="frames per run of the writer bench (0: skip it)")
@@ -122,12 +124,13 @@ def main():
             sys.exit("fake camera did not start:\n" + camera.output())
         config = os.path.join(workdir, serial + ".conf")
         with open(config, "w") as f:
-            # The lightest processing polard has, so the recorder is what is measured.
+            # Light processing beside the recorder (superpixel by default, the lightest method), so
+            # the recorder is what is measured; --method shows what a heavier one takes from it.
             f.write("[camera]\nserial = %s\nlost_after_s = 10\npacket_size = %d\n"
-                    "[demosaic]\nmethod = bilinear\nthreads = 1\noverload = latest\n"
+                    "[demosaic]\nmethod = %s\nthreads = 1\noverload = latest\n"
                     "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = intensity\n"
                     "[control]\nendpoint = tcp://127.0.0.1:*\n"
-                    "[record]\ndirectory = %s\nqueue_frames = %d\n" % (serial, args.packet_size, workdir, args.queue))
+                    "[record]\ndirectory = %s\nqueue_frames = %d\n" % (serial, args.packet_size, args.method, workdir, args.queue))
         daemon = Child([args.polard, "--config", config])
         m = daemon.wait_for(r"publishing on (\S+), control on ([^\s,]+)", 60)
         if not m:
@@ -139,8 +142,8 @@ def main():
         if not camera.wait_for(r"frames pre-rendered", 900):
             sys.exit("the fake camera never finished pre-rendering:\n" + camera.output())
         time.sleep(2)
-        print("2. live: polard's own recorder (polarctl record --on-daemon NAME --seconds %.0f --compression C)"
-              % args.seconds)
+        print("2. live: polard's own recorder (polarctl record --on-daemon NAME --seconds %.0f --compression C), "
+              "polard demosaicing with %s on 1 thread beside it" % (args.seconds, args.method))
         for c in compressions:
             r = live_run(args, control, workdir, c)
             if r:
