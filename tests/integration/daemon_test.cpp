@@ -15,6 +15,7 @@
 
 #include "child_process.h"
 #include "control_request.h"
+#include "received_frame.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
 #include "core/quality_metrics.h"
@@ -76,19 +77,7 @@ protected:
   zmq::context_t context_{1};
 };
 
-struct Received {
-  v1::FrameHeader header;
-  std::vector<zmq::message_t> parts;
-};
-
-std::optional<Received> receive(zmq::socket_t &sub) {
-  Received r;
-  if (!zmq::recv_multipart(sub, std::back_inserter(r.parts)) || r.parts.size() < 2)
-    return std::nullopt;
-  if (!r.header.ParseFromArray(r.parts[1].data(), int(r.parts[1].size())))
-    return std::nullopt;
-  return r;
-}
+using Received = test::ReceivedFrame;
 
 ImageF plane(const Received &r, int index) {
   const auto &d = r.header.planes(index);
@@ -128,7 +117,7 @@ void expect_accurate_stream(zmq::socket_t &sub, int frames, const test::ChildPro
   ASSERT_TRUE(scene.ok()) << scene.message();
   std::uint64_t last_sequence = 0;
   for (int n = 0; n < frames; ++n) {
-    auto r = receive(sub);
+    auto r = test::receive_frame(sub);
     ASSERT_TRUE(r.has_value()) << "no frame; polard said:\n" << daemon.output();
     if (last_sequence) {
       EXPECT_EQ(r->header.sequence(), last_sequence + 1) << "gap in published sequence numbers";
@@ -263,16 +252,16 @@ TEST_F(DaemonTest, ASubscriberThatStopsReadingNeitherGrowsMemoryNorSlowsOthers) 
   reader.set(zmq::sockopt::subscribe, serial + "/polar");
   reader.connect(ep.publish);
 
-  ASSERT_TRUE(receive(reader).has_value()) << daemon_->output();
+  ASSERT_TRUE(test::receive_frame(reader).has_value()) << daemon_->output();
   // Let the stalled subscriber's buffers fill, then measure.
   for (int i = 0; i < 2 * kFps; ++i)
-    ASSERT_TRUE(receive(reader).has_value()) << daemon_->output();
+    ASSERT_TRUE(test::receive_frame(reader).has_value()) << daemon_->output();
   const long rss_before = resident_kib(daemon_->pid());
   const auto start = std::chrono::steady_clock::now();
   int received = 0;
   std::uint64_t first_sequence = 0, last_sequence = 0;
   while (std::chrono::steady_clock::now() - start < 6s) {
-    auto r = receive(reader);
+    auto r = test::receive_frame(reader);
     ASSERT_TRUE(r.has_value()) << "the reading subscriber stopped getting frames:\n" << daemon_->output();
     if (!first_sequence)
       first_sequence = r->header.sequence();
@@ -314,7 +303,7 @@ TEST_F(DaemonTest, ResumesAfterTheCameraIsKilledWithoutLeaking) {
   const Endpoints ep = start_daemon(write_config(serial));
   ASSERT_FALSE(ep.publish.empty());
   zmq::socket_t sub = subscribe(ep.publish, serial);
-  ASSERT_TRUE(receive(sub).has_value()) << daemon_->output();
+  ASSERT_TRUE(test::receive_frame(sub).has_value()) << daemon_->output();
 
   const fs::path fds = "/proc/" + std::to_string(daemon_->pid()) + "/fd";
   int fds_before = -1, threads_before = -1;
@@ -328,10 +317,10 @@ TEST_F(DaemonTest, ResumesAfterTheCameraIsKilledWithoutLeaking) {
     const auto restarted = std::chrono::steady_clock::now();
     // Drain what was queued before the loss, then wait for a frame of the new camera.
     sub.set(zmq::sockopt::rcvtimeo, 200);
-    while (receive(sub)) {
+    while (test::receive_frame(sub)) {
     }
     sub.set(zmq::sockopt::rcvtimeo, 15000);
-    auto r = receive(sub);
+    auto r = test::receive_frame(sub);
     ASSERT_TRUE(r.has_value()) << "no frame after the camera came back:\n" << daemon_->output();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - restarted).count();
     EXPECT_LT(seconds, 5.0) << "publishing resumed only after " << seconds << " s";
@@ -424,7 +413,7 @@ TEST_F(DaemonTest, ASetFeatureOutlivesACameraRebootButNotARestartOfPolard) {
   Endpoints ep = start_daemon(config);
   ASSERT_FALSE(ep.publish.empty());
   zmq::socket_t sub = subscribe(ep.publish, serial);
-  auto first = receive(sub);
+  auto first = test::receive_frame(sub);
   ASSERT_TRUE(first.has_value()) << daemon_->output();
   ASSERT_FALSE(first->header.roi().reverse_x());
   const auto unreversed_dx = first->header.mosaic_phase().dx();
@@ -438,7 +427,7 @@ TEST_F(DaemonTest, ASetFeatureOutlivesACameraRebootButNotARestartOfPolard) {
   // A flip while streaming: the stream restarts and the mosaic phase follows it.
   auto wait_for_flip = [&](bool reversed) -> std::optional<Received> {
     for (int i = 0; i < 40; ++i) {
-      auto r = receive(sub);
+      auto r = test::receive_frame(sub);
       if (!r)
         return std::nullopt;
       if (r->header.roi().reverse_x() == reversed)
@@ -457,10 +446,10 @@ TEST_F(DaemonTest, ASetFeatureOutlivesACameraRebootButNotARestartOfPolard) {
   ASSERT_TRUE(wait_until_lost(ep.control)) << daemon_->output();
   start_camera(serial);
   sub.set(zmq::sockopt::rcvtimeo, 200);
-  while (receive(sub)) {
+  while (test::receive_frame(sub)) {
   }
   sub.set(zmq::sockopt::rcvtimeo, 15000);
-  auto after_reboot = receive(sub);
+  auto after_reboot = test::receive_frame(sub);
   ASSERT_TRUE(after_reboot.has_value()) << "no frame after the camera came back:\n" << daemon_->output();
   EXPECT_TRUE(after_reboot->header.roi().reverse_x()) << "the client's ReverseX was lost at the reconnect";
 
@@ -469,7 +458,7 @@ TEST_F(DaemonTest, ASetFeatureOutlivesACameraRebootButNotARestartOfPolard) {
   ep = start_daemon(config);
   ASSERT_FALSE(ep.publish.empty());
   zmq::socket_t again = subscribe(ep.publish, serial);
-  auto restarted = receive(again);
+  auto restarted = test::receive_frame(again);
   ASSERT_TRUE(restarted.has_value()) << daemon_->output();
   EXPECT_FALSE(restarted->header.roi().reverse_x()) << "a ReverseX a client set outlived polard";
   EXPECT_EQ(restarted->header.mosaic_phase().dx(), unreversed_dx);

@@ -23,6 +23,7 @@
 
 #include "child_process.h"
 #include "control_request.h"
+#include "received_frame.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
 #include "polar/v1/control.pb.h"
@@ -88,19 +89,7 @@ std::vector<Codes> write_recording(const std::string &path, std::uint64_t frames
   return all;
 }
 
-struct Received {
-  v1::FrameHeader header;
-  std::vector<zmq::message_t> parts;
-};
-
-std::optional<Received> receive(zmq::socket_t &sub) {
-  Received r;
-  if (!zmq::recv_multipart(sub, std::back_inserter(r.parts)) || r.parts.size() < 2)
-    return std::nullopt;
-  if (!r.header.ParseFromArray(r.parts[1].data(), int(r.parts[1].size())))
-    return std::nullopt;
-  return r;
-}
+using Received = test::ReceivedFrame;
 
 // The codes of the raw plane (f32, value = code / (2^bits - 1)): exact after rounding.
 std::optional<Codes> raw_codes(const Received &r) {
@@ -235,7 +224,7 @@ TEST_F(FakeCameraReplayTest, PublishesTheRecordedCodesInLoopOrder) {
   std::uint64_t last_host_ns = 0;
   std::vector<double> intervals_ms; // between frames of consecutive indices
   for (int n = 0; n < int(3 * kFrames); ++n) {
-    auto r = receive(sub);
+    auto r = test::receive_frame(sub);
     ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
     const auto index = check_frame(*r, recorded, unwrap, phase);
     ASSERT_TRUE(index);
@@ -280,7 +269,7 @@ TEST_F(FakeCameraReplayTest, AFrameIdJumpShowsTheRecordedFrameOfTheNewIndex) {
   std::optional<std::uint64_t> last;
   bool jumped = false;
   for (int n = 0; n < 16 && !(jumped && *last >= 22); ++n) {
-    auto r = receive(sub);
+    auto r = test::receive_frame(sub);
     ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
     const auto index = check_frame(*r, recorded, unwrap, MosaicPhase{});
     ASSERT_TRUE(index);
@@ -369,7 +358,7 @@ TEST_F(FakeCameraReplayTest, EveryPackingPublishesTheRecordedCodes) {
     fake_camera::FrameIndexUnwrapper unwrap;
     std::optional<std::uint64_t> last;
     for (int n = 0; n < 3; ++n) {
-      auto r = receive(sub);
+      auto r = test::receive_frame(sub);
       ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
       const auto index = check_frame(*r, recorded, unwrap, MosaicPhase{0, 1}, format, bits);
       ASSERT_TRUE(index);
@@ -420,7 +409,7 @@ TEST_F(FakeCameraReplayTest, OnceServesEachRecordedFrameThenStops) {
 
   fake_camera::FrameIndexUnwrapper unwrap;
   for (std::uint64_t f = 0; f < kFrames; ++f) {
-    auto r = receive(sub);
+    auto r = test::receive_frame(sub);
     ASSERT_TRUE(r) << "frame " << f << " did not come" << outputs();
     const auto index = check_frame(*r, recorded, unwrap, phase);
     ASSERT_TRUE(index);
@@ -428,7 +417,7 @@ TEST_F(FakeCameraReplayTest, OnceServesEachRecordedFrameThenStops) {
   }
   EXPECT_TRUE(camera_->wait_for_output("replay of " + path + " ended after 5 frames", 5s)) << camera_->output();
   sub.set(zmq::sockopt::rcvtimeo, 1500);
-  EXPECT_FALSE(receive(sub)) << "a frame after the end of a --replay-once";
+  EXPECT_FALSE(test::receive_frame(sub)) << "a frame after the end of a --replay-once";
 }
 
 class FakeCameraReplayRefusalTest : public ::testing::Test {
