@@ -27,6 +27,12 @@ polar_require_pkgconfig(USB "libusb-1.0" libusb-1.0-0-dev)
 polar_require_pkgconfig(ARAVIS "aravis-0.8>=0.8.20" libaravis-dev)
 polar_require_pkgconfig(ZMQ "libzmq>=4.3" libzmq3-dev)
 polar_require_pkgconfig(SYSTEMD "libsystemd" libsystemd-dev)
+# The web view, /metrics and /healthz (daemon/web/): libsoup 3's HTTP server; TLS through
+# GIO (glib-networking, which libsoup-3.0-0 depends on).
+polar_require_pkgconfig(SOUP "libsoup-3.0>=3.2" libsoup-3.0-dev)
+polar_require_pkgconfig(GIO "gio-2.0" libglib2.0-dev)
+# The snapshot download (/snapshot.zip): zip archives (daemon/views/zip_archive.h).
+polar_require_pkgconfig(LIBARCHIVE "libarchive>=3.6" libarchive-dev)
 
 polar_require_package(cppzmq cppzmq-dev)
 polar_require_package(Eigen3 libeigen3-dev 3.4 NO_MODULE)

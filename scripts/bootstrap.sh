@@ -14,12 +14,17 @@ packages=(
   libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler
   # service integration (libsystemd for sd_notify; systemd for systemd-analyze verify)
   libsystemd-dev systemd
+  # the web view, /metrics, /healthz (libsoup 3; TLS via glib-networking) and the snapshot zip
+  libsoup-3.0-dev glib-networking libarchive-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # Python side: subscriber client, tests (Debian's python3, /usr/bin/python3)
   python3 python3-numpy python3-zmq python3-protobuf python3-opencv
   # the polard package (client/python): recordings (h5py), its install test (venv, pip)
   python3-h5py python3-venv python3-pip
+  # the web tests: headless Chromium driven over the DevTools protocol (python3-websocket),
+  # the Prometheus text-format parser for /metrics
+  chromium python3-websocket python3-prometheus-client
   # training pipeline and its tests (docs/training.md): PyTorch on CPU, progress bars,
   # tcmalloc (glibc malloc trains several times slower here), free-licensed photos
   python3-torch python3-tqdm libtcmalloc-minimal4 mate-backgrounds lomiri-wallpapers

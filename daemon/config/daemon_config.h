@@ -87,6 +87,22 @@ struct RecordConfig {
   std::string compression = "none"; // as recording::Compression::parse accepts it
 };
 
+// [http]: the web view, /metrics and /healthz (daemon/web/, docs/web.md). Read-only.
+// A non-loopback endpoint needs TLS (tls_certificate + tls_key) and a token (token_file),
+// or [security] allow_insecure_remote = true: the same rule as for the ZeroMQ endpoints.
+struct HttpConfig {
+  std::string endpoint;          // "HOST:PORT" (PORT 0: ephemeral); empty: no HTTP server (the default)
+  std::string tls_certificate;   // PEM certificate (chain) file; set with tls_key or not at all
+  std::string tls_key;           // PEM private key; refused when readable or writable by others
+  std::string token_file;        // a file holding the bearer token (one line, >= 32 characters)
+  int max_viewers = 32;          // live streams open at once; the next one gets 503
+  double view_fps = 10;          // pictures per second per viewer, at most (0.1 .. 60)
+  int view_downscale = 0;        // view resolution: 1, 2, 4 or 8; 0: the smallest giving width <= 1280
+  int jpeg_quality = 80;         // 10 .. 100
+  int stall_timeout_s = 10;      // a viewer that takes no data for this long is disconnected (1 .. 300)
+  bool enabled() const { return !endpoint.empty(); }
+};
+
 struct DaemonConfig {
   std::string source; // file it came from, for messages
   CameraConfig camera;
@@ -96,6 +112,7 @@ struct DaemonConfig {
   ControlConfig control;
   SecurityConfig security;
   RecordConfig record;
+  HttpConfig http;
   std::string log_level = "info";
 };
 

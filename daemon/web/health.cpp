@@ -1,0 +1,1 @@
+// Being written this session (see the plan): replaced by its owner.
