@@ -287,6 +287,8 @@ void FramePipeline::publish(const std::shared_ptr<PipelineFrame> &frame) {
     rate_out_.tick(now_ns());
     latency_.add(std::uint64_t(
         std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - frame->arrival).count()));
+    if (observer_)
+      observer_->frame_published(out.header, out.source);
   }
 
   std::vector<control::Completion<control::SnapshotFrame>> waiting;

@@ -6,7 +6,8 @@
 //     -> worker pool: the FrameDemosaicer the config asks for (demosaic/frame_demosaicer.h:
 //        classical, one frame per worker; PFADN, the frame's tiles over all workers),
 //        frames overlapping, completions in frame order
-//     -> publisher thread: header, ZeroMQ publish, pending snapshots, statistics.
+//     -> publisher thread: header, ZeroMQ publish, the observer (the web view), pending
+//        snapshots, statistics.
 // At most max_in_flight frames are between intake and publisher; memory never grows. Frame
 // storage is recycled. When processing is slower than the camera ([demosaic] overload):
 //   latest (default): latest-frame-wins. The intake takes the NEWEST waiting frame and skips
@@ -38,6 +39,7 @@
 #include "demosaic/frame_demosaicer.h"
 #include "kernels/kernel_set.h"
 #include "pipeline/bounded_queue.h"
+#include "pipeline/frame_observer.h"
 #include "pipeline/latency_window.h"
 #include "polar/v1/frame.pb.h"
 #include "publish/frame_publisher.h"
@@ -82,6 +84,10 @@ public:
   ~FramePipeline(); // stop()
   FramePipeline(const FramePipeline &) = delete;
   FramePipeline &operator=(const FramePipeline &) = delete;
+
+  // Who else sees every published frame (the web view: pipeline/frame_observer.h), on the
+  // publisher thread right after each successful publish; null: nobody. Before start().
+  void set_observer(FrameObserver *observer) { observer_ = observer; }
 
   void start();
   void stop();
@@ -134,6 +140,7 @@ private:
 
   std::mutex snapshot_mutex_;
   std::vector<control::Completion<control::SnapshotFrame>> snapshots_;
+  FrameObserver *observer_ = nullptr; // set before start(), read by the publisher thread only
 
   std::atomic<bool> stopping_{false};
   std::atomic<std::int64_t> intake_heartbeat_{0}, publisher_heartbeat_{0};
