@@ -23,13 +23,11 @@ polar_layer_library(client
     handshake_monitor.cpp
     handshake_probe.cpp
     info_command.cpp
-    json_text.cpp
     key_file_choice.cpp
     keygen_command.cpp
     monitor_command.cpp
     monitor_line.cpp
     option_parser.cpp
-    preview_images.cpp
     publish_endpoint.cpp
     record_command.cpp
     record_hdf5.cpp

@@ -4,18 +4,15 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <span>
-#include <opencv2/imgcodecs.hpp>
 
 #include "commands.h"
 #include "control_client.h"
-#include "daemon_target.h"
-#include "json_text.h"
-#include "core/mosaic_io.h"
 #include "core/staged_files.h"
+#include "daemon_target.h"
 #include "option_parser.h"
-#include "preview_images.h"
 #include "security_lines.h"
+#include "views/json_text.h"
+#include "views/snapshot_files.h"
 
 namespace polarctl {
 namespace {
@@ -46,7 +43,7 @@ int status_command(Args args) {
     return 1;
   const auto &s = reply->reply.status();
   if (p.has("json")) {
-    std::cout << json_of(s);
+    std::cout << polar::views::json_of(s);
     return 0;
   }
   const auto &d = s.drops();
@@ -130,17 +127,10 @@ int snapshot_command(Args args) {
     std::cerr << "polarctl: cannot create '" << dir << "': " << ec.message() << "\n";
     return 1;
   }
-  // Every file is staged first and renamed into place only when all were written, so a
-  // failed run (a full disk, a bad plane) leaves nothing that looks like a finished snapshot.
-  polar::StagedFiles staged(dir);
-  auto stage = [&](const std::string &name, std::span<const std::uint8_t> bytes) {
-    if (auto s = staged.add(name, bytes); !s.ok()) {
-      std::cerr << "polarctl: " << s.message() << "\n";
-      return false;
-    }
-    return true;
-  };
-  polar::PolarPlanes planes;
+  // The reply's planes as the images of a snapshot (views/snapshot_files.h makes the files,
+  // the same ones the web view's /snapshot.zip holds).
+  polar::views::SnapshotImages images;
+  images.header = header;
   for (int i = 0; i < header.planes_size(); ++i) {
     const auto &d = header.planes(i);
     const auto &part = reply->planes[std::size_t(i)];
@@ -152,52 +142,40 @@ int snapshot_command(Args args) {
       return 1;
     }
     if (d.kind() == polar::v1::PLANE_KIND_RAW && d.dtype() == polar::v1::PLANE_DTYPE_U16) {
-      cv::Mat raw(h, w, CV_16UC1, const_cast<void *>(part.data()));
-      std::vector<std::uint8_t> png;
-      if (!cv::imencode(".png", raw, png)) {
-        std::cerr << "polarctl: could not encode " << dir << "/raw.png\n";
-        return 1;
-      }
-      if (!stage("raw.png", png))
-        return 1;
+      polar::ImageU16 codes(w, h);
+      std::memcpy(codes.data(), part.data(), part.size());
+      images.raw_codes = std::move(codes);
       continue;
     }
     if (d.dtype() != polar::v1::PLANE_DTYPE_F32)
       continue;
-    polar::ImageF plane(w, h);
-    std::memcpy(plane.data(), part.data(), part.size());
-    const char *name = nullptr;
+    polar::ImageF *plane = nullptr;
     switch (d.kind()) {
-    case polar::v1::PLANE_KIND_INTENSITY: name = "intensity"; planes.s0 = plane; break;
-    case polar::v1::PLANE_KIND_AOLP: name = "aolp"; planes.aolp = plane; break;
-    case polar::v1::PLANE_KIND_DOLP: name = "dolp"; planes.dolp = plane; break;
-    case polar::v1::PLANE_KIND_S1: name = "s1"; planes.s1 = plane; break;
-    case polar::v1::PLANE_KIND_S2: name = "s2"; planes.s2 = plane; break;
+    case polar::v1::PLANE_KIND_INTENSITY: plane = &images.planes.s0; break;
+    case polar::v1::PLANE_KIND_AOLP: plane = &images.planes.aolp; break;
+    case polar::v1::PLANE_KIND_DOLP: plane = &images.planes.dolp; break;
+    case polar::v1::PLANE_KIND_S1: plane = &images.planes.s1; break;
+    case polar::v1::PLANE_KIND_S2: plane = &images.planes.s2; break;
     default: break;
     }
-    if (!name)
+    if (!plane)
       continue;
-    auto tiff = polar::encode_float_tiff(plane);
-    if (!tiff.ok()) {
-      std::cerr << "polarctl: could not write '" << dir << "/" << name << ".tiff': " << tiff.message() << "\n";
-      return 1;
-    }
-    if (!stage(std::string(name) + ".tiff", *tiff))
-      return 1;
+    plane->resize(w, h);
+    std::memcpy(plane->data(), part.data(), part.size());
   }
-  if (!planes.s0.empty() && !planes.aolp.empty() && !planes.dolp.empty()) {
-    auto previews = encode_previews(planes);
-    if (!previews.ok()) {
-      std::cerr << "polarctl: " << previews.message() << "\n";
-      return 1;
-    }
-    for (const auto &[name, bytes] : *previews)
-      if (!stage(name, bytes))
-        return 1;
-  }
-  const std::string metadata = json_of(header);
-  if (!stage("metadata.json", std::span(reinterpret_cast<const std::uint8_t *>(metadata.data()), metadata.size())))
+  auto files = polar::views::snapshot_files(images);
+  if (!files.ok()) {
+    std::cerr << "polarctl: snapshot: " << files.message() << "\n";
     return 1;
+  }
+  // Every file is staged first and renamed into place only when all were written, so a
+  // failed run (a full disk, a bad plane) leaves nothing that looks like a finished snapshot.
+  polar::StagedFiles staged(dir);
+  for (const auto &[name, bytes] : *files)
+    if (auto s = staged.add(name, bytes); !s.ok()) {
+      std::cerr << "polarctl: " << s.message() << "\n";
+      return 1;
+    }
   if (auto s = staged.commit(); !s.ok()) {
     std::cerr << "polarctl: " << s.message() << "\n";
     return 1;

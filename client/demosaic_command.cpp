@@ -21,7 +21,7 @@
 #include "demosaic/demosaic_factory.h"
 #include "kernels/kernel_set.h"
 #include "option_parser.h"
-#include "preview_images.h"
+#include "views/preview_images.h"
 
 namespace polarctl {
 namespace {
@@ -240,7 +240,7 @@ int demosaic_command(Args args) {
       return fail(s.message());
   }
   if (!p.has("no-previews")) {
-    auto previews = encode_previews(planes);
+    auto previews = polar::views::encode_previews(planes);
     if (!previews.ok())
       return fail(previews.message());
     for (const auto &[name, bytes] : *previews)

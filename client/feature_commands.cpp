@@ -7,7 +7,7 @@
 #include "control_client.h"
 #include "daemon_target.h"
 #include "feature_value.h"
-#include "json_text.h"
+#include "views/json_text.h"
 
 namespace polarctl {
 namespace {
@@ -39,7 +39,7 @@ int get_command(Args args) {
   if (!reply)
     return 1;
   if (p.has("json")) {
-    std::cout << json_of(reply->reply.get_feature());
+    std::cout << polar::views::json_of(reply->reply.get_feature());
     return 0;
   }
   for (const auto &f : reply->reply.get_feature().features())
@@ -78,7 +78,7 @@ int set_command(Args args) {
   if (!reply)
     return 1;
   if (p.has("json"))
-    std::cout << json_of(reply->reply.set_feature());
+    std::cout << polar::views::json_of(reply->reply.set_feature());
   else
     std::cout << feature_line(reply->reply.set_feature().feature()) << "\n";
   return 0;

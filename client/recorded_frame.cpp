@@ -12,7 +12,7 @@
 #include "core/staged_files.h"
 
 #include "frame_subscriber.h"
-#include "json_text.h"
+#include "views/json_text.h"
 
 namespace polarctl {
 namespace {
@@ -146,7 +146,7 @@ polar::Status write_recorded_frame(const std::string &dir, const std::string &na
   std::ostringstream meta;
   meta << "{\n  \"bits\": " << raw.bits << ",\n  \"phase\": \"" << header.mosaic_phase().dx() << ","
        << header.mosaic_phase().dy() << "\",\n  \"topic\": " << json_string(topic)
-       << ",\n  \"header\": " << json_of(header, true) << "\n}\n";
+       << ",\n  \"header\": " << polar::views::json_of(header, true) << "\n}\n";
   const std::string text = meta.str();
   // Both files appear together or not at all, each complete (core/staged_files.h): a full
   // disk during a recording leaves no truncated mosaic.png that looks like a frame.

@@ -4,7 +4,7 @@
 
 #include "commands.h"
 #include "daemon_target.h"
-#include "json_text.h"
+#include "views/json_text.h"
 
 namespace polarctl {
 
@@ -32,7 +32,7 @@ int reload_command(Args args) {
     return 1;
   const auto &r = reply->reply.reload_config();
   if (p.has("json")) {
-    std::cout << json_of(r);
+    std::cout << polar::views::json_of(r);
     return 0;
   }
   std::cout << (r.applied() ? "reloaded" : "dry run: nothing applied") << "; ";

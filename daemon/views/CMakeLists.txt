@@ -5,6 +5,7 @@ polar_layer_library(views
     json_text.cpp
     preview_images.cpp
     snapshot_files.cpp
+    view_colours.cpp
     view_pictures.cpp
     zip_archive.cpp
   LIBS polar_proto opencv_core opencv_imgcodecs opencv_imgproc PkgConfig::LIBARCHIVE)
