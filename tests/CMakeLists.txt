@@ -47,7 +47,8 @@ add_dependencies(polar_unit_tests ${POLAR_UNIT_TEST_TARGETS} polar-synth)
 
 file(GLOB POLAR_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
 foreach(t ${POLAR_INTEGRATION_TESTS})
-  polar_add_gtest(${t} LABEL integration LIBS polar_camera polar_model_import polar_scene polar_recording polar_test_support cppzmq)
+  polar_add_gtest(${t} LABEL integration LIBS polar_camera polar_model_import polar_scene polar_recording polar_test_support cppzmq
+                  PkgConfig::SOUP)
 endforeach()
 
 # Fault injection (tests/faults/): hostile packets, clients and files against real processes,

@@ -42,6 +42,9 @@ const std::map<std::string, std::set<std::string>> &schema() {
       {"log", {"level"}},
       {"security", {"server_secret_key", "authorized_keys", "allow_insecure_remote"}},
       {"record", {"directory", "queue_frames", "compression"}},
+      {"http",
+       {"endpoint", "tls_certificate", "tls_key", "token_file", "max_viewers", "view_fps", "view_downscale",
+        "jpeg_quality", "stall_timeout_s"}},
   };
   return s;
 }
@@ -232,6 +235,34 @@ std::string endpoint_syntax_error(const std::string &e) {
   return "not a ZeroMQ endpoint polard can bind (tcp://, ipc://, inproc://)";
 }
 
+// The syntax of [http] endpoint, "HOST:PORT": HOST an IPv4 address, a host name or a
+// bracketed IPv6 address ("[::1]"), PORT decimal in [0, 65535] (0: an ephemeral port).
+// Whether HOST resolves to an address of this machine is check_daemon_environment()'s.
+// Empty when valid, else what is wrong.
+std::string http_endpoint_syntax_error(const std::string &e) {
+  if (e.find("://") != std::string::npos)
+    return "no scheme: HOST:PORT only (TLS is [http] tls_certificate's)";
+  const auto colon = e.rfind(':');
+  if (colon == std::string::npos)
+    return "no port";
+  const std::string host = e.substr(0, colon), port = e.substr(colon + 1);
+  if (host.empty())
+    return "no host (0.0.0.0 for every IPv4 address)";
+  const bool bracketed = host.size() > 2 && host.front() == '[' && host.back() == ']';
+  if (!bracketed && host.find(':') != std::string::npos)
+    return "an IPv6 address goes in brackets: [::1]:8080";
+  const std::string name = bracketed ? host.substr(1, host.size() - 2) : host;
+  if (!std::all_of(name.begin(), name.end(), [&](char ch) {
+        return std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '-' || (bracketed && ch == ':');
+      }))
+    return "host '" + host + "' is not an address or a host name";
+  unsigned n = 0;
+  const auto [ptr, ec] = std::from_chars(port.data(), port.data() + port.size(), n, 10);
+  if (port.empty() || ec != std::errc() || ptr != port.data() + port.size() || n > 65535)
+    return "port '" + port + "' is not a decimal number in [0, 65535]";
+  return "";
+}
+
 // The text before GLib reads it: NUL bytes (GLib's strings end at the first, so a NUL in a
 // value cuts it short) and duplicate groups and keys (GLib silently merges groups and keeps
 // a key's last value). Lines are read as GLib reads them: leading blanks skipped, '#'
@@ -322,6 +353,15 @@ bool ipv4_loopback(std::string_view host) {
 
 } // namespace
 
+bool http_endpoint_is_loopback(std::string_view endpoint) {
+  // The same hosts as for ZeroMQ, but not "lo": an HTTP host is an address or a name.
+  const auto colon = endpoint.rfind(':');
+  const std::string_view host = colon == std::string_view::npos ? endpoint : endpoint.substr(0, colon);
+  return !endpoint.empty() && host != "lo" && endpoint_is_loopback("tcp://" + std::string(endpoint));
+}
+
+bool http_secured(const HttpConfig &http) { return !http.tls_certificate.empty() && !http.token_file.empty(); }
+
 bool endpoint_is_loopback(std::string_view endpoint) {
   if (endpoint.substr(0, 6) == "ipc://" || endpoint.substr(0, 9) == "inproc://")
     return true;
@@ -338,11 +378,27 @@ std::optional<std::pair<std::string, std::string>> first_remote_endpoint(const D
       return std::make_pair(std::string("publish"), e);
   if (!endpoint_is_loopback(config.control.endpoint))
     return std::make_pair(std::string("control"), config.control.endpoint);
+  if (config.http.enabled() && !http_endpoint_is_loopback(config.http.endpoint))
+    return std::make_pair(std::string("http"), config.http.endpoint);
+  return std::nullopt;
+}
+
+std::optional<std::pair<std::string, std::string>> first_unprotected_endpoint(const DaemonConfig &config) {
+  if (!config.security.curve()) {
+    for (const auto &e : config.publish.endpoints)
+      if (!endpoint_is_loopback(e))
+        return std::make_pair(std::string("publish"), e);
+    if (!endpoint_is_loopback(config.control.endpoint))
+      return std::make_pair(std::string("control"), config.control.endpoint);
+  }
+  // CURVE does not cover HTTP: its own TLS and token do.
+  if (config.http.enabled() && !http_endpoint_is_loopback(config.http.endpoint) && !http_secured(config.http))
+    return std::make_pair(std::string("http"), config.http.endpoint);
   return std::nullopt;
 }
 
 bool insecure_remote(const DaemonConfig &config) {
-  return !config.security.curve() && config.security.allow_insecure_remote && first_remote_endpoint(config);
+  return config.security.allow_insecure_remote && first_unprotected_endpoint(config).has_value();
 }
 
 const std::vector<std::string> &known_plane_names() {
@@ -512,6 +568,41 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
       r.fail("record", "compression", *v, "one of none, deflate, deflate:N, shuffle-deflate, shuffle-deflate:N (N 1..9)");
   }
 
+  // [http]: the text's part; the files, the host and the non-loopback rule are
+  // check_daemon_environment()'s (config/config_checks.h).
+  auto &http = c.http;
+  r.string("http", "endpoint", http.endpoint);
+  if (auto v = r.raw("http", "endpoint"); v && v->empty())
+    r.fail("http", "endpoint", "", "HOST:PORT, e.g. 127.0.0.1:8080 (leave the key out for no HTTP server)");
+  if (!http.endpoint.empty())
+    if (const std::string why = http_endpoint_syntax_error(http.endpoint); !why.empty())
+      r.fail("http", "endpoint", http.endpoint, "HOST:PORT such as 127.0.0.1:8080 (" + why + ")");
+  r.string("http", "tls_certificate", http.tls_certificate);
+  r.string("http", "tls_key", http.tls_key);
+  r.string("http", "token_file", http.token_file);
+  r.integer("http", "max_viewers", http.max_viewers, 1, 256);
+  r.real("http", "view_fps", http.view_fps, 0.1, 60.0);
+  r.integer("http", "view_downscale", http.view_downscale, 0, 8);
+  if (http.view_downscale != 0 && http.view_downscale != 1 && http.view_downscale != 2 && http.view_downscale != 4 &&
+      http.view_downscale != 8)
+    r.fail("http", "view_downscale", std::to_string(http.view_downscale),
+           "0 (the smallest giving a width <= 1280), 1, 2, 4 or 8");
+  r.integer("http", "jpeg_quality", http.jpeg_quality, 10, 100);
+  r.integer("http", "stall_timeout_s", http.stall_timeout_s, 1, 300);
+  if (http.tls_certificate.empty() != http.tls_key.empty())
+    r.set_error(source + ": [http] " +
+                (http.tls_certificate.empty() ? "tls_key is set without tls_certificate"
+                                              : "tls_certificate is set without tls_key") +
+                ": set both (a PEM certificate and its private key) to serve HTTPS, or neither");
+  for (const auto &[key, v] : {std::pair<const char *, const std::string *>{"tls_certificate", &http.tls_certificate},
+                                {"tls_key", &http.tls_key},
+                                {"token_file", &http.token_file}})
+    if (!v->empty() && v->front() != '/')
+      r.fail("http", key, *v, "an absolute file path (starting with '/')");
+  if (http.endpoint.empty() && (!http.tls_certificate.empty() || !http.token_file.empty()))
+    r.set_error(source + ": [http] tls_certificate, tls_key and token_file need [http] endpoint (HOST:PORT): "
+                         "without it polard serves no HTTP");
+
   if (!r.error().empty())
     return Status::error(r.error());
   return c;
@@ -598,6 +689,18 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
     add("record", "directory", c.record.directory);
   add("record", "queue_frames", std::to_string(c.record.queue_frames));
   add("record", "compression", c.record.compression);
+  const auto &h = c.http;
+  if (h.enabled()) {
+    add("http", "endpoint", h.endpoint);
+    if (!h.tls_certificate.empty()) add("http", "tls_certificate", h.tls_certificate);
+    if (!h.tls_key.empty()) add("http", "tls_key", h.tls_key);
+    if (!h.token_file.empty()) add("http", "token_file", h.token_file);
+    add("http", "max_viewers", std::to_string(h.max_viewers));
+    add("http", "view_fps", num(h.view_fps));
+    add("http", "view_downscale", std::to_string(h.view_downscale));
+    add("http", "jpeg_quality", std::to_string(h.jpeg_quality));
+    add("http", "stall_timeout_s", std::to_string(h.stall_timeout_s));
+  }
   std::stable_sort(out.begin(), out.end(), [](const ConfigEntry &a, const ConfigEntry &b) {
     return a.section != b.section ? a.section < b.section : a.key < b.key;
   });

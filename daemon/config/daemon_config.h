@@ -147,11 +147,19 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &config);
 // "127.1" too), ::1 (also "[::1]"), "localhost" or "lo" (the loopback interface). '*',
 // 0.0.0.0, any other interface name or address is non-loopback, and so is anything else.
 bool endpoint_is_loopback(std::string_view endpoint);
-// The first endpoint of [publish], then [control], that is not loopback: its group
-// ("publish" or "control") and the endpoint.
+// Whether an [http] endpoint ("HOST:PORT") is reachable only from this machine: the hosts
+// endpoint_is_loopback() accepts ("127.0.0.1", "127.1", "localhost", "::1", "[::1]"), not "lo".
+bool http_endpoint_is_loopback(std::string_view endpoint);
+// Whether [http] serves TLS with a token (what a non-loopback HTTP endpoint needs).
+bool http_secured(const HttpConfig &http);
+// The first endpoint of [publish], then [control], then [http] that is not loopback: its
+// group ("publish", "control" or "http") and the endpoint.
 std::optional<std::pair<std::string, std::string>> first_remote_endpoint(const DaemonConfig &config);
-// Whether the config serves a non-loopback endpoint without CURVE because
-// allow_insecure_remote = true: polard then warns at every start and status says so.
+// The first non-loopback endpoint without its protection: a [publish] or [control] one
+// without CURVE, an [http] one without TLS and a token (http_secured()).
+std::optional<std::pair<std::string, std::string>> first_unprotected_endpoint(const DaemonConfig &config);
+// Whether the config serves such an endpoint because allow_insecure_remote = true: polard
+// then warns at every start and status says so.
 bool insecure_remote(const DaemonConfig &config);
 
 // The accepted plane names, in wire order.

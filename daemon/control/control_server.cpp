@@ -203,6 +203,8 @@ ControlServer::~ControlServer() {
   zmq_socket_monitor(impl_->socket.handle(), nullptr, 0); // before the monitor's reader goes
 }
 
+void ControlServer::fill_stats(v1::ControlStats &stats) const { impl_->fill_control_stats(stats); }
+
 ControlServerCounters ControlServer::counters() const {
   ControlServerCounters c;
   c.requests = impl_->n_requests.load(std::memory_order_relaxed);

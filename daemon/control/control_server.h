@@ -106,6 +106,9 @@ public:
   // As bound: tcp://127.0.0.1:* comes back with its port.
   const std::string &endpoint() const { return endpoint_; }
   ControlServerCounters counters() const; // any thread
+  // StatusReply.control as the status request fills it (any thread): for status read
+  // elsewhere (the web endpoint's /metrics and /api/status).
+  void fill_stats(v1::ControlStats &stats) const;
 
 private:
   struct Impl;

@@ -74,11 +74,15 @@ v1::Feature wire_feature(const std::string &name, const camera::FeatureValue &va
 Daemon::Daemon(DaemonConfig config) : config_(std::move(config)), started_(Clock::now()) {}
 
 Daemon::~Daemon() {
+  if (web_)
+    web_->stop(); // no more status calls from the web thread
   control_.reset(); // no more handler calls
   if (recording_)
     recording_->shutdown();
   if (pipeline_)
     pipeline_->stop();
+  web_stats_ = nullptr;
+  web_.reset(); // after the pipeline: it no longer shows it frames
   if (camera_)
     camera_->stop();
 }
@@ -102,14 +106,16 @@ std::string with_prefix(const std::string &prefix, const std::string &message) {
 }
 
 // "[publish] endpoint=tcp://*:5555 and [control] endpoint=tcp://0.0.0.0:5556": the endpoints
-// other machines can reach.
+// other machines can reach without their protection (CURVE; for [http] TLS and a token).
 std::string remote_endpoints(const DaemonConfig &c) {
   std::vector<std::string> remote;
   for (const auto &e : c.publish.endpoints)
-    if (!endpoint_is_loopback(e))
+    if (!c.security.curve() && !endpoint_is_loopback(e))
       remote.push_back("[publish] endpoint=" + e);
-  if (!endpoint_is_loopback(c.control.endpoint))
+  if (!c.security.curve() && !endpoint_is_loopback(c.control.endpoint))
     remote.push_back("[control] endpoint=" + c.control.endpoint);
+  if (c.http.enabled() && !http_endpoint_is_loopback(c.http.endpoint) && !http_secured(c.http))
+    remote.push_back("[http] endpoint=" + c.http.endpoint);
   std::string text;
   for (std::size_t i = 0; i < remote.size(); ++i)
     text += (i == 0 ? "" : i + 1 == remote.size() ? " and " : ", ") + remote[i];
@@ -195,7 +201,27 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
   if (!control.ok())
     return Status::error(with_prefix("[control]", control.message()));
   d->control_ = std::move(*control);
+
+  // [http] last: its thread may read status at once, and all of it exists by now. It is
+  // still before the camera starts (run()), so a bind error fails start without it.
+  if (c.http.enabled()) {
+    auto web = web::WebServer::create(c, d->web_status_);
+    if (!web.ok())
+      return Status::error(with_prefix("[http]", web.message()));
+    d->web_ = std::move(*web);
+    d->web_stats_ = d->web_.get();
+    d->pipeline_->set_observer(&d->web_->frame_observer());
+  }
   return d;
+}
+
+std::string Daemon::web_endpoint() const { return web_ ? web_->endpoint() : std::string(); }
+
+v1::StatusReply Daemon::WebStatus::status() {
+  v1::StatusReply r = daemon_.status();
+  daemon_.control_->fill_stats(*r.mutable_control());
+  r.mutable_control()->set_snapshots_waited(daemon_.snapshots_waited_.load());
+  return r;
 }
 
 const std::string &Daemon::publish_endpoint() const { return publisher_->endpoints().front(); }
@@ -225,6 +251,7 @@ int Daemon::run() {
                               "reach them can read every frame and change the camera (README, 'Remote access')");
   log_info("polard", "serving camera " + c.camera.serial + ": publishing on " + publish_endpoint() +
                          ", control on " + control_endpoint() +
+                         (web_ ? ", web on " + web_->endpoint() : std::string()) +
                          (authenticator_ ? " (CURVE, " + std::to_string(authenticator_->key_count()) + " authorised keys)"
                                          : std::string()) +
                          ", demosaic " + c.demosaic.method + " (" +
@@ -263,9 +290,13 @@ int Daemon::run() {
     }
   }
   systemd_.stopping();
+  if (web_)
+    web_->stop(); // its thread reads status, which needs the control server
   control_.reset();
   recording_->shutdown(); // the queued frames written and the file closed before the camera stops
   pipeline_->stop();
+  web_stats_ = nullptr;
+  web_.reset(); // the pipeline no longer shows it frames
   camera_->stop();
   log_info("polard", "stopped");
   return 0;
@@ -346,10 +377,12 @@ v1::StatusReply Daemon::status() {
   for (const auto &t : publisher_->topics())
     r.add_topics(t);
   // The control server adds its own counters to these.
-  r.mutable_control()->set_snapshots_waited(snapshots_waited_);
+  r.mutable_control()->set_snapshots_waited(snapshots_waited_.load());
   fill_security_stats(*r.mutable_security());
   if (auto recording = recording_->status())
     *r.mutable_recording() = std::move(*recording);
+  if (auto *web = web_stats_.load())
+    web->fill_stats(*r.mutable_http());
   return r;
 }
 
@@ -357,7 +390,7 @@ void Daemon::fill_security_stats(v1::SecurityStats &stats) const {
   stats.set_mechanism(authenticator_ ? "curve" : "null");
   {
     std::lock_guard lock(config_mutex_);
-    stats.set_insecure_remote(!authenticator_ && insecure_remote(config_));
+    stats.set_insecure_remote(insecure_remote(config_));
   }
   if (authenticator_) {
     const auto n = authenticator_->counters();

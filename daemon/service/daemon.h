@@ -11,6 +11,7 @@
 // Threads: the caller's thread runs run() — signals (SIGTERM/SIGINT stop, SIGHUP reload),
 // sd_notify STATUS= and WATCHDOG=1 (only while the pipeline threads check in); the camera
 // supervisor, pipeline and control server have their own (see their headers).
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -27,6 +28,7 @@
 #include "publish/frame_publisher.h"
 #include "security/zap_authenticator.h"
 #include "service/systemd_notifier.h"
+#include "web/web_server.h"
 
 namespace polar {
 
@@ -46,6 +48,8 @@ public:
 
   const std::string &publish_endpoint() const;
   const std::string &control_endpoint() const;
+  // "http://HOST:PORT" (or https) as bound; empty without [http].
+  std::string web_endpoint() const;
 
   // ControlHandler (control server thread).
   v1::StatusReply status() override;
@@ -66,6 +70,16 @@ private:
   v1::ConfigSummary config_summary(const DaemonConfig &config) const;
   v1::ReloadConfigReply reload(bool dry_run, std::string &error);
   void fill_security_stats(v1::SecurityStats &stats) const;
+  // What the web endpoint reads: status() with the control server's counters, as the
+  // status request gets it (the web thread calls it).
+  class WebStatus final : public web::WebSource {
+  public:
+    explicit WebStatus(Daemon &daemon) : daemon_(daemon) {}
+    v1::StatusReply status() override;
+
+  private:
+    Daemon &daemon_;
+  };
 
   mutable std::mutex config_mutex_;
   DaemonConfig config_;
@@ -81,8 +95,14 @@ private:
   std::unique_ptr<FramePipeline> pipeline_;
   std::unique_ptr<FrameRecording> recording_; // on camera_'s frame tap; ends before the camera stops
   std::unique_ptr<control::ControlServer> control_;
+  // [http]: created last (its thread reads status at once) and stopped first; destroyed
+  // after the pipeline stopped (the pipeline shows it frames: frame_observer()).
+  WebStatus web_status_{*this};
+  std::unique_ptr<web::WebServer> web_;
+  // web_ for status(), which the control and web threads call while create() sets web_.
+  std::atomic<web::WebServer *> web_stats_{nullptr};
   SystemdNotifier systemd_;
-  std::uint64_t snapshots_waited_ = 0; // control server thread only
+  std::atomic<std::uint64_t> snapshots_waited_{0}; // counted on the control server thread, read by status
 };
 
 } // namespace polar

@@ -51,7 +51,7 @@ std::unique_ptr<ChildProcess> start_polard(const std::string &config, DaemonEndp
     error = "no endpoints in polard's output:\n" + daemon->output();
     return nullptr;
   }
-  endpoints = {*publish, *control};
+  endpoints = {*publish, *control, word_after(daemon->output(), "web on ").value_or("")};
   return daemon;
 }
 

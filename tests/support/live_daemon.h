@@ -25,10 +25,12 @@ std::unique_ptr<ChildProcess> start_fake_camera(const std::string &serial, const
 
 struct DaemonEndpoints {
   std::string publish, control;
+  std::string http; // "http://HOST:PORT" or "https://...", as bound; empty without [http]
 };
 
 // Starts polard --config `config` and reads the bound endpoints from its start-up line
-// ("publishing on EP, control on EP, ..."). nullptr (and `error`) if that line never came.
+// ("publishing on EP, control on EP[, web on URL], ..."). nullptr (and `error`) if that
+// line never came.
 std::unique_ptr<ChildProcess> start_polard(const std::string &config, DaemonEndpoints &endpoints, std::string &error);
 
 } // namespace polar::test
