@@ -1,6 +1,8 @@
 #pragma once
 // Percentiles of the most recent latencies (a fixed ring, so memory is bounded and
-// status reflects the last few seconds of frames, not the whole uptime).
+// status reflects the last few seconds of frames, not the whole uptime), and, since start,
+// a histogram of every latency with fixed bounds (the same for every polard, so that
+// Prometheus can aggregate a fleet: /metrics, docs/web.md).
 #include <algorithm>
 #include <array>
 #include <cstddef>
@@ -9,6 +11,10 @@
 #include <vector>
 
 namespace polar {
+
+// Upper bounds of the histogram's buckets, ms. Never change them: a fleet's histograms
+// only add up while every polard uses the same bounds.
+inline constexpr std::array<double, 12> kLatencyBucketsMs = {1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000};
 
 class LatencyWindow {
 public:
@@ -19,20 +25,38 @@ public:
     ring_[next_] = ns;
     next_ = (next_ + 1) % kCapacity;
     count_ = std::min(count_ + 1, kCapacity);
+    // One bucket per value (the first bound it is within); summary() makes them cumulative.
+    for (std::size_t i = 0; i < kLatencyBucketsMs.size(); ++i)
+      if (double(ns) <= kLatencyBucketsMs[i] * 1e6) {
+        ++buckets_[i];
+        break;
+      }
+    ++total_;
+    sum_ns_ += ns;
   }
 
   struct Summary {
     std::uint64_t p50 = 0, p90 = 0, p99 = 0, max = 0;
-    std::size_t samples = 0;
+    std::size_t samples = 0; // in the recent window
+    // Since start: buckets[i] counts the values <= kLatencyBucketsMs[i] (cumulative, as
+    // Prometheus counts them); values above the last bound are in `count` only.
+    std::array<std::uint64_t, kLatencyBucketsMs.size()> buckets{};
+    std::uint64_t count = 0;
+    std::uint64_t sum_ns = 0;
   };
 
   Summary summary() const {
     std::vector<std::uint64_t> v;
+    Summary s;
     {
       std::lock_guard lock(mutex_);
       v.assign(ring_.begin(), ring_.begin() + std::ptrdiff_t(count_));
+      std::uint64_t below = 0;
+      for (std::size_t i = 0; i < buckets_.size(); ++i)
+        s.buckets[i] = below += buckets_[i];
+      s.count = total_;
+      s.sum_ns = sum_ns_;
     }
-    Summary s;
     s.samples = v.size();
     if (v.empty())
       return s;
@@ -50,6 +74,9 @@ private:
   std::array<std::uint64_t, kCapacity> ring_{};
   std::size_t next_ = 0;
   std::size_t count_ = 0;
+  std::array<std::uint64_t, kLatencyBucketsMs.size()> buckets_{}; // not cumulative
+  std::uint64_t total_ = 0;
+  std::uint64_t sum_ns_ = 0;
 };
 
 // Events per second over a sliding window of recent event times.

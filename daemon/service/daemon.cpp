@@ -363,6 +363,12 @@ v1::StatusReply Daemon::status() {
     to.set_p99_ns(from.p99);
     to.set_max_ns(from.max);
     to.set_samples(std::uint32_t(from.samples));
+    for (std::size_t i = 0; i < kLatencyBucketsMs.size(); ++i) {
+      to.add_bucket_upper_ms(kLatencyBucketsMs[i]);
+      to.add_bucket_counts(from.buckets[i]);
+    }
+    to.set_count(from.count);
+    to.set_sum_ns(from.sum_ns);
   };
   fill_latency(pipe.latency, *r.mutable_latency());
   fill_latency(pipe.processing, *r.mutable_processing());
