@@ -1,1 +1,354 @@
-// Being written this session (see the plan): replaced by its owner.
+#include "web/view_tap.h"
+
+#include <pthread.h>
+
+#include <cstring>
+
+#include "core/log.h"
+#include "publish/plane_encoding.h"
+#include "views/zip_archive.h"
+
+namespace polar::web {
+namespace {
+
+constexpr int kMaxViewWidth = 1280;
+
+std::size_t index_of(views::View view) { return std::size_t(view); }
+
+// Logs the first failure and every 100th after it, so that a bad frame cannot flood the log.
+void warn_rarely(std::atomic<std::uint64_t> &count, const std::string &message) {
+  const auto n = ++count;
+  if (n == 1 || n % 100 == 0)
+    log_warning("http", message + " (" + std::to_string(n) + " so far)");
+}
+std::atomic<std::uint64_t> view_failures{0}, encode_failures{0};
+
+} // namespace
+
+int view_downscale_for(int configured, int width) {
+  if (configured > 0)
+    return configured;
+  for (int f : {1, 2, 4})
+    if ((width + f - 1) / f <= kMaxViewWidth)
+      return f;
+  return 8;
+}
+
+Result<ViewFrame> make_view_frame(const v1::FrameHeader &header, const PolarPlanes &planes, int factor) {
+  for (const auto &[plane, name] : {std::pair{&planes.s0, "intensity"}, {&planes.aolp, "aolp"}, {&planes.dolp, "dolp"}})
+    if (plane->empty() || plane->width() != planes.s0.width() || plane->height() != planes.s0.height())
+      return Status::error(std::string("view frame: the ") + name + " plane is missing or not the intensity's size");
+  ViewFrame out;
+  out.header = header;
+  out.factor = factor;
+  out.full_width = planes.s0.width();
+  out.full_height = planes.s0.height();
+  out.made = std::chrono::steady_clock::now();
+  if (factor == 1) {
+    out.planes.s0 = planes.s0;
+    out.planes.aolp = planes.aolp;
+    out.planes.dolp = planes.dolp;
+    return out;
+  }
+  auto small = publish::downscale_planes(planes, factor);
+  if (!small)
+    return small.status();
+  out.planes = std::move(small).value();
+  return out;
+}
+
+ViewTap::ViewTap(const HttpConfig &config, HttpCounters &counters, PictureSink sink)
+    : config_(config), counters_(counters), sink_(std::move(sink)), rate_(config.view_fps) {
+  encoder_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "polar-http-enc");
+    encoder_loop();
+  });
+  snapshotter_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "polar-http-zip");
+    snapshot_loop();
+  });
+}
+
+ViewTap::~ViewTap() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_encoder_.notify_all();
+  {
+    std::lock_guard lock(snapshot_mutex_);
+    snapshot_stopping_ = true;
+  }
+  wake_snapshot_.notify_all();
+  encoder_.join();
+  snapshotter_.join();
+}
+
+void ViewTap::add_viewer(views::View view) {
+  ++viewers_[index_of(view)];
+  ++total_viewers_;
+}
+
+void ViewTap::remove_viewer(views::View view) {
+  --viewers_[index_of(view)];
+  --total_viewers_;
+}
+
+std::shared_ptr<const ViewFrame> ViewTap::latest() const {
+  std::lock_guard lock(mutex_);
+  return latest_;
+}
+
+bool ViewTap::request_frame(Clock::time_point deadline, FrameDone done) {
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_ || frame_requests_.size() >= kMaxFrameRequests)
+      return false;
+    frame_requests_.push_back({deadline, std::move(done)});
+    frame_wanted_ = true;
+  }
+  wake_encoder_.notify_one(); // its next wake-up may now be this deadline
+  return true;
+}
+
+bool ViewTap::request_snapshot(Clock::time_point deadline, SnapshotDone done) {
+  {
+    std::lock_guard lock(snapshot_mutex_);
+    if (snapshot_stopping_ || snapshot_state_ != SnapshotState::Idle)
+      return false;
+    snapshot_state_ = SnapshotState::Waiting;
+    snapshot_deadline_ = deadline;
+    snapshot_done_ = std::move(done);
+    snapshot_wanted_ = true;
+  }
+  wake_snapshot_.notify_one();
+  return true;
+}
+
+void ViewTap::frame_published(const v1::FrameHeader &header, const publish::PlaneSource &source) {
+  if (snapshot_wanted_.load(std::memory_order_relaxed))
+    capture_snapshot(header, source);
+  const bool frame_wanted = frame_wanted_.load();
+  if ((total_viewers_.load() <= 0 && !frame_wanted) || encoder_busy_.load() || !source.planes)
+    return;
+  const auto now = Clock::now();
+  // A pending /api/pixel takes the next frame; pictures come at most view_fps.
+  if (!frame_wanted && !rate_.ready(now))
+    return;
+  rate_.take(now);
+  const int factor = view_downscale_for(config_.view_downscale, source.planes->width());
+  auto frame = make_view_frame(header, *source.planes, factor);
+  if (!frame) {
+    warn_rarely(view_failures, "frame " + std::to_string(header.frame_id()) + " not shown: " + frame.message());
+    return;
+  }
+  encoder_busy_ = true;
+  {
+    std::lock_guard lock(mutex_);
+    waiting_ = std::make_shared<const ViewFrame>(std::move(frame).value());
+  }
+  wake_encoder_.notify_one();
+}
+
+void ViewTap::encoder_loop() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    const auto now = Clock::now();
+    // Requests past their deadline get no frame.
+    std::vector<FrameRequest> expired;
+    std::erase_if(frame_requests_, [&](FrameRequest &r) {
+      if (r.deadline > now)
+        return false;
+      expired.push_back(std::move(r));
+      return true;
+    });
+    if (frame_requests_.empty())
+      frame_wanted_ = false;
+    if (!expired.empty()) {
+      lock.unlock();
+      for (auto &r : expired)
+        r.done(nullptr);
+      lock.lock();
+      continue;
+    }
+    if (stopping_)
+      break;
+    if (!waiting_) {
+      if (frame_requests_.empty()) {
+        wake_encoder_.wait(lock);
+      } else {
+        auto next = frame_requests_.front().deadline;
+        for (const auto &r : frame_requests_)
+          next = std::min(next, r.deadline);
+        wake_encoder_.wait_until(lock, next);
+      }
+      continue;
+    }
+    std::shared_ptr<const ViewFrame> frame = std::move(waiting_);
+    waiting_.reset();
+    latest_ = frame;
+    std::vector<FrameRequest> answered;
+    answered.swap(frame_requests_);
+    frame_wanted_ = false;
+    lock.unlock();
+    for (auto &r : answered)
+      r.done(frame);
+    for (views::View view : views::kAllViews) {
+      if (viewers_[index_of(view)].load() <= 0)
+        continue;
+      auto jpeg = views::encode_view_jpeg(frame->planes, view, config_.jpeg_quality);
+      if (!jpeg) {
+        warn_rarely(encode_failures, std::string("the ") + views::view_name(view) + " picture of frame " +
+                                         std::to_string(frame->header.frame_id()) + " not encoded: " + jpeg.message());
+        continue;
+      }
+      ++counters_.pictures_encoded;
+      auto picture = std::make_shared<ViewPicture>();
+      picture->view = view;
+      picture->frame_id = frame->header.frame_id();
+      picture->jpeg = std::make_shared<const std::vector<std::uint8_t>>(std::move(jpeg).value());
+      sink_(std::move(picture));
+    }
+    encoder_busy_ = false;
+    lock.lock();
+  }
+  // Stopping: whoever still waits hears that no frame comes.
+  std::vector<FrameRequest> left;
+  left.swap(frame_requests_);
+  lock.unlock();
+  for (auto &r : left)
+    r.done(nullptr);
+}
+
+void ViewTap::capture_snapshot(const v1::FrameHeader &header, const publish::PlaneSource &source) {
+  {
+    std::lock_guard lock(snapshot_mutex_);
+    if (snapshot_state_ != SnapshotState::Waiting)
+      return;
+    snapshot_state_ = SnapshotState::Capturing;
+    snapshot_wanted_ = false;
+  }
+  // The copy is made outside the lock: the web thread asking for a snapshot never waits on it.
+  // As polarctl snapshot gets them (control/completion.cpp): RAW as U16 sensor codes, the
+  // other planes F32, at full resolution, described in the header.
+  views::SnapshotImages images;
+  images.header = header;
+  images.header.set_decimation(1);
+  images.header.clear_planes();
+  const PolarPlanes *planes = source.planes.get();
+  for (v1::PlaneKind kind : {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY, v1::PLANE_KIND_AOLP, v1::PLANE_KIND_DOLP,
+                             v1::PLANE_KIND_S1, v1::PLANE_KIND_S2}) {
+    const ImageF *plane = nullptr;
+    switch (kind) {
+    case v1::PLANE_KIND_RAW: plane = source.raw.get(); break;
+    case v1::PLANE_KIND_INTENSITY: plane = planes ? &planes->s0 : nullptr; break;
+    case v1::PLANE_KIND_AOLP: plane = planes ? &planes->aolp : nullptr; break;
+    case v1::PLANE_KIND_DOLP: plane = planes ? &planes->dolp : nullptr; break;
+    case v1::PLANE_KIND_S1: plane = planes ? &planes->s1 : nullptr; break;
+    case v1::PLANE_KIND_S2: plane = planes ? &planes->s2 : nullptr; break;
+    default: break;
+    }
+    if (!plane || plane->empty())
+      continue; // absent planes are absent from the snapshot, as in snapshot_files()
+    const bool raw = kind == v1::PLANE_KIND_RAW;
+    auto encoded = publish::encode_plane(source, kind, raw ? PlaneDtype::U16 : PlaneDtype::F32);
+    if (!encoded)
+      continue;
+    *images.header.add_planes() = encoded->descriptor;
+    if (raw) {
+      images.raw_codes.emplace(plane->width(), plane->height());
+      std::memcpy(images.raw_codes->data(), encoded->data, std::min(encoded->bytes, images.raw_codes->bytes()));
+      continue;
+    }
+    ImageF *to = kind == v1::PLANE_KIND_INTENSITY ? &images.planes.s0
+                 : kind == v1::PLANE_KIND_AOLP    ? &images.planes.aolp
+                 : kind == v1::PLANE_KIND_DOLP    ? &images.planes.dolp
+                 : kind == v1::PLANE_KIND_S1      ? &images.planes.s1
+                                                  : &images.planes.s2;
+    *to = *plane;
+  }
+  {
+    std::lock_guard lock(snapshot_mutex_);
+    snapshot_images_ = std::move(images);
+    snapshot_state_ = SnapshotState::Captured;
+  }
+  wake_snapshot_.notify_one();
+}
+
+namespace {
+
+SnapshotOutcome make_snapshot(const views::SnapshotImages &images) {
+  SnapshotOutcome out;
+  const std::string serial = images.header.camera_serial().empty() ? "camera" : images.header.camera_serial();
+  const std::string folder = "polard-" + serial + "-" + std::to_string(images.header.frame_id());
+  auto files = views::snapshot_files(images);
+  if (!files) {
+    out.error = files.message();
+    return out;
+  }
+  auto zip = views::zip_archive(*files, folder);
+  if (!zip) {
+    out.error = zip.message();
+    return out;
+  }
+  out.kind = SnapshotOutcome::Kind::Made;
+  out.file_name = folder + ".zip";
+  out.zip = std::move(zip).value();
+  return out;
+}
+
+} // namespace
+
+void ViewTap::snapshot_loop() {
+  std::unique_lock lock(snapshot_mutex_);
+  for (;;) {
+    if (snapshot_stopping_) {
+      // A capture in progress finishes into the void; the request hears that none comes.
+      if (snapshot_state_ != SnapshotState::Idle && snapshot_done_) {
+        auto done = std::move(snapshot_done_);
+        snapshot_done_ = nullptr;
+        snapshot_wanted_ = false;
+        lock.unlock();
+        done({SnapshotOutcome::Kind::NoFrame, {}, {}, "polard is stopping"});
+        lock.lock();
+      }
+      // Wait for a capture in progress to land, so that the publisher thread never writes
+      // into a destroyed tap (the pipeline is stopped before the web server anyway).
+      if (snapshot_state_ == SnapshotState::Capturing) {
+        wake_snapshot_.wait(lock);
+        continue;
+      }
+      return;
+    }
+    if (snapshot_state_ == SnapshotState::Waiting) {
+      if (Clock::now() >= snapshot_deadline_) {
+        snapshot_state_ = SnapshotState::Idle;
+        snapshot_wanted_ = false;
+        auto done = std::move(snapshot_done_);
+        snapshot_done_ = nullptr;
+        lock.unlock();
+        done({SnapshotOutcome::Kind::NoFrame, {}, {}, "no frame was published in time"});
+        lock.lock();
+        continue;
+      }
+      wake_snapshot_.wait_until(lock, snapshot_deadline_);
+      continue;
+    }
+    if (snapshot_state_ == SnapshotState::Captured) {
+      views::SnapshotImages images = std::move(*snapshot_images_);
+      snapshot_images_.reset();
+      snapshot_state_ = SnapshotState::Making;
+      auto done = std::move(snapshot_done_);
+      snapshot_done_ = nullptr;
+      lock.unlock();
+      SnapshotOutcome outcome = make_snapshot(images);
+      done(std::move(outcome));
+      lock.lock();
+      snapshot_state_ = SnapshotState::Idle;
+      continue;
+    }
+    wake_snapshot_.wait(lock);
+  }
+}
+
+} // namespace polar::web
