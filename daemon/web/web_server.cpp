@@ -7,6 +7,7 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <pthread.h>
@@ -213,11 +214,16 @@ Result<std::unique_ptr<WebServer>> WebServer::create(const DaemonConfig &config,
   d.max_connections = http.max_viewers + kSpareConnections;
 
   // The server, its listener and every connection's sources belong to the web thread's
-  // context: created with it as the thread-default, then run only by that thread.
+  // context: created with it as the thread-default here (which acquires it: it is released
+  // before the web thread starts), then run only by that thread.
   g_main_context_push_thread_default(d.context.get());
   struct PopContext {
     GMainContext *c;
-    ~PopContext() { g_main_context_pop_thread_default(c); }
+    void pop() {
+      if (c)
+        g_main_context_pop_thread_default(std::exchange(c, nullptr));
+    }
+    ~PopContext() { pop(); }
   } pop{d.context.get()};
 
   d.server.reset(SOUP_SERVER(soup_server_new("server-header", "polard", "tls-certificate", d.access.certificate(),
@@ -285,6 +291,7 @@ Result<std::unique_ptr<WebServer>> WebServer::create(const DaemonConfig &config,
   }
   d.endpoint = std::string(d.access.tls() ? "https://" : "http://") + host_text + ":" + std::to_string(bound_port);
 
+  pop.pop();
   d.thread = std::thread([&d] {
     pthread_setname_np(pthread_self(), "polar-http");
     g_main_context_push_thread_default(d.context.get());
