@@ -63,6 +63,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fake-camera/CMakeLists.txt)
   add_subdirectory(fake-camera)
 endif()
 
+# Python tests of the outside interfaces against real processes (tests/python/).
+add_subdirectory(python)
+
 # The layering (cmake/PolarLayers.cmake, docs/architecture.md): no include crosses a layer
 # upward; and the checks themselves catch an upward include and an upward link.
 add_test(NAME architecture.layers
