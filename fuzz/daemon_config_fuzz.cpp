@@ -36,6 +36,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
   require(config->record.directory.empty() || config->record.directory.front() == '/');
   require(config->record.queue_frames >= 1 && config->record.queue_frames <= 256);
   require(polar::recording::Compression::parse(config->record.compression).ok());
+  // [http]: a HOST:PORT endpoint, TLS files set together, the values in their ranges.
+  const auto &http = config->http;
+  require(http.endpoint.empty() || http.endpoint.rfind(':') != std::string::npos);
+  require(http.tls_certificate.empty() == http.tls_key.empty());
+  require(http.enabled() || (http.tls_certificate.empty() && http.token_file.empty()));
+  require(http.max_viewers >= 1 && http.max_viewers <= 256);
+  require(http.view_fps >= 0.1 && http.view_fps <= 60);
+  require(http.jpeg_quality >= 10 && http.jpeg_quality <= 100);
+  require(http.stall_timeout_s >= 1 && http.stall_timeout_s <= 300);
   // The listing status shows and a reload diffs: every key once, sorted.
   const auto entries = polar::config_entries(*config);
   for (std::size_t i = 1; i < entries.size(); ++i)
