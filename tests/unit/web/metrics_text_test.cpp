@@ -93,9 +93,11 @@ TEST(MetricsText, EveryDropCounterIsACause) {
   const auto status = full_status();
   const auto m = parse_metrics(metrics_text(status));
   const auto *d = v1::DropCounters::descriptor();
-  ASSERT_EQ(d->field_count(), 10) << "a new drop cause: check that it is a uint64 (it appears by reflection)";
+  ASSERT_GE(d->field_count(), 10);
   for (int i = 0; i < d->field_count(); ++i) {
     const auto *f = d->field(i);
+    // metrics_text finds the causes by reflection, the uint64 fields only.
+    ASSERT_EQ(f->cpp_type(), google::protobuf::FieldDescriptor::CPPTYPE_UINT64) << f->name() << " is not a uint64";
     const auto v = m.value("polard_frames_dropped_total", {{"cause", f->name()}});
     ASSERT_TRUE(v) << f->name();
     EXPECT_EQ(*v, std::to_string(status.drops().GetReflection()->GetUInt64(status.drops(), f))) << f->name();
