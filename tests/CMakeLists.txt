@@ -63,6 +63,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fake-camera/CMakeLists.txt)
   add_subdirectory(fake-camera)
 endif()
 
+# The live page in headless Chromium (label integration; python3 drives it over DevTools).
+add_subdirectory(browser)
+
 # Python tests of the outside interfaces against real processes (tests/python/).
 add_subdirectory(python)
 
