@@ -158,7 +158,7 @@ TEST(ViewTapTest, PicturesOfViewedViewsAtMostViewFps) {
 TEST(ViewTapTest, AFrameRequestGetsTheNextFrameOrNullAtItsDeadline) {
   HttpCounters counters;
   Pictures pictures;
-  ViewTap tap(config(10, 2), counters, pictures.sink());
+  // Declared before the tap: its destructor answers what is still pending.
   std::mutex m;
   std::condition_variable cv;
   std::vector<std::shared_ptr<const ViewFrame>> answers;
@@ -169,6 +169,7 @@ TEST(ViewTapTest, AFrameRequestGetsTheNextFrameOrNullAtItsDeadline) {
     ++answered;
     cv.notify_all();
   };
+  ViewTap tap(config(10, 2), counters, pictures.sink());
   ASSERT_TRUE(tap.request_frame(Clock::now() + 200ms, done));
   {
     std::unique_lock lock(m);
@@ -197,7 +198,6 @@ TEST(ViewTapTest, AFrameRequestGetsTheNextFrameOrNullAtItsDeadline) {
 TEST(ViewTapTest, SnapshotOfTheNextFrameOneAtATime) {
   HttpCounters counters;
   Pictures pictures;
-  ViewTap tap(config(), counters, pictures.sink());
   std::mutex m;
   std::condition_variable cv;
   std::vector<SnapshotOutcome> outcomes;
@@ -206,6 +206,7 @@ TEST(ViewTapTest, SnapshotOfTheNextFrameOneAtATime) {
     outcomes.push_back(std::move(o));
     cv.notify_all();
   };
+  ViewTap tap(config(), counters, pictures.sink());
   ASSERT_TRUE(tap.request_snapshot(Clock::now() + 5s, done));
   EXPECT_FALSE(tap.request_snapshot(Clock::now() + 5s, done)) << "a second one while the first waits";
   auto f = make_frame(64, 48, 9);
