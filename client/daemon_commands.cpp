@@ -84,6 +84,13 @@ int status_command(Args args) {
     std::cout << "topic       " << t << " on " << s.config().publish_endpoint() << "\n";
   for (const auto &line : security_lines(s.security()))
     std::cout << line << "\n";
+  if (s.has_http()) { // [http]: the web view, /metrics, /healthz (docs/web.md)
+    const auto &h = s.http();
+    std::cout << "web         " << h.endpoint() << (h.tls() ? " (TLS" : " (no TLS")
+              << (h.token_required() ? ", token)" : ", no token)") << ", " << h.viewers() << " viewers of "
+              << h.max_viewers() << ", " << h.requests() << " requests, " << h.requests_denied() << " denied, "
+              << h.requests_rejected() << " rejected\n";
+  }
   return 0;
 }
 

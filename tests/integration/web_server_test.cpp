@@ -4,6 +4,7 @@
 // has its content type, every refusal has its status and its count in StatusReply.http,
 // the token is required by header or query, HTTPS serves a certificate made here (openssl
 // CLI), and the non-loopback rule refuses at start naming the key.
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -220,6 +221,11 @@ TEST_F(WebServerTest, HealthFollowsTheCameraMetricsHasItsTypeAndRefusalsAreCount
   EXPECT_EQ(st.http().requests_denied(), 0u);
   EXPECT_GE(st.http().requests_rejected(), 6u) << "404, 405 x2, 400 x2, 413";
   EXPECT_GT(st.http().bytes_sent(), metrics.body.size());
+  test::ChildProcess polarctl({binary("client/polarctl"), "status", "--endpoint", ep.control});
+  EXPECT_EQ(polarctl.stop(0, 20s).value_or(-1), 0) << polarctl.output();
+  EXPECT_NE(polarctl.output().find("web         " + ep.http + " (no TLS, no token), 0 viewers of 32, "),
+            std::string::npos)
+      << polarctl.output();
   // /metrics reads the same status: its http counters are there too.
   EXPECT_NE(http(ep.http + "/metrics").body.find("polard_http_requests"), std::string::npos)
       << "the http counters in /metrics (W3's names)";
@@ -303,6 +309,26 @@ TEST_F(WebServerTest, ServesHttpsWithTheConfiguredCertificate) {
   EXPECT_TRUE(st.http().tls());
   EXPECT_TRUE(st.http().token_required());
   EXPECT_EQ(st.http().endpoint(), ep.http);
+}
+
+TEST_F(WebServerTest, AReloadSaysThatHttpChangesWaitForARestart) {
+  const std::string serial = test::unique_serial("PW", "L");
+  start_camera(serial);
+  const std::string config = write_config(serial, "[http]\nendpoint = 127.0.0.1:0\n");
+  const auto ep = start_daemon(config);
+  ASSERT_TRUE(daemon_);
+  std::ofstream(config, std::ios::app) << "view_fps = 2\n";
+  v1::Request request;
+  request.set_request_id(7);
+  request.mutable_reload_config();
+  const auto reply = test::ask_control(context_, ep.control, request);
+  ASSERT_TRUE(reply.has_reload_config()) << reply.DebugString();
+  const auto &r = reply.reload_config();
+  EXPECT_NE(std::find(r.changed_keys().begin(), r.changed_keys().end(), "http.view_fps"), r.changed_keys().end())
+      << r.DebugString();
+  ASSERT_GE(r.warnings_size(), 1) << r.DebugString();
+  EXPECT_NE(r.warnings(0).find("take effect at the next start of polard"), std::string::npos) << r.warnings(0);
+  EXPECT_DOUBLE_EQ(status(ep.control).http().view_fps(), 10.0) << "the running server keeps its limits";
 }
 
 TEST_F(WebServerTest, ANonLoopbackEndpointNeedsTlsAndATokenOrTheInsecureFlag) {
