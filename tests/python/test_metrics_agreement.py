@@ -5,7 +5,8 @@ polar-fake-camera and polard with [http] on an ephemeral port, as real processes
 check reads the status, then /metrics, then the status again: a counter in /metrics lies
 between the two statuses' values (it may have moved in between), a figure that does not
 move while streaming is equal. The text is parsed by Prometheus' own Python parser
-(python3-prometheus-client). Then the camera goes away: /metrics says lost, /healthz 503.
+(python3-prometheus-client). A recording polard makes itself (record --on-daemon) shows in
+/metrics as in status. Then the camera goes away: /metrics says lost, /healthz 503.
 
 Run by CTest (tests/python/CMakeLists.txt) as /usr/bin/python3 with POLAR_BUILD_DIR set;
 by hand: POLAR_BUILD_DIR=build /usr/bin/python3 tests/python/test_metrics_agreement.py
@@ -119,7 +120,8 @@ class MetricsAgreementTest(unittest.TestCase):
         config.write_text("[camera]\nserial = %s\nlost_after_s = 1\n[demosaic]\nmethod = bilinear\nthreads = 2\n"
                           "[publish]\nendpoint = tcp://127.0.0.1:*\n"
                           "[control]\nendpoint = tcp://127.0.0.1:*\n"
-                          "[http]\nendpoint = 127.0.0.1:0\n" % cls.serial)
+                          "[record]\ndirectory = %s\n"
+                          "[http]\nendpoint = 127.0.0.1:0\n" % (cls.serial, cls.tmp.name))
         cls.daemon = Process([str(BUILD / "daemon/polard"), "--config", str(config)],
                              os.path.join(cls.tmp.name, "polard.log"))
         cls.processes.append(cls.daemon)
@@ -283,7 +285,28 @@ class MetricsAgreementTest(unittest.TestCase):
         self.assertIn("streaming since", body)
         self.assertEqual(body.strip().count("\n"), 0, "one line")
 
-    def test_7_camera_gone(self):
+    def test_7_recording_agrees_with_status(self):
+        r = subprocess.run([str(BUILD / "client/polarctl"), "record", "--on-daemon", "metrics.h5", "--frames", "5",
+                            "--endpoint", self.control], capture_output=True, text=True, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        deadline = time.monotonic() + 30
+        while self.status().get("recording", {}).get("active") and time.monotonic() < deadline:
+            time.sleep(0.2)
+        before, m, after, _ = self.scrape()
+        rec = before["recording"]
+        self.assertFalse(rec.get("active", False), "the recording did not end in 30 s")
+        self.assertEqual(self.value(m["polard_recording_active"]), 0)
+        # An ended recording's figures do not move: equal.
+        for key, family in (("frames_written", "polard_recording_frames_written"),
+                            ("frames_lost", "polard_recording_frames_lost"),
+                            ("bytes_written", "polard_recording_written_bytes"),
+                            ("queue_capacity", "polard_recording_queue_capacity")):
+            self.assertEqual(self.value(m[family]), as_int(rec, key), key)
+        self.assertEqual(self.value(m["polard_recording_frames_written"]), 5)
+        self.assertAlmostEqual(self.value(m["polard_recording_duration_seconds"]), as_float(rec, "seconds"))
+        self.assertAlmostEqual(self.value(m["polard_recording_write_median_seconds"]), as_float(rec, "write_ms_p50") / 1e3)
+
+    def test_8_camera_gone(self):
         self.camera.close()
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
