@@ -60,3 +60,13 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/polar-record-bench
      FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 add_custom_target(polar-record-bench SOURCES record/record_bench.py)
 add_dependencies(polar-record-bench polard polar-fake-camera polarctl polar-record-writer-bench)
+
+# The web view's viewers (bench/web/): fake camera + polard at the demo's settings with [http]
+# on, 0 against 20 /stream.mjpg viewers (fps, drops by cause, polard's CPU, side by side with
+# the ratio, medians over rounds), then a viewer that stops reading (dropped, polard's RSS).
+# A script; build/bench/polar-web-bench runs it on this tree. bench/web/README.md.
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/polar-web-bench
+     CONTENT "#!/bin/sh\nexec /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/web/web_bench.py --build-dir ${PROJECT_BINARY_DIR} \"$@\"\n"
+     FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+add_custom_target(polar-web-bench SOURCES web/web_bench.py)
+add_dependencies(polar-web-bench polard polar-fake-camera polarctl)
