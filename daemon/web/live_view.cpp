@@ -77,17 +77,18 @@ public:
   PendingReply &operator=(const PendingReply &) = delete;
 
   SoupServerMessage *message() const { return message_; }
-  // On the web thread; `body` is taken.
-  void answer(guint status, const char *content_type, GBytes *body) {
+  // On the web thread; `body` is taken. False when the client is gone.
+  bool answer(guint status, const char *content_type, GBytes *body) {
     if (finished_) {
       g_bytes_unref(body);
-      return;
+      return false;
     }
     respond(message_, status, content_type, body);
     soup_server_message_unpause(message_);
+    return true;
   }
   void answer_text(guint status, const std::string &text) {
-    answer(status, "text/plain; charset=utf-8", string_bytes(text + "\n"));
+    (void)answer(status, "text/plain; charset=utf-8", string_bytes(text + "\n"));
   }
 
 private:
@@ -246,7 +247,7 @@ void LiveView::Impl::serve_pixel(SoupServerMessage *m, const Query &q) {
                              ",\"view_y\":" + std::to_string(vy) + ",\"s0\":" + number(f->planes.s0.at(vx, vy)) +
                              ",\"aolp_deg\":" + number(f->planes.aolp.at(vx, vy) * 180.0 / std::numbers::pi) +
                              ",\"dolp\":" + number(f->planes.dolp.at(vx, vy)) + "}";
-    reply->answer(SOUP_STATUS_OK, "application/json", string_bytes(json));
+    (void)reply->answer(SOUP_STATUS_OK, "application/json", string_bytes(json));
   };
   auto latest = tap.latest();
   if (latest && Clock::now() - latest->made < kPixelFresh) {
@@ -272,8 +273,9 @@ void LiveView::Impl::serve_snapshot(SoupServerMessage *m) {
         auto *headers = soup_server_message_get_response_headers(reply->message());
         const std::string disposition = "attachment; filename=\"" + outcome.file_name + "\"";
         soup_message_headers_replace(headers, "Content-Disposition", disposition.c_str());
-        ++counters.snapshots;
-        return reply->answer(SOUP_STATUS_OK, "application/zip", owned_bytes(std::move(outcome.zip)));
+        if (reply->answer(SOUP_STATUS_OK, "application/zip", owned_bytes(std::move(outcome.zip))))
+          ++counters.snapshots;
+        return;
       }
       case SnapshotOutcome::Kind::NoFrame:
         return reply->answer_text(SOUP_STATUS_GATEWAY_TIMEOUT, "no snapshot: " + outcome.error + " (within " +

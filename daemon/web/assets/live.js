@@ -72,6 +72,9 @@
     image.dataset.view = view;
   }
   select.addEventListener('change', () => chooseView(select.value));
+  // A stream that ends (polard restarted, or this tab was too slow and was disconnected)
+  // is opened again after a pause.
+  image.addEventListener('error', () => setTimeout(() => chooseView(select.value), 2000));
 
   // --- status once a second --------------------------------------------------------------
   const stateNames = {
