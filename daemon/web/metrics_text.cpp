@@ -1,5 +1,6 @@
 #include "web/metrics_text.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <string_view>
@@ -7,7 +8,7 @@
 #include <vector>
 
 #include <google/protobuf/descriptor.h>
-#include <google/protobuf/reflection.h>
+#include <google/protobuf/message.h>
 
 namespace polar::web {
 namespace {
