@@ -93,7 +93,7 @@ struct WebServer::Impl {
   std::thread thread;
   std::atomic<bool> stopping{false};
   bool stopped = false;
-  std::atomic<int> connections{0}; // requests started and neither finished nor aborted
+  std::atomic<int> connections{0}; // messages started and not yet finalized (one per open connection)
   int max_connections = 0;
   std::mutex routes_mutex;
   std::map<std::string, Handler> exact;                   // "/metrics"
@@ -172,7 +172,12 @@ struct WebServer::Impl {
   }
 
   void request_started(SoupServerMessage *message) {
+    // Counted until the message is finalized: libsoup emits neither request-finished nor
+    // request-aborted for a connection closed before it sent a request line.
     connections.fetch_add(1);
+    g_object_weak_ref(
+        G_OBJECT(message), +[](gpointer self, GObject *) { static_cast<Impl *>(self)->connections.fetch_sub(1); },
+        this);
     // libsoup 3.2 has no idle or read timeout of its own: the socket's timeout makes a
     // read or write that waits longer fail (G_IO_ERROR_TIMED_OUT), which closes the
     // connection. A paused message (a stream between pictures) does not wait on the socket.
@@ -183,7 +188,6 @@ struct WebServer::Impl {
                      }),
                      this);
   }
-  void request_ended() { connections.fetch_sub(1); }
 
   void serve_metrics(SoupServerMessage *message) {
     respond_text(message, SOUP_STATUS_OK, kMetricsContentType, metrics_text(source->status()), counters);
@@ -197,7 +201,14 @@ struct WebServer::Impl {
 
 WebServer::WebServer() : impl_(std::make_unique<Impl>()) {}
 
-WebServer::~WebServer() { stop(); }
+WebServer::~WebServer() {
+  stop();
+  // The live view after the web thread (its handlers ran there) and after the pipeline
+  // stopped showing it frames (the daemon destroys the server after stopping the pipeline);
+  // the server last, while the counters its messages' finalizers touch still exist.
+  impl_->live_view.reset();
+  impl_->server.reset();
+}
 
 Result<std::unique_ptr<WebServer>> WebServer::create(const DaemonConfig &config, WebSource &source) {
   const HttpConfig &http = config.http;
@@ -244,11 +255,6 @@ Result<std::unique_ptr<WebServer>> WebServer::create(const DaemonConfig &config,
                      static_cast<Impl *>(self)->request_started(m);
                    }),
                    &d);
-  for (const char *ended : {"request-finished", "request-aborted"})
-    g_signal_connect(d.server.get(), ended, G_CALLBACK(+[](SoupServer *, SoupServerMessage *, gpointer self) {
-                       static_cast<Impl *>(self)->request_ended();
-                     }),
-                     &d);
 
   web->add("/metrics", [&d](SoupServerMessage *m, const std::string &, const Query &) { d.serve_metrics(m); });
   web->add("/healthz", [&d](SoupServerMessage *m, const std::string &, const Query &) { d.serve_health(m); });
@@ -322,9 +328,8 @@ void WebServer::stop() {
     d.thread.join();
   }
   // Sources still attached (queued calls, a part's timers) are destroyed with the context,
-  // without running.
-  d.live_view.reset();
-  d.server.reset();
+  // without running. The live view stays until the destructor: the pipeline may still show
+  // it frames until it stops.
 }
 
 const std::string &WebServer::endpoint() const { return impl_->endpoint; }

@@ -25,7 +25,7 @@ public:
   // rule; errors name the key and the value), binds, and starts the web thread. `source`
   // must outlive the server.
   static Result<std::unique_ptr<WebServer>> create(const DaemonConfig &config, WebSource &source);
-  ~WebServer() override; // stop()
+  ~WebServer() override; // stop(), then the live view: destroy it after the pipeline stopped showing it frames
   WebServer(const WebServer &) = delete;
   WebServer &operator=(const WebServer &) = delete;
 

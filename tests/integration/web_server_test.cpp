@@ -17,7 +17,11 @@
 #include <thread>
 #include <zmq.hpp>
 
+#include <arpa/inet.h>
 #include <libsoup/soup.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include "child_process.h"
 #include "control_request.h"
@@ -309,6 +313,63 @@ TEST_F(WebServerTest, ServesHttpsWithTheConfiguredCertificate) {
   EXPECT_TRUE(st.http().tls());
   EXPECT_TRUE(st.http().token_required());
   EXPECT_EQ(st.http().endpoint(), ep.http);
+}
+
+// A plain TCP connection to 127.0.0.1:port that sends nothing.
+struct IdleConnection {
+  explicit IdleConnection(int port) : fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0)) {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(std::uint16_t(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected = fd >= 0 && ::connect(fd, reinterpret_cast<sockaddr *>(&a), sizeof a) == 0;
+  }
+  ~IdleConnection() {
+    if (fd >= 0)
+      ::close(fd);
+  }
+  IdleConnection(const IdleConnection &) = delete;
+  IdleConnection &operator=(const IdleConnection &) = delete;
+  int fd;
+  bool connected = false;
+};
+
+TEST_F(WebServerTest, ConnectionsAreBoundedAndSilentOnesAreClosed) {
+  // No camera needed: /metrics answers from status whatever the camera does.
+  const auto ep = start_daemon(write_config(test::unique_serial("PW", "C"),
+                                            "[http]\nendpoint = 127.0.0.1:0\nmax_viewers = 1\nstall_timeout_s = 1\n"));
+  ASSERT_TRUE(daemon_);
+  const int port = std::stoi(ep.http.substr(ep.http.rfind(':') + 1));
+
+  // A connection that never sends a request is closed after stall_timeout_s + 5 s.
+  {
+    IdleConnection idle(port);
+    ASSERT_TRUE(idle.connected);
+    const timeval wait{15, 0};
+    ::setsockopt(idle.fd, SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
+    const auto start = std::chrono::steady_clock::now();
+    char byte = 0;
+    EXPECT_EQ(::recv(idle.fd, &byte, 1, 0), 0) << "closed by polard, not a timeout here";
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_GT(seconds, 4.0);
+    EXPECT_LT(seconds, 10.0);
+  }
+
+  // max_viewers + 32 = 33 connections at most: the 41st gets 503 at once.
+  {
+    std::vector<std::unique_ptr<IdleConnection>> held;
+    for (int i = 0; i < 40; ++i) {
+      held.push_back(std::make_unique<IdleConnection>(port));
+      ASSERT_TRUE(held.back()->connected);
+    }
+    std::this_thread::sleep_for(500ms);
+    const auto refused = http(ep.http + "/metrics");
+    EXPECT_EQ(refused.status, 503u) << describe(refused);
+    EXPECT_NE(refused.body.find("too many connections (33 at most"), std::string::npos) << refused.body;
+  }
+  // ... and once they are gone, requests are served again.
+  const auto served = wait_for(ep.http + "/metrics", 200, 5s);
+  EXPECT_EQ(served.status, 200u) << describe(served);
 }
 
 TEST_F(WebServerTest, AReloadSaysThatHttpChangesWaitForARestart) {
