@@ -17,6 +17,7 @@
 #include "publish/protobuf_log.h"
 #include "security/security_files.h"
 #include "service/daemon.h"
+#include "web/access_policy.h"
 
 namespace {
 
@@ -32,7 +33,7 @@ constexpr const char *kUsage =
     "  --config-dir DIR   directory of per-serial config files (default /etc/polard)\n"
     "  --check-config     validate the config and exit (0 = valid): every check start-up makes\n"
     "                     short of opening the camera (keys and values, serial, endpoint hosts,\n"
-    "                     ipc directories, the PFADN model file)\n"
+    "                     ipc directories, the PFADN model file, [http]'s host, TLS files and token)\n"
     "  --check-ports      with --check-config: also check that the tcp ports are free\n"
     "  --log-level LEVEL  debug | info | warning | error (overrides [log] level)\n"
     "  --version          print the version\n";
@@ -119,6 +120,13 @@ int main(int argc, char **argv) {
     std::cerr << "polard: " << config_file << ": " << security.message() << "\n";
     return 1;
   }
+  // [http]: the token and the certificate with its key loaded as the web server loads them
+  // at start (web/access_policy.h), so --check-config also refuses a key GLib cannot read.
+  if (config->http.enabled())
+    if (auto access = polar::web::AccessPolicy::load(*config); !access.ok()) {
+      std::cerr << "polard: " << config_file << ": " << access.message() << "\n";
+      return 1;
+    }
   // A reduced [demosaic] precision this CPU or build cannot run fails here, for
   // --check-config too, naming why (kernels/kernel_set.h, with_precision); the pipeline's
   // factory refuses it the same way on a reload.

@@ -289,6 +289,15 @@ TEST_F(WebServerTest, ServesHttpsWithTheConfiguredCertificate) {
   fs::permissions(key, fs::perms::owner_read | fs::perms::owner_write);
   const fs::path token = private_file("http.token", token_);
   const std::string serial = test::unique_serial("PW", "S");
+  // --check-config loads the pair as a start does: PEM framing around garbage is refused.
+  const fs::path broken = private_file("broken.key", "-----BEGIN PRIVATE KEY-----\nAAAA\n-----END PRIVATE KEY-----\n");
+  test::ChildProcess check({binary("daemon/polard"), "--check-config", "--config",
+                            write_config(serial, "[http]\nendpoint = 127.0.0.1:0\ntls_certificate = " + cert.string() +
+                                                     "\ntls_key = " + broken.string() + "\n")});
+  EXPECT_EQ(check.stop(0, 20s).value_or(0), 1) << check.output();
+  EXPECT_NE(check.output().find("[http] tls_certificate = '" + cert.string() + "', tls_key = '" + broken.string()),
+            std::string::npos)
+      << check.output();
   start_camera(serial);
   const auto ep = start_daemon(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\ntls_certificate = " +
                                                         cert.string() + "\ntls_key = " + key.string() +
