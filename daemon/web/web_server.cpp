@@ -36,18 +36,17 @@ constexpr int kSpareConnections = 32;
 // Where the early handler leaves the decoded query (without `token`) for the handler.
 constexpr const char *kQueryKey = "polar-query";
 
-void respond_text(SoupServerMessage *message, guint status, const char *content_type, const std::string &body,
-                  HttpCounters &counters) {
+// Body bytes are counted as they are written (request_started: "wrote-body-data").
+void respond_text(SoupServerMessage *message, guint status, const char *content_type, const std::string &body) {
   soup_server_message_set_status(message, status, nullptr);
   soup_server_message_set_response(message, content_type, SOUP_MEMORY_COPY, body.data(), body.size());
-  (void)counters; // body bytes are counted as written ("wrote-body-data")
 }
 
 // A refusal before any handler: one line of text, and the connection is closed after it
 // (whatever else the client sent on it is not read).
-void refuse(SoupServerMessage *message, guint status, const std::string &why, HttpCounters &counters) {
+void refuse(SoupServerMessage *message, guint status, const std::string &why) {
   soup_message_headers_replace(soup_server_message_get_response_headers(message), "Connection", "close");
-  respond_text(message, status, "text/plain; charset=utf-8", why + "\n", counters);
+  respond_text(message, status, "text/plain; charset=utf-8", why + "\n");
 }
 
 // The query, decoded by GLib (g_uri_params_iter: '&'-separated, percent- and '+'-decoding
@@ -116,15 +115,13 @@ struct WebServer::Impl {
     if (connections.load() > max_connections)
       return refuse(message, SOUP_STATUS_SERVICE_UNAVAILABLE,
                     "too many connections (" + std::to_string(max_connections) +
-                        " at most: [http] max_viewers + " + std::to_string(kSpareConnections) + "); retry later",
-                    counters);
+                        " at most: [http] max_viewers + " + std::to_string(kSpareConnections) + "); retry later");
     const char *method = soup_server_message_get_method(message);
     if (method != SOUP_METHOD_GET && method != SOUP_METHOD_HEAD) {
       counters.requests_rejected.fetch_add(1);
       soup_message_headers_replace(soup_server_message_get_response_headers(message), "Allow", "GET, HEAD");
       return refuse(message, SOUP_STATUS_METHOD_NOT_ALLOWED,
-                    std::string("method ") + method + " is not allowed: polard's HTTP endpoint is read-only (GET, HEAD)",
-                    counters);
+                    std::string("method ") + method + " is not allowed: polard's HTTP endpoint is read-only (GET, HEAD)");
     }
     // Read-only: a request body is never read (the refusal closes the connection instead).
     SoupMessageHeaders *headers = soup_server_message_get_request_headers(message);
@@ -133,12 +130,12 @@ struct WebServer::Impl {
           soup_message_headers_get_content_length(headers) == 0)) {
       counters.requests_rejected.fetch_add(1);
       return refuse(message, SOUP_STATUS_REQUEST_ENTITY_TOO_LARGE,
-                    "a request body is not accepted: polard's HTTP endpoint is read-only", counters);
+                    "a request body is not accepted: polard's HTTP endpoint is read-only");
     }
     auto query = decode_query(g_uri_get_query(soup_server_message_get_uri(message)));
     if (!query.ok()) {
       counters.requests_rejected.fetch_add(1);
-      return refuse(message, SOUP_STATUS_BAD_REQUEST, query.message(), counters);
+      return refuse(message, SOUP_STATUS_BAD_REQUEST, query.message());
     }
     std::optional<std::string> query_token;
     if (auto it = query->find("token"); it != query->end()) {
@@ -152,8 +149,7 @@ struct WebServer::Impl {
       return refuse(message, SOUP_STATUS_UNAUTHORIZED,
                     query_token || soup_message_headers_get_one(headers, "Authorization")
                         ? "wrong token"
-                        : "a token is required: \"Authorization: Bearer TOKEN\" or ?token=TOKEN ([http] token_file)",
-                    counters);
+                        : "a token is required: \"Authorization: Bearer TOKEN\" or ?token=TOKEN ([http] token_file)");
     }
     g_object_set_data_full(G_OBJECT(message), kQueryKey, new Query(std::move(*query)),
                            [](gpointer q) { delete static_cast<Query *>(q); });
@@ -166,7 +162,7 @@ struct WebServer::Impl {
     if (!handler || !query) {
       counters.requests_rejected.fetch_add(1);
       return respond_text(message, SOUP_STATUS_NOT_FOUND, "text/plain; charset=utf-8",
-                          std::string("no such page: ") + path + "\n", counters);
+                          std::string("no such page: ") + path + "\n");
     }
     (*handler)(message, path, *query);
   }
@@ -190,12 +186,12 @@ struct WebServer::Impl {
   }
 
   void serve_metrics(SoupServerMessage *message) {
-    respond_text(message, SOUP_STATUS_OK, kMetricsContentType, metrics_text(source->status()), counters);
+    respond_text(message, SOUP_STATUS_OK, kMetricsContentType, metrics_text(source->status()));
   }
   void serve_health(SoupServerMessage *message) {
     const Health h = health_of(source->status());
     respond_text(message, h.ok ? SOUP_STATUS_OK : SOUP_STATUS_SERVICE_UNAVAILABLE, "text/plain; charset=utf-8",
-                 h.reason + "\n", counters);
+                 h.reason + "\n");
   }
 };
 
@@ -208,6 +204,8 @@ WebServer::~WebServer() {
   // the server last, while the counters its messages' finalizers touch still exist.
   impl_->live_view.reset();
   impl_->server.reset();
+  impl_->loop.reset();
+  impl_->context.reset(); // sources left in it (a queued call, a message's last reference) go now
 }
 
 Result<std::unique_ptr<WebServer>> WebServer::create(const DaemonConfig &config, WebSource &source) {
