@@ -311,6 +311,11 @@ def main():
         print("verdict: %s" % ("no more drops with %d viewers than with none (%d vs %d in all rounds)" % (
             args.viewers, sum(r["drops"] for r in many), sum(r["drops"] for r in zero)) if extra <= 0 else
             "%d more drops with %d viewers than with none over %d rounds" % (extra, args.viewers, args.repeats)))
+        if 1 in counts:
+            one = sum(r["drops"] for r in rounds[1])
+            print("         %d viewers against 1: %+d drops over %d rounds (the pictures are encoded once for all "
+                  "viewers: what 1 costs against 0 is their making, what %d cost against 1 the sending)" % (
+                      args.viewers, sum(r["drops"] for r in many) - one, args.repeats, args.viewers))
 
         print("\nstalled viewer ([http] stall_timeout_s = %d; it sends its request, then reads nothing)"
               % args.stall_timeout)
