@@ -196,6 +196,13 @@ Result<EncodedPlane> encode_plane(const PlaneSource &source, v1::PlaneKind kind,
 bool valid_preview_factor(int factor) { return factor == 2 || factor == 4 || factor == 8; }
 
 Result<PolarPlanes> downscale_planes(const PolarPlanes &in, int factor) {
+  PolarPlanes out;
+  if (auto s = downscale_planes_into(in, factor, out); !s.ok())
+    return s;
+  return out;
+}
+
+Status downscale_planes_into(const PolarPlanes &in, int factor, PolarPlanes &out) {
   if (!valid_preview_factor(factor))
     return Status::error("preview downscale factor " + std::to_string(factor) + " is not accepted; accepted: 2, 4, 8");
   if (in.s0.empty())
@@ -206,7 +213,6 @@ Result<PolarPlanes> downscale_planes(const PolarPlanes &in, int factor) {
 
   const int w_in = in.s0.width(), h_in = in.s0.height();
   const int w = (w_in + factor - 1) / factor, h = (h_in + factor - 1) / factor;
-  PolarPlanes out;
   out.resize(w, h);
 
   const std::size_t n_out = std::size_t(w);
@@ -256,7 +262,7 @@ Result<PolarPlanes> downscale_planes(const PolarPlanes &in, int factor) {
       out.dolp.at(ox, oy) = m0 > 0 ? float(std::min(1.0, std::hypot(m1, m2) / m0)) : 0.0f;
     }
   }
-  return out;
+  return {};
 }
 
 zmq::message_t zero_copy_message(const EncodedPlane &plane) {

@@ -68,6 +68,9 @@ bool valid_preview_factor(int factor);
 // would turn +89° and -89° into 0°). When s1/s2 are absent they are rebuilt from s0, aolp
 // and dolp first.
 Result<PolarPlanes> downscale_planes(const PolarPlanes &planes, int factor);
+// The same into `out`, reusing its planes' storage when they are large enough (a caller
+// that downscales every frame then allocates, and page-faults, only once).
+Status downscale_planes_into(const PolarPlanes &planes, int factor, PolarPlanes &out);
 
 // A message part that borrows `plane.data` and holds `plane.owner` until ZeroMQ releases
 // the part (on whichever thread ZeroMQ happens to release it).

@@ -35,26 +35,42 @@ int view_downscale_for(int configured, int width) {
 }
 
 Result<ViewFrame> make_view_frame(const v1::FrameHeader &header, const PolarPlanes &planes, int factor) {
+  ViewFrame out;
+  if (auto s = fill_view_frame(header, planes, factor, out); !s.ok())
+    return s;
+  return out;
+}
+
+Status fill_view_frame(const v1::FrameHeader &header, const PolarPlanes &planes, int factor, ViewFrame &out) {
   for (const auto &[plane, name] : {std::pair{&planes.s0, "intensity"}, {&planes.aolp, "aolp"}, {&planes.dolp, "dolp"}})
     if (plane->empty() || plane->width() != planes.s0.width() || plane->height() != planes.s0.height())
       return Status::error(std::string("view frame: the ") + name + " plane is missing or not the intensity's size");
-  ViewFrame out;
   out.header = header;
   out.factor = factor;
   out.full_width = planes.s0.width();
   out.full_height = planes.s0.height();
   out.made = std::chrono::steady_clock::now();
   if (factor == 1) {
-    out.planes.s0 = planes.s0;
+    out.planes.s0 = planes.s0; // copies into out's storage (Image reuses it)
     out.planes.aolp = planes.aolp;
     out.planes.dolp = planes.dolp;
-    return out;
+    out.planes.s1 = {};
+    out.planes.s2 = {};
+    return {};
   }
-  auto small = publish::downscale_planes(planes, factor);
-  if (!small)
-    return small.status();
-  out.planes = std::move(small).value();
-  return out;
+  return publish::downscale_planes_into(planes, factor, out.planes);
+}
+
+std::shared_ptr<ViewFrame> ViewTap::spare_view_frame() {
+  // A spare nobody else holds any more (a viewer's picture, /api/pixel, latest_ all let go):
+  // its planes' storage is reused, so a steady stream of pictures allocates nothing.
+  for (auto &spare : spares_)
+    if (spare.use_count() == 1)
+      return spare;
+  auto made = std::make_shared<ViewFrame>();
+  if (spares_.size() < kSpareViewFrames)
+    spares_.push_back(made);
+  return made;
 }
 
 ViewTap::ViewTap(const HttpConfig &config, HttpCounters &counters, PictureSink sink)
@@ -136,16 +152,13 @@ void ViewTap::frame_published(const v1::FrameHeader &header, const publish::Plan
   if (!frame_wanted && !rate_.ready(now))
     return;
   rate_.take(now);
-  const int factor = view_downscale_for(config_.view_downscale, source.planes->width());
-  auto frame = make_view_frame(header, *source.planes, factor);
-  if (!frame) {
-    warn_rarely(view_failures, "frame " + std::to_string(header.frame_id()) + " not shown: " + frame.message());
-    return;
-  }
+  // The frame itself goes to the encoder thread, which downscales it there: the publisher
+  // thread only takes a reference (the pipeline makes new storage meanwhile), so viewers
+  // never lengthen a frame's way through the pipeline.
   encoder_busy_ = true;
   {
     std::lock_guard lock(mutex_);
-    waiting_ = std::make_shared<const ViewFrame>(std::move(frame).value());
+    waiting_ = PendingFrame{header, source};
   }
   wake_encoder_.notify_one();
 }
@@ -184,8 +197,21 @@ void ViewTap::encoder_loop() {
       }
       continue;
     }
-    std::shared_ptr<const ViewFrame> frame = std::move(waiting_);
+    PendingFrame pending = std::move(*waiting_);
     waiting_.reset();
+    lock.unlock();
+    const int factor = view_downscale_for(config_.view_downscale, pending.source.planes->width());
+    std::shared_ptr<ViewFrame> made = spare_view_frame();
+    const Status filled = fill_view_frame(pending.header, *pending.source.planes, factor, *made);
+    pending.source = {}; // the pipeline's storage, given back as soon as the view frame exists
+    if (!filled.ok()) {
+      warn_rarely(view_failures, "frame " + std::to_string(pending.header.frame_id()) + " not shown: " + filled.message());
+      encoder_busy_ = false;
+      lock.lock();
+      continue;
+    }
+    std::shared_ptr<const ViewFrame> frame = std::move(made);
+    lock.lock();
     latest_ = frame;
     std::vector<FrameRequest> answered;
     answered.swap(frame_requests_);
@@ -221,16 +247,24 @@ void ViewTap::encoder_loop() {
 }
 
 void ViewTap::capture_snapshot(const v1::FrameHeader &header, const publish::PlaneSource &source) {
+  // A reference only (the copy is made on the snapshot thread): the publisher thread never
+  // spends a full-resolution copy on a download.
   {
     std::lock_guard lock(snapshot_mutex_);
     if (snapshot_state_ != SnapshotState::Waiting)
       return;
-    snapshot_state_ = SnapshotState::Capturing;
+    snapshot_frame_ = PendingFrame{header, source};
+    snapshot_state_ = SnapshotState::Captured;
     snapshot_wanted_ = false;
   }
-  // The copy is made outside the lock: the web thread asking for a snapshot never waits on it.
-  // As polarctl snapshot gets them (control/completion.cpp): RAW as U16 sensor codes, the
-  // other planes F32, at full resolution, described in the header.
+  wake_snapshot_.notify_one();
+}
+
+namespace {
+
+// As polarctl snapshot gets them (control/completion.cpp): RAW as U16 sensor codes, the
+// other planes F32, at full resolution, described in the header.
+views::SnapshotImages snapshot_images(const v1::FrameHeader &header, const publish::PlaneSource &source) {
   views::SnapshotImages images;
   images.header = header;
   images.header.set_decimation(1);
@@ -267,13 +301,10 @@ void ViewTap::capture_snapshot(const v1::FrameHeader &header, const publish::Pla
                                                   : &images.planes.s2;
     *to = *plane;
   }
-  {
-    std::lock_guard lock(snapshot_mutex_);
-    snapshot_images_ = std::move(images);
-    snapshot_state_ = SnapshotState::Captured;
-  }
-  wake_snapshot_.notify_one();
+  return images;
 }
+
+} // namespace
 
 namespace {
 
@@ -312,12 +343,7 @@ void ViewTap::snapshot_loop() {
         done({SnapshotOutcome::Kind::NoFrame, {}, {}, "polard is stopping"});
         lock.lock();
       }
-      // Wait for a capture in progress to land, so that the publisher thread never writes
-      // into a destroyed tap (the pipeline is stopped before the web server anyway).
-      if (snapshot_state_ == SnapshotState::Capturing) {
-        wake_snapshot_.wait(lock);
-        continue;
-      }
+      snapshot_frame_.reset();
       return;
     }
     if (snapshot_state_ == SnapshotState::Waiting) {
@@ -335,12 +361,14 @@ void ViewTap::snapshot_loop() {
       continue;
     }
     if (snapshot_state_ == SnapshotState::Captured) {
-      views::SnapshotImages images = std::move(*snapshot_images_);
-      snapshot_images_.reset();
+      PendingFrame frame = std::move(*snapshot_frame_);
+      snapshot_frame_.reset();
       snapshot_state_ = SnapshotState::Making;
       auto done = std::move(snapshot_done_);
       snapshot_done_ = nullptr;
       lock.unlock();
+      views::SnapshotImages images = snapshot_images(frame.header, frame.source);
+      frame.source = {}; // the pipeline's storage, given back once copied
       SnapshotOutcome outcome = make_snapshot(images);
       done(std::move(outcome));
       lock.lock();

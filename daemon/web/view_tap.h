@@ -3,18 +3,20 @@
 // downloads, taken from the published frames without slowing the publisher.
 //
 // Only while someone wants pictures (viewers of a view, a pending /api/pixel) and at most
-// [http] view_fps overall (web/rate_gate.h), the publisher thread downscales the frame's
-// planes ([http] view_downscale; publish::downscale_planes) into a ViewFrame and hands it
-// to the encoder thread ("polar-http-enc"), unless that is still busy with the previous
-// one (then the frame is passed over: at most one ViewFrame waits). The encoder encodes the
-// JPEG of each view that has viewers, once per picture, shared by all its viewers
-// (HttpCounters::pictures_encoded), and gives it to the sink.
+// [http] view_fps overall (web/rate_gate.h), the publisher thread hands the frame (a
+// reference: header and plane pointers, no copy) to the encoder thread ("polar-http-enc"),
+// unless that is still busy with the previous one (then the frame is passed over: at most
+// one frame waits or is being shown). The encoder downscales the planes ([http]
+// view_downscale; publish::downscale_planes) into a ViewFrame, lets go of the frame,
+// encodes the JPEG of each view that has viewers, once per picture, shared by all its
+// viewers (HttpCounters::pictures_encoded), and gives it to the sink.
 //
-// A snapshot (/snapshot.zip) copies the next frame's full-resolution planes and raw sensor
-// codes on the publisher thread (the frame's own storage must not be kept) and makes the
-// files of polarctl snapshot (views/snapshot_files.h) and their zip on the snapshot thread
-// ("polar-http-zip"). One snapshot at a time; a second request while one is pending or
-// being made is refused (busy).
+// A snapshot (/snapshot.zip) takes a reference to the next frame in the same way; the
+// snapshot thread ("polar-http-zip") copies its full-resolution planes and raw sensor
+// codes, lets go, and makes the files of polarctl snapshot (views/snapshot_files.h) and
+// their zip. One snapshot at a time; a second request while one is pending or being made
+// is refused (busy). So the tap holds at most two of the pipeline's frames, each briefly,
+// and the publisher thread never copies or downscales (pipeline/frame_observer.h).
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -30,6 +32,7 @@
 #include "config/daemon_config.h"
 #include "core/polar_planes.h"
 #include "pipeline/frame_observer.h"
+#include "publish/plane_encoding.h"
 #include "polar/v1/frame.pb.h"
 #include "views/snapshot_files.h"
 #include "views/view_pictures.h"
@@ -67,6 +70,8 @@ int view_downscale_for(int configured, int width);
 
 // ViewFrame of `planes` (at full resolution) by `factor` (1, 2, 4 or 8).
 Result<ViewFrame> make_view_frame(const v1::FrameHeader &header, const PolarPlanes &planes, int factor);
+// The same into `out`, reusing its planes' storage.
+Status fill_view_frame(const v1::FrameHeader &header, const PolarPlanes &planes, int factor, ViewFrame &out);
 
 class ViewTap final : public FrameObserver {
 public:
@@ -106,6 +111,13 @@ private:
     Clock::time_point deadline;
     FrameDone done;
   };
+  // A published frame, held by reference until the tap's own thread has taken what it needs.
+  struct PendingFrame {
+    v1::FrameHeader header;
+    publish::PlaneSource source;
+  };
+  // Encoder thread: a ViewFrame to fill, from spares_ when one is free.
+  std::shared_ptr<ViewFrame> spare_view_frame();
   void encoder_loop();
   void snapshot_loop();
   void capture_snapshot(const v1::FrameHeader &header, const publish::PlaneSource &source);
@@ -121,19 +133,23 @@ private:
 
   mutable std::mutex mutex_;
   std::condition_variable wake_encoder_;
-  std::shared_ptr<const ViewFrame> waiting_;  // for the encoder
+  std::optional<PendingFrame> waiting_;       // for the encoder
+  // Encoder thread only. Frames out there at once: latest_, the one in encoding, a few
+  // answering /api/pixel; beyond kSpareViewFrames a frame is allocated and freed.
+  static constexpr std::size_t kSpareViewFrames = 3;
+  std::vector<std::shared_ptr<ViewFrame>> spares_;
   std::shared_ptr<const ViewFrame> latest_;
   std::vector<FrameRequest> frame_requests_;
   bool stopping_ = false;
 
-  enum class SnapshotState { Idle, Waiting, Capturing, Captured, Making };
+  enum class SnapshotState { Idle, Waiting, Captured, Making };
   std::atomic<bool> snapshot_wanted_{false};
   std::mutex snapshot_mutex_;
   std::condition_variable wake_snapshot_;
   SnapshotState snapshot_state_ = SnapshotState::Idle;
   Clock::time_point snapshot_deadline_{};
   SnapshotDone snapshot_done_;
-  std::optional<views::SnapshotImages> snapshot_images_;
+  std::optional<PendingFrame> snapshot_frame_; // Captured: the frame to copy
   bool snapshot_stopping_ = false;
 
   std::thread encoder_, snapshotter_;
