@@ -1,6 +1,7 @@
 #include "web/live_view.h"
 
 #include <gio/gio.h>
+#include <sys/socket.h>
 
 #include <charconv>
 #include <chrono>
@@ -27,6 +28,7 @@ constexpr auto kTick = 50ms;           // viewers' held pictures and stalls are 
 constexpr auto kPixelFresh = 2s;       // a view frame this recent answers /api/pixel at once
 constexpr auto kPixelWait = 3s;        // else the next frame, for at most this long (then 504)
 constexpr auto kSnapshotWait = 5s;     // /snapshot.zip: the next frame within this (then 504)
+constexpr int kViewerSendBuffer = 256 * 1024; // SO_SNDBUF of a live stream's socket (the kernel doubles it)
 
 // GBytes over shared bytes: the JPEG a viewer's part sends is the one every viewer shares.
 GBytes *shared_bytes(const std::shared_ptr<const std::vector<std::uint8_t>> &data) {
@@ -325,6 +327,16 @@ void LiveView::Impl::serve_stream(SoupServerMessage *m, const Query &q) {
   // Parts written are let go at once, so the body never holds more than the part in writing.
   soup_message_body_set_accumulate(soup_server_message_get_response_body(m), FALSE);
 
+  // A small send buffer, so that "took its part" means the viewer read it: with the
+  // kernel's default (up to 4 MiB) a viewer that stopped reading still takes pictures for
+  // many seconds before its stall can be seen. 256 KiB still carries tens of MB/s on a LAN.
+  if (GSocket *socket = soup_server_message_get_socket(m)) {
+    GError *error = nullptr;
+    if (!g_socket_set_option(socket, SOL_SOCKET, SO_SNDBUF, kViewerSendBuffer, &error)) {
+      log_warning("http", std::string("viewer socket: SO_SNDBUF not set: ") + error->message);
+      g_error_free(error);
+    }
+  }
   auto viewer = std::make_unique<Viewer>(config.view_fps, std::chrono::seconds(config.stall_timeout_s));
   Viewer &v = *viewer;
   v.owner = this;
