@@ -70,3 +70,9 @@ file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/polar-web-bench
      FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
 add_custom_target(polar-web-bench SOURCES web/web_bench.py)
 add_dependencies(polar-web-bench polard polar-fake-camera polarctl)
+
+# One live-view picture's cost on the web view's encoder thread (bench/web/pictures_bench.cpp):
+# the view frame and each view's JPEG, at the demo's size and the sensor's.
+add_executable(polar-web-pictures-bench web/pictures_bench.cpp)
+polar_strict(polar-web-pictures-bench)
+target_link_libraries(polar-web-pictures-bench PRIVATE polar_web)
