@@ -1,5 +1,6 @@
 #include "views/view_pictures.h"
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
@@ -40,5 +41,7 @@ Result<std::vector<std::uint8_t>> encode_view_jpeg(const PolarPlanes &planes, Vi
   }
   return Status::error(std::string("could not encode the ") + view_name(view) + " view as JPEG");
 }
+
+void make_pictures_on_calling_thread() { cv::setNumThreads(0); }
 
 } // namespace polar::views

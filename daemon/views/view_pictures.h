@@ -31,4 +31,10 @@ std::optional<View> parse_view(std::string_view name);
 // error names the missing plane.
 Result<std::vector<std::uint8_t>> encode_view_jpeg(const PolarPlanes &planes, View view, int quality);
 
+// OpenCV runs some of the colour conversions on worker threads of its own, as many as there
+// are cores, at the caller's priority. A daemon that makes pictures beside a busy pipeline
+// (polard's web view) calls this once, so that pictures are made on the calling thread
+// alone and take no core from the demosaicer's workers. Process-wide (OpenCV's setting).
+void make_pictures_on_calling_thread();
+
 } // namespace polar::views

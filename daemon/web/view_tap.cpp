@@ -1,7 +1,12 @@
 #include "web/view_tap.h"
 
 #include <pthread.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cstring>
 
 #include "core/log.h"
@@ -12,6 +17,7 @@ namespace polar::web {
 namespace {
 
 constexpr int kMaxViewWidth = 1280;
+constexpr int kWebThreadNiceDelta = 10; // the encoder and snapshot threads: this much nicer than polard
 
 std::size_t index_of(views::View view) { return std::size_t(view); }
 
@@ -22,6 +28,18 @@ void warn_rarely(std::atomic<std::uint64_t> &count, const std::string &message) 
     log_warning("http", message + " (" + std::to_string(n) + " so far)");
 }
 std::atomic<std::uint64_t> view_failures{0}, encode_failures{0};
+
+// Pictures and snapshots are for people watching; frames are the job. On a machine short of
+// CPU the scheduler gives the demosaicer's workers the cores first, and viewers see fewer
+// pictures rather than the pipeline fewer frames. (Raising a thread's nice value needs no
+// privilege; failing to is harmless.)
+void run_below_the_pipeline() {
+  const auto tid = id_t(syscall(SYS_gettid));
+  errno = 0;
+  const int nice = getpriority(PRIO_PROCESS, tid); // -1 is a valid nice value: errno tells
+  if (errno == 0 && setpriority(PRIO_PROCESS, tid, std::min(19, nice + kWebThreadNiceDelta)) != 0)
+    log_warning("http", std::string("could not lower the web view threads' priority: ") + std::strerror(errno));
+}
 
 } // namespace
 
@@ -75,12 +93,15 @@ std::shared_ptr<ViewFrame> ViewTap::spare_view_frame() {
 
 ViewTap::ViewTap(const HttpConfig &config, HttpCounters &counters, PictureSink sink)
     : config_(config), counters_(counters), sink_(std::move(sink)), rate_(config.view_fps) {
+  views::make_pictures_on_calling_thread();
   encoder_ = std::thread([this] {
     pthread_setname_np(pthread_self(), "polar-http-enc");
+    run_below_the_pipeline();
     encoder_loop();
   });
   snapshotter_ = std::thread([this] {
     pthread_setname_np(pthread_self(), "polar-http-zip");
+    run_below_the_pipeline();
     snapshot_loop();
   });
 }
