@@ -10,19 +10,16 @@
 
 #include <gio/gio.h>
 
+#include "camera/gobject_ptr.h"
 #include "config/daemon_config.h"
 #include "core/status.h"
 
 namespace polar::web {
 
-struct GObjectUnref {
-  void operator()(gpointer object) const {
-    if (object)
-      g_object_unref(object);
-  }
-};
-// Owns one reference of a GObject (GTlsCertificate, SoupServer, ...).
-template <typename T> using GObjectPtr = std::unique_ptr<T, GObjectUnref>;
+// One reference of a GObject (GTlsCertificate, SoupServer, ...): the owner the camera layer
+// uses for Aravis' objects.
+using camera::GObjectPtr;
+using camera::GObjectUnref;
 
 // Whether a and b are equal, in a time that depends on their lengths only (a token
 // compared byte by byte with an early exit would tell a client how much of it was right).

@@ -183,16 +183,6 @@ class LiveViewTest : public test::LiveDaemonTest {
 protected:
   LiveViewTest() : LiveDaemonTest("polard-live") {}
 
-  test::DaemonEndpoints start_daemon(const std::string &config) {
-    test::DaemonEndpoints endpoints;
-    std::string error;
-    daemon_ = test::start_polard(config, endpoints, error);
-    EXPECT_TRUE(daemon_) << error;
-    if (daemon_) {
-      EXPECT_FALSE(endpoints.http.empty()) << "no 'web on URL' in polard's output:\n" << daemon_->output();
-    }
-    return endpoints;
-  }
   v1::StatusReply status(const std::string &control) { return test::ask_status(context_, control); }
   // Polls status until `done` says yes (at most `timeout`); the last reply.
   template <typename F> v1::StatusReply wait_status(const std::string &control, F done, std::chrono::seconds timeout) {
@@ -213,7 +203,7 @@ TEST_F(LiveViewTest, ASlowViewerIsDisconnectedWithoutGrowingMemoryWhileOthersWat
   // Large pictures (full resolution, quality 100) at up to 20 a second: a queue per viewer would
   // grow by megabytes within the stall timeout.
   start_camera(serial, {"--width", "1024", "--height", "768", "--fps", "20"});
-  const auto ep = start_daemon(write_config(
+  const auto ep = start_daemon_with_http(write_config(
       serial, "[http]\nendpoint = 127.0.0.1:0\nview_fps = 20\nview_downscale = 1\njpeg_quality = 100\nstall_timeout_s = 6\n"));
   ASSERT_TRUE(daemon_ && !ep.http.empty());
   const int port = port_of(ep.http);
@@ -299,7 +289,7 @@ TEST_F(LiveViewTest, ASlowViewerIsDisconnectedWithoutGrowingMemoryWhileOthersWat
 TEST_F(LiveViewTest, PageStatusPixelSnapshotAndTheViewerLimit) {
   const std::string serial = test::unique_serial("PL", "P");
   start_camera(serial);
-  const auto ep = start_daemon(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\nmax_viewers = 2\n"));
+  const auto ep = start_daemon_with_http(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\nmax_viewers = 2\n"));
   ASSERT_TRUE(daemon_ && !ep.http.empty());
   auto streaming = wait_status(ep.control, [](const v1::StatusReply &s) { return s.frames_published() > 2; }, 30s);
   ASSERT_GT(streaming.frames_published(), 2u) << daemon_->output();

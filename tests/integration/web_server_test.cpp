@@ -128,16 +128,6 @@ class WebServerTest : public test::LiveDaemonTest {
 protected:
   WebServerTest() : LiveDaemonTest("polard-web") {}
 
-  test::DaemonEndpoints start_daemon(const std::string &config) {
-    test::DaemonEndpoints endpoints;
-    std::string error;
-    daemon_ = test::start_polard(config, endpoints, error);
-    EXPECT_TRUE(daemon_) << error;
-    if (daemon_) {
-      EXPECT_FALSE(endpoints.http.empty()) << "no 'web on URL' in polard's output:\n" << daemon_->output();
-    }
-    return endpoints;
-  }
 
   // Polls `url` until it answers `status` (at most `timeout`); the last reply.
   HttpReply wait_for(const std::string &url, guint status, std::chrono::seconds timeout,
@@ -177,7 +167,7 @@ protected:
 TEST_F(WebServerTest, HealthFollowsTheCameraMetricsHasItsTypeAndRefusalsAreCounted) {
   const std::string serial = test::unique_serial("PW", "H");
   start_camera(serial);
-  const auto ep = start_daemon(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\n"));
+  const auto ep = start_daemon_with_http(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\n"));
   ASSERT_TRUE(daemon_);
   ASSERT_EQ(ep.http.rfind("http://127.0.0.1:", 0), 0u) << ep.http;
   EXPECT_NE(ep.http, "http://127.0.0.1:0") << "the ephemeral port is resolved";
@@ -249,7 +239,7 @@ TEST_F(WebServerTest, ATokenIsRequiredByHeaderOrQueryAndComparedWhole) {
   const std::string serial = test::unique_serial("PW", "T");
   start_camera(serial);
   const fs::path token = private_file("http.token", token_ + "\n");
-  const auto ep = start_daemon(
+  const auto ep = start_daemon_with_http(
       write_config(serial, "[http]\nendpoint = 127.0.0.1:0\ntoken_file = " + token.string() + "\n"));
   ASSERT_TRUE(daemon_);
 
@@ -299,7 +289,7 @@ TEST_F(WebServerTest, ServesHttpsWithTheConfiguredCertificate) {
             std::string::npos)
       << check.output();
   start_camera(serial);
-  const auto ep = start_daemon(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\ntls_certificate = " +
+  const auto ep = start_daemon_with_http(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\ntls_certificate = " +
                                                         cert.string() + "\ntls_key = " + key.string() +
                                                         "\ntoken_file = " + token.string() + "\n"));
   ASSERT_TRUE(daemon_);
@@ -345,7 +335,7 @@ struct IdleConnection {
 
 TEST_F(WebServerTest, ConnectionsAreBoundedAndSilentOnesAreClosed) {
   // No camera needed: /metrics answers from status whatever the camera does.
-  const auto ep = start_daemon(write_config(test::unique_serial("PW", "C"),
+  const auto ep = start_daemon_with_http(write_config(test::unique_serial("PW", "C"),
                                             "[http]\nendpoint = 127.0.0.1:0\nmax_viewers = 1\nstall_timeout_s = 1\n"));
   ASSERT_TRUE(daemon_);
   const int port = std::stoi(ep.http.substr(ep.http.rfind(':') + 1));
@@ -385,7 +375,7 @@ TEST_F(WebServerTest, AReloadSaysThatHttpChangesWaitForARestart) {
   const std::string serial = test::unique_serial("PW", "L");
   start_camera(serial);
   const std::string config = write_config(serial, "[http]\nendpoint = 127.0.0.1:0\n");
-  const auto ep = start_daemon(config);
+  const auto ep = start_daemon_with_http(config);
   ASSERT_TRUE(daemon_);
   std::ofstream(config, std::ios::app) << "view_fps = 2\n";
   v1::Request request;
@@ -424,7 +414,7 @@ TEST_F(WebServerTest, ANonLoopbackEndpointNeedsTlsAndATokenOrTheInsecureFlag) {
 
   // A port in use: start fails naming [http] endpoint.
   start_camera(serial);
-  auto first = start_daemon(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\n"));
+  auto first = start_daemon_with_http(write_config(serial, "[http]\nendpoint = 127.0.0.1:0\n"));
   ASSERT_TRUE(daemon_);
   const std::string port = first.http.substr(first.http.rfind(':') + 1);
   const std::string taken = write_config(serial + "b", "[http]\nendpoint = 127.0.0.1:" + port + "\n");
@@ -433,7 +423,7 @@ TEST_F(WebServerTest, ANonLoopbackEndpointNeedsTlsAndATokenOrTheInsecureFlag) {
   daemon_.reset();
 
   // With allow_insecure_remote: served, with a warning at start, and status says so.
-  const auto ep = start_daemon(
+  const auto ep = start_daemon_with_http(
       write_config(serial, "[http]\nendpoint = 0.0.0.0:0\n[security]\nallow_insecure_remote = true\n"));
   ASSERT_TRUE(daemon_);
   EXPECT_NE(daemon_->output().find("serving [http] endpoint=0.0.0.0:0 without authentication"), std::string::npos)

@@ -27,6 +27,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
+sys.path.insert(0, str(REPO / "bench"))
+from bench_child import Child  # noqa: E402  (the one child-process wrapper of the benches and tests)
 BUILD = Path(os.environ.get("POLAR_BUILD_DIR", REPO / "build"))
 SKIP = 77
 BINARIES = ("tests/polar-fake-camera", "daemon/polard", "client/polarctl")
@@ -41,33 +43,6 @@ def missing_prerequisites():
         if not (BUILD / b).is_file():
             return "%s is not built (POLAR_BUILD_DIR=%s)" % (b, BUILD)
     return None
-
-
-class Process:
-    """A child process whose output is collected in a file; killed on close."""
-
-    def __init__(self, argv, log):
-        self.log = log
-        with open(log, "wb") as out:  # the child keeps its own descriptor
-            self.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT)
-
-    def output(self):
-        return Path(self.log).read_text(errors="replace")
-
-    def wait_for(self, needle, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            if needle in self.output():
-                return True
-            if self.proc.poll() is not None:
-                return needle in self.output()
-            time.sleep(0.05)
-        return False
-
-    def close(self):
-        if self.proc.poll() is None:
-            self.proc.kill()
-        self.proc.wait()
 
 
 def as_int(message, key):
@@ -103,7 +78,7 @@ class MetricsAgreementTest(unittest.TestCase):
         argv = [str(BUILD / "tests/polar-fake-camera"), "--serial", cls.serial, "--fps", "10",
                 "--width", "320", "--height", "256", "--pixel-format", "Mono12p"]
         for attempt in range(40):
-            cam = Process(argv, os.path.join(cls.tmp.name, "camera-%d.log" % attempt))
+            cam = Child(argv)
             if cam.wait_for("polar-fake-camera: serving", 20):
                 cls.processes.append(cam)
                 return cam
@@ -122,14 +97,14 @@ class MetricsAgreementTest(unittest.TestCase):
                           "[control]\nendpoint = tcp://127.0.0.1:*\n"
                           "[record]\ndirectory = %s\n"
                           "[http]\nendpoint = 127.0.0.1:0\n" % (cls.serial, cls.tmp.name))
-        cls.daemon = Process([str(BUILD / "daemon/polard"), "--config", str(config)],
-                             os.path.join(cls.tmp.name, "polard.log"))
+        cls.daemon = Child([str(BUILD / "daemon/polard"), "--config", str(config)])
         cls.processes.append(cls.daemon)
-        if not cls.daemon.wait_for("web on ", 30):
-            raise RuntimeError("polard did not say 'web on URL':\n" + cls.daemon.output())
-        out = cls.daemon.output()
-        cls.control = re.search(r"control on ([^\s,]+)", out).group(1)
-        cls.web = re.search(r"web on ([^\s,]+)", out).group(1)
+        control = cls.daemon.wait_for(r"control on ([^\s,]+)", 30)
+        web = cls.daemon.wait_for(r"web on ([^\s,]+)", 30)
+        if not control or not web:
+            raise RuntimeError("polard did not say 'control on EP' and 'web on URL':\n" + cls.daemon.output())
+        cls.control = control.group(1)
+        cls.web = web.group(1)
         if not cls.daemon.wait_for("streaming", 30):
             raise RuntimeError("polard did not start streaming:\n" + cls.daemon.output())
         deadline = time.monotonic() + 30

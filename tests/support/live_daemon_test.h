@@ -56,6 +56,19 @@ protected:
     return path.string();
   }
 
+  // Starts polard on `config`, which turns [http] on: its endpoints, with `http` read
+  // from the start-up line ("web on URL"); a failure is a test failure.
+  DaemonEndpoints start_daemon_with_http(const std::string &config) {
+    DaemonEndpoints endpoints;
+    std::string error;
+    daemon_ = start_polard(config, endpoints, error);
+    EXPECT_TRUE(daemon_) << error;
+    if (daemon_) {
+      EXPECT_FALSE(endpoints.http.empty()) << "no 'web on URL' in polard's output:\n" << daemon_->output();
+    }
+    return endpoints;
+  }
+
   std::filesystem::path dir_;
   std::unique_ptr<ChildProcess> camera_, daemon_;
 
