@@ -50,6 +50,11 @@ done
 
 echo "== live status"
 build/client/polarctl status --endpoint "$control"
+web=$(grep -o 'web on [^ ,]*' "$out/polard.log" | head -1 | cut -d' ' -f3)
+if [[ -n "$web" ]]; then
+  echo
+  echo "== live page: $web/ in a browser (metrics: $web/metrics, health: $web/healthz)"
+fi
 echo
 echo "== snapshot -> $out/snapshot"
 build/client/polarctl snapshot --endpoint "$control" --timeout 15000 -o "$out/snapshot"

@@ -391,9 +391,12 @@ void ViewTap::snapshot_loop() {
       views::SnapshotImages images = snapshot_images(frame.header, frame.source);
       frame.source = {}; // the pipeline's storage, given back once copied
       SnapshotOutcome outcome = make_snapshot(images);
-      done(std::move(outcome));
+      // Idle before the answer goes out, so that whoever hears it may ask for the next one.
       lock.lock();
       snapshot_state_ = SnapshotState::Idle;
+      lock.unlock();
+      done(std::move(outcome));
+      lock.lock();
       continue;
     }
     wake_snapshot_.wait(lock);
