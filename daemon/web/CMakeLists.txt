@@ -6,6 +6,7 @@ polar_layer_library(web
     live_assets.cpp
     live_view.cpp
     metrics_text.cpp
+    request_arguments.cpp
     view_tap.cpp
     viewer_pacer.cpp
     web_server.cpp

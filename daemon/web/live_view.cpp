@@ -3,7 +3,6 @@
 #include <gio/gio.h>
 #include <sys/socket.h>
 
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -98,16 +97,6 @@ private:
   gulong finished_handler_ = 0;
   bool finished_ = false;
 };
-
-// A non-negative decimal integer, all of it.
-std::optional<long> parse_coordinate(const std::string &text) {
-  long v = 0;
-  const char *end = text.data() + text.size();
-  auto [p, ec] = std::from_chars(text.data(), end, v);
-  if (text.empty() || ec != std::errc() || p != end || v < 0)
-    return std::nullopt;
-  return v;
-}
 
 std::string number(double v) {
   if (!std::isfinite(v))
@@ -212,22 +201,10 @@ void LiveView::Impl::serve_status(SoupServerMessage *m) {
 }
 
 void LiveView::Impl::serve_pixel(SoupServerMessage *m, const Query &q) {
-  std::optional<long> xy[2];
-  for (int i = 0; i < 2; ++i) {
-    const char *key = i == 0 ? "x" : "y";
-    auto it = q.find(key);
-    if (it == q.end())
-      return respond_text(m, SOUP_STATUS_BAD_REQUEST,
-                          std::string("/api/pixel needs ") + key + ": /api/pixel?x=COLUMN&y=ROW (full-resolution pixels)");
-    xy[i] = parse_coordinate(it->second);
-    if (!xy[i])
-      return respond_text(m, SOUP_STATUS_BAD_REQUEST,
-                          std::string(key) + " = '" + it->second + "' is not a pixel: a whole number from 0");
-  }
-  for (const auto &[k, v] : q)
-    if (k != "x" && k != "y")
-      return respond_text(m, SOUP_STATUS_BAD_REQUEST, "/api/pixel takes x and y only, not '" + k + "'");
-  const long x = *xy[0], y = *xy[1];
+  auto args = pixel_arguments(q);
+  if (!args.ok())
+    return respond_text(m, SOUP_STATUS_BAD_REQUEST, args.message());
+  const long x = args->x, y = args->y;
   // Answered from a view frame (on whichever thread has it) into the message, on the web thread.
   auto answer = [x, y](PendingReply *reply, const std::shared_ptr<const ViewFrame> &f) {
     if (!f)
@@ -295,16 +272,10 @@ void LiveView::Impl::serve_snapshot(SoupServerMessage *m) {
 }
 
 void LiveView::Impl::serve_stream(SoupServerMessage *m, const Query &q) {
-  views::View view = views::View::Composite;
-  for (const auto &[k, v] : q) {
-    if (k != "view")
-      return respond_text(m, SOUP_STATUS_BAD_REQUEST, "/stream.mjpg takes view only, not '" + k + "'");
-    auto parsed = views::parse_view(v);
-    if (!parsed)
-      return respond_text(m, SOUP_STATUS_BAD_REQUEST,
-                          "view = '" + v + "' is not a view: composite, intensity, aolp or dolp");
-    view = *parsed;
-  }
+  auto parsed = stream_arguments(q);
+  if (!parsed.ok())
+    return respond_text(m, SOUP_STATUS_BAD_REQUEST, parsed.message());
+  const views::View view = *parsed;
   if (viewers.size() >= std::size_t(config.max_viewers)) {
     ++counters.viewers_refused;
     soup_message_headers_replace(soup_server_message_get_response_headers(m), "Retry-After", "5");

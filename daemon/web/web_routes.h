@@ -2,16 +2,14 @@
 // How the parts of the web endpoint (the live view, /metrics, /healthz) hang their pages on
 // the one server (web/web_server.h), which checks every request before a handler sees it.
 #include <functional>
-#include <map>
 #include <string>
 
 #include <libsoup/soup.h>
 
 #include "web/http_counters.h"
+#include "web/request_arguments.h"
 
 namespace polar::web {
-
-using Query = std::map<std::string, std::string>; // decoded; a key given twice is a 400 before any handler
 
 // Runs on the web thread ("polar-http"). It must not block: long work goes to another
 // thread with the message paused (soup_server_message_pause()) and is finished on the web

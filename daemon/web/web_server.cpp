@@ -17,6 +17,7 @@
 #include "web/health.h"
 #include "web/live_view.h"
 #include "web/metrics_text.h"
+#include "web/request_arguments.h"
 
 namespace polar::web {
 namespace {
@@ -47,33 +48,6 @@ void respond_text(SoupServerMessage *message, guint status, const char *content_
 void refuse(SoupServerMessage *message, guint status, const std::string &why) {
   soup_message_headers_replace(soup_server_message_get_response_headers(message), "Connection", "close");
   respond_text(message, status, "text/plain; charset=utf-8", why + "\n");
-}
-
-// The query, decoded by GLib (g_uri_params_iter: '&'-separated, percent- and '+'-decoding
-// as for forms); a key given twice, a key without '=' or a bad escape is an error naming it.
-Result<Query> decode_query(const char *query) {
-  Query out;
-  if (!query || !*query)
-    return out;
-  GUriParamsIter it;
-  g_uri_params_iter_init(&it, query, -1, "&", G_URI_PARAMS_WWW_FORM);
-  for (;;) {
-    char *key = nullptr, *value = nullptr;
-    GError *error = nullptr;
-    if (!g_uri_params_iter_next(&it, &key, &value, &error)) {
-      std::string message = error ? std::string("bad query: ") + error->message : std::string();
-      g_clear_error(&error);
-      if (!message.empty())
-        return Status::error(message);
-      break;
-    }
-    std::string k = key ? key : "", v = value ? value : "";
-    g_free(key);
-    g_free(value);
-    if (!out.emplace(k, v).second)
-      return Status::error("bad query: '" + k + "' is given twice; each query key at most once");
-  }
-  return out;
 }
 
 std::string url_host(const std::string &endpoint) { return endpoint.substr(0, endpoint.rfind(':')); }
