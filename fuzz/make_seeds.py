@@ -147,4 +147,13 @@ write("mosaic_file_fuzz", "tiff8", b"\x09" + image(".tiff", rng.integers(0, 256,
 big_endian = b"MM\x00\x2a\x00\x00\x00\x08\x00\x02" + b"\x01\x00\x00\x03\x00\x00\x00\x01\x00\x04\x00\x00" \
     + b"\x01\x01\x00\x04\x00\x00\x00\x01\x00\x00\x00\x04" + b"\x00\x00\x00\x00"
 write("mosaic_file_fuzz", "tiff-be-header", bits_file + big_endian)
+
+# web_query_fuzz: an Authorization header value, a newline, a URL's query string.
+write("web_query_fuzz", "pixel", "Bearer 0123456789abcdef0123456789abcdef\nx=12&y=34")
+write("web_query_fuzz", "view-token", "\nview=aolp&token=abc")
+write("web_query_fuzz", "key-twice", "bearer\t tok+en \nx=1&x=2")
+write("web_query_fuzz", "bad-escape", "Basic dXNlcjpwYXNz\nview=%zz")
+write("web_query_fuzz", "near-miss", "  BEARER t\nx=-1&y=9999999999999999999999&z")
+write("web_query_fuzz", "extra-key", "\nview=composite&fps=5")
+write("web_query_fuzz", "encoded", "Bearer\nx=%30&y=+1&view=%64olp")
 print("seeds written under", CORPUS)
