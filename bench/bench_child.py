@@ -1,4 +1,6 @@
-"""A child process for the benches whose output a thread collects (bench/live, bench/record)."""
+"""A child process whose output a thread collects, for the benches (bench/live, bench/record,
+bench/web) and the Python tests (tests/python, tests/browser, client/python/tests), and the one
+way they start polar-fake-camera."""
 import re
 import signal
 import subprocess
@@ -55,3 +57,21 @@ class Child:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
+
+
+def start_fake_camera(argv, attempts=40, timeout_s=20):
+    """polar-fake-camera with `argv` (the binary first) as a Child, once it says it is serving.
+    Only one camera can serve 127.0.0.1:3956 and another test's may still hold it: exit status 3
+    (the port is taken) is retried every 0.25 s, like tests/support/live_daemon.cpp.
+    Returns (child, None), or (None, why) with the camera's last output."""
+    output = ""
+    for _ in range(attempts):
+        camera = Child(argv)
+        if camera.wait_for(r"polar-fake-camera: serving", timeout_s):
+            return camera, None
+        output = camera.output()
+        camera.close(2)
+        if camera.proc.returncode != 3:
+            return None, "fake camera did not start:\n" + output
+        time.sleep(0.25)
+    return None, "fake camera did not start: 127.0.0.1:3956 stayed busy for %d attempts:\n%s" % (attempts, output)

@@ -11,6 +11,7 @@ import time
 
 _ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(_ROOT, "bench"))
+import bench_child  # noqa: E402
 from bench_child import Child  # noqa: E402
 
 SOURCE_DIR = _ROOT
@@ -29,22 +30,10 @@ class Binaries:
         return [p for p in (self.fake_camera, self.polard, self.polarctl) if not os.access(p, os.X_OK)]
 
 
-def start_fake_camera(bins, serial, extra=(), attempts=40):
-    """polar-fake-camera --serial S plus `extra`. Only one camera can serve 127.0.0.1:3956 and other
-    tests may hold it: exit status 3 (port taken) is retried, like tests/support/live_daemon.cpp.
-    Returns (child, None) or (None, why)."""
-    argv = [bins.fake_camera, "--serial", serial] + list(extra)
-    output = ""
-    for _ in range(attempts):
-        camera = Child(argv)
-        if camera.wait_for(r"polar-fake-camera: serving", 20):
-            return camera, None
-        output = camera.output()
-        camera.close(2)
-        if camera.proc.returncode != 3:
-            break
-        time.sleep(0.25)
-    return None, "fake camera did not start:\n" + output
+def start_fake_camera(bins, serial, extra=()):
+    """polar-fake-camera --serial S plus `extra` (bench_child.start_fake_camera: a busy port is
+    retried). Returns (child, None) or (None, why)."""
+    return bench_child.start_fake_camera([bins.fake_camera, "--serial", serial] + list(extra))
 
 
 def write_config(path, serial, sections):

@@ -28,7 +28,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parents[1]
 sys.path.insert(0, str(REPO / "bench"))
-from bench_child import Child  # noqa: E402  (the one child-process wrapper of the benches and tests)
+from bench_child import Child, start_fake_camera  # noqa: E402  (the one child-process wrapper of the benches and tests)
 BUILD = Path(os.environ.get("POLAR_BUILD_DIR", REPO / "build"))
 SKIP = 77
 BINARIES = ("tests/polar-fake-camera", "daemon/polard", "client/polarctl")
@@ -77,17 +77,11 @@ class MetricsAgreementTest(unittest.TestCase):
     def start_camera(cls):
         argv = [str(BUILD / "tests/polar-fake-camera"), "--serial", cls.serial, "--fps", "10",
                 "--width", "320", "--height", "256", "--pixel-format", "Mono12p"]
-        for attempt in range(40):
-            cam = Child(argv)
-            if cam.wait_for("polar-fake-camera: serving", 20):
-                cls.processes.append(cam)
-                return cam
-            cam.close()
-            # Exit status 3: another fake camera still holds 127.0.0.1:3956; retry.
-            if cam.proc.returncode != 3:
-                raise RuntimeError("fake camera did not start:\n" + cam.output())
-            time.sleep(0.25)
-        raise RuntimeError("fake camera did not start: 127.0.0.1:3956 stayed busy")
+        cam, why = start_fake_camera(argv)
+        if not cam:
+            raise RuntimeError(why)
+        cls.processes.append(cam)
+        return cam
 
     @classmethod
     def start_daemon(cls):

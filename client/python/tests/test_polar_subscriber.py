@@ -11,7 +11,6 @@ import re
 import subprocess
 import sys
 import tempfile
-import time
 import unittest
 from pathlib import Path
 
@@ -24,6 +23,8 @@ MODULES = ("zmq", "google.protobuf", "numpy", "cv2")
 BINARIES = ("tests/polar-fake-camera", "daemon/polard", "client/polarctl")
 
 sys.path.insert(0, str(PYTHON_DIR))
+sys.path.insert(0, str(REPO / "bench"))
+from bench_child import Child, start_fake_camera  # noqa: E402  (the one child-process wrapper of the benches and tests)
 
 
 def missing_prerequisites():
@@ -37,33 +38,6 @@ def missing_prerequisites():
         if not (BUILD / b).is_file():
             return "%s is not built (POLAR_BUILD_DIR=%s)" % (b, BUILD)
     return None
-
-
-class Process:
-    """A child process whose output is collected in a file; killed on close."""
-
-    def __init__(self, argv, log):
-        self.log = log
-        with open(log, "wb") as out:  # the child keeps its own descriptor
-            self.proc = subprocess.Popen(argv, stdout=out, stderr=subprocess.STDOUT)
-
-    def output(self):
-        return Path(self.log).read_text(errors="replace")
-
-    def wait_for(self, needle, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            if needle in self.output():
-                return True
-            if self.proc.poll() is not None:
-                return needle in self.output()
-            time.sleep(0.05)
-        return False
-
-    def close(self):
-        if self.proc.poll() is None:
-            self.proc.kill()
-        self.proc.wait()
 
 
 class DaemonFixture(unittest.TestCase):
@@ -93,17 +67,10 @@ class DaemonFixture(unittest.TestCase):
     def start_camera(cls):
         argv = [str(BUILD / "tests/polar-fake-camera"), "--serial", cls.serial, "--fps", "10",
                 "--width", "320", "--height", "256", "--pixel-format", "Mono12p"]
-        for attempt in range(40):
-            cam = Process(argv, os.path.join(cls.tmp.name, "camera-%d.log" % attempt))
-            if cam.wait_for("polar-fake-camera: serving", 20):
-                cls.processes.append(cam)
-                return
-            cam.close()
-            # Exit status 3: another fake camera still holds 127.0.0.1:3956; retry.
-            if cam.proc.returncode != 3:
-                raise RuntimeError("fake camera did not start:\n" + cam.output())
-            time.sleep(0.25)
-        raise RuntimeError("fake camera did not start: 127.0.0.1:3956 stayed busy")
+        cam, why = start_fake_camera(argv)
+        if not cam:
+            raise RuntimeError(why)
+        cls.processes.append(cam)
 
     @classmethod
     def start_daemon(cls):
@@ -112,14 +79,13 @@ class DaemonFixture(unittest.TestCase):
                           "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = %s\ndtype = %s\n"
                           "[control]\nendpoint = tcp://127.0.0.1:*\n%s" % (cls.serial, cls.planes, cls.dtype,
                                                                           cls.security))
-        daemon = Process([str(BUILD / "daemon/polard"), "--config", str(config)],
-                         os.path.join(cls.tmp.name, "polard.log"))
+        daemon = Child([str(BUILD / "daemon/polard"), "--config", str(config)])
         cls.processes.append(daemon)
-        if not daemon.wait_for("streaming", 30):
-            raise RuntimeError("polard did not start streaming:\n" + daemon.output())
-        m = re.search(r"publishing on (\S+), control on ([^\s,]+)", daemon.output())
+        m = daemon.wait_for(r"publishing on (\S+), control on ([^\s,]+)", 30)
         if not m:
             raise RuntimeError("no endpoints in polard's output:\n" + daemon.output())
+        if not daemon.wait_for("streaming", 30):
+            raise RuntimeError("polard did not start streaming:\n" + daemon.output())
         cls.publish, cls.control = m.group(1), m.group(2)
         cls.daemon = daemon
 
