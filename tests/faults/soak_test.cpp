@@ -55,11 +55,7 @@ int count_entries(const std::string &dir) {
 
 ProcessFigures figures_of(pid_t pid) {
   ProcessFigures f;
-  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(status, line))
-    if (line.rfind("VmRSS:", 0) == 0)
-      f.rss_mb = std::stod(line.substr(6)) / 1024.0;
+  f.rss_mb = double(test::resident_kib(pid)) / 1024.0;
   f.fds = count_entries("/proc/" + std::to_string(pid) + "/fd");
   f.threads = count_entries("/proc/" + std::to_string(pid) + "/task");
   return f;

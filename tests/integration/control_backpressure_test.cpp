@@ -8,7 +8,6 @@
 #include <chrono>
 #include <csignal>
 #include <cstdint>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <set>
@@ -19,6 +18,7 @@
 #include <gtest/gtest.h>
 #include <zmq.hpp>
 
+#include "child_process.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
 #include "polar/v1/control.pb.h"
@@ -41,13 +41,7 @@ constexpr double kBoundMB = 200;
 constexpr double kReturnMB = 32;
 
 // VmRSS of `pid` in MB (kB / 1000 / 1.024 would be MiB; the issue speaks of MB of kB*1000).
-double rss_mb(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind("VmRSS:", 0) == 0)
-      return std::stod(line.substr(6)) / 1000.0;
-  return -1;
-}
+double rss_mb(pid_t pid) { return double(test::resident_kib(pid)) / 1000.0; }
 
 std::string serialized(const v1::Request &r) { return r.SerializeAsString(); }
 

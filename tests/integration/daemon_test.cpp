@@ -225,14 +225,6 @@ TEST_F(DaemonTest, WithOnePercentPacketLossNoBrokenFrameIsPublishedAndLossesAreC
   EXPECT_LE(s.frames_published(), s.frames_received());
 }
 
-long resident_kib(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind("VmRSS:", 0) == 0)
-      return std::stol(line.substr(6));
-  return -1;
-}
-
 TEST_F(DaemonTest, ASubscriberThatStopsReadingNeitherGrowsMemoryNorSlowsOthers) {
   const std::string serial = unique_serial("S");
   constexpr int kFps = 20;
@@ -256,7 +248,7 @@ TEST_F(DaemonTest, ASubscriberThatStopsReadingNeitherGrowsMemoryNorSlowsOthers) 
   // Let the stalled subscriber's buffers fill, then measure.
   for (int i = 0; i < 2 * kFps; ++i)
     ASSERT_TRUE(test::receive_frame(reader).has_value()) << daemon_->output();
-  const long rss_before = resident_kib(daemon_->pid());
+  const long rss_before = test::resident_kib(daemon_->pid());
   const auto start = std::chrono::steady_clock::now();
   int received = 0;
   std::uint64_t first_sequence = 0, last_sequence = 0;
@@ -268,7 +260,7 @@ TEST_F(DaemonTest, ASubscriberThatStopsReadingNeitherGrowsMemoryNorSlowsOthers) 
     last_sequence = r->header.sequence();
     ++received;
   }
-  const long rss_after = resident_kib(daemon_->pid());
+  const long rss_after = test::resident_kib(daemon_->pid());
   std::cout << "stalled subscriber: reader got " << received << " frames in 6 s (camera " << kFps
             << " fps), sequences " << first_sequence << ".." << last_sequence << "; polard RSS " << rss_before
             << " -> " << rss_after << " KiB\n";

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <csignal>
 #include <fcntl.h>
+#include <fstream>
 #include <poll.h>
 #include <stdexcept>
 #include <sys/prctl.h>
@@ -130,5 +131,13 @@ CommandResult run_command(const std::vector<std::string> &argv, std::chrono::mil
 }
 
 std::string binary(const std::string &relative) { return std::string(POLAR_BINARY_DIR) + "/" + relative; }
+
+long resident_kib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmRSS:", 0) == 0)
+      return std::stol(line.substr(6));
+  return -1;
+}
 
 } // namespace polar::test

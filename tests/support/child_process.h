@@ -47,4 +47,7 @@ private:
 // Path of a built binary, e.g. binary("client/polarctl").
 std::string binary(const std::string &relative);
 
+// A process's resident memory, VmRSS of /proc/PID/status, in KiB; -1 if unreadable.
+long resident_kib(pid_t pid);
+
 } // namespace polar::test
