@@ -17,7 +17,7 @@ constexpr float kMaxDolp = 0.9f;
 
 class RampFrame final : public FrameSampler {
 public:
-  RampFrame(int width, int height, std::uint64_t seed, std::uint64_t frame) : width_(width), height_(height) {
+  RampFrame(int width, int height, std::uint64_t seed, std::uint64_t frame) : height_(height) {
     // The seed sets the starting angle so that different seeds give different charts.
     const double start = kPi * double(seed % 1000) / 1000.0;
     const double rotation = 0.5 * periodic_phase(frame, kRotationPeriod);
@@ -49,7 +49,6 @@ public:
   }
 
 private:
-  int width_;
   int height_;
   std::vector<float> cos2a_, sin2a_, s0_x_; // per sensor column, for this frame
 };

@@ -20,8 +20,6 @@
 namespace polar::scene {
 namespace {
 
-constexpr double kPi = 3.141592653589793;
-
 // Light direction in view coordinates (x right, y up, z towards the camera), normalised.
 constexpr float kLightX = -0.42f, kLightY = 0.52f, kLightZ = 0.7437f;
 constexpr float kAmbient = 0.2f;
