@@ -16,6 +16,11 @@ option(POLAR_SANITIZE "Build everything with AddressSanitizer + UndefinedBehavio
 if(POLAR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # With clang (scripts/test.sh's choice: it builds this tree in about half gcc's time), line
+  # tables are all a sanitizer's stack trace needs; after the build type's -g, so it wins.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    add_compile_options(-gline-tables-only)
+  endif()
 endif()
 
 set(POLAR_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH

@@ -17,8 +17,15 @@ echo "== tests"
 ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
 status=$?
 
+# clang where there is one (bootstrap.sh installs it for the fuzz step): it builds this tree
+# in well under gcc's time (line tables only), and a second compiler's warnings are errors too.
 echo "== unit tests under ASan+UBSan (build-asan/)"
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPOLAR_SANITIZE=ON >build-asan-configure.log 2>&1 \
+asan_compiler=()
+if command -v clang++ >/dev/null && command -v clang >/dev/null; then
+  asan_compiler=(-DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++)
+fi
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPOLAR_SANITIZE=ON "${asan_compiler[@]}" \
+      >build-asan-configure.log 2>&1 \
   || { cat build-asan-configure.log; exit 1; }
 cmake --build build-asan -j"$jobs" --target polar_unit_tests || exit 1
 export ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=1:strict_string_checks=1
