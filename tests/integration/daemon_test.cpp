@@ -281,13 +281,7 @@ int count_entries(const fs::path &dir) {
   return n;
 }
 
-int thread_count(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  for (std::string line; std::getline(in, line);)
-    if (line.rfind("Threads:", 0) == 0)
-      return std::stoi(line.substr(8));
-  return -1;
-}
+int thread_count(pid_t pid) { return int(test::proc_status_number(pid, "Threads:")); }
 
 TEST_F(DaemonTest, ResumesAfterTheCameraIsKilledWithoutLeaking) {
   const std::string serial = unique_serial("K");

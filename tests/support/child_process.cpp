@@ -132,11 +132,11 @@ CommandResult run_command(const std::vector<std::string> &argv, std::chrono::mil
 
 std::string binary(const std::string &relative) { return std::string(POLAR_BINARY_DIR) + "/" + relative; }
 
-long resident_kib(pid_t pid) {
+long proc_status_number(pid_t pid, const std::string &field) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
   for (std::string line; std::getline(in, line);)
-    if (line.rfind("VmRSS:", 0) == 0)
-      return std::stol(line.substr(6));
+    if (line.rfind(field, 0) == 0)
+      return std::stol(line.substr(field.size()));
   return -1;
 }
 

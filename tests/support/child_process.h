@@ -47,7 +47,9 @@ private:
 // Path of a built binary, e.g. binary("client/polarctl").
 std::string binary(const std::string &relative);
 
-// A process's resident memory, VmRSS of /proc/PID/status, in KiB; -1 if unreadable.
-long resident_kib(pid_t pid);
+// The number after `field` ("VmRSS:", "Threads:") in /proc/PID/status; -1 if unreadable.
+long proc_status_number(pid_t pid, const std::string &field);
+// A process's resident memory, VmRSS, in KiB; -1 if unreadable.
+inline long resident_kib(pid_t pid) { return proc_status_number(pid, "VmRSS:"); }
 
 } // namespace polar::test
