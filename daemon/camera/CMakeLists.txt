@@ -9,6 +9,7 @@ polar_layer_library(camera
     camera_state.cpp
     camera_supervisor.cpp
     camera_worker.cpp
+    device_clock_mapper.cpp
     drop_counters.cpp
     feature_requests.cpp
     feature_settings.cpp
