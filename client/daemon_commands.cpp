@@ -1,5 +1,6 @@
 // polarctl status and snapshot: the commands that talk to a running polard.
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iomanip>
@@ -72,6 +73,13 @@ int status_command(Args args) {
             << (s.demosaic().precision().empty() ? "" : ", " + s.demosaic().precision()) << "\n";
   if (s.has_camera_temperature_c())
     std::cout << "temperature " << s.camera_temperature_c() << " °C\n";
+  if (s.has_device_clock()) { // docs/timing.md
+    const auto &t = s.device_clock();
+    char line[160];
+    std::snprintf(line, sizeof line, "clock       camera %+.2f ppm against the host, mapped within %.1f µs (fit of %u frames), %llu resets\n",
+                  t.drift_ppm(), double(t.uncertainty_ns()) * 1e-3, t.frames(), static_cast<unsigned long long>(t.resets()));
+    std::cout << line;
+  }
   if (s.has_recording()) { // polard's own recorder (record --on-daemon)
     const auto &r = s.recording();
     std::cout << "recording   " << (r.active() ? "to " : "ended (" + r.ended_by() + "): ") << r.file() << ", "

@@ -1,5 +1,6 @@
 #include "pipeline/frame_pipeline.h"
 
+#include <algorithm>
 #include <string>
 
 #include "camera/drop_counters.h"
@@ -157,6 +158,7 @@ void FramePipeline::intake_loop() {
       continue;
     }
     frame->arrival = host_arrival(frame->raw.host_timestamp_ns);
+    map_device_time(*frame);
     {
       std::lock_guard lock(slots_mutex_);
       ++in_flight_;
@@ -227,6 +229,28 @@ void FramePipeline::publisher_loop() {
   }
 }
 
+void fill_device_time(const DeviceClockReading &reading, v1::DeviceTime &out) {
+  out.set_source(v1::DeviceTime::SOURCE_ARRIVAL_FIT);
+  out.set_host_ns(std::uint64_t(std::max<std::int64_t>(0, reading.mapping.host_ns)));
+  out.set_uncertainty_ns(std::uint64_t(std::max<std::int64_t>(0, reading.mapping.uncertainty_ns)));
+  out.set_drift_ppm(reading.mapping.drift_ppm);
+  out.set_resets(reading.resets);
+  out.set_frames(std::uint32_t(reading.mapping.pairs));
+}
+
+// Every frame taken in, in camera order (skipped ones are not seen: the fit needs no more).
+// A camera without timestamps (0) gets no mapping.
+void FramePipeline::map_device_time(PipelineFrame &frame) {
+  frame.device_time.reset();
+  if (frame.raw.timestamp_ns != 0 && frame.raw.host_timestamp_ns != 0) {
+    device_clock_.observe(frame.raw.timestamp_ns, std::int64_t(frame.raw.host_timestamp_ns));
+    if (auto m = device_clock_.map(frame.raw.timestamp_ns))
+      frame.device_time = DeviceClockReading{*m, device_clock_.resets()};
+  }
+  std::lock_guard lock(device_clock_mutex_);
+  device_clock_latest_ = frame.device_time;
+}
+
 v1::FrameHeader FramePipeline::header_for(const PipelineFrame &frame) const {
   const auto &raw = frame.raw;
   const auto &g = raw.geometry;
@@ -241,6 +265,8 @@ v1::FrameHeader FramePipeline::header_for(const PipelineFrame &frame) const {
   h.set_frame_id(raw.frame_id);
   h.set_timestamp_ns(raw.timestamp_ns);
   h.set_host_timestamp_ns(raw.host_timestamp_ns);
+  if (frame.device_time)
+    fill_device_time(*frame.device_time, *h.mutable_device_time());
   h.set_exposure_us(raw.exposure_us);
   h.set_gain_db(raw.gain_db);
   auto *roi = h.mutable_roi();
@@ -343,6 +369,10 @@ PipelineStatus FramePipeline::status() const {
   }
   s.max_in_flight = max_in_flight_;
   s.latency = latency_.summary();
+  {
+    std::lock_guard lock(device_clock_mutex_);
+    s.device_clock = device_clock_latest_;
+  }
   s.processing = processing_.summary();
   s.demosaic = demosaic_info_;
   return s;

@@ -19,6 +19,8 @@
 //     ([demosaic] queue_depth) stays full, so each frame also waits for the ones before it;
 //     a full camera queue drops by drop_policy (counted: queue_full).
 // Frames are published in camera order under both: skipping never reorders.
+// The intake also maps each frame's device timestamp to host time (camera/device_clock_mapper.h,
+// docs/timing.md): the header's device_time, and status' device_clock.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -26,11 +28,13 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "camera/camera_supervisor.h"
+#include "camera/device_clock_mapper.h"
 #include "camera/raw_frame.h"
 #include "config/daemon_config.h"
 #include "control/completion.h"
@@ -46,8 +50,17 @@
 
 namespace polar {
 
+// A frame's device timestamp as host time, and the mapping's resets so far.
+struct DeviceClockReading {
+  camera::ClockMapping mapping;
+  std::uint64_t resets = 0;
+};
+// The wire's DeviceTime (FrameHeader.device_time, StatusReply.device_clock).
+void fill_device_time(const DeviceClockReading &reading, v1::DeviceTime &out);
+
 struct PipelineFrame {
   camera::RawFrame raw;
+  std::optional<DeviceClockReading> device_time; // unset until the mapping holds
   ImageF mosaic;
   PolarPlanes planes;
   std::chrono::steady_clock::time_point arrival; // on the host (raw.host_timestamp_ns), steady clock
@@ -72,6 +85,7 @@ struct PipelineStatus {
   // the pool does not count.
   LatencyWindow::Summary processing;
   v1::DemosaicInfo demosaic;
+  std::optional<DeviceClockReading> device_clock; // at the latest frame taken in
 };
 
 class FramePipeline {
@@ -115,6 +129,7 @@ private:
   void publish(const std::shared_ptr<PipelineFrame> &frame);
   std::shared_ptr<PipelineFrame> acquire_frame();
   v1::FrameHeader header_for(const PipelineFrame &frame) const;
+  void map_device_time(PipelineFrame &frame); // the intake thread
   void release_slot();
   void record_processing(std::chrono::steady_clock::time_point submitted, bool ok);
 
@@ -148,6 +163,9 @@ private:
       snapshots_served_{0}, frames_skipped_{0};
   LatencyWindow latency_, processing_;
   RateMeter rate_in_, rate_out_;
+  camera::DeviceClockMapper device_clock_; // the intake thread's
+  mutable std::mutex device_clock_mutex_;
+  std::optional<DeviceClockReading> device_clock_latest_;
   std::thread intake_, publisher_thread_;
 };
 

@@ -350,6 +350,8 @@ v1::StatusReply Daemon::status() {
   }
   if (cam.temperature_c)
     r.set_camera_temperature_c(*cam.temperature_c);
+  if (pipe.device_clock)
+    fill_device_time(*pipe.device_clock, *r.mutable_device_clock());
   r.set_fps_in(pipe.fps_in);
   r.set_fps_out(pipe.fps_out);
   r.set_frames_received(cam.counters.frames_good);

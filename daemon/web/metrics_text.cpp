@@ -157,6 +157,18 @@ void camera_metrics(Exposition &e, const v1::StatusReply &s) {
   if (s.has_camera_temperature_c())
     e.gauge("polard_camera_temperature_celsius", "The camera's DeviceTemperature (StatusReply.camera_temperature_c)",
             s.camera_temperature_c());
+  if (s.has_device_clock()) {
+    const auto &t = s.device_clock();
+    e.gauge("polard_camera_clock_drift_ppm",
+            "The camera clock's rate against the host's, minus one, in ppm (StatusReply.device_clock.drift_ppm)",
+            t.drift_ppm());
+    e.gauge("polard_camera_clock_uncertainty_seconds",
+            "How far the camera clock's mapping to host time may be off (StatusReply.device_clock.uncertainty_ns)",
+            double(t.uncertainty_ns()) * 1e-9);
+    e.counter("polard_camera_clock_resets",
+              "Times the camera clock's mapping started again: camera restarts, clock steps (StatusReply.device_clock.resets)",
+              t.resets());
+  }
   e.counter("polard_camera_reconnects", "Successful reopenings of the camera since start (StatusReply.reconnects)",
             s.reconnects());
   e.counter("polard_worker_crashes",

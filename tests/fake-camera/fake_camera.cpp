@@ -181,12 +181,19 @@ Status check_interface(const std::string &name) {
                        (present.empty() ? std::string("none found") : present));
 }
 
+namespace {
+std::int64_t host_realtime_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+} // namespace
+
 FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene,
                        std::unique_ptr<RecordingReplay> replay)
     : options_(options),
       renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads(),
                 options.prerender),
-      replay_(std::move(replay)) {
+      replay_(std::move(replay)), clock_start_host_ns_(host_realtime_ns()) {
   // A replay's sensor is its window shifted by the recorded phase (OffsetX/Y = dx/dy), so
   // that WidthMax/HeightMax are the recorded size.
   sensor_width_ = replay_ ? replay_->info().width + replay_->info().phase.dx : scene.sensor_width();
@@ -359,6 +366,16 @@ void FakeCamera::fill_pattern_callback(ArvBuffer *buffer, void *self, unsigned, 
   static_cast<FakeCamera *>(self)->fill(buffer);
 }
 
+std::string FakeCamera::describe_clock() const {
+  if (!options_.clock_drift_ppm && !options_.clock_offset_s)
+    return "";
+  char text[160];
+  std::snprintf(text, sizeof text, "device clock: %lld ns at host CLOCK_REALTIME %lld ns, %.6f ppm fast",
+                static_cast<long long>(std::llround(options_.clock_offset_s.value_or(0) * 1e9)),
+                static_cast<long long>(clock_start_host_ns_), options_.clock_drift_ppm.value_or(0));
+  return text;
+}
+
 void FakeCamera::fill(ArvBuffer *buffer) {
   const auto now = std::chrono::steady_clock::now();
   const std::uint64_t produced = frames_produced_.load(std::memory_order_relaxed);
@@ -435,6 +452,16 @@ void FakeCamera::fill(ArvBuffer *buffer) {
       std::fprintf(stderr, "polar-fake-camera: sending a black frame: %s\n", st.message().c_str());
       last_error_ = st.message();
     }
+  }
+
+  // The device clock of --clock-drift-ppm / --clock-offset-s, read once the frame is made,
+  // right before ArvGvFakeCamera sends it (Aravis stamped the host's clock before rendering),
+  // so that its time to the receiver varies as little as a camera's readout would.
+  if (options_.clock_drift_ppm || options_.clock_offset_s) {
+    const double elapsed_ns = double(host_realtime_ns() - clock_start_host_ns_);
+    const double device_ns =
+        options_.clock_offset_s.value_or(0) * 1e9 + elapsed_ns * (1 + options_.clock_drift_ppm.value_or(0) * 1e-6);
+    arv_buffer_set_timestamp(buffer, guint64(std::llround(std::max(0.0, device_ns))));
   }
 
   if (!replay_)

@@ -59,6 +59,9 @@ public:
   std::string device_id() const { return "Aravis-Fake-" + options_.serial; }
   std::string address() const; // IPv4 address of the served interface
   FakeCameraStats stats() const;
+  // With --clock-drift-ppm or --clock-offset-s: how the frames' timestamps relate to host time
+  // ("device clock: T0 ns at host CLOCK_REALTIME H0 ns, D ppm fast"); empty otherwise.
+  std::string describe_clock() const;
 
 private:
   FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene, std::unique_ptr<RecordingReplay> replay);
@@ -94,6 +97,7 @@ private:
   double streaming_seconds_ = 0.0;
   std::chrono::steady_clock::time_point last_fill_;
   std::string last_error_;
+  const std::int64_t clock_start_host_ns_; // CLOCK_REALTIME when the camera was made (its clock's start)
 
   // Guards the loss-ratio property against the destructor (see ~FakeCamera).
   std::mutex property_mutex_;

@@ -131,6 +131,9 @@ int main(int argc, char **argv) {
   if (options->prerender > 0)
     g_timeout_add(100, watch_prerender, &prerender);
 
+  // Before "serving": whoever waits for that line can read this one already.
+  if (const std::string clock = (*camera)->describe_clock(); !clock.empty())
+    std::printf("polar-fake-camera: %s\n", clock.c_str());
   if (options->replay_path.empty())
     std::printf("polar-fake-camera: serving %s on %s (interface %s, scene %s, seed %llu)\n",
                 (*camera)->device_id().c_str(), (*camera)->address().c_str(), options->interface_name.c_str(),

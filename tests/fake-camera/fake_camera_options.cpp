@@ -117,6 +117,22 @@ const std::vector<OptionSpec> &option_specs() {
          return set_integer<std::uint64_t>("seed", v, 0, (std::uint64_t(1) << 63) - 1, o.seed);
        }},
       {"fps", true, [](FakeCameraOptions &o, std::string_view v) { return set_double("fps", v, kMinFps, kMaxFps, false, o.fps); }},
+      {"clock-drift-ppm", true,
+       [](FakeCameraOptions &o, std::string_view v) {
+         double d = 0;
+         Status st = set_double("clock-drift-ppm", v, -1000, 1000, false, d);
+         if (st)
+           o.clock_drift_ppm = d;
+         return st;
+       }},
+      {"clock-offset-s", true,
+       [](FakeCameraOptions &o, std::string_view v) {
+         double d = 0;
+         Status st = set_double("clock-offset-s", v, 0, 1e9, false, d);
+         if (st)
+           o.clock_offset_s = d;
+         return st;
+       }},
       {"width", true,
        [](FakeCameraOptions &o, std::string_view v) -> Status {
          int w = 0;
@@ -327,6 +343,9 @@ std::string fake_camera_usage() {
   }
   u += "  --seed N                scene seed (default 0)\n"
        "  --fps F                 frame rate in [1, 1000] (default 10); AcquisitionFrameRate sets it later\n"
+       "  --clock-drift-ppm D     the device clock (frame timestamps) runs D ppm fast, in [-1000, 1000]\n"
+       "  --clock-offset-s S      and reads S seconds when the camera starts, in [0, 1e9] (either option\n"
+       "                          replaces the host's clock, the default; the start is printed)\n"
        "  --width W --height H    initial window (default the full 2448x2048); W multiple of 4, H of 2\n"
        "  --offset-x X --offset-y Y  initial window offset (default 0 0); odd values shift the mosaic phase\n"
        "  --pixel-format NAME     initial PixelFormat (default Mono8): " +

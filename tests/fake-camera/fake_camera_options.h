@@ -35,6 +35,11 @@ struct FakeCameraOptions {
   int render_threads = 0; // 0: automatic
   int prerender = 0;      // N > 0: serve N renders in a loop (frame index i shows scene frame i mod N)
   double stats_interval_s = 0.0; // 0: no periodic statistics line
+  // The device clock (the frames' timestamps). Unset: Aravis' fake camera's, the host's
+  // CLOCK_REALTIME. Set: a clock that starts at clock_offset_s when the camera starts and runs
+  // (1 + clock_drift_ppm / 1e6) times as fast as CLOCK_REALTIME (camera/device_clock_mapper.h
+  // is tested against it).
+  std::optional<double> clock_drift_ppm, clock_offset_s;
   // --replay FILE: serve a polard recording's frames instead of the scene (recording_replay.h),
   // in a loop or, with --replay-once, once; at the recorded rate unless --fps is given.
   std::string replay_path;

@@ -185,7 +185,7 @@ TEST(ProtoSchema, FrameFieldNumbersAreStable) {
                        {{"camera_serial", 1}, {"camera_vendor", 2}, {"camera_model", 3},
                         {"sequence", 10}, {"frame_id", 11}, {"timestamp_ns", 12},
                         {"host_timestamp_ns", 13}, {"publisher_start_ns", 14},
-                        {"processing_latency_ns", 15}, {"exposure_us", 20}, {"gain_db", 21},
+                        {"processing_latency_ns", 15}, {"device_time", 16}, {"exposure_us", 20}, {"gain_db", 21},
                         {"roi", 22}, {"mosaic_phase", 23}, {"pixel_format", 24}, {"pixel_bits", 25},
                         {"demosaic", 40}, {"decimation", 41}, {"drops", 42}, {"planes", 60}});
   EXPECT_TRUE(pv::FrameHeader::descriptor()->FindFieldByName("planes")->is_repeated());
@@ -195,6 +195,10 @@ TEST(ProtoSchema, FrameFieldNumbersAreStable) {
   expect_field_numbers(pv::Roi::descriptor(), {{"offset_x", 1}, {"offset_y", 2}, {"width", 3},
                                                {"height", 4}, {"reverse_x", 5}, {"reverse_y", 6}});
   expect_field_numbers(pv::MosaicPhase::descriptor(), {{"dx", 1}, {"dy", 2}, {"top_left", 3}});
+  expect_field_numbers(pv::DeviceTime::descriptor(), {{"source", 1}, {"host_ns", 2}, {"uncertainty_ns", 3},
+                                                      {"drift_ppm", 4}, {"resets", 5}, {"frames", 6}});
+  expect_enum_values(pv::DeviceTime::Source_descriptor(),
+                     {{"SOURCE_UNSPECIFIED", 0}, {"SOURCE_ARRIVAL_FIT", 1}});
   expect_enum_values(pv::PlaneKind_descriptor(),
                      {{"PLANE_KIND_UNSPECIFIED", 0}, {"PLANE_KIND_INTENSITY", 1}, {"PLANE_KIND_AOLP", 2},
                       {"PLANE_KIND_DOLP", 3}, {"PLANE_KIND_S1", 4}, {"PLANE_KIND_S2", 5},
@@ -227,7 +231,7 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
                       {"ERROR_CODE_UNSUPPORTED", 7}, {"ERROR_CODE_UNAVAILABLE", 8},
                       {"ERROR_CODE_READ_ONLY", 9}, {"ERROR_CODE_PERMISSION_DENIED", 10}});
   expect_field_numbers(pv::StatusReply::descriptor(),
-                       {{"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36},
+                       {{"device_clock", 12}, {"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36},
                         {"overload", 37}, {"processing", 38}, {"recording", 39}});
   expect_field_numbers(pv::SecurityStats::descriptor(),
                        {{"mechanism", 1}, {"insecure_remote", 2}, {"authorized_keys", 3}, {"subscribe_denied", 4},

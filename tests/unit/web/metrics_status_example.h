@@ -23,6 +23,13 @@ inline v1::StatusReply full_status() {
   c->set_device_id("PolarVendor-SER123");
   c->set_address("127.0.0.1");
   s.set_camera_temperature_c(41.25);
+  auto *clock = s.mutable_device_clock();
+  clock->set_source(v1::DeviceTime::SOURCE_ARRIVAL_FIT);
+  clock->set_host_ns(1'797'000'000'000'000'000ull);
+  clock->set_uncertainty_ns(12'500);
+  clock->set_drift_ppm(-37.5);
+  clock->set_resets(2);
+  clock->set_frames(600);
   s.set_fps_in(24.5);
   s.set_fps_out(23.75);
   s.set_frames_received(1001);

@@ -131,6 +131,19 @@ TEST(MetricsText, TemperatureOnlyWhenTheCameraHasOne) {
   EXPECT_EQ(m.family("polard_camera_temperature_celsius"), nullptr);
 }
 
+TEST(MetricsText, TheCameraClockOnlyOnceItsMappingHolds) {
+  auto s = full_status();
+  auto m = parse_metrics(metrics_text(s));
+  EXPECT_EQ(m.value("polard_camera_clock_drift_ppm"), "-37.5");
+  EXPECT_EQ(m.value("polard_camera_clock_uncertainty_seconds"), "1.25e-05");
+  EXPECT_EQ(m.value("polard_camera_clock_resets_total"), "2");
+  s.clear_device_clock();
+  m = parse_metrics(metrics_text(s));
+  for (const char *name : {"polard_camera_clock_drift_ppm", "polard_camera_clock_uncertainty_seconds",
+                           "polard_camera_clock_resets_total"})
+    EXPECT_EQ(m.family(name), nullptr) << name;
+}
+
 TEST(MetricsText, LatencyHistogramInSeconds) {
   const auto status = full_status();
   const auto m = parse_metrics(metrics_text(status));
