@@ -23,6 +23,7 @@
 #include <utility>
 
 #include "camera/stream_socket_pin.h"
+#include "camera/trigger_settings.h"
 #include "camera/worker_channel.h"
 #include "core/clock.h"
 
@@ -424,6 +425,8 @@ Status AravisCamera::apply_config(const CameraConfig &config) {
   if (config.frame_rate && !rate_done)
     if (Status st = apply_setting("frame_rate", spec("AcquisitionFrameRate"), *config.frame_rate); !st)
       return st;
+  if (Status st = apply_trigger(cam, config.trigger); !st)
+    return st;
   if (arv_camera_is_gv_device(cam))
     if (Status st = configure_packet_size(config.packet_size); !st)
       return st;
@@ -595,6 +598,7 @@ FeatureResult<FeatureBounds> AravisCamera::feature_bounds(const FeatureSpec &spe
     arv_camera_get_float_bounds(cam, name, &b.float_min, &b.float_max, e.out());
     break;
   case FeatureType::Boolean:
+  case FeatureType::Command:
     break;
   case FeatureType::Enumeration: {
     guint n = 0;
@@ -636,6 +640,8 @@ FeatureResult<FeatureValue> AravisCamera::get_feature(const FeatureSpec &spec) {
   case FeatureType::Enumeration:
     value = text(arv_camera_get_string(cam, name, e.out()));
     break;
+  case FeatureType::Command:
+    return command_read_error(spec);
   }
   if (e)
     return FeatureError{FeatureErrorCode::CameraError, std::string(spec.name),
@@ -669,6 +675,11 @@ FeatureResult<FeatureValue> AravisCamera::set_feature(const FeatureSpec &spec, c
   case FeatureType::Enumeration:
     arv_camera_set_string(cam, name, std::get<std::string>(v).c_str(), e.out());
     break;
+  case FeatureType::Command:
+    arv_camera_execute_command(cam, name, e.out());
+    if (e)
+      break;
+    return v; // changes no setting: nothing to read back
   }
   if (e)
     return FeatureError{FeatureErrorCode::CameraError, std::string(spec.name),

@@ -22,6 +22,9 @@ constexpr FeatureSpec kFeatures[] = {
     {"ReverseY", T::Boolean, true, {"ReverseY", ""}, ""},
     // Read-only: control.proto's example of a get, and what `polarctl get` users look for.
     {"DeviceTemperature", T::Float, false, {"DeviceTemperature", ""}, "C", false},
+    // [camera] trigger = software: one frame per execution (TriggerRequest sends it and
+    // answers with the frame; a plain set only fires).
+    {"TriggerSoftware", T::Command, false, {"TriggerSoftware", ""}, ""},
 };
 
 std::string number_text(double v) {
@@ -91,6 +94,8 @@ std::string_view feature_type_name(FeatureType type) {
     return "boolean";
   case T::Enumeration:
     return "enumeration entry (string)";
+  case T::Command:
+    return "command (set true to execute it)";
   }
   return "unknown";
 }
@@ -155,8 +160,17 @@ FeatureResult<FeatureValue> validate_feature_value(const FeatureSpec &spec, cons
     }
     return value;
   }
+  case T::Command:
+    if (value != FeatureValue(true))
+      return invalid(spec, value, "true (executes the command)");
+    return value;
   }
   return wrong_type();
+}
+
+FeatureError command_read_error(const FeatureSpec &spec) {
+  return {FeatureErrorCode::InvalidValue, std::string(spec.name),
+          std::string(spec.name) + " is a command: it has no value to read; a set of true executes it"};
 }
 
 } // namespace polar::camera

@@ -15,7 +15,8 @@ namespace polar::camera {
 
 using FeatureValue = std::variant<std::int64_t, double, bool, std::string>;
 
-enum class FeatureType { Integer, Float, Boolean, Enumeration };
+// Command: executed by a set of `true`; it has no value to read (TriggerSoftware).
+enum class FeatureType { Integer, Float, Boolean, Enumeration, Command };
 
 struct FeatureSpec {
   std::string_view name; // the name clients use (GenICam SFNC)
@@ -73,6 +74,9 @@ template <typename T> const T &value_of(const FeatureResult<T> &r) { return std:
 // The value to write, converted to the feature's type (an integer is accepted for a
 // float), or an InvalidValue error naming the feature, the value and the accepted range
 // or entries.
+// The refusal of a get that names a command (it has nothing to read).
+FeatureError command_read_error(const FeatureSpec &spec);
+
 FeatureResult<FeatureValue> validate_feature_value(const FeatureSpec &spec, const FeatureBounds &bounds,
                                                    const FeatureValue &value);
 

@@ -156,6 +156,10 @@ void CameraRunner::do_set_feature(const FeatureSpec &spec, const FeatureValue &v
     return done(error_of(bounds));
   if (FeatureResult<FeatureValue> checked = validate_feature_value(spec, value_of(bounds), value); is_error(checked))
     return done(checked);
+  // A command (TriggerSoftware) changes no setting and may run once per frame: answered at
+  // once, with nothing recorded or logged.
+  if (spec.type == FeatureType::Command)
+    return done(camera_->set_feature(spec, value));
 
   const bool restart = spec.geometry && camera_->streaming();
   if (restart) {
@@ -369,6 +373,10 @@ void CameraRunner::pump() {
     lose("control of the camera was lost (GigE Vision heartbeat)");
     return;
   }
+  // A triggered camera sends nothing until its trigger: silence is waiting, not loss (the
+  // heartbeat above still catches a camera that is gone).
+  if (config_.trigger.mode != TriggerMode::Free)
+    return;
   const double silent = seconds_between(last_good_, now);
   if (silent > lost_after_seconds()) {
     CameraCounters c;

@@ -76,6 +76,8 @@ void FeatureRequests::get_features(std::vector<std::string> names,
     const FeatureSpec *spec = find_allowed_feature(name);
     if (!spec)
       return done(unknown_feature(name));
+    if (spec->type == FeatureType::Command)
+      return done(command_read_error(*spec));
     specs.push_back(spec);
   }
   auto shared_done = std::make_shared<std::function<void(FeatureResult<NamedFeatureValues>)>>(std::move(done));

@@ -126,10 +126,14 @@ Status WorkerHost::send(const std::string &bytes) {
 
 void WorkerHost::get_features(std::vector<std::string> names,
                               std::function<void(FeatureResult<NamedFeatureValues>)> done) {
-  for (const auto &name : names)
-    if (!find_allowed_feature(name))
+  for (const auto &name : names) {
+    const FeatureSpec *spec = find_allowed_feature(name);
+    if (!spec)
       return done(FeatureError{FeatureErrorCode::UnknownFeature, name,
                                "unknown feature '" + name + "'; accepted: " + allowed_feature_names()});
+    if (spec->type == FeatureType::Command)
+      return done(command_read_error(*spec));
+  }
   std::optional<FeatureError> refused;
   WorkerFeatureRequest request;
   {

@@ -130,6 +130,11 @@ void to_proto(const CameraConfig &c, pb::WorkerCamera &out) {
   out.set_buffers(c.buffers);
   out.set_lost_after_s(c.lost_after_s);
   out.set_reconnect_max_backoff_s(c.reconnect_max_backoff_s);
+  out.set_trigger_mode(std::uint32_t(c.trigger.mode));
+  out.set_trigger_line(c.trigger.line);
+  out.set_trigger_activation(c.trigger.activation);
+  out.set_trigger_delay_us(c.trigger.delay_us);
+  out.set_trigger_delay_given(c.trigger.delay_given);
 }
 
 CameraConfig from_proto(const pb::WorkerCamera &c) {
@@ -158,6 +163,13 @@ CameraConfig from_proto(const pb::WorkerCamera &c) {
   out.buffers = c.buffers();
   out.lost_after_s = c.lost_after_s();
   out.reconnect_max_backoff_s = c.reconnect_max_backoff_s();
+  // The parent is trusted; a mode it cannot have sent free-runs rather than triggering.
+  out.trigger.mode = c.trigger_mode() <= std::uint32_t(TriggerMode::Hardware) ? TriggerMode(c.trigger_mode())
+                                                                               : TriggerMode::Free;
+  out.trigger.line = c.trigger_line();
+  out.trigger.activation = c.trigger_activation();
+  out.trigger.delay_us = c.trigger_delay_us();
+  out.trigger.delay_given = c.trigger_delay_given();
   return out;
 }
 
@@ -348,6 +360,7 @@ bool value_has_type(const FeatureValue &v, FeatureType type) {
   case FeatureType::Float:
     return std::holds_alternative<double>(v);
   case FeatureType::Boolean:
+  case FeatureType::Command: // executed by a set of true
     return std::holds_alternative<bool>(v);
   case FeatureType::Enumeration:
     return std::holds_alternative<std::string>(v);

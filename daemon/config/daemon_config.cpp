@@ -35,7 +35,8 @@ const std::map<std::string, std::set<std::string>> &schema() {
   static const std::map<std::string, std::set<std::string>> s = {
       {"camera",
        {"serial", "pixel_format", "exposure_us", "gain_db", "frame_rate", "width", "height", "offset_x", "offset_y",
-        "reverse_x", "reverse_y", "packet_size", "buffers", "lost_after_s", "reconnect_max_backoff_s"}},
+        "reverse_x", "reverse_y", "packet_size", "buffers", "lost_after_s", "reconnect_max_backoff_s", "trigger",
+        "trigger_source", "trigger_activation", "trigger_delay_us"}},
       {"demosaic", {"method", "model", "threads", "tile", "precision", "queue_depth", "drop_policy", "overload"}},
       {"publish", {"endpoint", "planes", "dtype", "send_hwm", "preview_downscale"}},
       {"control", {"endpoint", "max_request_bytes"}},
@@ -418,6 +419,34 @@ const char *serial_rule() {
   return "1-64 characters of ASCII letters, digits, '-', '_' or '.', not starting with '.'";
 }
 
+namespace {
+
+// [camera] trigger and the keys that only mean something with it: a line or an edge given
+// for another mode is an error rather than silently ignored.
+void read_trigger(Reader &r, TriggerConfig &t) {
+  r.choice<TriggerMode>("camera", "trigger", t.mode,
+                        {{"free", TriggerMode::Free}, {"software", TriggerMode::Software},
+                         {"hardware", TriggerMode::Hardware}});
+  const auto need = [&](const char *key, bool ok, const char *modes) {
+    if (!ok && r.raw("camera", key))
+      r.set_error(r.source() + ": [camera] " + key + " applies to trigger = " + modes + " only; trigger is " +
+                  trigger_mode_name(t.mode));
+  };
+  need("trigger_source", t.mode == TriggerMode::Hardware, "hardware");
+  need("trigger_activation", t.mode == TriggerMode::Hardware, "hardware");
+  need("trigger_delay_us", t.mode != TriggerMode::Free, "software or hardware");
+  r.choice<std::string>("camera", "trigger_source", t.line,
+                        {{"Line0", "Line0"}, {"Line1", "Line1"}, {"Line2", "Line2"}, {"Line3", "Line3"}});
+  // Whether the camera has the edge is checked when it is opened (its TriggerActivation entries).
+  r.choice<std::string>("camera", "trigger_activation", t.activation,
+                        {{"RisingEdge", "RisingEdge"}, {"FallingEdge", "FallingEdge"}, {"AnyEdge", "AnyEdge"},
+                         {"LevelHigh", "LevelHigh"}, {"LevelLow", "LevelLow"}});
+  t.delay_given = r.raw("camera", "trigger_delay_us").has_value();
+  r.real("camera", "trigger_delay_us", t.delay_us, 0.0, 10e6);
+}
+
+} // namespace
+
 Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::string &source) {
   if (auto s = check_text(text, source); !s.ok())
     return s;
@@ -467,6 +496,7 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   r.integer("camera", "buffers", cam.buffers, 2, 256);
   r.real("camera", "lost_after_s", cam.lost_after_s, 0.1, 3600.0);
   r.real("camera", "reconnect_max_backoff_s", cam.reconnect_max_backoff_s, 0.1, 3600.0);
+  read_trigger(r, cam.trigger);
   if (cam.width && *cam.width % 2)
     r.fail("camera", "width", std::to_string(*cam.width), "an even number (whole 2x2 polarizer cells)");
   if (cam.height && *cam.height % 2)
@@ -608,6 +638,15 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   return c;
 }
 
+const char *trigger_mode_name(TriggerMode mode) {
+  switch (mode) {
+  case TriggerMode::Software: return "software";
+  case TriggerMode::Hardware: return "hardware";
+  case TriggerMode::Free: break;
+  }
+  return "free";
+}
+
 const char *overload_policy_name(OverloadPolicy policy) {
   return policy == OverloadPolicy::Latest ? "latest" : "queue";
 }
@@ -662,6 +701,13 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
   add("camera", "buffers", std::to_string(cam.buffers));
   add("camera", "lost_after_s", num(cam.lost_after_s));
   add("camera", "reconnect_max_backoff_s", num(cam.reconnect_max_backoff_s));
+  add("camera", "trigger", trigger_mode_name(cam.trigger.mode));
+  if (cam.trigger.mode == TriggerMode::Hardware) {
+    add("camera", "trigger_source", cam.trigger.line);
+    add("camera", "trigger_activation", cam.trigger.activation);
+  }
+  if (cam.trigger.mode != TriggerMode::Free && cam.trigger.delay_given)
+    add("camera", "trigger_delay_us", num(cam.trigger.delay_us));
   const auto &d = c.demosaic;
   add("demosaic", "method", d.method);
   add("demosaic", "model", d.model);

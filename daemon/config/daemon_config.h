@@ -27,6 +27,23 @@ enum class PlaneDtype { F32, U16, U8 };
 // The value of a [camera] setting that keeps the camera's own.
 inline constexpr const char *kLeaveCameraSetting = "leave";
 
+// [camera] trigger: how frames start (docs/timing.md). Free: the camera free-runs at its
+// frame rate (TriggerMode Off). Software: one frame per TriggerSoftware, which polard sends
+// for a TriggerRequest (polarctl trigger). Hardware: one frame per edge on an input line.
+// In both trigger modes a camera that sends nothing is waiting, not lost (lost_after_s is
+// not applied; the GigE heartbeat still is).
+enum class TriggerMode { Free, Software, Hardware };
+const char *trigger_mode_name(TriggerMode mode); // "free", "software", "hardware"
+
+struct TriggerConfig {
+  TriggerMode mode = TriggerMode::Free;
+  std::string line = "Line0";             // hardware: the TriggerSource, Line0 .. Line3
+  std::string activation = "RisingEdge";  // hardware: TriggerActivation (a GenICam entry)
+  double delay_us = 0.0;                  // software and hardware: TriggerDelay
+  bool delay_given = false;               // trigger_delay_us was set (a camera without TriggerDelay is then an error)
+  friend bool operator==(const TriggerConfig &, const TriggerConfig &) = default;
+};
+
 struct CameraConfig {
   std::string serial;                  // GenICam DeviceSerialNumber (required)
   // The settings written at every open of the camera; nullopt keeps the camera's own value
@@ -41,8 +58,9 @@ struct CameraConfig {
   std::optional<bool> reverse_x = false, reverse_y = false;
   int packet_size = 0;                 // 0 = negotiate with the camera
   int buffers = 8;                     // Aravis stream buffer pool
-  double lost_after_s = 3.0;           // no good frame for this long = camera lost
+  double lost_after_s = 3.0;           // no good frame for this long = camera lost (free-running only)
   double reconnect_max_backoff_s = 10.0;
+  TriggerConfig trigger;
 };
 
 // The bounded queue between the camera and the pipeline (camera/frame_queue.h); its keys

@@ -43,6 +43,18 @@ public:
     return {v1::ERROR_CODE_TIMEOUT,
             "no complete frame arrived before snapshot.timeout_ms (" + std::to_string(timeout.count()) + " ms)", ""};
   }
+  // A TriggerRequest (control.proto): fire the camera's software trigger at
+  // request.at_host_ns and complete with the first frame after it, header.trigger set.
+  // done.deadline() runs from at_host_ns. A handler without triggers answers UNSUPPORTED.
+  virtual void trigger(const v1::TriggerRequest &, Completion<SnapshotFrame> done) {
+    done(ControlError{v1::ERROR_CODE_UNSUPPORTED, "this daemon does not trigger cameras", "trigger"});
+  }
+  // As snapshot_expired, for a trigger whose frame did not come.
+  virtual ControlError trigger_expired(std::chrono::milliseconds timeout) {
+    return {v1::ERROR_CODE_TIMEOUT,
+            "no frame arrived within trigger.timeout_ms (" + std::to_string(timeout.count()) + " ms) of the trigger",
+            ""};
+  }
 };
 
 } // namespace polar::control

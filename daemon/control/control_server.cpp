@@ -74,7 +74,8 @@ struct ControlServer::Impl {
     std::uint64_t request_id = 0;
     Clock::time_point deadline;
     std::chrono::milliseconds timeout{0};
-    bool snapshot = false;
+    bool snapshot = false; // a snapshot or a trigger: bounded by max_pending_snapshots
+    bool trigger = false;
   };
 
   Impl(zmq::context_t &context, ControlHandler &h, ControlServerOptions o, std::size_t max_bytes)
@@ -114,7 +115,7 @@ struct ControlServer::Impl {
   template <typename T, typename Call>
   void start_async(std::vector<zmq::message_t> envelope, std::uint64_t request_id, bool snapshot,
                    Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call,
-                   std::chrono::milliseconds timeout = {});
+                   std::chrono::milliseconds timeout = {}, bool trigger = false);
   void fill_control_stats(v1::ControlStats &stats) const;
   void deliver_outcomes();
   void expire(Clock::time_point now);
@@ -353,7 +354,8 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
   const std::uint64_t id = request.request_id();
   const auto now = Clock::now();
   // A client whose unread replies fill its share is told so before any work is done.
-  const bool snapshot_request = request.body_case() == v1::Request::kSnapshot;
+  const bool snapshot_request =
+      request.body_case() == v1::Request::kSnapshot || request.body_case() == v1::Request::kTrigger;
   if (auto busy = over_reply_limit(envelope, snapshot_request ? last_snapshot_bytes : kStatusEstimateBytes))
     return send_error(std::move(envelope), id, *busy);
   switch (request.body_case()) {
@@ -389,6 +391,32 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
                                       [this](Completion<SnapshotFrame> c) { handler.snapshot(std::move(c)); },
                                       timeout);
   }
+  case v1::Request::kTrigger: {
+    if (pending_snapshots >= options.max_pending_snapshots)
+      return send_error(std::move(envelope), id,
+                        error(v1::ERROR_CODE_BUSY, std::to_string(pending_snapshots) +
+                                                       " snapshots and triggers are pending, the limit is " +
+                                                       std::to_string(options.max_pending_snapshots) + "; retry later"));
+    const auto &r = request.trigger();
+    const auto timeout =
+        r.timeout_ms() == 0 ? options.default_snapshot_timeout : std::chrono::milliseconds(r.timeout_ms());
+    // The wait for the frame runs from the time the trigger fires. The handler refuses a
+    // time further ahead than it schedules; the cap only bounds what that refusal could hold.
+    std::chrono::nanoseconds lead{0};
+    const auto now_real = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::system_clock::now().time_since_epoch());
+    if (r.at_host_ns() > std::uint64_t(now_real.count()))
+      lead = std::min<std::chrono::nanoseconds>(std::chrono::nanoseconds(r.at_host_ns()) - now_real,
+                                                std::chrono::seconds(11));
+    std::vector<v1::PlaneKind> planes;
+    for (int k : r.planes())
+      planes.push_back(v1::PlaneKind(k));
+    if (planes.empty() && !r.header_only())
+      planes = kDefaultSnapshotPlanes;
+    return start_async<SnapshotFrame>(
+        std::move(envelope), id, true, now + std::chrono::duration_cast<Clock::duration>(lead) + timeout,
+        std::move(planes), [&](Completion<SnapshotFrame> c) { handler.trigger(r, std::move(c)); }, timeout, true);
+  }
   case v1::Request::kGetFeature:
     return start_async<v1::GetFeatureReply>(
         std::move(envelope), id, false, now + options.request_timeout, {},
@@ -418,7 +446,7 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
 template <typename T, typename Call>
 void ControlServer::Impl::start_async(std::vector<zmq::message_t> envelope, std::uint64_t request_id, bool snapshot,
                                       Clock::time_point deadline, std::vector<v1::PlaneKind> planes, Call call,
-                                      std::chrono::milliseconds timeout) {
+                                      std::chrono::milliseconds timeout, bool trigger) {
   if (!snapshot && pending_other >= options.max_pending_requests)
     return send_error(std::move(envelope), request_id,
                       error(v1::ERROR_CODE_BUSY, std::to_string(pending_other) +
@@ -426,7 +454,7 @@ void ControlServer::Impl::start_async(std::vector<zmq::message_t> envelope, std:
                                                      std::to_string(options.max_pending_requests) + "; retry later"));
   const std::uint64_t token = next_token++;
   // Registered before the handler runs: it may answer from inside the call.
-  pending.emplace(token, Pending{std::move(envelope), request_id, deadline, timeout, snapshot});
+  pending.emplace(token, Pending{std::move(envelope), request_id, deadline, timeout, snapshot, trigger});
   ++(snapshot ? pending_snapshots : pending_other);
   std::string failure;
   try {
@@ -479,13 +507,13 @@ void ControlServer::Impl::expire(Clock::time_point now) {
     auto next = std::next(it);
     auto envelope = std::move(it->second.envelope);
     const std::uint64_t id = it->second.request_id;
-    const bool snapshot = it->second.snapshot;
+    const bool snapshot = it->second.snapshot, trigger = it->second.trigger;
     const auto timeout = it->second.timeout;
     forget(it);
     ControlError e = error(v1::ERROR_CODE_TIMEOUT, "the daemon did not answer in time");
     if (snapshot) {
       try {
-        e = handler.snapshot_expired(timeout);
+        e = trigger ? handler.trigger_expired(timeout) : handler.snapshot_expired(timeout);
       } catch (const std::exception &x) {
         e = error(v1::ERROR_CODE_TIMEOUT, std::string("no complete frame arrived before snapshot.timeout_ms (") +
                                               x.what() + ")");

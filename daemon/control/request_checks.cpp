@@ -120,17 +120,23 @@ std::optional<ControlError> check_set_feature(const v1::SetFeatureRequest &r) {
   return std::nullopt;
 }
 
-std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &r, const SnapshotLimits &limits) {
+namespace {
+
+// What a snapshot and a trigger share: the planes wanted and how long to wait for the frame.
+// `request` names the request's field ("snapshot", "trigger").
+template <typename FrameRequest>
+std::optional<ControlError> check_frame_wait(const FrameRequest &r, const std::string &request,
+                                             const SnapshotLimits &limits) {
   const auto max_ms = std::uint64_t(limits.max_timeout.count());
   if (r.timeout_ms() > max_ms)
-    return bad_request("snapshot.timeout_ms=" + std::to_string(r.timeout_ms()) +
+    return bad_request(request + ".timeout_ms=" + std::to_string(r.timeout_ms()) +
                            " is too long; accepted: 0 (default " + std::to_string(limits.default_timeout.count()) +
                            ") to " + std::to_string(max_ms),
-                       "snapshot.timeout_ms");
+                       request + ".timeout_ms");
   std::vector<int> seen;
   for (int i = 0; i < r.planes_size(); ++i) {
     const int kind = r.planes(i);
-    const std::string field = "snapshot.planes[" + std::to_string(i) + "]";
+    const std::string field = request + ".planes[" + std::to_string(i) + "]";
     if (publish::plane_kind_name(v1::PlaneKind(kind)).empty())
       return bad_request(field + "=" + std::to_string(kind) +
                              " is not a plane kind this daemon produces; accepted: RAW, INTENSITY, AOLP, DOLP, S1, S2",
@@ -142,6 +148,20 @@ std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &r, const S
     seen.push_back(kind);
   }
   return std::nullopt;
+}
+
+} // namespace
+
+std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &r, const SnapshotLimits &limits) {
+  return check_frame_wait(r, "snapshot", limits);
+}
+
+std::optional<ControlError> check_trigger(const v1::TriggerRequest &r, const SnapshotLimits &limits) {
+  if (r.header_only() && r.planes_size() > 0)
+    return bad_request("trigger.planes lists " + std::to_string(r.planes_size()) +
+                           " planes but trigger.header_only is set; accepted: one or the other",
+                       "trigger.planes");
+  return check_frame_wait(r, "trigger", limits);
 }
 
 std::variant<v1::Request, RequestRefusal> parse_request(std::span<const std::uint8_t> bytes,
@@ -169,13 +189,15 @@ std::variant<v1::Request, RequestRefusal> parse_request(std::span<const std::uin
   case v1::Request::kStopRecording: break;
   case v1::Request::kStartRecording: e = check_start_recording(request.start_recording()); break;
   case v1::Request::kSnapshot: e = check_snapshot(request.snapshot(), limits); break;
+  case v1::Request::kTrigger: e = check_trigger(request.trigger(), limits); break;
   case v1::Request::kGetFeature: e = check_get_feature(request.get_feature()); break;
   case v1::Request::kSetFeature: e = check_set_feature(request.set_feature()); break;
   case v1::Request::BODY_NOT_SET:
   default:
     e = ControlError{v1::ERROR_CODE_UNSUPPORTED,
                      "request body is not set or is a request kind this daemon does not know; accepted: "
-                     "status, snapshot, get_feature, set_feature, reload_config, start_recording, stop_recording",
+                     "status, snapshot, get_feature, set_feature, reload_config, start_recording, stop_recording, "
+                     "trigger",
                      "body"};
   }
   if (e)

@@ -48,6 +48,9 @@ struct SnapshotLimits {
 };
 // timeout_ms within the limits; planes only kinds the daemon produces, each at most once.
 std::optional<ControlError> check_snapshot(const v1::SnapshotRequest &request, const SnapshotLimits &limits);
+// As check_snapshot, and header_only without planes. When it fires (at_host_ns against the
+// clock) is the handler's to check.
+std::optional<ControlError> check_trigger(const v1::TriggerRequest &request, const SnapshotLimits &limits);
 
 // A request refused before the handler sees it: the Error the client receives, and the id
 // to answer it under (0 when the bytes did not parse).

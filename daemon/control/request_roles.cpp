@@ -14,6 +14,7 @@ security::Role role_needed(v1::Request::BodyCase kind) {
   case v1::Request::kReloadConfig:
   case v1::Request::kStartRecording: // writes files on the daemon's disk
   case v1::Request::kStopRecording:
+  case v1::Request::kTrigger: // makes the camera take a frame
   default: // a kind added later changes something until it is listed above
     return security::Role::Control;
   }
@@ -28,6 +29,7 @@ std::string_view request_kind_name(v1::Request::BodyCase kind) {
   case v1::Request::kReloadConfig: return "reload_config";
   case v1::Request::kStartRecording: return "start_recording";
   case v1::Request::kStopRecording: return "stop_recording";
+  case v1::Request::kTrigger: return "trigger";
   default: return "request";
   }
 }

@@ -158,6 +158,7 @@ void FramePipeline::intake_loop() {
       continue;
     }
     frame->arrival = host_arrival(frame->raw.host_timestamp_ns);
+    last_arrival_ns_ = frame->raw.host_timestamp_ns;
     map_device_time(*frame);
     {
       std::lock_guard lock(slots_mutex_);
@@ -318,10 +319,17 @@ void FramePipeline::publish(const std::shared_ptr<PipelineFrame> &frame) {
   }
 
   std::vector<control::Completion<control::SnapshotFrame>> waiting;
+  std::vector<std::shared_ptr<FrameWaiter>> waiters;
   {
     std::lock_guard lock(snapshot_mutex_);
     waiting.swap(snapshots_);
+    waiters = waiters_;
   }
+  for (const auto &w : waiters)
+    if (w->offer(out.header, out.source)) {
+      std::lock_guard lock(snapshot_mutex_);
+      std::erase(waiters_, w);
+    }
   for (auto &done : waiting) {
     if (done.expired())
       continue;
@@ -338,6 +346,12 @@ void FramePipeline::request_snapshot(control::Completion<control::SnapshotFrame>
   // The control server bounds pending snapshots; expired ones are dropped here.
   std::erase_if(snapshots_, [](const auto &s) { return s.expired(); });
   snapshots_.push_back(std::move(done));
+}
+
+void FramePipeline::wait_for_frame(std::shared_ptr<FrameWaiter> waiter) {
+  std::lock_guard lock(snapshot_mutex_);
+  std::erase_if(waiters_, [](const auto &w) { return w->finished(); });
+  waiters_.push_back(std::move(waiter));
 }
 
 void FramePipeline::fill_drops(const camera::CameraCounters &counters, v1::DropCounters &drops) const {
@@ -359,6 +373,7 @@ PipelineStatus FramePipeline::status() const {
   s.publish_errors = publish_errors_;
   s.snapshots_served = snapshots_served_;
   s.frames_skipped = frames_skipped_;
+  s.last_arrival_ns = last_arrival_ns_;
   s.overload = overload_;
   const auto now = now_ns();
   s.fps_in = rate_in_.rate(now);

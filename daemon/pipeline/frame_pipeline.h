@@ -44,6 +44,7 @@
 #include "kernels/kernel_set.h"
 #include "pipeline/bounded_queue.h"
 #include "pipeline/frame_observer.h"
+#include "pipeline/frame_waiter.h"
 #include "pipeline/latency_window.h"
 #include "polar/v1/frame.pb.h"
 #include "publish/frame_publisher.h"
@@ -86,6 +87,7 @@ struct PipelineStatus {
   LatencyWindow::Summary processing;
   v1::DemosaicInfo demosaic;
   std::optional<DeviceClockReading> device_clock; // at the latest frame taken in
+  std::uint64_t last_arrival_ns = 0; // host_timestamp_ns of the latest frame taken in; 0: none yet
 };
 
 class FramePipeline {
@@ -109,6 +111,9 @@ public:
   // Completes with the next frame published after this call (full resolution, F32
   // planes, raw mosaic). Thread-safe; bounded by the control server's own limit.
   void request_snapshot(control::Completion<control::SnapshotFrame> done);
+  // Offers every frame published from now on to `waiter` until it is done. Thread-safe;
+  // the caller bounds how many wait (one trigger at a time).
+  void wait_for_frame(std::shared_ptr<FrameWaiter> waiter);
 
   PipelineStatus status() const;
   // The drop counters of the camera (`counters`) and of the pipeline, as every header and
@@ -155,12 +160,13 @@ private:
 
   std::mutex snapshot_mutex_;
   std::vector<control::Completion<control::SnapshotFrame>> snapshots_;
+  std::vector<std::shared_ptr<FrameWaiter>> waiters_; // under snapshot_mutex_
   FrameObserver *observer_ = nullptr; // set before start(), read by the publisher thread only
 
   std::atomic<bool> stopping_{false};
   std::atomic<std::int64_t> intake_heartbeat_{0}, publisher_heartbeat_{0};
   std::atomic<std::uint64_t> frames_in_{0}, frames_out_{0}, processing_errors_{0}, publish_errors_{0},
-      snapshots_served_{0}, frames_skipped_{0};
+      snapshots_served_{0}, frames_skipped_{0}, last_arrival_ns_{0};
   LatencyWindow latency_, processing_;
   RateMeter rate_in_, rate_out_;
   camera::DeviceClockMapper device_clock_; // the intake thread's

@@ -5,10 +5,12 @@
 #include <pthread.h>
 
 #include "camera/drop_counters.h"
+#include "camera/trigger_settings.h"
 #include "config/config_checks.h"
 #include "core/clock.h"
 #include "core/log.h"
 #include "security/security_files.h"
+#include "service/feature_errors.h"
 
 namespace polar {
 namespace {
@@ -45,19 +47,6 @@ camera::FeatureValue from_wire(const v1::FeatureValue &v) {
   }
 }
 
-control::ControlError to_control_error(const camera::FeatureError &e) {
-  v1::ErrorCode code = v1::ERROR_CODE_INTERNAL;
-  switch (e.code) {
-  case camera::FeatureErrorCode::UnknownFeature: code = v1::ERROR_CODE_UNKNOWN_FEATURE; break;
-  case camera::FeatureErrorCode::InvalidValue: code = v1::ERROR_CODE_INVALID_VALUE; break;
-  case camera::FeatureErrorCode::Busy: code = v1::ERROR_CODE_BUSY; break;
-  case camera::FeatureErrorCode::CameraError: code = v1::ERROR_CODE_UNAVAILABLE; break;
-  case camera::FeatureErrorCode::Unavailable: code = v1::ERROR_CODE_UNAVAILABLE; break;
-  case camera::FeatureErrorCode::ReadOnly: code = v1::ERROR_CODE_READ_ONLY; break;
-  }
-  return {code, e.message, e.feature};
-}
-
 v1::Feature wire_feature(const std::string &name, const camera::FeatureValue &value) {
   v1::Feature f;
   f.set_name(name);
@@ -77,6 +66,7 @@ Daemon::~Daemon() {
   if (web_)
     web_->stop(); // no more status calls from the web thread
   control_.reset(); // no more handler calls
+  trigger_.reset();
   if (recording_)
     recording_->shutdown();
   if (pipeline_)
@@ -194,6 +184,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
   if (!pipeline.ok())
     return pipeline.status();
   d->pipeline_ = std::move(*pipeline);
+  d->trigger_ = std::make_unique<SoftwareTrigger>(*d->camera_, *d->pipeline_);
 
   d->recording_ = std::make_unique<FrameRecording>(*d->camera_, c.record, config_text(c));
 
@@ -293,6 +284,7 @@ int Daemon::run() {
   if (web_)
     web_->stop(); // its thread reads status, which needs the control server
   control_.reset();
+  trigger_.reset();
   recording_->shutdown(); // the queued frames written and the file closed before the camera stops
   pipeline_->stop();
   web_stats_ = nullptr;
@@ -352,6 +344,25 @@ v1::StatusReply Daemon::status() {
     r.set_camera_temperature_c(*cam.temperature_c);
   if (pipe.device_clock)
     fill_device_time(*pipe.device_clock, *r.mutable_device_clock());
+  {
+    TriggerConfig t;
+    {
+      std::lock_guard lock(config_mutex_);
+      t = config_.camera.trigger;
+    }
+    auto *trigger = r.mutable_trigger();
+    trigger->set_mode(trigger_mode_name(t.mode));
+    trigger->set_source(camera::trigger_source_of(t));
+    trigger->set_waiting(t.mode != TriggerMode::Free && cam.state == camera::CameraState::Streaming);
+    const auto n = trigger_->counters();
+    trigger->set_triggers_sent(n.sent);
+    trigger->set_triggers_answered(n.answered);
+    trigger->set_triggers_missed(n.missed);
+    const std::uint64_t now = realtime_ns();
+    trigger->set_seconds_since_frame(pipe.last_arrival_ns == 0 || pipe.last_arrival_ns > now
+                                         ? (pipe.last_arrival_ns == 0 ? -1.0 : 0.0)
+                                         : double(now - pipe.last_arrival_ns) * 1e-9);
+  }
   r.set_fps_in(pipe.fps_in);
   r.set_fps_out(pipe.fps_out);
   r.set_frames_received(cam.counters.frames_good);
@@ -560,6 +571,25 @@ void Daemon::start_recording(const v1::StartRecordingRequest &request,
 
 void Daemon::stop_recording(const v1::StopRecordingRequest &, control::Completion<v1::StopRecordingReply> done) {
   recording_->stop(std::move(done));
+}
+
+void Daemon::trigger(const v1::TriggerRequest &request, control::Completion<control::SnapshotFrame> done) {
+  TriggerConfig t;
+  {
+    std::lock_guard lock(config_mutex_);
+    t = config_.camera.trigger;
+  }
+  trigger_->fire(request, t, std::move(done));
+}
+
+control::ControlError Daemon::trigger_expired(std::chrono::milliseconds timeout) {
+  trigger_->note_expired();
+  const auto cam = camera_->status();
+  return {v1::ERROR_CODE_TIMEOUT,
+          "no frame arrived within " + std::to_string(timeout.count()) + " ms (trigger.timeout_ms) of the trigger; the camera is " +
+              std::string(camera::camera_state_name(cam.state)) +
+              (cam.last_error.empty() ? std::string() : " (" + cam.last_error + ")"),
+          "trigger.timeout_ms"};
 }
 
 control::ControlError Daemon::snapshot_expired(std::chrono::milliseconds timeout) {

@@ -27,6 +27,7 @@
 #include "pipeline/frame_recording.h"
 #include "publish/frame_publisher.h"
 #include "security/zap_authenticator.h"
+#include "service/software_trigger.h"
 #include "service/systemd_notifier.h"
 #include "web/web_server.h"
 
@@ -63,6 +64,8 @@ public:
   void stop_recording(const v1::StopRecordingRequest &request,
                       control::Completion<v1::StopRecordingReply> done) override;
   control::ControlError snapshot_expired(std::chrono::milliseconds timeout) override;
+  void trigger(const v1::TriggerRequest &request, control::Completion<control::SnapshotFrame> done) override;
+  control::ControlError trigger_expired(std::chrono::milliseconds timeout) override;
 
 private:
   explicit Daemon(DaemonConfig config);
@@ -93,6 +96,7 @@ private:
   std::unique_ptr<publish::FramePublisher> publisher_;
   std::unique_ptr<camera::CameraSupervisor> camera_;
   std::unique_ptr<FramePipeline> pipeline_;
+  std::unique_ptr<SoftwareTrigger> trigger_; // uses camera_ and pipeline_; gone before they stop
   std::unique_ptr<FrameRecording> recording_; // on camera_'s frame tap; ends before the camera stops
   std::unique_ptr<control::ControlServer> control_;
   // [http]: created last (its thread reads status at once) and stopped first; destroyed

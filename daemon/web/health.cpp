@@ -33,10 +33,9 @@ std::string with_error(std::string text, const std::string &last_error) {
 
 } // namespace
 
-// The rule (docs/web.md, "/healthz"): healthy exactly while the camera streams. Issue 17's
-// trigger mode will stream with the camera waiting for its trigger, which is healthy as
-// well (StatusReply has no trigger state yet; once it has, "streaming, waiting for a
-// trigger" is the reason here). Every other state is unhealthy, with why.
+// The rule (docs/web.md, "/healthz"): healthy exactly while the camera streams. In trigger
+// mode (StatusReply.trigger) a streaming camera waits for its trigger, which is healthy as
+// well: the reason says so. Every other state is unhealthy, with why.
 Health health_of(const v1::StatusReply &status) {
   const std::string camera = "camera " + status.camera().serial();
   const std::string since = utc_time(status.state_since_ns());
@@ -47,6 +46,16 @@ Health health_of(const v1::StatusReply &status) {
     std::snprintf(fps, sizeof fps, ", %.1f fps in, %.1f fps out", status.fps_in(), status.fps_out());
     h.ok = true;
     h.reason = "streaming since " + since + fps;
+    if (status.trigger().waiting()) {
+      const double s = status.trigger().seconds_since_frame();
+      char wait[96];
+      if (s < 0)
+        std::snprintf(wait, sizeof wait, ", waiting for %s triggers (no frame yet)", status.trigger().mode().c_str());
+      else
+        std::snprintf(wait, sizeof wait, ", waiting for %s triggers (last frame %.1f s ago)",
+                      status.trigger().mode().c_str(), s);
+      h.reason += wait;
+    }
     return h;
   }
   case v1::CAMERA_STATE_IDLE:

@@ -26,7 +26,19 @@ TEST(CameraFeatures, AllowListIsTheDocumentedOne) {
     ASSERT_NE(find_allowed_feature(name), nullptr) << name;
     EXPECT_NE(allowed_feature_names().find(std::string(name)), std::string::npos) << name;
   }
-  EXPECT_EQ(allowed_features().size(), 11u);
+  EXPECT_EQ(allowed_features().size(), 12u);
+  // TriggerSoftware: a command, executed by a set of true, with nothing to read.
+  EXPECT_EQ(spec("TriggerSoftware").type, FeatureType::Command);
+  EXPECT_TRUE(spec("TriggerSoftware").writable);
+  EXPECT_FALSE(spec("TriggerSoftware").geometry);
+  EXPECT_FALSE(is_error(validate_feature_value(spec("TriggerSoftware"), {}, FeatureValue(true))));
+  for (const FeatureValue &v : {FeatureValue(false), FeatureValue(std::int64_t(1)), FeatureValue(std::string("go"))}) {
+    const auto r = validate_feature_value(spec("TriggerSoftware"), {}, v);
+    ASSERT_TRUE(is_error(r)) << feature_value_text(v);
+    EXPECT_EQ(error_of(r).code, FeatureErrorCode::InvalidValue);
+    EXPECT_NE(message_of(r).find("true (executes the command)"), std::string::npos) << message_of(r);
+  }
+  EXPECT_NE(command_read_error(spec("TriggerSoftware")).message.find("no value to read"), std::string::npos);
   // control.proto names DeviceTemperature as an example of a get: readable, never writable.
   ASSERT_NE(find_allowed_feature("DeviceTemperature"), nullptr);
   EXPECT_FALSE(spec("DeviceTemperature").writable);

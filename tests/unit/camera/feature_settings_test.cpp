@@ -31,7 +31,7 @@ TEST(FeatureSettings, EachWritableFeatureGoesToItsKey) {
   EXPECT_EQ(c.reverse_y, true);
   // Every writable allow-listed feature has a key.
   for (const FeatureSpec &spec : allowed_features()) {
-    if (!spec.writable)
+    if (!spec.writable || spec.type == FeatureType::Command) // a command changes no setting
       continue;
     CameraConfig fresh;
     const FeatureValue value = spec.type == FeatureType::Float       ? FeatureValue(1.0)

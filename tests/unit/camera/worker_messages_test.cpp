@@ -302,6 +302,7 @@ TEST(WorkerMessages, RoundTrips) {
   c.buffers = 6;
   c.reverse_x.reset(); // `leave`
   c.reverse_y = true;
+  c.trigger = {.mode = TriggerMode::Hardware, .line = "Line2", .activation = "FallingEdge", .delay_us = 1500, .delay_given = true};
   SupervisorOptions o;
   o.queue_capacity = 3;
   Result<ParentMessage> p = decode_parent_message(bytes_of(encode_start(c, o, 4)));
@@ -313,6 +314,7 @@ TEST(WorkerMessages, RoundTrips) {
   EXPECT_EQ(start.camera.exposure_us, 5000.0);
   EXPECT_FALSE(start.camera.reverse_x.has_value()) << "leave is not the default false";
   EXPECT_EQ(start.camera.reverse_y, true);
+  EXPECT_EQ(start.camera.trigger, c.trigger) << "the worker triggers as the config says";
   EXPECT_EQ(start.options.queue_capacity, 3);
   EXPECT_EQ(start.ring_slots, 4);
 }

@@ -281,6 +281,54 @@ TEST(DaemonConfig, EntriesListEffectiveKeysSorted) {
   EXPECT_EQ(config_entries(*again), entries);
 }
 
+// Issue 17: [camera] trigger and its keys; a line, an edge or a delay for a mode that has none
+// is an error, not silently ignored.
+TEST(DaemonConfigTrigger, ModesKeysAndBadValues) {
+  auto free = parse_daemon_config("[camera]\nserial=A\n", "t.conf");
+  ASSERT_TRUE(free.ok()) << free.message();
+  EXPECT_EQ(free->camera.trigger.mode, TriggerMode::Free);
+  EXPECT_FALSE(free->camera.trigger.delay_given);
+
+  auto soft = parse_daemon_config("[camera]\nserial=A\ntrigger = software\ntrigger_delay_us = 250\n", "t.conf");
+  ASSERT_TRUE(soft.ok()) << soft.message();
+  EXPECT_EQ(soft->camera.trigger.mode, TriggerMode::Software);
+  EXPECT_EQ(soft->camera.trigger.delay_us, 250.0);
+  EXPECT_TRUE(soft->camera.trigger.delay_given);
+
+  auto hard = parse_daemon_config(
+      "[camera]\nserial=A\ntrigger=hardware\ntrigger_source=Line3\ntrigger_activation=FallingEdge\n", "t.conf");
+  ASSERT_TRUE(hard.ok()) << hard.message();
+  EXPECT_EQ(hard->camera.trigger.mode, TriggerMode::Hardware);
+  EXPECT_EQ(hard->camera.trigger.line, "Line3");
+  EXPECT_EQ(hard->camera.trigger.activation, "FallingEdge");
+  EXPECT_STREQ(trigger_mode_name(hard->camera.trigger.mode), "hardware");
+  bool listed = false;
+  for (const auto &e : config_entries(*hard))
+    listed |= e.section == "camera" && e.key == "trigger_source" && e.value == "Line3";
+  EXPECT_TRUE(listed) << "the effective trigger line is in the status' config entries";
+
+  struct Case {
+    std::string text, expect;
+  };
+  const Case cases[] = {
+      {"trigger = sometimes", "[camera] trigger = 'sometimes' is invalid: expected one of free, software, hardware"},
+      {"trigger_source = Line1", "[camera] trigger_source applies to trigger = hardware only; trigger is free"},
+      {"trigger = software\ntrigger_activation = RisingEdge",
+       "[camera] trigger_activation applies to trigger = hardware only; trigger is software"},
+      {"trigger_delay_us = 5", "[camera] trigger_delay_us applies to trigger = software or hardware only"},
+      {"trigger = hardware\ntrigger_source = Line4", "trigger_source = 'Line4' is invalid: expected one of Line0, "
+                                                      "Line1, Line2, Line3"},
+      {"trigger = hardware\ntrigger_activation = Sideways", "expected one of RisingEdge, FallingEdge, AnyEdge"},
+      {"trigger = hardware\ntrigger_delay_us = -1", "trigger_delay_us = '-1' is invalid: expected a decimal number"},
+      {"trigger = software\ntrigger_delay_us = 2e7", "trigger_delay_us = '2e7' is invalid"},
+  };
+  for (const auto &c : cases) {
+    auto r = parse_daemon_config("[camera]\nserial=A\n" + c.text + "\n", "bad.conf");
+    ASSERT_FALSE(r.ok()) << c.text;
+    EXPECT_NE(r.message().find(c.expect), std::string::npos) << c.text << "\n" << r.message();
+  }
+}
+
 // Issue 19: [record], the daemon-side recorder's keys; each bad value names key, value and
 // what is accepted.
 TEST(DaemonConfigRecord, KeysDefaultsAndBadValues) {

@@ -126,6 +126,29 @@ TEST(RequestChecks, SnapshotPlanesAreKnownKindsListedOnce) {
   }
 }
 
+// A trigger's planes and timeout follow the snapshot's rules under its own field names; a
+// header-only trigger lists no planes.
+TEST(RequestChecks, TriggerPlanesTimeoutAndHeaderOnly) {
+  const SnapshotLimits limits{2000ms, 30000ms};
+  v1::TriggerRequest r;
+  EXPECT_FALSE(check_trigger(r, limits));
+  r.set_header_only(true);
+  r.set_at_host_ns(std::numeric_limits<std::uint64_t>::max()); // when is the handler's to judge
+  EXPECT_FALSE(check_trigger(r, limits));
+  r.add_planes(v1::PLANE_KIND_RAW);
+  expect_error(check_trigger(r, limits), v1::ERROR_CODE_BAD_REQUEST, "trigger.planes");
+  r.set_header_only(false);
+  EXPECT_FALSE(check_trigger(r, limits));
+  r.add_planes(v1::PLANE_KIND_RAW);
+  const auto twice = check_trigger(r, limits);
+  ASSERT_TRUE(twice);
+  EXPECT_EQ(twice->code, v1::ERROR_CODE_BAD_REQUEST);
+  EXPECT_EQ(twice->field, "trigger.planes[1]");
+  v1::TriggerRequest slow;
+  slow.set_timeout_ms(30001);
+  expect_error(check_trigger(slow, limits), v1::ERROR_CODE_BAD_REQUEST, "trigger.timeout_ms");
+}
+
 // Recording names are file names in [record] directory, never paths: nothing that could
 // climb out of it, name another directory or hide a file passes.
 TEST(RequestChecks, RecordingNamesAreFileNamesOnly) {

@@ -28,13 +28,16 @@ TEST(RequestRoles, EachKindNeedsItsRole) {
   EXPECT_EQ(role_needed(v1::Request::kStopRecording), Role::Control);
   EXPECT_EQ(request_kind_name(v1::Request::kStartRecording), "start_recording");
   EXPECT_EQ(request_kind_name(v1::Request::kStopRecording), "stop_recording");
-  // A kind nobody listed yet changes something until shown otherwise. (17: the next field
+  // A trigger makes the camera take a frame: control.
+  EXPECT_EQ(role_needed(v1::Request::kTrigger), Role::Control);
+  EXPECT_EQ(request_kind_name(v1::Request::kTrigger), "trigger");
+  // A kind nobody listed yet changes something until shown otherwise. (18: the next field
   // number, as a kind added later would be; 99 lies outside the enum's values, which
   // clang's -fsanitize=enum rightly calls undefined.)
   EXPECT_EQ(role_needed(v1::Request::BODY_NOT_SET), Role::Control);
-  EXPECT_EQ(role_needed(v1::Request::BodyCase(17)), Role::Control);
+  EXPECT_EQ(role_needed(v1::Request::BodyCase(18)), Role::Control);
   EXPECT_EQ(request_kind_name(v1::Request::kGetFeature), "get_feature");
-  EXPECT_EQ(request_kind_name(v1::Request::BodyCase(17)), "request");
+  EXPECT_EQ(request_kind_name(v1::Request::BodyCase(18)), "request");
 }
 
 TEST(RequestRoles, EveryRoleAgainstEveryKind) {

@@ -25,6 +25,21 @@ TEST(Health, StreamingIsHealthy) {
   EXPECT_EQ(h.reason, "streaming since 2026-12-11T14:40:00Z, 24.5 fps in, 23.8 fps out");
 }
 
+TEST(Health, ATriggeredCameraWaitingForItsTriggerIsHealthyAndSaysSo) {
+  auto s = in_state(v1::CAMERA_STATE_STREAMING);
+  s.mutable_trigger()->set_mode("software");
+  s.mutable_trigger()->set_waiting(true);
+  s.mutable_trigger()->set_seconds_since_frame(42.04);
+  auto h = health_of(s);
+  EXPECT_TRUE(h.ok);
+  EXPECT_EQ(h.reason, "streaming since 2026-12-11T14:40:00Z, 24.5 fps in, 23.8 fps out, waiting for software "
+                      "triggers (last frame 42.0 s ago)");
+  s.mutable_trigger()->set_seconds_since_frame(-1);
+  h = health_of(s);
+  EXPECT_TRUE(h.ok);
+  EXPECT_NE(h.reason.find("waiting for software triggers (no frame yet)"), std::string::npos) << h.reason;
+}
+
 TEST(Health, StreamingIsHealthyEvenAfterAnEarlierLoss) {
   // last_error stays from the last loss; streaming again is healthy all the same.
   EXPECT_TRUE(health_of(in_state(v1::CAMERA_STATE_STREAMING, "no good frame for 1 s")).ok);
