@@ -52,6 +52,9 @@ write("control_request_fuzz", "set-bool", request(set_feature=R.SetFeatureReques
 write("control_request_fuzz", "set-string", request(set_feature=R.SetFeatureRequest(name="PixelFormat", value=R.FeatureValue(string_value="Mono12p"))))
 write("control_request_fuzz", "set-nan", request(set_feature=R.SetFeatureRequest(name="Gain", value=R.FeatureValue(float_value=float("nan")))))
 write("control_request_fuzz", "reload", request(reload_config=R.ReloadConfigRequest(dry_run=True)))
+write("control_request_fuzz", "trigger-header-only", request(trigger=R.TriggerRequest(trigger_id=9, header_only=True)))
+write("control_request_fuzz", "trigger-at", request(trigger=R.TriggerRequest(planes=[1, 6], at_host_ns=1797000000000000000, timeout_ms=3000)))
+write("control_request_fuzz", "trigger-both", request(trigger=R.TriggerRequest(planes=[2], header_only=True, timeout_ms=30001)))
 write("control_request_fuzz", "no-body", control_pb2.Request(request_id=3).SerializeToString())
 
 # daemon_config_fuzz: key-file text.
@@ -97,6 +100,10 @@ max_request_bytes = 4096
 [log]
 level = debug
 """)
+write("daemon_config_fuzz", "trigger-hardware", "[camera]\nserial = T1\ntrigger = hardware\ntrigger_source = Line2\n"
+      "trigger_activation = FallingEdge\ntrigger_delay_us = 1500\n")
+write("daemon_config_fuzz", "trigger-near-misses", "[camera]\nserial = T2\ntrigger = soft\ntrigger_source = Line9\n"
+      "trigger_delay_us = 1e8\n")
 write("daemon_config_fuzz", "near-misses", "# comment\n[camera]\nserial = 1\nframe_rate = 0x10\nbuffers = 8 8\n[camera]\nserial = 2\n")
 write("daemon_config_fuzz", "http", "[camera]\nserial = W\n[http]\nendpoint = [::1]:8080\ntls_certificate = /c.pem\n"
       "tls_key = /k.pem\ntoken_file = /t\nmax_viewers = 4\nview_fps = 0.5\nview_downscale = 2\njpeg_quality = 10\n"
