@@ -16,6 +16,9 @@ namespace {
 constexpr std::size_t kMaxSerialLength = 15;
 constexpr double kMinFps = 1.0, kMaxFps = 1000.0; // the XML's AcquisitionFrameRate range
 constexpr std::uint32_t kMaxJump = 30000;          // below half the 16-bit id space
+// PtpOffsetFromMaster is a signed 32-bit register: offset + jitter must stay within it.
+constexpr std::int64_t kMaxPtpOffsetNs = 1'000'000'000, kMaxPtpJitterNs = 100'000'000;
+constexpr const char *kTriggerLines[] = {"Line0", "Line1", "Line2", "Line3"};
 
 Status bad(std::string_view option, std::string_view value, std::string_view accepted) {
   return Status::error("option --" + std::string(option) + ": '" + std::string(value) + "' is invalid; accepted: " +
@@ -131,6 +134,38 @@ const std::vector<OptionSpec> &option_specs() {
          Status st = set_double("clock-offset-s", v, 0, 1e9, false, d);
          if (st)
            o.clock_offset_s = d;
+         return st;
+       }},
+      {"trigger-line", true,
+       [](FakeCameraOptions &o, std::string_view v) -> Status {
+         for (int i = 0; i < 4; ++i)
+           if (v == kTriggerLines[i]) {
+             o.trigger_line = i;
+             return {};
+           }
+         return bad("trigger-line", v, "Line0, Line1, Line2, Line3 (the line SIGUSR1/SIGUSR2 drive)");
+       }},
+      {"ptp-lock-s", true,
+       [](FakeCameraOptions &o, std::string_view v) { return set_double("ptp-lock-s", v, 0, 3600, false, o.ptp_lock_s); }},
+      {"ptp-offset-ns", true,
+       [](FakeCameraOptions &o, std::string_view v) {
+         return set_integer<std::int64_t>("ptp-offset-ns", v, -kMaxPtpOffsetNs, kMaxPtpOffsetNs, o.ptp_offset_ns);
+       }},
+      {"ptp-jitter-ns", true,
+       [](FakeCameraOptions &o, std::string_view v) {
+         return set_integer<std::int64_t>("ptp-jitter-ns", v, 0, kMaxPtpJitterNs, o.ptp_jitter_ns);
+       }},
+      {"ptp-master", false,
+       [](FakeCameraOptions &o, std::string_view) -> Status {
+         o.ptp_master = true;
+         return {};
+       }},
+      {"ptp-fault-after-s", true,
+       [](FakeCameraOptions &o, std::string_view v) {
+         double d = 0;
+         Status st = set_double("ptp-fault-after-s", v, 0, 86400, false, d);
+         if (st)
+           o.ptp_fault_after_s = d;
          return st;
        }},
       {"width", true,
@@ -251,6 +286,7 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
   FakeCameraOptions o;
   bool seen_stall_seconds = false, seen_jump_size = false, seen_width = false, seen_height = false;
   std::vector<std::string> scene_options; // given, and of no use to a replay
+  std::vector<std::string> slave_options;  // given, and of no use to a PTP master
   for (std::size_t i = 0; i < args.size(); ++i) {
     std::string_view arg = args[i];
     if (arg.substr(0, 2) != "--")
@@ -289,6 +325,8 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
     o.fps_given |= name == "fps";
     if (name == "scene" || name == "seed" || name == "noise" || name == "prerender")
       scene_options.push_back("--" + std::string(name));
+    if (name == "ptp-lock-s" || name == "ptp-offset-ns" || name == "ptp-jitter-ns" || name == "ptp-fault-after-s")
+      slave_options.push_back("--" + std::string(name));
   }
   o.window_given = seen_width || seen_height;
   if (o.help)
@@ -305,6 +343,9 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
   if (!o.replay_path.empty() && !scene_options.empty())
     return Status::error("option " + scene_options.front() +
                          " has no effect with --replay (the frames are the recording's, not a scene's)");
+  if (o.ptp_master && !slave_options.empty())
+    return Status::error("option " + slave_options.front() +
+                         " has no effect with --ptp-master (a master is Master at once and is the time reference)");
   if (o.replay_rate_recorded && o.fps_given)
     return Status::error("options --fps and --replay-rate recorded: give one rate, not both");
   if (seen_width != seen_height)
@@ -346,6 +387,15 @@ std::string fake_camera_usage() {
        "  --clock-drift-ppm D     the device clock (frame timestamps) runs D ppm fast, in [-1000, 1000]\n"
        "  --clock-offset-s S      and reads S seconds when the camera starts, in [0, 1e9] (either option\n"
        "                          replaces the host's clock, the default; the start is printed)\n"
+       "  --trigger-line LINE     the line SIGUSR1 (rising edge) and SIGUSR2 (falling edge) drive:\n"
+       "                          Line0 (default), Line1, Line2, Line3 (TriggerSource selects it)\n"
+       "  --ptp-lock-s S          PTP (PtpEnable): Listening, Uncalibrated, then Slave S seconds after\n"
+       "                          it is enabled, in [0, 3600] (default 2)\n"
+       "  --ptp-offset-ns N       in Slave the clock is host CLOCK_REALTIME + N ns, N in [-1e9, 1e9] (default 0)\n"
+       "  --ptp-jitter-ns J       plus a uniform jitter in [-J, J] ns per frame (from --seed), J in [0, 1e8]\n"
+       "  --ptp-master            the camera is the PTP master: Master once enabled, clock CLOCK_REALTIME\n"
+       "  --ptp-fault-after-s T   Faulty T seconds after reaching Slave, in [0, 86400]; the clock then\n"
+       "                          free-runs from where it was (drifting as --clock-drift-ppm says)\n"
        "  --width W --height H    initial window (default the full 2448x2048); W multiple of 4, H of 2\n"
        "  --offset-x X --offset-y Y  initial window offset (default 0 0); odd values shift the mosaic phase\n"
        "  --pixel-format NAME     initial PixelFormat (default Mono8): " +

@@ -40,6 +40,18 @@ struct FakeCameraOptions {
   // (1 + clock_drift_ppm / 1e6) times as fast as CLOCK_REALTIME (camera/device_clock_mapper.h
   // is tested against it).
   std::optional<double> clock_drift_ppm, clock_offset_s;
+  // Hardware trigger simulation (trigger_line.h): SIGUSR1 is a rising and SIGUSR2 a falling
+  // edge on this line, 0..3 for Line0..Line3.
+  int trigger_line = 0;
+  // PTP simulation (ptp_clock.h), once a client sets PtpEnable: Slave after ptp_lock_s, then
+  // a clock of host CLOCK_REALTIME + ptp_offset_ns + uniform(-ptp_jitter_ns, ptp_jitter_ns)
+  // per frame; with ptp_master the camera is the master (Master, CLOCK_REALTIME). With
+  // ptp_fault_after_s, Faulty that long after reaching Slave (the clock free-runs again).
+  double ptp_lock_s = 2.0;
+  std::int64_t ptp_offset_ns = 0;
+  std::int64_t ptp_jitter_ns = 0;
+  bool ptp_master = false;
+  std::optional<double> ptp_fault_after_s;
   // --replay FILE: serve a polard recording's frames instead of the scene (recording_replay.h),
   // in a loop or, with --replay-once, once; at the recorded rate unless --fps is given.
   std::string replay_path;
