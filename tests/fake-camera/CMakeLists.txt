@@ -15,7 +15,10 @@ add_executable(polar-fake-camera
   fake_camera.cpp
   fake_camera_options.cpp
   frame_renderer.cpp
-  recording_replay.cpp)
+  ptp_clock.cpp
+  recording_replay.cpp
+  trigger_line.cpp
+  trigger_scheduler.cpp)
 polar_strict(polar-fake-camera)
 target_include_directories(polar-fake-camera PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)

@@ -181,19 +181,12 @@ Status check_interface(const std::string &name) {
                        (present.empty() ? std::string("none found") : present));
 }
 
-namespace {
-std::int64_t host_realtime_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-} // namespace
-
 FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene,
                        std::unique_ptr<RecordingReplay> replay)
     : options_(options),
       renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads(),
                 options.prerender),
-      replay_(std::move(replay)), clock_start_host_ns_(host_realtime_ns()) {
+      replay_(std::move(replay)), clock_start_host_ns_(host_realtime_ns()), clock_(options, clock_start_host_ns_) {
   // A replay's sensor is its window shifted by the recorded phase (OffsetX/Y = dx/dy), so
   // that WidthMax/HeightMax are the recorded size.
   sensor_width_ = replay_ ? replay_->info().width + replay_->info().phase.dx : scene.sensor_width();
@@ -235,6 +228,10 @@ Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &o
   self->initialise_registers();
   if (const auto gvsp_port = other_udp_port(*ipv4, kGvcpPort); gvsp_port && !options.hide_stream_source_port)
     self->write_register(reg::kStreamChannelSourcePort, *gvsp_port);
+  auto triggers = TriggerScheduler::start(self->camera_, options, self->clock_);
+  if (!triggers)
+    return triggers.status();
+  self->triggers_ = std::move(*triggers);
   arv_fake_camera_set_fill_pattern(self->camera_, &FakeCamera::fill_pattern_callback, self.get());
   return self;
 }
@@ -247,8 +244,11 @@ FakeCamera::~FakeCamera() {
     std::lock_guard lock(property_mutex_);
     stopping_ = true;
   }
-  // Joins the camera thread (a callback in progress finishes its frame), then the render
-  // worker stops with the renderer member.
+  // The trigger thread uses the registers: it stops first (its object stays for the fill
+  // callback). Then this joins the camera thread (a callback in progress finishes its
+  // frame), and the render worker stops with the renderer member.
+  if (triggers_)
+    triggers_->stop();
   if (gv_camera_)
     g_object_unref(gv_camera_);
 }
@@ -300,6 +300,14 @@ void FakeCamera::initialise_registers() {
   write_register(reg::kTemperatureMilliC, std::uint32_t(std::lround(kIdleTemperatureC * 1000)));
   write_register(reg::kFrameIndexHigh, 0);
   write_register(reg::kFrameIndexLow, 0);
+  write_register(reg::kTriggerSource, 0); // Line0
+  write_register(reg::kTriggerActivation, 0); // RisingEdge
+  write_register(reg::kTriggerDelayUs, 0);
+  write_register(reg::kTriggerSoftware, 0);
+  write_register(reg::kPtpEnable, 0);
+  write_register(reg::kPtpStatus, std::uint32_t(PtpStatus::Disabled));
+  write_register(reg::kPtpOffsetFromMasterNs, 0);
+  write_register(reg::kPtpDataSetLatch, 0);
 }
 
 std::string FakeCamera::address() const {
@@ -319,6 +327,12 @@ FakeCameraStats FakeCamera::stats() const {
   s.last_render_ms = renderer_.last_render_ms();
   s.prerendered = renderer_.prerendered();
   s.replay_ended = replay_ended_.load();
+  if (triggers_) {
+    const TriggerStats t = triggers_->stats();
+    s.triggers_accepted = t.accepted;
+    s.triggers_rejected = t.rejected;
+    s.triggers_overlapped = t.overlapped;
+  }
   if (replay_) {
     s.last_render_ms = replay_->last_read_ms();
     s.replay_waits = replay_->waits();
@@ -367,17 +381,23 @@ void FakeCamera::fill_pattern_callback(ArvBuffer *buffer, void *self, unsigned, 
 }
 
 std::string FakeCamera::describe_clock() const {
-  if (!options_.clock_drift_ppm && !options_.clock_offset_s)
-    return "";
-  char text[160];
-  std::snprintf(text, sizeof text, "device clock: %lld ns at host CLOCK_REALTIME %lld ns, %.6f ppm fast",
-                static_cast<long long>(std::llround(options_.clock_offset_s.value_or(0) * 1e9)),
-                static_cast<long long>(clock_start_host_ns_), options_.clock_drift_ppm.value_or(0));
+  std::string text;
+  if (options_.clock_drift_ppm || options_.clock_offset_s)
+    text = clock_.describe_free_running(); // before any PtpEnable: the start-up relation
+  const FakeCameraOptions defaults;
+  const bool ptp_options = options_.ptp_master || options_.ptp_fault_after_s || options_.ptp_lock_s != defaults.ptp_lock_s ||
+                           options_.ptp_offset_ns != 0 || options_.ptp_jitter_ns != 0;
+  if (ptp_options)
+    text += (text.empty() ? "" : "\n") + clock_.describe_ptp();
   return text;
 }
 
 void FakeCamera::fill(ArvBuffer *buffer) {
   const auto now = std::chrono::steady_clock::now();
+  // A triggered frame (TriggerMode On) or a free-running one; a stalled or lost frame
+  // still takes its trigger.
+  const std::optional<std::int64_t> triggered =
+      triggers_ ? triggers_->take_fired(read_register(reg::kTriggerMode) == 1) : std::nullopt;
   const std::uint64_t produced = frames_produced_.load(std::memory_order_relaxed);
 
   // Frame-id jump: this frame takes an index (and so an id) further on, once.
@@ -454,15 +474,15 @@ void FakeCamera::fill(ArvBuffer *buffer) {
     }
   }
 
-  // The device clock of --clock-drift-ppm / --clock-offset-s, read once the frame is made,
-  // right before ArvGvFakeCamera sends it (Aravis stamped the host's clock before rendering),
-  // so that its time to the receiver varies as little as a camera's readout would.
-  if (options_.clock_drift_ppm || options_.clock_offset_s) {
-    const double elapsed_ns = double(host_realtime_ns() - clock_start_host_ns_);
-    const double device_ns =
-        options_.clock_offset_s.value_or(0) * 1e9 + elapsed_ns * (1 + options_.clock_drift_ppm.value_or(0) * 1e-6);
-    arv_buffer_set_timestamp(buffer, guint64(std::llround(std::max(0.0, device_ns))));
-  }
+  // A triggered frame: the device clock at its exposure start. Otherwise the device clock
+  // (clock options, PTP) read once the frame is made, right before ArvGvFakeCamera sends
+  // it (Aravis stamped the host's clock before rendering), so that its time to the
+  // receiver varies as little as a camera's readout would; without clock options and PTP,
+  // Aravis' own stamp stays.
+  if (triggered)
+    arv_buffer_set_timestamp(buffer, guint64(std::max<std::int64_t>(0, clock_.frame_device_ns(*triggered))));
+  else if (!clock_.aravis_timestamps())
+    arv_buffer_set_timestamp(buffer, guint64(std::max<std::int64_t>(0, clock_.frame_device_ns(host_realtime_ns()))));
 
   if (!replay_)
     renderer_.prefetch(index_after(produced + 1, next_index_), settings);

@@ -5,8 +5,10 @@
 // (packet loss, a stall, a frame-id jump).
 //
 // Threads: ArvGvFakeCamera runs one thread that answers GVCP, paces frames and calls the
-// fill callback; everything the callback touches (registers, the loss ratio property,
-// fault state) is touched from that thread only, after start-up.
+// fill callback; the fault state and the loss ratio property are touched from that thread
+// only, after start-up. The trigger thread (trigger_scheduler.h) shares registers with it:
+// the trigger, acquisition, exposure and PTP words, each a 32-bit aligned word read and
+// written whole (the handshake on 0x30c is argued there), and the PtpClock (a mutex).
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -19,8 +21,10 @@
 #include "core/status.h"
 #include "fake_camera_options.h"
 #include "frame_renderer.h"
+#include "ptp_clock.h"
 #include "recording_replay.h"
 #include "scene/scene.h"
+#include "trigger_scheduler.h"
 
 typedef struct _ArvGvFakeCamera ArvGvFakeCamera;
 typedef struct _ArvFakeCamera ArvFakeCamera;
@@ -37,6 +41,9 @@ struct FakeCameraStats {
   int prerendered = 0; // --prerender: frames kept for the current settings
   bool replay_ended = false; // --replay-once: the last recorded frame was sent
   std::uint64_t replay_waits = 0; // --replay: frames the camera thread waited for (RecordingReplay::waits)
+  std::uint64_t triggers_accepted = 0;   // triggers that started a frame (trigger_scheduler.h)
+  std::uint64_t triggers_rejected = 0;   // wrong TriggerMode/TriggerSource/TriggerActivation, or not acquiring
+  std::uint64_t triggers_overlapped = 0; // came while the previous triggered frame was not sent yet
 };
 
 // Error unless `name` is the name or IPv4 address of an interface here (ArvGvFakeCamera
@@ -60,7 +67,10 @@ public:
   std::string address() const; // IPv4 address of the served interface
   FakeCameraStats stats() const;
   // With --clock-drift-ppm or --clock-offset-s: how the frames' timestamps relate to host time
-  // ("device clock: T0 ns at host CLOCK_REALTIME H0 ns, D ppm fast"); empty otherwise.
+  // ("device clock: T0 ns at host CLOCK_REALTIME H0 ns, D ppm fast"); with a --ptp-* option
+  // a second line says what PtpEnable does ("PTP: ..."); empty without either. The trigger
+  // thread prints "PTP status S at host CLOCK_REALTIME H ns" at each PtpStatus change, and
+  // when the clock free-runs again "; device clock: ..." with its new relation.
   std::string describe_clock() const;
 
 private:
@@ -98,6 +108,8 @@ private:
   std::chrono::steady_clock::time_point last_fill_;
   std::string last_error_;
   const std::int64_t clock_start_host_ns_; // CLOCK_REALTIME when the camera was made (its clock's start)
+  PtpClock clock_;                         // the device clock
+  std::unique_ptr<TriggerScheduler> triggers_;
 
   // Guards the loss-ratio property against the destructor (see ~FakeCamera).
   std::mutex property_mutex_;

@@ -1,4 +1,5 @@
 // polar-fake-camera: serves one fake GigE Vision polarization camera until SIGTERM/SIGINT.
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <glib-unix.h>
@@ -30,13 +31,15 @@ struct StatsPrinter {
   bool replay;
   std::uint64_t last_produced = 0;
   std::uint64_t last_sent = 0;
+  std::uint64_t last_triggers = 0; // accepted + rejected + overlapped
 };
 
 gboolean print_stats(gpointer data) {
   auto *p = static_cast<StatsPrinter *>(data);
   const auto s = p->camera->stats();
-  if (s.frames_produced == p->last_produced)
-    return G_SOURCE_CONTINUE; // idle: nothing to report
+  const std::uint64_t triggers = s.triggers_accepted + s.triggers_rejected + s.triggers_overlapped;
+  if (s.frames_produced == p->last_produced && triggers == p->last_triggers)
+    return G_SOURCE_CONTINUE; // idle: nothing to report (a rejected trigger is news)
   std::printf("polar-fake-camera: %.1f fps produced, %.1f fps sent, last index %llu, render %.1f ms, %llu failed, "
               "%d pre-rendered",
               double(s.frames_produced - p->last_produced) / p->interval_s,
@@ -44,10 +47,13 @@ gboolean print_stats(gpointer data) {
               s.last_render_ms, static_cast<unsigned long long>(s.frames_failed), s.prerendered);
   if (p->replay) // render = read + encode; a wait = a frame not read ahead in time
     std::printf(", %llu replay waits", static_cast<unsigned long long>(s.replay_waits));
-  std::printf("\n");
+  std::printf(", triggers %llu accepted %llu rejected %llu overlapped\n",
+              static_cast<unsigned long long>(s.triggers_accepted), static_cast<unsigned long long>(s.triggers_rejected),
+              static_cast<unsigned long long>(s.triggers_overlapped));
   std::fflush(stdout);
   p->last_produced = s.frames_produced;
   p->last_sent = s.frames_sent;
+  p->last_triggers = triggers;
   return G_SOURCE_CONTINUE;
 }
 
@@ -132,8 +138,12 @@ int main(int argc, char **argv) {
     g_timeout_add(100, watch_prerender, &prerender);
 
   // Before "serving": whoever waits for that line can read this one already.
-  if (const std::string clock = (*camera)->describe_clock(); !clock.empty())
-    std::printf("polar-fake-camera: %s\n", clock.c_str());
+  const std::string clock = (*camera)->describe_clock();
+  for (std::size_t start = 0; start < clock.size();) { // one line each: the free-running clock, PTP
+    const std::size_t end = std::min(clock.find('\n', start), clock.size());
+    std::printf("polar-fake-camera: %s\n", clock.substr(start, end - start).c_str());
+    start = end + 1;
+  }
   if (options->replay_path.empty())
     std::printf("polar-fake-camera: serving %s on %s (interface %s, scene %s, seed %llu)\n",
                 (*camera)->device_id().c_str(), (*camera)->address().c_str(), options->interface_name.c_str(),

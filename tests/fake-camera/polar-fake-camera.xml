@@ -13,12 +13,19 @@
     0x0120 exposure (us)    0x0124 acquisition     0x0128 PixelFormat
     0x012c AcquisitionMode  0x0130 OffsetX         0x0134 OffsetY
     0x0138 frame period (us)
-    0x0300 TriggerMode      0x0304 TriggerSource   0x0308 TriggerActivation
-    0x030c TriggerSoftware
+    0x0300 TriggerMode
+  (ArvGvFakeCamera also reads 0x0304 and 0x030c, its trigger source and software trigger:
+  polar-fake-camera keeps 0x0304 at 1 and writes 0x030c itself when a triggered frame is
+  due; no feature maps them.)
   GigE Vision bootstrap registers (standard addresses) give the identity and transport
   features. Everything else sits in 0x8000.. which the fake camera stores but ignores;
   polar-fake-camera's fill callback reads ReverseX/ReverseY there and publishes the
-  sensor temperature and the index of the last rendered frame there.
+  sensor temperature and the index of the last rendered frame there; its trigger thread
+  reads the trigger registers and serves the PTP ones there:
+    0x8300 TriggerSource    0x8304 TriggerActivation  0x8308 TriggerDelay (us)
+    0x830c TriggerSoftware
+    0x8400 PtpEnable = GevIEEE1588          0x8404 PtpStatus = GevIEEE1588Status (latched)
+    0x8408 PtpOffsetFromMaster (latched)    0x840c PtpDataSetLatch
   Keep in sync with tests/fake-camera/register_map.h.
 -->
 <RegisterDescription
@@ -431,6 +438,7 @@
     <pFeature>TriggerMode</pFeature>
     <pFeature>TriggerSource</pFeature>
     <pFeature>TriggerActivation</pFeature>
+    <pFeature>TriggerDelay</pFeature>
     <pFeature>TriggerSoftware</pFeature>
   </Category>
 
@@ -578,19 +586,28 @@
   </IntReg>
 
   <Enumeration Name="TriggerSource" NameSpace="Standard">
-    <ToolTip>Software: TriggerSoftware starts a frame. Line0: the fake camera's internal clock.</ToolTip>
+    <ToolTip>Software: TriggerSoftware starts a frame. Line0..Line3: an edge on that line (polar-fake-camera's SIGUSR1 is a rising and SIGUSR2 a falling edge on its --trigger-line).</ToolTip>
     <EnumEntry Name="Line0" NameSpace="Standard">
       <Value>0</Value>
     </EnumEntry>
-    <EnumEntry Name="Software" NameSpace="Standard">
+    <EnumEntry Name="Line1" NameSpace="Standard">
       <Value>1</Value>
+    </EnumEntry>
+    <EnumEntry Name="Line2" NameSpace="Standard">
+      <Value>2</Value>
+    </EnumEntry>
+    <EnumEntry Name="Line3" NameSpace="Standard">
+      <Value>3</Value>
+    </EnumEntry>
+    <EnumEntry Name="Software" NameSpace="Standard">
+      <Value>4</Value>
     </EnumEntry>
     <pValue>TriggerSourceRegister</pValue>
   </Enumeration>
 
   <IntReg Name="TriggerSourceRegister" NameSpace="Custom">
     <Visibility>Invisible</Visibility>
-    <Address>0x304</Address>
+    <Address>0x8300</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -599,16 +616,43 @@
   </IntReg>
 
   <Enumeration Name="TriggerActivation" NameSpace="Standard">
-    <ToolTip>Edge of the trigger signal that starts a frame.</ToolTip>
+    <ToolTip>Edge of the trigger line that starts a frame.</ToolTip>
     <EnumEntry Name="RisingEdge" NameSpace="Standard">
       <Value>0</Value>
+    </EnumEntry>
+    <EnumEntry Name="FallingEdge" NameSpace="Standard">
+      <Value>1</Value>
     </EnumEntry>
     <pValue>TriggerActivationRegister</pValue>
   </Enumeration>
 
   <IntReg Name="TriggerActivationRegister" NameSpace="Custom">
     <Visibility>Invisible</Visibility>
-    <Address>0x308</Address>
+    <Address>0x8304</Address>
+    <Length>4</Length>
+    <AccessMode>RW</AccessMode>
+    <pPort>Device</pPort>
+    <Sign>Unsigned</Sign>
+    <Endianess>BigEndian</Endianess>
+  </IntReg>
+
+  <Float Name="TriggerDelay" NameSpace="Standard">
+    <ToolTip>Delay in microseconds from an accepted trigger to the start of the exposure; the frame leaves once its exposure (ExposureTime) is over and is stamped with the exposure start.</ToolTip>
+    <pValue>TriggerDelayConverter</pValue>
+    <Min>0</Min>
+    <Max>10000000</Max>
+    <Unit>us</Unit>
+  </Float>
+
+  <Converter Name="TriggerDelayConverter" NameSpace="Custom">
+    <FormulaTo>FROM + 0.5</FormulaTo>
+    <FormulaFrom>TO</FormulaFrom>
+    <pValue>TriggerDelayRegister</pValue>
+  </Converter>
+
+  <IntReg Name="TriggerDelayRegister" NameSpace="Custom">
+    <Visibility>Invisible</Visibility>
+    <Address>0x8308</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -617,14 +661,14 @@
   </IntReg>
 
   <Command Name="TriggerSoftware" NameSpace="Standard">
-    <ToolTip>Starts one frame when TriggerMode is On and TriggerSource is Software.</ToolTip>
+    <ToolTip>Starts one frame when TriggerMode is On and TriggerSource is Software; ignored (counted as rejected) otherwise, and while the previous triggered frame is not sent yet (counted as overlapped).</ToolTip>
     <pValue>TriggerSoftwareRegister</pValue>
     <CommandValue>1</CommandValue>
   </Command>
 
   <IntReg Name="TriggerSoftwareRegister" NameSpace="Custom">
     <Visibility>Invisible</Visibility>
-    <Address>0x30c</Address>
+    <Address>0x830c</Address>
     <Length>4</Length>
     <AccessMode>RW</AccessMode>
     <pPort>Device</pPort>
@@ -700,7 +744,142 @@
     <pFeature>GevTimestampTickFrequency</pFeature>
     <pFeature>GevSCPSPacketSize</pFeature>
     <pFeature>GevSCPD</pFeature>
+    <pFeature>GevIEEE1588</pFeature>
+    <pFeature>GevIEEE1588Status</pFeature>
+    <pFeature>PtpControl</pFeature>
   </Category>
+
+  <Category Name="PtpControl" NameSpace="Standard">
+    <pFeature>PtpEnable</pFeature>
+    <pFeature>PtpStatus</pFeature>
+    <pFeature>PtpOffsetFromMaster</pFeature>
+    <pFeature>PtpDataSetLatch</pFeature>
+  </Category>
+
+  <Boolean Name="PtpEnable" NameSpace="Standard">
+    <ToolTip>Enables the simulated IEEE 1588 port: Listening, Uncalibrated, then Slave after polar-fake-camera's --ptp-lock-s (Master at once with --ptp-master); frames are then stamped with the PTP clock.</ToolTip>
+    <pValue>PtpEnableRegister</pValue>
+    <OnValue>1</OnValue>
+    <OffValue>0</OffValue>
+  </Boolean>
+
+  <Boolean Name="GevIEEE1588" NameSpace="Standard">
+    <ToolTip>PtpEnable under its GigE Vision name (the same register).</ToolTip>
+    <pValue>PtpEnableRegister</pValue>
+    <OnValue>1</OnValue>
+    <OffValue>0</OffValue>
+  </Boolean>
+
+  <IntReg Name="PtpEnableRegister" NameSpace="Custom">
+    <Visibility>Invisible</Visibility>
+    <Address>0x8400</Address>
+    <Length>4</Length>
+    <AccessMode>RW</AccessMode>
+    <pPort>Device</pPort>
+    <Sign>Unsigned</Sign>
+    <Endianess>BigEndian</Endianess>
+  </IntReg>
+
+  <Enumeration Name="PtpStatus" NameSpace="Standard">
+    <ToolTip>IEEE 1588 port state, as latched by PtpDataSetLatch (values: the IEEE 1588 portState numbers).</ToolTip>
+    <EnumEntry Name="Initializing" NameSpace="Standard">
+      <Value>1</Value>
+    </EnumEntry>
+    <EnumEntry Name="Faulty" NameSpace="Standard">
+      <Value>2</Value>
+    </EnumEntry>
+    <EnumEntry Name="Disabled" NameSpace="Standard">
+      <Value>3</Value>
+    </EnumEntry>
+    <EnumEntry Name="Listening" NameSpace="Standard">
+      <Value>4</Value>
+    </EnumEntry>
+    <EnumEntry Name="PreMaster" NameSpace="Standard">
+      <Value>5</Value>
+    </EnumEntry>
+    <EnumEntry Name="Master" NameSpace="Standard">
+      <Value>6</Value>
+    </EnumEntry>
+    <EnumEntry Name="Passive" NameSpace="Standard">
+      <Value>7</Value>
+    </EnumEntry>
+    <EnumEntry Name="Uncalibrated" NameSpace="Standard">
+      <Value>8</Value>
+    </EnumEntry>
+    <EnumEntry Name="Slave" NameSpace="Standard">
+      <Value>9</Value>
+    </EnumEntry>
+    <pValue>PtpStatusRegister</pValue>
+  </Enumeration>
+
+  <Enumeration Name="GevIEEE1588Status" NameSpace="Standard">
+    <ToolTip>PtpStatus under its GigE Vision name (the same register).</ToolTip>
+    <EnumEntry Name="Initializing" NameSpace="Standard">
+      <Value>1</Value>
+    </EnumEntry>
+    <EnumEntry Name="Faulty" NameSpace="Standard">
+      <Value>2</Value>
+    </EnumEntry>
+    <EnumEntry Name="Disabled" NameSpace="Standard">
+      <Value>3</Value>
+    </EnumEntry>
+    <EnumEntry Name="Listening" NameSpace="Standard">
+      <Value>4</Value>
+    </EnumEntry>
+    <EnumEntry Name="PreMaster" NameSpace="Standard">
+      <Value>5</Value>
+    </EnumEntry>
+    <EnumEntry Name="Master" NameSpace="Standard">
+      <Value>6</Value>
+    </EnumEntry>
+    <EnumEntry Name="Passive" NameSpace="Standard">
+      <Value>7</Value>
+    </EnumEntry>
+    <EnumEntry Name="Uncalibrated" NameSpace="Standard">
+      <Value>8</Value>
+    </EnumEntry>
+    <EnumEntry Name="Slave" NameSpace="Standard">
+      <Value>9</Value>
+    </EnumEntry>
+    <pValue>PtpStatusRegister</pValue>
+  </Enumeration>
+
+  <IntReg Name="PtpStatusRegister" NameSpace="Custom">
+    <Visibility>Invisible</Visibility>
+    <Address>0x8404</Address>
+    <Length>4</Length>
+    <AccessMode>RO</AccessMode>
+    <pPort>Device</pPort>
+    <Sign>Unsigned</Sign>
+    <Endianess>BigEndian</Endianess>
+  </IntReg>
+
+  <IntReg Name="PtpOffsetFromMaster" NameSpace="Standard">
+    <ToolTip>Offset of this camera's clock from the master's (slave minus master) in ns, as latched by PtpDataSetLatch; 0 unless Slave.</ToolTip>
+    <Address>0x8408</Address>
+    <Length>4</Length>
+    <AccessMode>RO</AccessMode>
+    <pPort>Device</pPort>
+    <Sign>Signed</Sign>
+    <Endianess>BigEndian</Endianess>
+  </IntReg>
+
+  <Command Name="PtpDataSetLatch" NameSpace="Standard">
+    <ToolTip>Latches the live PtpStatus and PtpOffsetFromMaster into their registers: execute it, then read them. polar-fake-camera notices the command on its next millisecond tick and refreshes the latched values on every tick too, so a read right after the command gives values at most about 1 ms old.</ToolTip>
+    <pValue>PtpDataSetLatchRegister</pValue>
+    <CommandValue>1</CommandValue>
+  </Command>
+
+  <IntReg Name="PtpDataSetLatchRegister" NameSpace="Custom">
+    <Visibility>Invisible</Visibility>
+    <Address>0x840c</Address>
+    <Length>4</Length>
+    <AccessMode>RW</AccessMode>
+    <pPort>Device</pPort>
+    <Sign>Unsigned</Sign>
+    <Endianess>BigEndian</Endianess>
+  </IntReg>
+
 
   <IntSwissKnife Name="PayloadSize" NameSpace="Standard">
     <ToolTip>Bytes of one frame.</ToolTip>

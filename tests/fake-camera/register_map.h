@@ -23,6 +23,13 @@ inline constexpr std::uint32_t kAcquisitionMode = 0x12c;
 inline constexpr std::uint32_t kOffsetX = 0x130;
 inline constexpr std::uint32_t kOffsetY = 0x134;
 inline constexpr std::uint32_t kFramePeriodUs = 0x138;
+// ArvGvFakeCamera's trigger registers. It sends a frame when TriggerMode is 0, or when
+// TriggerMode is 1, its trigger source 0x304 is 1 ("software") and 0x30c is 1, which it
+// clears. Our TriggerSource and TriggerSoftware live in 0x83xx instead: the fake camera
+// keeps 0x304 at 1 and writes 0x30c itself when a trigger's frame is due (trigger_scheduler.h).
+inline constexpr std::uint32_t kTriggerMode = 0x300;
+inline constexpr std::uint32_t kAravisTriggerSource = 0x304;
+inline constexpr std::uint32_t kAravisTriggerSoftware = 0x30c;
 
 // GigE Vision bootstrap registers (standard addresses).
 inline constexpr std::uint32_t kCurrentIpAddress = 0x24;
@@ -48,5 +55,24 @@ inline constexpr std::uint32_t kFrameIndexLow = 0x8114;
 inline constexpr std::uint32_t kSceneSeedHigh = 0x8118;
 inline constexpr std::uint32_t kSceneSeedLow = 0x811c;
 inline constexpr std::uint32_t kSceneName = 0x8200; // string, 32 bytes
+
+// Triggers (trigger_scheduler.h). TriggerSource: 0..3 Line0..Line3, 4 Software.
+// TriggerActivation: 0 RisingEdge, 1 FallingEdge. TriggerDelay in microseconds.
+// TriggerSoftware: the command writes 1; the trigger thread takes it and writes 0.
+inline constexpr std::uint32_t kTriggerSource = 0x8300;
+inline constexpr std::uint32_t kTriggerActivation = 0x8304;
+inline constexpr std::uint32_t kTriggerDelayUs = 0x8308;
+inline constexpr std::uint32_t kTriggerSoftware = 0x830c;
+inline constexpr std::uint32_t kTriggerSourceSoftware = 4;
+inline constexpr std::uint32_t kTriggerActivationFalling = 1;
+
+// PTP (ptp_clock.h). PtpEnable/GevIEEE1588: 0 or 1. PtpStatus/GevIEEE1588Status: the
+// latched PtpStatus value (IEEE 1588 portState numbers). PtpOffsetFromMaster: latched,
+// signed 32-bit ns. PtpDataSetLatch: the command writes 1; the trigger thread latches and
+// writes 0.
+inline constexpr std::uint32_t kPtpEnable = 0x8400;
+inline constexpr std::uint32_t kPtpStatus = 0x8404;
+inline constexpr std::uint32_t kPtpOffsetFromMasterNs = 0x8408;
+inline constexpr std::uint32_t kPtpDataSetLatch = 0x840c;
 
 } // namespace polar::fake_camera::reg
