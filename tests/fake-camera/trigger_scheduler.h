@@ -29,9 +29,10 @@
 // (release) after that; so by the time this thread (acquire) may write 1 again, the
 // acknowledge is ordered before it. The exposure start is stored before 0x30c = 1 (release
 // fence) and read in the fill callback after the camera thread saw 0x30c = 1 (acquire
-// fence), so a fired frame carries its own exposure start. Read-and-clear of
-// TriggerSoftware / PtpDataSetLatch leaves a window of a few instructions in which a second
-// client write would be merged with the first; a client's writes are a GVCP round trip apart.
+// fence), so a fired frame carries its own exposure start. TriggerSoftware and
+// PtpDataSetLatch are read and cleared once a tick: commands within one tick (0.5 ms, and
+// a GVCP round trip on loopback is shorter) are one command, so a TriggerSoftware right
+// after another counts once, not as an overlap (the frames are the same either way).
 #include <atomic>
 #include <cstdint>
 #include <limits>

@@ -378,6 +378,22 @@ TEST_F(FakeCameraTriggerTest, SoftwareTriggersSendOneFrameEachAndNothingElse) {
   EXPECT_TRUE(wait_for_triggers(5, 0, 0)) << process_->output();
 }
 
+TEST_F(FakeCameraTriggerTest, ATriggerDuringThePreviousFramesExposureIsAnOverlap) {
+  ASSERT_NO_FATAL_FAILURE(start_camera({}));
+  ASSERT_TRUE(client_->set_string("TriggerMode", "On"));
+  ASSERT_TRUE(client_->set_string("TriggerSource", "Software"));
+  ASSERT_TRUE(client_->set_float("TriggerDelay", 300000)); // 300 ms: the second command lands inside it
+  ASSERT_TRUE(client_->start_stream());
+  ASSERT_TRUE(client_->software_trigger());
+  // Later than the camera's 0.5 ms register tick (two commands within one tick are one
+  // trigger: trigger_scheduler.h), well within the 300 ms even on a loaded machine.
+  std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(client_->software_trigger());
+  EXPECT_TRUE(client_->pop(3s)) << process_->output();
+  EXPECT_FALSE(client_->pop(1s)) << "the overlapping trigger made a frame";
+  EXPECT_TRUE(wait_for_triggers(1, 0, 1)) << process_->output();
+}
+
 TEST_F(FakeCameraTriggerTest, SoftwareTriggerWhileTheSourceIsALineIsRejected) {
   ASSERT_NO_FATAL_FAILURE(start_camera({}));
   ASSERT_TRUE(client_->set_string("TriggerMode", "On"));
