@@ -11,7 +11,10 @@
 namespace polar::fake_camera {
 namespace {
 
-constexpr std::int64_t kTickNs = 500'000; // how often the registers are looked at
+// How often the registers are looked at: in trigger mode every 0.5 ms (a TriggerSoftware's
+// latency); otherwise every 1 ms, for PtpEnable and the latched PTP values (half the wakeups
+// for every free-running camera).
+constexpr std::int64_t kTickNs = 500'000, kIdleTickNs = 1'000'000;
 constexpr double kTriggerTickHz = 1000;   // ArvGvFakeCamera's trigger-mode tick: a fired frame leaves within 1 ms
 constexpr std::uint32_t kMaxTriggerDelayUs = 10'000'000; // the XML's TriggerDelay maximum
 
@@ -61,7 +64,7 @@ void TriggerScheduler::run() {
   ::pthread_setname_np(::pthread_self(), "polar-fake-trig");
   while (!stop_.load()) {
     // Sleep a tick, less when a scheduled frame is due sooner; a line edge wakes at once.
-    std::int64_t wait_ns = kTickNs;
+    std::int64_t wait_ns = mode_on_ ? kTickNs : kIdleTickNs;
     if (scheduled_)
       wait_ns = std::clamp<std::int64_t>(scheduled_->fire_ns - host_realtime_ns(), 0, kTickNs);
     pollfd p{line_->wake_fd(), POLLIN, 0};

@@ -1,7 +1,7 @@
 #pragma once
 // GenICam triggers and the PTP registers of polar-fake-camera, on a thread of their own
-// ("polar-fake-trig") that looks at the registers every 0.5 ms and wakes at once on a line
-// edge (trigger_line.h).
+// ("polar-fake-trig") that looks at the registers every 0.5 ms in trigger mode (every 1 ms
+// otherwise) and wakes at once on a line edge (trigger_line.h).
 //
 // A trigger (TriggerSoftware, or an edge on --trigger-line) at host time t is accepted when
 // TriggerMode is On, acquisition runs, TriggerSource names it (and for a line,
@@ -30,9 +30,10 @@
 // acknowledge is ordered before it. The exposure start is stored before 0x30c = 1 (release
 // fence) and read in the fill callback after the camera thread saw 0x30c = 1 (acquire
 // fence), so a fired frame carries its own exposure start. TriggerSoftware and
-// PtpDataSetLatch are read and cleared once a tick: commands within one tick (0.5 ms, and
-// a GVCP round trip on loopback is shorter) are one command, so a TriggerSoftware right
-// after another counts once, not as an overlap (the frames are the same either way).
+// PtpDataSetLatch are read and cleared once a tick: commands within one tick (0.5 ms in
+// trigger mode; a GVCP round trip on loopback is shorter) are one command, so a
+// TriggerSoftware right after another counts once, not as an overlap (the frames are the
+// same either way).
 #include <atomic>
 #include <cstdint>
 #include <limits>
