@@ -15,7 +15,10 @@ namespace {
 // latency); otherwise every 1 ms, for PtpEnable and the latched PTP values (half the wakeups
 // for every free-running camera).
 constexpr std::int64_t kTickNs = 500'000, kIdleTickNs = 1'000'000;
-constexpr double kTriggerTickHz = 1000;   // ArvGvFakeCamera's trigger-mode tick: a fired frame leaves within 1 ms
+// ArvGvFakeCamera's trigger-mode tick: a fired frame leaves within 5 ms. Its thread polls
+// with millisecond timeouts, so a faster tick spins: 1 kHz cost half a core per camera,
+// which tests running three cameras on a 2-core machine cannot afford.
+constexpr double kTriggerTickHz = 200;
 constexpr std::uint32_t kMaxTriggerDelayUs = 10'000'000; // the XML's TriggerDelay maximum
 
 } // namespace

@@ -44,8 +44,10 @@ protected:
     return path;
   }
 
-  void start(const std::string &serial, const std::string &camera_keys) {
-    start_camera(serial, {"--width", "320", "--height", "256", "--fps", "20"});
+  void start(const std::string &serial, const std::string &camera_keys, const std::vector<std::string> &camera_args = {}) {
+    std::vector<std::string> args = {"--width", "320", "--height", "256", "--fps", "20"};
+    args.insert(args.end(), camera_args.begin(), camera_args.end());
+    start_camera(serial, args);
     std::string error;
     daemon_ = test::start_polard(config_with(serial, camera_keys), endpoints_, error);
     ASSERT_TRUE(daemon_) << error;
@@ -165,14 +167,80 @@ TEST_F(TriggerTest, ACameraIdleInTriggerModeIsWaitingNotLostButAGoneOneIsStillLo
   // The GigE heartbeat still sees a camera that is gone.
   camera_->stop(SIGKILL, 5s);
   v1::StatusReply st;
+  // (last_error comes with the camera worker's next status, shortly after the state.)
   for (auto deadline = Clock::now() + 20s; Clock::now() < deadline; std::this_thread::sleep_for(200ms))
-    if ((st = status()).state() != v1::CAMERA_STATE_STREAMING)
+    if ((st = status()).state() != v1::CAMERA_STATE_STREAMING && !st.last_error().empty())
       break;
   EXPECT_NE(st.state(), v1::CAMERA_STATE_STREAMING) << "a killed camera still counts as streaming";
   EXPECT_NE(st.last_error().find("heartbeat"), std::string::npos) << st.last_error();
   EXPECT_FALSE(st.trigger().waiting());
   const v1::Reply refused = trigger(1);
   EXPECT_EQ(refused.error().code(), v1::ERROR_CODE_UNAVAILABLE) << refused.error().message();
+}
+
+// The fake camera's Line1 is driven by signals (SIGUSR1 a rising edge, SIGUSR2 a falling one);
+// its device clock is CLOCK_REALTIME, and a triggered frame is stamped at its exposure start.
+TEST_F(TriggerTest, AHardwareTriggerStartsOneFrameAfterTheConfiguredDelayOnTheConfiguredEdge) {
+  const std::string serial = test::unique_serial("PK", "H");
+  ASSERT_NO_FATAL_FAILURE(start(serial,
+                                "trigger = hardware\ntrigger_source = Line1\ntrigger_activation = RisingEdge\n"
+                                "trigger_delay_us = 50000\nexposure_us = 1000\n",
+                                {"--trigger-line", "Line1"}));
+  zmq::socket_t sub(context_, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::rcvtimeo, 1500);
+  sub.set(zmq::sockopt::subscribe, serial + "/polar");
+  sub.connect(endpoints_.publish);
+  std::this_thread::sleep_for(500ms); // the subscription reaches polard
+  auto st = status();
+  EXPECT_EQ(st.trigger().mode(), "hardware");
+  EXPECT_EQ(st.trigger().source(), "Line1");
+  EXPECT_TRUE(st.trigger().waiting());
+
+  std::vector<std::uint64_t> ids;
+  for (int n = 0; n < 3; ++n) {
+    const std::uint64_t t0 = realtime_ns();
+    ASSERT_EQ(::kill(camera_->pid(), SIGUSR1), 0);
+    auto frame = test::receive_frame(sub);
+    ASSERT_TRUE(frame) << "edge " << n << ": no frame\n" << camera_->output();
+    const double delay_ms = (double(frame->header.timestamp_ns()) - double(t0)) / 1e6;
+    // 50 ms configured; the signal reaches the camera's thread within a few ms here (slack for
+    // a loaded machine: 15 ms).
+    EXPECT_GE(delay_ms, 50.0) << "exposure started before the delay";
+    EXPECT_LE(delay_ms, 65.0);
+    ids.push_back(frame->header.frame_id());
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_EQ(ids[1], ids[0] + 1);
+  EXPECT_EQ(ids[2], ids[1] + 1);
+  // A falling edge does not start a frame on a RisingEdge trigger; nor does a software trigger.
+  ASSERT_EQ(::kill(camera_->pid(), SIGUSR2), 0);
+  EXPECT_FALSE(test::receive_frame(sub)) << "a falling edge started a frame";
+  const v1::Reply refused = trigger(5);
+  EXPECT_EQ(refused.error().code(), v1::ERROR_CODE_FAILED_PRECONDITION);
+  EXPECT_NE(refused.error().message().find("Line1 (RisingEdge)"), std::string::npos) << refused.error().message();
+  st = status();
+  EXPECT_EQ(st.frames_received(), 3u);
+  EXPECT_EQ(st.state(), v1::CAMERA_STATE_STREAMING);
+}
+
+// An edge the camera does not offer: the camera is not opened (it would free-run or trigger on
+// something else), and the error names the key and the camera's entries.
+TEST_F(TriggerTest, AnEdgeTheCameraLacksIsAnOpenErrorNamingTheKeyAndTheEntries) {
+  const std::string serial = test::unique_serial("PK", "E");
+  start_camera(serial, {"--width", "320", "--height", "256"});
+  std::string error;
+  daemon_ = test::start_polard(config_with(serial, "trigger = hardware\ntrigger_activation = AnyEdge\n"), endpoints_,
+                               error);
+  ASSERT_TRUE(daemon_) << error;
+  v1::StatusReply st;
+  for (auto deadline = Clock::now() + 20s; Clock::now() < deadline; std::this_thread::sleep_for(200ms))
+    if (!(st = status()).last_error().empty())
+      break;
+  EXPECT_NE(st.state(), v1::CAMERA_STATE_STREAMING);
+  EXPECT_NE(st.last_error().find("[camera] trigger_activation = AnyEdge: the camera's TriggerActivation has no entry "
+                                 "AnyEdge; it offers: RisingEdge, FallingEdge"),
+            std::string::npos)
+      << st.last_error();
 }
 
 TEST_F(TriggerTest, AFreeRunningDaemonRefusesATriggerNamingTheKey) {
