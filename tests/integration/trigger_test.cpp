@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <iostream>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -130,6 +131,8 @@ TEST_F(TriggerTest, EachSoftwareTriggerGetsExactlyOneFrameAndItsId) {
     EXPECT_GE(t.issued_ns(), at) << "fired early";
     // Generous: the trigger thread is woken by the kernel on a loaded 2-core machine.
     EXPECT_LE(t.issued_ns() - at, 50'000'000u) << "fired more than 50 ms late";
+    std::cout << "scheduled trigger sent " << double(t.issued_ns() - at) / 1e6 << " ms after its time, acknowledged "
+              << double(t.acknowledged_ns() - t.issued_ns()) / 1e6 << " ms later\n";
   });
   std::this_thread::sleep_for(200ms);
   const v1::Reply busy = trigger(201);
