@@ -169,6 +169,17 @@ void camera_metrics(Exposition &e, const v1::StatusReply &s) {
               "Times the camera clock's mapping started again: camera restarts, clock steps (StatusReply.device_clock.resets)",
               t.resets());
   }
+  if (s.has_trigger()) {
+    const auto &t = s.trigger();
+    e.gauge("polard_camera_waiting_for_trigger",
+            "1 while the camera streams in trigger mode, waiting for its trigger (StatusReply.trigger.waiting)",
+            std::uint64_t(t.waiting() ? 1 : 0));
+    e.family("polard_triggers", "counter",
+             "TriggerRequests polard fired, answered with their frame, or missed (no frame in time) (StatusReply.trigger)");
+    e.sample("", {{"result", "sent"}}, number(t.triggers_sent()));
+    e.sample("", {{"result", "answered"}}, number(t.triggers_answered()));
+    e.sample("", {{"result", "missed"}}, number(t.triggers_missed()));
+  }
   e.counter("polard_camera_reconnects", "Successful reopenings of the camera since start (StatusReply.reconnects)",
             s.reconnects());
   e.counter("polard_worker_crashes",

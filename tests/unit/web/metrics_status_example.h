@@ -23,6 +23,13 @@ inline v1::StatusReply full_status() {
   c->set_device_id("PolarVendor-SER123");
   c->set_address("127.0.0.1");
   s.set_camera_temperature_c(41.25);
+  auto *trigger = s.mutable_trigger();
+  trigger->set_mode("software");
+  trigger->set_source("Software");
+  trigger->set_waiting(true);
+  trigger->set_triggers_sent(12);
+  trigger->set_triggers_answered(11);
+  trigger->set_triggers_missed(1);
   auto *clock = s.mutable_device_clock();
   clock->set_source(v1::DeviceTime::SOURCE_ARRIVAL_FIT);
   clock->set_host_ns(1'797'000'000'000'000'000ull);

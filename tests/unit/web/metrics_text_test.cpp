@@ -144,6 +144,17 @@ TEST(MetricsText, TheCameraClockOnlyOnceItsMappingHolds) {
     EXPECT_EQ(m.family(name), nullptr) << name;
 }
 
+TEST(MetricsText, TriggersByResultAndTheWait) {
+  auto s = full_status();
+  const auto m = parse_metrics(metrics_text(s));
+  EXPECT_EQ(m.value("polard_camera_waiting_for_trigger"), "1");
+  const auto *f = m.family("polard_triggers_total");
+  ASSERT_NE(f, nullptr);
+  EXPECT_EQ(m.value("polard_triggers_total", {{"result", "sent"}}), "12");
+  EXPECT_EQ(m.value("polard_triggers_total", {{"result", "answered"}}), "11");
+  EXPECT_EQ(m.value("polard_triggers_total", {{"result", "missed"}}), "1");
+}
+
 TEST(MetricsText, LatencyHistogramInSeconds) {
   const auto status = full_status();
   const auto m = parse_metrics(metrics_text(status));
