@@ -19,6 +19,7 @@ polar_layer_library(camera
     frame_tap.cpp
     reconnect_backoff.cpp
     stream_socket_pin.cpp
+    ptp_settings.cpp
     trigger_settings.cpp
     worker_capabilities.cpp
     worker_channel.cpp

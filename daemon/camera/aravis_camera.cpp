@@ -23,6 +23,7 @@
 #include <utility>
 
 #include "camera/stream_socket_pin.h"
+#include "camera/ptp_settings.h"
 #include "camera/trigger_settings.h"
 #include "camera/worker_channel.h"
 #include "core/clock.h"
@@ -427,6 +428,8 @@ Status AravisCamera::apply_config(const CameraConfig &config) {
       return st;
   if (Status st = apply_trigger(cam, config.trigger); !st)
     return st;
+  if (Status st = apply_ptp(cam, config.ptp); !st)
+    return st;
   if (arv_camera_is_gv_device(cam))
     if (Status st = configure_packet_size(config.packet_size); !st)
       return st;
@@ -572,6 +575,8 @@ std::optional<double> AravisCamera::read_temperature_c() {
     return std::nullopt;
   return t;
 }
+
+std::optional<PtpReading> AravisCamera::read_ptp() { return camera::read_ptp(camera_.get()); }
 
 FeatureResult<FeatureBounds> AravisCamera::feature_bounds(const FeatureSpec &spec) {
   ArvCamera *cam = camera_.get();

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "camera/camera_features.h"
+#include "camera/ptp_settings.h"
 #include "camera/camera_log.h"
 #include "camera/gobject_ptr.h"
 #include "camera/raw_frame.h"
@@ -166,6 +167,7 @@ public:
   double gain_db() const { return gain_db_; }
   double frame_rate() const { return frame_rate_; }
   std::optional<double> read_temperature_c();
+  std::optional<PtpReading> read_ptp(); // camera/ptp_settings.h
 
   // Run-time access to allow-listed features (see camera_features.h). set_feature()
   // validates against the camera's current bounds, writes, reads back and returns the

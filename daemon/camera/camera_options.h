@@ -11,6 +11,7 @@
 #include "camera/aravis_camera.h"
 #include "camera/camera_log.h"
 #include "camera/camera_state.h"
+#include "camera/ptp_settings.h"
 #include "camera/raw_frame.h"
 #include "config/daemon_config.h"
 
@@ -80,6 +81,7 @@ struct CameraStatus {
   std::optional<FrameGeometry> geometry;
   double exposure_us = 0.0, gain_db = 0.0, frame_rate = 0.0;
   std::optional<double> temperature_c;
+  std::optional<PtpReading> ptp; // the camera's PTP state at the last read (once a second); unset: no PTP
 };
 
 

@@ -298,7 +298,7 @@ void CameraRunner::start_stream() {
   }
   const auto now = Clock::now();
   last_good_ = last_stats_ = now;
-  last_temperature_ = now - std::chrono::seconds(10); // read it on the first pass
+  last_temperature_ = last_ptp_ = now - std::chrono::seconds(10); // read them on the first pass
   move_to(CameraState::Streaming, "acquisition started");
 }
 
@@ -369,6 +369,20 @@ void CameraRunner::pump() {
     session_status_.temperature_c = t;
   }
 
+  // PTP once a second, also while a triggered camera waits (its loss is the heartbeat's to
+  // see, which a slow read delays by a GVCP timeout at most).
+  if (seconds_between(last_ptp_, now) >= 1.0 &&
+      (seconds_between(last_good_, now) < 0.5 || config_.trigger.mode != TriggerMode::Free)) {
+    last_ptp_ = now;
+    std::optional<PtpReading> ptp = camera_->read_ptp();
+    if (ptp) {
+      ptp->tai = config_.ptp.tai;
+      ptp->to_realtime_ns = ptp_to_realtime_offset_ns(config_.ptp.tai);
+    }
+    std::lock_guard lock(mutex_);
+    session_status_.ptp = std::move(ptp);
+  }
+
   if (camera_->control_lost()) {
     lose("control of the camera was lost (GigE Vision heartbeat)");
     return;
@@ -424,6 +438,7 @@ void CameraRunner::lose(const std::string &reason) {
     if (session_streamed_)
       ++counters_.losses;
     session_status_.last_error = reason;
+    session_status_.ptp.reset(); // read again from the next session's camera
   }
   if (session_streamed_)
     log_(LogLevel::Warning, "camera '" + serial_ + "' lost: " + reason);

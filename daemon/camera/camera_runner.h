@@ -130,7 +130,7 @@ private:
   RawFrame spare_; // storage the next frame is copied into
   std::uint64_t sequence_ = 0;
   std::uint64_t session_id_ = 0;
-  std::chrono::steady_clock::time_point last_good_, last_stats_, last_temperature_, last_buffer_;
+  std::chrono::steady_clock::time_point last_good_, last_stats_, last_temperature_, last_ptp_, last_buffer_;
   FrameIdGaps frame_id_gaps_; // frames the camera sent that never arrived
   std::chrono::steady_clock::time_point outage_start_;
   bool session_streamed_ = false; // the current session delivered a good frame

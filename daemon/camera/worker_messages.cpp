@@ -135,6 +135,9 @@ void to_proto(const CameraConfig &c, pb::WorkerCamera &out) {
   out.set_trigger_activation(c.trigger.activation);
   out.set_trigger_delay_us(c.trigger.delay_us);
   out.set_trigger_delay_given(c.trigger.delay_given);
+  if (c.ptp.enable)
+    out.set_ptp_enable(*c.ptp.enable);
+  out.set_ptp_utc(!c.ptp.tai);
 }
 
 CameraConfig from_proto(const pb::WorkerCamera &c) {
@@ -170,6 +173,8 @@ CameraConfig from_proto(const pb::WorkerCamera &c) {
   out.trigger.activation = c.trigger_activation();
   out.trigger.delay_us = c.trigger_delay_us();
   out.trigger.delay_given = c.trigger_delay_given();
+  out.ptp.enable = c.has_ptp_enable() ? std::optional<bool>(c.ptp_enable()) : std::nullopt;
+  out.ptp.tai = !c.ptp_utc();
   return out;
 }
 
@@ -273,6 +278,14 @@ Result<WorkerMessage> decode_status(const pb::StatusMsg &s) {
   st.frame_rate = s.frame_rate();
   if (s.has_temperature_c())
     st.temperature_c = s.temperature_c();
+  if (!s.ptp_status().empty()) {
+    Result<std::string> ptp = checked_text(s.ptp_status(), "status ptp_status");
+    if (!ptp)
+      return ptp.status();
+    st.ptp = PtpReading{s.ptp_enabled(), *ptp,
+                        s.has_ptp_offset_ns() ? std::optional<std::int64_t>(s.ptp_offset_ns()) : std::nullopt,
+                        s.ptp_tai(), s.ptp_to_realtime_ns()};
+  }
   return WorkerMessage(out);
 }
 
@@ -497,6 +510,14 @@ std::string encode_status(const CameraStatus &st) {
   s.set_frame_rate(st.frame_rate);
   if (st.temperature_c)
     s.set_temperature_c(*st.temperature_c);
+  if (st.ptp) {
+    s.set_ptp_status(st.ptp->status.substr(0, kMaxWorkerTextBytes));
+    s.set_ptp_enabled(st.ptp->enabled);
+    if (st.ptp->offset_from_master_ns)
+      s.set_ptp_offset_ns(*st.ptp->offset_from_master_ns);
+    s.set_ptp_tai(st.ptp->tai);
+    s.set_ptp_to_realtime_ns(st.ptp->to_realtime_ns);
+  }
   return serialize(m);
 }
 

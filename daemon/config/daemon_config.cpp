@@ -36,7 +36,7 @@ const std::map<std::string, std::set<std::string>> &schema() {
       {"camera",
        {"serial", "pixel_format", "exposure_us", "gain_db", "frame_rate", "width", "height", "offset_x", "offset_y",
         "reverse_x", "reverse_y", "packet_size", "buffers", "lost_after_s", "reconnect_max_backoff_s", "trigger",
-        "trigger_source", "trigger_activation", "trigger_delay_us"}},
+        "trigger_source", "trigger_activation", "trigger_delay_us", "ptp", "ptp_timescale"}},
       {"demosaic", {"method", "model", "threads", "tile", "precision", "queue_depth", "drop_policy", "overload"}},
       {"publish", {"endpoint", "planes", "dtype", "send_hwm", "preview_downscale"}},
       {"control", {"endpoint", "max_request_bytes"}},
@@ -497,6 +497,9 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
   r.real("camera", "lost_after_s", cam.lost_after_s, 0.1, 3600.0);
   r.real("camera", "reconnect_max_backoff_s", cam.reconnect_max_backoff_s, 0.1, 3600.0);
   read_trigger(r, cam.trigger);
+  r.choice<std::optional<bool>>("camera", "ptp", cam.ptp.enable,
+                                {{"on", true}, {"off", false}, {kLeaveCameraSetting, std::nullopt}});
+  r.choice<bool>("camera", "ptp_timescale", cam.ptp.tai, {{"tai", true}, {"utc", false}});
   if (cam.width && *cam.width % 2)
     r.fail("camera", "width", std::to_string(*cam.width), "an even number (whole 2x2 polarizer cells)");
   if (cam.height && *cam.height % 2)
@@ -706,6 +709,8 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
     add("camera", "trigger_source", cam.trigger.line);
     add("camera", "trigger_activation", cam.trigger.activation);
   }
+  add("camera", "ptp", !cam.ptp.enable ? kLeaveCameraSetting : *cam.ptp.enable ? "on" : "off");
+  add("camera", "ptp_timescale", cam.ptp.tai ? "tai" : "utc");
   if (cam.trigger.mode != TriggerMode::Free && cam.trigger.delay_given)
     add("camera", "trigger_delay_us", num(cam.trigger.delay_us));
   const auto &d = c.demosaic;

@@ -44,6 +44,15 @@ struct TriggerConfig {
   friend bool operator==(const TriggerConfig &, const TriggerConfig &) = default;
 };
 
+// [camera] ptp: IEEE 1588 on the camera (docs/timing.md, "PTP"). While the camera reports
+// PtpStatus Slave, its timestamps are the PTP network's time, mapped to CLOCK_REALTIME by
+// the timescale: TAI (PTP's own; host = device - the TAI-UTC offset) or UTC.
+struct PtpConfig {
+  std::optional<bool> enable;  // PtpEnable (GevIEEE1588) written at open; nullopt: leave the camera's
+  bool tai = true;             // ptp_timescale = tai (default) or utc
+  friend bool operator==(const PtpConfig &, const PtpConfig &) = default;
+};
+
 struct CameraConfig {
   std::string serial;                  // GenICam DeviceSerialNumber (required)
   // The settings written at every open of the camera; nullopt keeps the camera's own value
@@ -61,6 +70,7 @@ struct CameraConfig {
   double lost_after_s = 3.0;           // no good frame for this long = camera lost (free-running only)
   double reconnect_max_backoff_s = 10.0;
   TriggerConfig trigger;
+  PtpConfig ptp;
 };
 
 // The bounded queue between the camera and the pipeline (camera/frame_queue.h); its keys

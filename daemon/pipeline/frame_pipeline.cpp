@@ -231,7 +231,7 @@ void FramePipeline::publisher_loop() {
 }
 
 void fill_device_time(const DeviceClockReading &reading, v1::DeviceTime &out) {
-  out.set_source(v1::DeviceTime::SOURCE_ARRIVAL_FIT);
+  out.set_source(reading.ptp ? v1::DeviceTime::SOURCE_PTP : v1::DeviceTime::SOURCE_ARRIVAL_FIT);
   out.set_host_ns(std::uint64_t(std::max<std::int64_t>(0, reading.mapping.host_ns)));
   out.set_uncertainty_ns(std::uint64_t(std::max<std::int64_t>(0, reading.mapping.uncertainty_ns)));
   out.set_drift_ppm(reading.mapping.drift_ppm);
@@ -244,9 +244,17 @@ void fill_device_time(const DeviceClockReading &reading, v1::DeviceTime &out) {
 void FramePipeline::map_device_time(PipelineFrame &frame) {
   frame.device_time.reset();
   if (frame.raw.timestamp_ns != 0 && frame.raw.host_timestamp_ns != 0) {
+    // The fit runs on whatever the clock is, so that it holds when PTP is lost.
     device_clock_.observe(frame.raw.timestamp_ns, std::int64_t(frame.raw.host_timestamp_ns));
-    if (auto m = device_clock_.map(frame.raw.timestamp_ns))
+    const std::optional<camera::PtpReading> ptp = camera_.status().ptp;
+    if (ptp && ptp->slave()) {
+      camera::ClockMapping m;
+      m.host_ns = std::int64_t(frame.raw.timestamp_ns) - ptp->to_realtime_ns;
+      m.uncertainty_ns = ptp->offset_from_master_ns ? std::abs(*ptp->offset_from_master_ns) : 0;
+      frame.device_time = DeviceClockReading{m, device_clock_.resets(), true};
+    } else if (auto m = device_clock_.map(frame.raw.timestamp_ns)) {
       frame.device_time = DeviceClockReading{*m, device_clock_.resets()};
+    }
   }
   std::lock_guard lock(device_clock_mutex_);
   device_clock_latest_ = frame.device_time;

@@ -55,6 +55,7 @@ namespace polar {
 struct DeviceClockReading {
   camera::ClockMapping mapping;
   std::uint64_t resets = 0;
+  bool ptp = false; // from the camera's PTP time (SOURCE_PTP), not the arrival fit
 };
 // The wire's DeviceTime (FrameHeader.device_time, StatusReply.device_clock).
 void fill_device_time(const DeviceClockReading &reading, v1::DeviceTime &out);

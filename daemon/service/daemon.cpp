@@ -363,6 +363,15 @@ v1::StatusReply Daemon::status() {
                                          ? (pipe.last_arrival_ns == 0 ? -1.0 : 0.0)
                                          : double(now - pipe.last_arrival_ns) * 1e-9);
   }
+  if (cam.ptp) {
+    auto *ptp = r.mutable_ptp();
+    ptp->set_enabled(cam.ptp->enabled);
+    ptp->set_status(cam.ptp->status);
+    if (cam.ptp->offset_from_master_ns)
+      ptp->set_offset_from_master_ns(*cam.ptp->offset_from_master_ns);
+    ptp->set_timescale(cam.ptp->tai ? "tai" : "utc");
+    ptp->set_in_use(cam.ptp->slave());
+  }
   r.set_fps_in(pipe.fps_in);
   r.set_fps_out(pipe.fps_out);
   r.set_frames_received(cam.counters.frames_good);

@@ -8,10 +8,13 @@
 #include <gtest/gtest.h>
 #include <regex>
 #include <string>
+#include <fstream>
+#include <sstream>
 #include <thread>
 #include <vector>
 #include <zmq.hpp>
 
+#include "camera/ptp_settings.h"
 #include "child_process.h"
 #include "control_request.h"
 #include "live_daemon.h"
@@ -51,6 +54,17 @@ protected:
       t.drift_ppm = std::stod(m[3]);
     }
     return t;
+  }
+
+  // write_config() with `camera_keys` in [camera].
+  std::string config_with(const std::string &serial, const std::string &camera_keys) {
+    const std::string path = write_config(serial, "", "intensity");
+    std::stringstream text;
+    text << std::ifstream(path).rdbuf();
+    std::string s = text.str();
+    s.replace(s.find("lost_after_s"), 0, camera_keys);
+    std::ofstream(path) << s;
+    return path;
   }
 
   zmq::context_t context_{1};
@@ -156,6 +170,64 @@ TEST_F(DeviceClockTest, ACameraRestartIsAResetAndTheMappingHoldsAgain) {
   ASSERT_TRUE(st.has_device_clock()) << daemon_->output();
   EXPECT_EQ(st.device_clock().resets(), 1u);
 }
+
+// With PTP: polar-fake-camera as a PTP Slave whose clock is host time plus 3 ± 1 µs (the
+// offset it reports as PtpOffsetFromMaster); its free-running clock before the lock is 100 s
+// off. polard enables PTP, reads the state once a second, and maps Slave timestamps through
+// the timescale instead of the arrival fit: within the camera's offset, which is the
+// issue's ≤ 10 µs with simulated PTP.
+class PtpClockTest : public DeviceClockTest, public ::testing::WithParamInterface<bool> {};
+
+TEST_P(PtpClockTest, ASlaveCamerasTimestampsAreHostTimeWithinItsOffsetFromMaster) {
+  const bool tai = GetParam();
+  const std::string serial = test::unique_serial("PK", tai ? "A" : "U");
+  start_camera(serial, {"--width", "320", "--height", "256", "--fps", "20", "--clock-offset-s", "100", "--ptp-lock-s",
+                        "1", "--ptp-offset-ns", "3000", "--ptp-jitter-ns", "1000"});
+  test::DaemonEndpoints ep;
+  std::string error;
+  daemon_ = test::start_polard(
+      config_with(serial, std::string("ptp = on\nptp_timescale = ") + (tai ? "tai" : "utc") + "\n"), ep, error);
+  ASSERT_TRUE(daemon_) << error;
+  v1::StatusReply st;
+  for (auto deadline = Clock::now() + 20s; Clock::now() < deadline; std::this_thread::sleep_for(200ms))
+    if ((st = test::ask_status(context_, ep.control)).ptp().in_use())
+      break;
+  ASSERT_TRUE(st.ptp().in_use()) << st.ptp().DebugString() << daemon_->output();
+  EXPECT_TRUE(st.ptp().enabled());
+  EXPECT_EQ(st.ptp().status(), "Slave");
+  EXPECT_EQ(st.ptp().timescale(), tai ? "tai" : "utc");
+  ASSERT_TRUE(st.ptp().has_offset_from_master_ns());
+  EXPECT_GE(st.ptp().offset_from_master_ns(), 2000);
+  EXPECT_LE(st.ptp().offset_from_master_ns(), 4000);
+
+  zmq::socket_t sub(context_, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::rcvtimeo, 5000);
+  sub.set(zmq::sockopt::subscribe, serial + "/polar");
+  sub.connect(ep.publish);
+  // What polard subtracts from a TAI timestamp: the kernel's TAI-UTC offset, or 37 s.
+  const std::int64_t to_realtime = camera::ptp_to_realtime_offset_ns(tai);
+  int ptp_frames = 0;
+  for (const auto until = Clock::now() + 3s; Clock::now() < until;) {
+    auto frame = test::receive_frame(sub);
+    ASSERT_TRUE(frame) << daemon_->output();
+    const auto &h = frame->header;
+    if (!h.has_device_time() || h.device_time().source() != v1::DeviceTime::SOURCE_PTP)
+      continue; // a frame of the second before polard read Slave
+    ++ptp_frames;
+    EXPECT_EQ(std::int64_t(h.device_time().host_ns()), std::int64_t(h.timestamp_ns()) - to_realtime);
+    EXPECT_LE(h.device_time().uncertainty_ns(), 10'000u) << "the camera's offset from master";
+    EXPECT_EQ(h.device_time().drift_ppm(), 0);
+    // The fake camera models a UTC grandmaster: read as TAI, its time is 37 s early.
+    const double arrival_after_ms =
+        (double(h.host_timestamp_ns()) - double(h.device_time().host_ns()) - double(tai ? to_realtime : 0)) / 1e6;
+    EXPECT_GE(arrival_after_ms, -0.01) << "arrived before it was made";
+    EXPECT_LE(arrival_after_ms, 100) << "a frame made on the host's time arrives within ms";
+  }
+  EXPECT_GE(ptp_frames, 20);
+}
+
+INSTANTIATE_TEST_SUITE_P(Timescales, PtpClockTest, ::testing::Values(false, true),
+                         [](const auto &info) { return info.param ? "Tai" : "Utc"; });
 
 } // namespace
 } // namespace polar

@@ -268,6 +268,7 @@ TEST(WorkerMessages, RoundTrips) {
   g.format = *find_pixel_format("Mono8");
   st.geometry = g;
   st.temperature_c = 41.5;
+  st.ptp = PtpReading{true, "Slave", -2500, true, 37'000'000'000};
   Result<WorkerMessage> r = decode_worker_message(bytes_of(encode_status(st)));
   ASSERT_TRUE(r) << r.message();
   const CameraStatus &back = std::get<WorkerStatus>(*r).status;
@@ -281,6 +282,8 @@ TEST(WorkerMessages, RoundTrips) {
   ASSERT_TRUE(back.geometry);
   EXPECT_EQ(back.geometry->width, 64);
   EXPECT_EQ(*back.temperature_c, 41.5);
+  EXPECT_EQ(back.ptp, st.ptp) << "the worker's PTP reading reaches polard";
+  EXPECT_TRUE(back.ptp->slave());
 
   r = decode_worker_message(bytes_of(encode_reply(9, NamedFeatureValues{{"Gain", 2.5}, {"Width", std::int64_t(64)}})));
   ASSERT_TRUE(r) << r.message();
@@ -303,6 +306,7 @@ TEST(WorkerMessages, RoundTrips) {
   c.reverse_x.reset(); // `leave`
   c.reverse_y = true;
   c.trigger = {.mode = TriggerMode::Hardware, .line = "Line2", .activation = "FallingEdge", .delay_us = 1500, .delay_given = true};
+  c.ptp = {.enable = false, .tai = false};
   SupervisorOptions o;
   o.queue_capacity = 3;
   Result<ParentMessage> p = decode_parent_message(bytes_of(encode_start(c, o, 4)));
@@ -315,6 +319,7 @@ TEST(WorkerMessages, RoundTrips) {
   EXPECT_FALSE(start.camera.reverse_x.has_value()) << "leave is not the default false";
   EXPECT_EQ(start.camera.reverse_y, true);
   EXPECT_EQ(start.camera.trigger, c.trigger) << "the worker triggers as the config says";
+  EXPECT_EQ(start.camera.ptp, c.ptp);
   EXPECT_EQ(start.options.queue_capacity, 3);
   EXPECT_EQ(start.ring_slots, 4);
 }

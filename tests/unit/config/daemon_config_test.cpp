@@ -329,6 +329,27 @@ TEST(DaemonConfigTrigger, ModesKeysAndBadValues) {
   }
 }
 
+TEST(DaemonConfigPtp, LeaveByDefaultOnOffAndTheTimescale) {
+  auto c = parse_daemon_config("[camera]\nserial=A\n", "t.conf");
+  ASSERT_TRUE(c.ok());
+  EXPECT_FALSE(c->camera.ptp.enable.has_value()) << "leave the camera's PtpEnable";
+  EXPECT_TRUE(c->camera.ptp.tai);
+  c = parse_daemon_config("[camera]\nserial=A\nptp = on\nptp_timescale = utc\n", "t.conf");
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->camera.ptp.enable, true);
+  EXPECT_FALSE(c->camera.ptp.tai);
+  c = parse_daemon_config("[camera]\nserial=A\nptp = off\n", "t.conf");
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->camera.ptp.enable, false);
+  for (const auto &[text, expect] :
+       {std::pair("ptp = yes", "[camera] ptp = 'yes' is invalid: expected one of on, off, leave"),
+        std::pair("ptp_timescale = gps", "[camera] ptp_timescale = 'gps' is invalid: expected one of tai, utc")}) {
+    auto r = parse_daemon_config(std::string("[camera]\nserial=A\n") + text + "\n", "bad.conf");
+    ASSERT_FALSE(r.ok()) << text;
+    EXPECT_NE(r.message().find(expect), std::string::npos) << r.message();
+  }
+}
+
 // Issue 19: [record], the daemon-side recorder's keys; each bad value names key, value and
 // what is accepted.
 TEST(DaemonConfigRecord, KeysDefaultsAndBadValues) {
