@@ -69,6 +69,7 @@ OptionParser::Outcome OptionParser::parse(Args args) {
       error_ = "option --" + name + " needs a value (" + spec->metavar + ")";
       return Outcome::UsageError;
     }
+    all_values_[name].push_back(values_[name]);
   }
   return Outcome::Ok;
 }
@@ -81,6 +82,12 @@ std::optional<std::string> OptionParser::value(const std::string &name) const {
   if (const Spec *s = find(name))
     return s->fallback;
   return std::nullopt;
+}
+
+std::vector<std::string> OptionParser::values(const std::string &name) const {
+  if (auto it = all_values_.find(name); it != all_values_.end())
+    return it->second;
+  return {};
 }
 
 std::string OptionParser::help() const {

@@ -30,6 +30,9 @@ public:
 
   bool has(const std::string &name) const;
   std::optional<std::string> value(const std::string &name) const;
+  // Every value a repeatable flag was given, in order ("--endpoint A --endpoint B"); value()
+  // is the last of them. Empty when the flag was not given (its fallback is not included).
+  std::vector<std::string> values(const std::string &name) const;
   const std::vector<std::string> &positional() const { return positional_; }
   const std::string &error() const { return error_; }
   std::string help() const;
@@ -54,6 +57,7 @@ private:
   std::vector<Spec> specs_;
   std::map<std::string, std::string, std::less<>> aliases_; // "-o" -> "output-dir"
   std::map<std::string, std::string> values_;
+  std::map<std::string, std::vector<std::string>> all_values_; // every occurrence of a value flag
   std::vector<std::string> positional_;
   std::string error_;
 };

@@ -48,6 +48,14 @@ TEST_F(OptionParserTest, TheLastOfARepeatedFlagWins) {
   EXPECT_EQ(p.value("timeout"), "2");
 }
 
+TEST_F(OptionParserTest, EveryValueOfARepeatedFlagInOrder) {
+  ASSERT_EQ(parse({"-o", "a", "--output-dir=b", "--json", "--output-dir", "c"}), OptionParser::Outcome::Ok);
+  EXPECT_EQ(p.values("output-dir"), (std::vector<std::string>{"a", "b", "c"}));
+  EXPECT_EQ(p.value("output-dir"), "c");
+  EXPECT_TRUE(p.values("timeout").empty()) << "a fallback is not a value given";
+  EXPECT_TRUE(p.values("json").empty()) << "flags have no values";
+}
+
 TEST_F(OptionParserTest, DefaultsAreValuesButNotPresence) {
   ASSERT_EQ(parse({}), OptionParser::Outcome::Ok);
   EXPECT_FALSE(p.has("timeout"));
