@@ -9,6 +9,8 @@ polar_layer_library(client
     batch_runner.cpp
     batch_sink.cpp
     batch_source.cpp
+    camera_directory.cpp
+    capture_manifest.cpp
     command_model.cpp
     config_summary.cpp
     control_client.cpp
@@ -38,6 +40,10 @@ polar_layer_library(client
     security_lines.cpp
     sequence_gaps.cpp
     stop_signal.cpp
+    trigger_options.cpp
+    trigger_reply.cpp
+    trigger_status_line.cpp
+    trigger_time.cpp
   LIBS cppzmq opencv_core opencv_imgcodecs opencv_imgproc)
 target_include_directories(polar_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
