@@ -39,7 +39,10 @@ polar_layer_library(client
     reload_command.cpp
     security_lines.cpp
     sequence_gaps.cpp
+    snapshot_reply_files.cpp
     stop_signal.cpp
+    synchronised_snapshot.cpp
+    trigger_command.cpp
     trigger_options.cpp
     trigger_reply.cpp
     trigger_status_line.cpp

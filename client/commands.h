@@ -11,7 +11,8 @@ using Args = std::span<const std::string_view>;
 int demosaic_command(Args args); // offline demosaic of a raw mosaic file
 int model_command(Args args);    // model import-keras | info
 int status_command(Args args);   // state of a running polard
-int snapshot_command(Args args); // the next full frame to files
+int snapshot_command(Args args); // the next full frame to files (--trigger: a triggered one, or synchronised)
+int trigger_command(Args args);  // fire a software trigger, print the frame it produced
 int monitor_command(Args args);  // one status line per second until Ctrl-C
 int get_command(Args args);      // read camera features
 int set_command(Args args);      // set one camera feature

@@ -1,5 +1,7 @@
-// polarctl status and snapshot: the commands that talk to a running polard.
+// polarctl status and snapshot: the commands that talk to a running polard (snapshot --trigger:
+// synchronised_snapshot.h).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -8,12 +10,15 @@
 
 #include "commands.h"
 #include "control_client.h"
-#include "core/staged_files.h"
 #include "daemon_target.h"
 #include "option_parser.h"
 #include "security_lines.h"
+#include "snapshot_reply_files.h"
+#include "synchronised_snapshot.h"
+#include "trigger_options.h"
+#include "trigger_status_line.h"
+#include "trigger_time.h"
 #include "views/json_text.h"
-#include "views/snapshot_files.h"
 
 namespace polarctl {
 namespace {
@@ -22,6 +27,28 @@ std::string ms(std::uint64_t ns) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(1) << double(ns) / 1e6 << " ms";
   return s.str();
+}
+
+int plain_snapshot(const DaemonTarget &target, const std::string &dir) {
+  const auto timeout = target.timeout;
+  auto request = new_request("snapshot");
+  request.mutable_snapshot()->set_timeout_ms(std::uint32_t(std::min<long>(timeout.count(), 30000)));
+  // polard answers by the deadline (the frame, or TIMEOUT), but a full-frame snapshot
+  // is ~100 MB of planes: on a loaded machine serialising and moving it takes seconds,
+  // so the wait for the reply is longer than the snapshot's own timeout.
+  constexpr auto kTransferMargin = std::chrono::seconds(15);
+  auto reply = ask_daemon(target, request, "snapshot", timeout + kTransferMargin);
+  if (!reply)
+    return 1;
+  const auto &header = reply->reply.snapshot().header();
+  // Staged files (snapshot_reply_files.h): a failed run leaves nothing that looks finished.
+  if (auto s = write_snapshot_files(header, reply->planes, dir); !s.ok()) {
+    std::cerr << "polarctl: " << s.message() << "\n";
+    return 1;
+  }
+  std::cout << "snapshot of frame " << header.frame_id() << " (" << header.roi().width() << "x"
+            << header.roi().height() << " " << header.pixel_format() << ") -> " << dir << "\n";
+  return 0;
 }
 
 } // namespace
@@ -80,6 +107,8 @@ int status_command(Args args) {
                   t.drift_ppm(), double(t.uncertainty_ns()) * 1e-3, t.frames(), static_cast<unsigned long long>(t.resets()));
     std::cout << line;
   }
+  if (s.has_trigger()) // [camera] trigger and the software triggers polard fired (docs/timing.md)
+    std::cout << trigger_status_line(s.trigger()) << "\n";
   if (s.has_recording()) { // polard's own recorder (record --on-daemon)
     const auto &r = s.recording();
     std::cout << "recording   " << (r.active() ? "to " : "ended (" + r.ended_by() + "): ") << r.file() << ", "
@@ -103,12 +132,24 @@ int status_command(Args args) {
 }
 
 int snapshot_command(Args args) {
-  OptionParser p("polarctl snapshot (--endpoint URL | --serial S) -o DIR",
+  OptionParser p("polarctl snapshot (--endpoint URL | --serial S) -o DIR\n"
+                 "       polarctl snapshot --trigger (--endpoint URL | --serial S)... -o DIR [--at TIME] [--id N] "
+                 "[--sync-margin S]",
                  "Saves the next full frame: raw.png (16-bit sensor codes), intensity/aolp/dolp/s1/s2.tiff\n"
-                 "(32-bit float, units of proto/README.md), previews and metadata.json.");
+                 "(32-bit float, units of proto/README.md), previews and metadata.json.\n"
+                 "--trigger: the frame of a software trigger polard fires ([camera] trigger = software).\n"
+                 "With several daemons (--endpoint or --serial, once each) a synchronised capture: one\n"
+                 "trigger id and one time for all, fired by each daemon at that CLOCK_REALTIME time; each\n"
+                 "camera's files go to DIR/<serial>/ and DIR/manifest.json lists the frames, their times,\n"
+                 "their spread and the cameras that missed (exit 1 if any did; docs/timing.md).");
   add_target_options(p);
   p.add_value("output-dir", "DIR", "where the files go (created if missing)");
   p.add_alias("-o", "output-dir");
+  p.add_flag("trigger", "fire a software trigger and save its frame (several daemons: synchronised)");
+  p.add_value("at", "TIME", "--trigger: when: +SECONDS from now or CLOCK_REALTIME ns (one daemon: at once; "
+                            "several: now + --sync-margin)");
+  p.add_value("id", "N", "--trigger: the trigger id (default: random)");
+  p.add_value("sync-margin", "S", "several daemons: fire this many seconds after the requests go out", "0.5");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
   if (!p.positional().empty())
@@ -116,88 +157,35 @@ int snapshot_command(Args args) {
   if (!p.has("output-dir")) {
     return p.usage_error("-o DIR is required");
   }
-  auto target = parse_target(p);
-  if (!target)
-    return 2;
-  const auto timeout = target->timeout;
-  auto request = new_request("snapshot");
-  request.mutable_snapshot()->set_timeout_ms(std::uint32_t(std::min<long>(timeout.count(), 30000)));
-  // polard answers by the deadline (the frame, or TIMEOUT), but a full-frame snapshot
-  // is ~100 MB of planes: on a loaded machine serialising and moving it takes seconds,
-  // so the wait for the reply is longer than the snapshot's own timeout.
-  constexpr auto kTransferMargin = std::chrono::seconds(15);
-  auto reply = ask_daemon(*target, request, "snapshot", timeout + kTransferMargin);
-  if (!reply)
-    return 1;
-  const auto &header = reply->reply.snapshot().header();
-  if (std::size_t(header.planes_size()) != reply->planes.size()) {
-    std::cerr << "polarctl: snapshot header describes " << header.planes_size() << " planes but "
-              << reply->planes.size() << " arrived\n";
-    return 1;
-  }
   const std::string dir = *p.value("output-dir");
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) {
-    std::cerr << "polarctl: cannot create '" << dir << "': " << ec.message() << "\n";
-    return 1;
+  if (!p.has("trigger")) {
+    for (const std::string name : {"at", "id", "sync-margin"})
+      if (p.has(name))
+        return p.usage_error("--" + name + " needs --trigger");
+    if (p.values("endpoint").size() + p.values("serial").size() > 1)
+      return p.usage_error("several daemons take one frame each of the same trigger: add --trigger");
+    auto target = parse_target(p);
+    if (!target)
+      return 2;
+    return plain_snapshot(*target, dir);
   }
-  // The reply's planes as the images of a snapshot (views/snapshot_files.h makes the files,
-  // the same ones the web view's /snapshot.zip holds).
-  polar::views::SnapshotImages images;
-  images.header = header;
-  for (int i = 0; i < header.planes_size(); ++i) {
-    const auto &d = header.planes(i);
-    const auto &part = reply->planes[std::size_t(i)];
-    const int w = int(d.width()), h = int(d.height());
-    const std::size_t bytes_per = d.dtype() == polar::v1::PLANE_DTYPE_F32 ? 4 : d.dtype() == polar::v1::PLANE_DTYPE_U16 ? 2 : 1;
-    if (part.size() != std::size_t(w) * std::size_t(h) * bytes_per) {
-      std::cerr << "polarctl: plane " << i << " has " << part.size() << " bytes, its descriptor says " << w << "x"
-                << h << "\n";
-      return 1;
-    }
-    if (d.kind() == polar::v1::PLANE_KIND_RAW && d.dtype() == polar::v1::PLANE_DTYPE_U16) {
-      polar::ImageU16 codes(w, h);
-      std::memcpy(codes.data(), part.data(), part.size());
-      images.raw_codes = std::move(codes);
-      continue;
-    }
-    if (d.dtype() != polar::v1::PLANE_DTYPE_F32)
-      continue;
-    polar::ImageF *plane = nullptr;
-    switch (d.kind()) {
-    case polar::v1::PLANE_KIND_INTENSITY: plane = &images.planes.s0; break;
-    case polar::v1::PLANE_KIND_AOLP: plane = &images.planes.aolp; break;
-    case polar::v1::PLANE_KIND_DOLP: plane = &images.planes.dolp; break;
-    case polar::v1::PLANE_KIND_S1: plane = &images.planes.s1; break;
-    case polar::v1::PLANE_KIND_S2: plane = &images.planes.s2; break;
-    default: break;
-    }
-    if (!plane)
-      continue;
-    plane->resize(w, h);
-    std::memcpy(plane->data(), part.data(), part.size());
+  auto targets = parse_targets(p);
+  if (!targets)
+    return 2;
+  auto settings = trigger_settings(p, targets->front().timeout);
+  if (!settings)
+    return 2;
+  if (targets->size() == 1) {
+    if (p.has("sync-margin"))
+      return p.usage_error("--sync-margin is for several daemons; give one --at TIME");
+    return triggered_snapshot(targets->front(), *settings, dir);
   }
-  auto files = polar::views::snapshot_files(images);
-  if (!files.ok()) {
-    std::cerr << "polarctl: snapshot: " << files.message() << "\n";
-    return 1;
-  }
-  // Every file is staged first and renamed into place only when all were written, so a
-  // failed run (a full disk, a bad plane) leaves nothing that looks like a finished snapshot.
-  polar::StagedFiles staged(dir);
-  for (const auto &[name, bytes] : *files)
-    if (auto s = staged.add(name, bytes); !s.ok()) {
-      std::cerr << "polarctl: " << s.message() << "\n";
-      return 1;
-    }
-  if (auto s = staged.commit(); !s.ok()) {
-    std::cerr << "polarctl: " << s.message() << "\n";
-    return 1;
-  }
-  std::cout << "snapshot of frame " << header.frame_id() << " (" << header.roi().width() << "x"
-            << header.roi().height() << " " << header.pixel_format() << ") -> " << dir << "\n";
-  return 0;
+  std::string error;
+  const auto margin = p.real("sync-margin", 0.0, kMaxTriggerLeadSeconds, error);
+  if (!error.empty())
+    return p.usage_error(error);
+  return synchronised_snapshot(*targets, *settings, std::chrono::milliseconds(std::lround(margin.value_or(0.5) * 1000)),
+                               dir);
 }
 
 } // namespace polarctl

@@ -20,15 +20,12 @@ void add_target_options(OptionParser &p) {
               "your secret key (.key_secret); else $POLARCTL_CLIENT_KEY, ~/.config/polarctl/client.key_secret");
 }
 
-std::optional<DaemonTarget> parse_target(const OptionParser &p) {
-  std::string error;
-  const auto ms = p.integer("timeout", 1, 600000, error);
-  if (!error.empty()) {
-    p.usage_error(error);
-    return std::nullopt;
-  }
-  auto daemon = resolve_daemon(p.value("endpoint").value_or(""), p.value("serial").value_or(""),
-                               p.value("config-dir").value_or("/etc/polard"));
+namespace {
+
+// The target at `endpoint` or `serial` (one of them empty), its key files chosen and loaded.
+std::optional<DaemonTarget> target_of(const OptionParser &p, long timeout_ms, const std::string &endpoint,
+                                      const std::string &serial) {
+  auto daemon = resolve_daemon(endpoint, serial, p.value("config-dir").value_or("/etc/polard"));
   if (!daemon.ok()) {
     p.usage_error(daemon.message());
     return std::nullopt;
@@ -53,7 +50,7 @@ std::optional<DaemonTarget> parse_target(const OptionParser &p) {
     p.usage_error(files.message());
     return std::nullopt;
   }
-  DaemonTarget target{daemon->control_endpoint, std::chrono::milliseconds(ms.value_or(5000)), std::nullopt};
+  DaemonTarget target{daemon->control_endpoint, std::chrono::milliseconds(timeout_ms), std::nullopt, serial};
   if (*files) {
     auto curve = load_curve_client(**files);
     if (!curve.ok()) {
@@ -63,6 +60,53 @@ std::optional<DaemonTarget> parse_target(const OptionParser &p) {
     target.curve = std::move(*curve);
   }
   return target;
+}
+
+std::optional<long> timeout_of(const OptionParser &p) {
+  std::string error;
+  const auto ms = p.integer("timeout", 1, 600000, error);
+  if (!error.empty()) {
+    p.usage_error(error);
+    return std::nullopt;
+  }
+  return ms.value_or(5000);
+}
+
+} // namespace
+
+std::optional<DaemonTarget> parse_target(const OptionParser &p) {
+  const auto ms = timeout_of(p);
+  if (!ms)
+    return std::nullopt;
+  return target_of(p, *ms, p.value("endpoint").value_or(""), p.value("serial").value_or(""));
+}
+
+std::optional<std::vector<DaemonTarget>> parse_targets(const OptionParser &p) {
+  const auto ms = timeout_of(p);
+  if (!ms)
+    return std::nullopt;
+  std::vector<DaemonTarget> targets;
+  for (const auto &endpoint : p.values("endpoint")) {
+    if (endpoint.empty()) {
+      p.usage_error("--endpoint needs a URL, not an empty value");
+      return std::nullopt;
+    }
+    auto target = target_of(p, *ms, endpoint, "");
+    if (!target)
+      return std::nullopt;
+    targets.push_back(std::move(*target));
+  }
+  for (const auto &serial : p.values("serial")) {
+    auto target = target_of(p, *ms, "", serial);
+    if (!target)
+      return std::nullopt;
+    targets.push_back(std::move(*target));
+  }
+  if (targets.empty()) {
+    p.usage_error("say which daemons: --endpoint tcp://HOST:PORT or --serial SERIAL, once for each");
+    return std::nullopt;
+  }
+  return targets;
 }
 
 polar::v1::Request new_request(std::string_view command) {

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "control_client.h"
 #include "curve_client.h"
@@ -20,6 +21,7 @@ struct DaemonTarget {
   std::string control_endpoint;
   std::chrono::milliseconds timeout{5000};
   std::optional<CurveClient> curve; // nullopt: the NULL mechanism
+  std::string serial;                // as named by --serial; "" for --endpoint
   const CurveClient *curve_client() const { return curve ? &*curve : nullptr; }
 };
 
@@ -29,6 +31,12 @@ void add_target_options(OptionParser &parser);
 // The target named by the parsed options, its key files loaded. On a problem it prints a
 // message naming the flag (or file), and the usage, and returns nullopt; the caller exits 2.
 std::optional<DaemonTarget> parse_target(const OptionParser &parser);
+
+// Every daemon the options name, in order: each --endpoint, then each --serial (several of
+// either, for commands that talk to several daemons: snapshot --trigger). --timeout and the
+// key options apply to each; --serial's config supplies its own server key as for one. On a
+// problem, as parse_target(); an empty list is "say which daemon".
+std::optional<std::vector<DaemonTarget>> parse_targets(const OptionParser &parser);
 
 // A request stamped with an id and this client's name, for the daemon's log.
 polar::v1::Request new_request(std::string_view command);

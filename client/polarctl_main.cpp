@@ -18,6 +18,7 @@ struct Command {
 constexpr Command kCommands[] = {
     {"status", polarctl::status_command, "state of a running polard (camera, rates, drops, latency)"},
     {"snapshot", polarctl::snapshot_command, "save the next full frame: raw, planes, previews, metadata"},
+    {"trigger", polarctl::trigger_command, "fire the camera's software trigger, print the frame it produced"},
     {"monitor", polarctl::monitor_command, "one line per second: fps, drops, latency, queue (until Ctrl-C)"},
     {"get", polarctl::get_command, "read camera features (ExposureTime, Gain, ...)"},
     {"set", polarctl::set_command, "set one camera feature on the running camera"},
