@@ -1,0 +1,329 @@
+// polarctl trigger and the synchronised snapshot (polarctl snapshot --trigger with several
+// daemons) against real polard processes, each with its own polar-fake-camera, as a user runs
+// them. The cameras serve GigE Vision on 127.0.0.2, .3 and .4, one UDP port 3956 each, so the
+// test runs in a private network namespace of its own (tests/support/private_network.h) where
+// it may add those addresses to lo; skipped where it cannot. Small frames (64x48 Mono8), so
+// that every reply (six planes) is small and quick on a loaded machine.
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+#include <gtest/gtest.h>
+
+#include "child_process.h"
+#include "live_daemon.h"
+#include "live_daemon_test.h"
+#include "private_network.h"
+
+namespace polar {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using test::binary;
+using test::ChildProcess;
+using test::CommandResult;
+
+// How far apart the three cameras' frames may arrive (host_timestamp_ns) for one trigger. Each
+// polard sleeps until the same at_host_ns on this host's clock and sends TriggerSoftware; the
+// fake camera then renders and sends a 64x48 frame. What spreads the arrivals is scheduling: six
+// processes (plus their threads) on 2 shared cores, with other builds running. Measured on the
+// 2-core build machine under the other engineers' builds: see docs/timing.md ("Triggers and
+// synchronised capture"); the bound leaves room for a descheduled process.
+constexpr std::uint64_t kArrivalSpreadBoundNs = 50'000'000;
+
+CommandResult polarctl(std::vector<std::string> args) {
+  args.insert(args.begin(), binary("client/polarctl"));
+  return test::run_command(args, 60s);
+}
+
+std::string joined(const std::vector<std::string> &args) {
+  std::string s = "polarctl";
+  for (const auto &a : args)
+    s += " " + a;
+  return s;
+}
+
+std::string read_text(const fs::path &path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The number after `key": ` at or after `from` in `text` (exact, unlike a JSON double).
+std::optional<std::uint64_t> json_integer(const std::string &text, const std::string &key, std::size_t from = 0) {
+  const std::string needle = "\"" + key + "\": ";
+  const auto at = text.find(needle, from);
+  if (at == std::string::npos)
+    return std::nullopt;
+  return std::stoull(text.substr(at + needle.size()));
+}
+
+struct Daemon {
+  std::string serial, control;
+  std::unique_ptr<ChildProcess> camera, polard;
+};
+
+class PolarctlTriggerTest : public test::LiveDaemonTest {
+protected:
+  PolarctlTriggerTest() : LiveDaemonTest("polarctl-trigger-test") {}
+
+  static void SetUpTestSuite() {
+    no_network_ = test::enter_private_network();
+    if (no_network_)
+      return;
+    for (const char *address : {"127.0.0.2/8", "127.0.0.3/8", "127.0.0.4/8"}) {
+      auto r = test::run_command({"/usr/sbin/ip", "addr", "replace", address, "dev", "lo"}, 10s);
+      if (r.exit_code != 0) {
+        no_network_ = std::string("cannot add ") + address + " to lo in the private namespace: " + r.out;
+        return;
+      }
+    }
+  }
+
+  void SetUp() override {
+    if (no_network_)
+      GTEST_SKIP() << *no_network_;
+    LiveDaemonTest::SetUp();
+  }
+  void TearDown() override {
+    daemons_.clear();
+    LiveDaemonTest::TearDown();
+  }
+
+  // polar-fake-camera at `address` and its config (trigger = `trigger`); polard is started by
+  // start_daemons(), all of them at once.
+  Daemon &add_camera(const std::string &tag, const std::string &address, const std::string &trigger) {
+    Daemon &d = daemons_.emplace_back();
+    d.serial = test::unique_serial("PT", tag);
+    std::string error;
+    d.camera = test::start_fake_camera(
+        d.serial, {"--interface", address, "--width", "64", "--height", "48", "--pixel-format", "Mono8"}, error);
+    EXPECT_TRUE(d.camera) << error;
+    std::ofstream(dir_ / (d.serial + ".conf"))
+        << "[camera]\nserial = " << d.serial << "\ntrigger = " << trigger
+        << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
+           "[demosaic]\nmethod = bilinear\nthreads = 1\n"
+           "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = intensity\n"
+           "[control]\nendpoint = tcp://127.0.0.1:*\n";
+    return d;
+  }
+
+  // Starts every camera's polard and waits until each answers a trigger (its camera opened and
+  // streaming: UNAVAILABLE until then), or, for a free-running one, until it streams.
+  void start_daemons() {
+    for (auto &d : daemons_) {
+      test::DaemonEndpoints endpoints;
+      std::string error;
+      d.polard = test::start_polard((dir_ / (d.serial + ".conf")).string(), endpoints, error);
+      ASSERT_TRUE(d.polard) << error;
+      d.control = endpoints.control;
+    }
+    for (auto &d : daemons_)
+      ASSERT_TRUE(d.polard->wait_for_output("streaming", 30s)) << d.serial << ":\n" << d.polard->output();
+  }
+
+  // `polarctl trigger` until one succeeds (the first trigger after a start may meet a camera
+  // that is not streaming yet); the last result.
+  CommandResult first_trigger(const Daemon &d) {
+    const auto deadline = std::chrono::steady_clock::now() + 30s;
+    for (;;) {
+      auto r = polarctl({"trigger", "--endpoint", d.control, "--timeout", "3000"});
+      if (r.exit_code == 0 || std::chrono::steady_clock::now() > deadline ||
+          r.out.find("UNAVAILABLE") == std::string::npos)
+        return r;
+      std::this_thread::sleep_for(200ms);
+    }
+  }
+
+  std::vector<std::string> capture_args(const fs::path &out, std::size_t cameras) {
+    std::vector<std::string> args = {"snapshot", "--trigger", "--id", "4242", "-o", out.string()};
+    for (std::size_t i = 0; i < cameras; ++i) {
+      args.push_back("--endpoint");
+      args.push_back(daemons_[i].control);
+    }
+    return args;
+  }
+
+  static std::optional<std::string> no_network_;
+  std::vector<Daemon> daemons_;
+};
+
+std::optional<std::string> PolarctlTriggerTest::no_network_;
+
+// "trigger ID -> frame N (...)": N.
+std::optional<std::uint64_t> frame_of(const std::string &out) {
+  std::smatch m;
+  if (!std::regex_search(out, m, std::regex(R"(^trigger ([0-9]+) -> frame ([0-9]+) \(camera )")))
+    return std::nullopt;
+  return std::stoull(m[2]);
+}
+
+TEST_F(PolarctlTriggerTest, TriggerPrintsTheFrameItProducedAndFreeRunningIsRefused) {
+  Daemon &software = add_camera("S", "127.0.0.2", "software");
+  Daemon &free_running = add_camera("F", "127.0.0.3", "free");
+  ASSERT_FALSE(HasFailure());
+  ASSERT_NO_FATAL_FAILURE(start_daemons());
+  auto first = first_trigger(software);
+  ASSERT_EQ(first.exit_code, 0) << first.out << "\npolard:\n" << software.polard->output();
+
+  std::vector<std::uint64_t> frames;
+  for (int i = 0; i < 5; ++i) {
+    const std::vector<std::string> args = {"trigger", "--endpoint", software.control, "--id", std::to_string(100 + i)};
+    auto r = polarctl(args);
+    ASSERT_EQ(r.exit_code, 0) << joined(args) << ":\n" << r.out;
+    EXPECT_EQ(r.out.rfind("trigger " + std::to_string(100 + i) + " -> frame ", 0), 0u) << r.out;
+    EXPECT_NE(r.out.find("(camera " + software.serial + ", timestamp "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(" ms)"), std::string::npos) << r.out;
+    auto frame = frame_of(r.out);
+    ASSERT_TRUE(frame) << r.out;
+    frames.push_back(*frame);
+  }
+  for (std::size_t i = 1; i < frames.size(); ++i)
+    EXPECT_GT(frames[i], frames[i - 1]) << "frame ids of successive triggers";
+
+  // --json: one object, the same frame numbering; --at in the near future.
+  auto json = polarctl({"trigger", "--endpoint", software.control, "--json", "--at", "+0.2", "--id", "77"});
+  ASSERT_EQ(json.exit_code, 0) << json.out;
+  google::protobuf::Struct object;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json.out, &object).ok()) << json.out;
+  EXPECT_EQ(object.fields().at("trigger_id").number_value(), 77);
+  EXPECT_GT(object.fields().at("frame_id").number_value(), double(frames.back()));
+  EXPECT_EQ(object.fields().at("camera_serial").string_value(), software.serial);
+  const auto scheduled = json_integer(json.out, "scheduled_ns"), issued = json_integer(json.out, "issued_ns");
+  ASSERT_TRUE(scheduled && issued) << json.out;
+  EXPECT_GT(*scheduled, 0u) << json.out;
+  EXPECT_GE(*issued + 1'000'000, *scheduled) << "polard fired before --at:\n" << json.out;
+
+  // status: the trigger line counts them.
+  auto status = polarctl({"status", "--endpoint", software.control});
+  ASSERT_EQ(status.exit_code, 0) << status.out;
+  EXPECT_NE(status.out.find("trigger     software"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find(" answered, 0 missed, last frame "), std::string::npos) << status.out;
+
+  // A free-running camera has no software trigger: polard refuses, polarctl says why, exit 1.
+  auto refused = polarctl({"trigger", "--endpoint", free_running.control});
+  EXPECT_EQ(refused.exit_code, 1) << refused.out;
+  EXPECT_NE(refused.out.find("FAILED_PRECONDITION"), std::string::npos) << refused.out;
+  auto free_status = polarctl({"status", "--endpoint", free_running.control});
+  EXPECT_NE(free_status.out.find("trigger     free"), std::string::npos) << free_status.out;
+
+  // Usage errors: exit 2, nothing sent.
+  for (const auto &bad : std::vector<std::vector<std::string>>{{"--at", "+11"}, {"--at", "soon"}, {"--id", "0"}}) {
+    std::vector<std::string> args = {"trigger", "--endpoint", software.control};
+    args.insert(args.end(), bad.begin(), bad.end());
+    EXPECT_EQ(polarctl(args).exit_code, 2) << joined(args);
+  }
+  EXPECT_TRUE(software.polard->running()) << software.polard->output();
+}
+
+TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
+  add_camera("A", "127.0.0.2", "software");
+  add_camera("B", "127.0.0.3", "software");
+  add_camera("C", "127.0.0.4", "software");
+  ASSERT_FALSE(HasFailure());
+  ASSERT_NO_FATAL_FAILURE(start_daemons());
+  for (const auto &d : daemons_) {
+    auto r = first_trigger(d);
+    ASSERT_EQ(r.exit_code, 0) << d.serial << ": " << r.out << "\npolard:\n" << d.polard->output();
+  }
+
+  for (std::size_t cameras : {2u, 3u}) {
+    const fs::path out = dir_ / ("capture" + std::to_string(cameras));
+    const auto args = capture_args(out, cameras);
+    auto r = polarctl(args);
+    ASSERT_EQ(r.exit_code, 0) << joined(args) << ":\n" << r.out;
+    const std::string manifest = read_text(out / "manifest.json");
+    google::protobuf::Struct parsed;
+    ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(manifest, &parsed).ok()) << manifest;
+    EXPECT_EQ(json_integer(manifest, "trigger_id"), 4242u) << manifest;
+    const auto &list = parsed.fields().at("cameras").list_value().values();
+    ASSERT_EQ(std::size_t(list.size()), cameras) << manifest;
+    EXPECT_EQ(parsed.fields().at("missed").list_value().values_size(), 0) << manifest;
+    std::set<std::string> serials;
+    for (const auto &c : list) {
+      const auto &f = c.struct_value().fields();
+      serials.insert(f.at("serial").string_value());
+      EXPECT_EQ(f.at("trigger").struct_value().fields().at("trigger_id").number_value(), 4242) << manifest;
+      const fs::path camera_dir = out / f.at("directory").string_value();
+      for (const char *file : {"raw.png", "intensity.tiff", "metadata.json"})
+        EXPECT_TRUE(fs::exists(camera_dir / file)) << camera_dir / file;
+      const std::string meta = read_text(camera_dir / "metadata.json");
+      const auto trigger_at = meta.find("\"trigger\"");
+      EXPECT_TRUE(trigger_at != std::string::npos && meta.find("4242", trigger_at) != std::string::npos)
+          << "metadata.json holds the header with its trigger:\n" << meta;
+    }
+    for (std::size_t i = 0; i < cameras; ++i)
+      EXPECT_TRUE(serials.count(daemons_[i].serial)) << daemons_[i].serial << " not in\n" << manifest;
+    const auto arrival = json_integer(manifest, "arrival_spread_ns");
+    const auto issued = json_integer(manifest, "issued_spread_ns");
+    ASSERT_TRUE(arrival && issued) << manifest;
+    EXPECT_LT(*arrival, kArrivalSpreadBoundNs) << manifest;
+    std::cout << "[ spread   ] " << cameras << " cameras: arrivals " << double(*arrival) / 1e6 << " ms, issued "
+              << double(*issued) / 1e6 << " ms apart\n";
+    RecordProperty("arrival_spread_ns_" + std::to_string(cameras), std::to_string(*arrival));
+    RecordProperty("issued_spread_ns_" + std::to_string(cameras), std::to_string(*issued));
+  }
+
+  // One daemon gone: the other two cameras' files, the missing one named, exit 1.
+  Daemon &gone = daemons_[2];
+  ASSERT_EQ(gone.polard->stop(SIGTERM, 10s), std::optional<int>(0)) << gone.polard->output();
+  const fs::path out = dir_ / "partial";
+  const auto args = capture_args(out, 3);
+  auto r = polarctl(args);
+  EXPECT_EQ(r.exit_code, 1) << joined(args) << ":\n" << r.out;
+  EXPECT_NE(r.out.find("camera " + gone.control + " (" + gone.control + ") missed trigger 4242"), std::string::npos)
+      << r.out;
+  const std::string manifest = read_text(out / "manifest.json");
+  google::protobuf::Struct parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(manifest, &parsed).ok()) << manifest;
+  const auto &missed = parsed.fields().at("missed").list_value().values();
+  ASSERT_EQ(missed.size(), 1) << manifest;
+  EXPECT_EQ(missed[0].struct_value().fields().at("endpoint").string_value(), gone.control);
+  EXPECT_NE(missed[0].struct_value().fields().at("error").string_value().find("nothing listens"), std::string::npos)
+      << manifest;
+  EXPECT_EQ(parsed.fields().at("cameras").list_value().values_size(), 2) << manifest;
+  for (std::size_t i = 0; i < 2; ++i)
+    EXPECT_TRUE(fs::exists(out / daemons_[i].serial / "raw.png")) << daemons_[i].serial;
+  EXPECT_FALSE(fs::exists(out / gone.serial));
+
+  // Its camera gone while its polard runs: polard answers, and the camera is named by serial.
+  // (Restart that polard without a camera: UNAVAILABLE.)
+  gone.camera.reset();
+  test::DaemonEndpoints endpoints;
+  std::string error;
+  gone.polard = test::start_polard((dir_ / (gone.serial + ".conf")).string(), endpoints, error);
+  ASSERT_TRUE(gone.polard) << error;
+  gone.control = endpoints.control;
+  const fs::path out2 = dir_ / "no-camera";
+  auto r2 = polarctl(capture_args(out2, 3));
+  EXPECT_EQ(r2.exit_code, 1) << r2.out;
+  EXPECT_NE(r2.out.find("camera " + gone.serial + " (" + gone.control + ") missed trigger 4242"), std::string::npos)
+      << r2.out;
+  EXPECT_NE(read_text(out2 / "manifest.json").find("\"camera\": \"" + gone.serial + "\""), std::string::npos);
+  EXPECT_TRUE(fs::exists(out2 / daemons_[0].serial / "raw.png"));
+}
+
+TEST_F(PolarctlTriggerTest, SeveralDaemonsNeedTrigger) {
+  // No daemon needed: the usage error comes first.
+  auto r = polarctl({"snapshot", "--endpoint", "tcp://127.0.0.1:1", "--endpoint", "tcp://127.0.0.1:2", "-o",
+                     (dir_ / "x").string()});
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("add --trigger"), std::string::npos) << r.out;
+  EXPECT_EQ(polarctl({"snapshot", "--at", "+1", "--endpoint", "tcp://127.0.0.1:1", "-o", "x"}).exit_code, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+}
+
+} // namespace
+} // namespace polar
