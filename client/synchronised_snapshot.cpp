@@ -184,8 +184,8 @@ int synchronised_snapshot(const std::vector<DaemonTarget> &targets, TriggerSetti
     std::cout << "camera " << c.serial << ": frame " << c.frame_id << " -> " << (std::filesystem::path(dir) / c.directory).string()
               << "\n";
   for (const auto &m : manifest.missed)
-    std::cerr << "polarctl snapshot: camera " << m.camera << " (" << m.endpoint << ") missed trigger "
-              << manifest.trigger_id << ": " << m.error << "\n";
+    std::cerr << "polarctl snapshot: camera " << (m.camera == m.endpoint ? "at " + m.endpoint : m.camera + " (" + m.endpoint + ")")
+              << " missed trigger " << manifest.trigger_id << ": " << m.error << "\n";
   const auto spread = timestamp_spread(manifest.cameras);
   std::cout << "trigger " << manifest.trigger_id << " at " << utc_text(manifest.at_host_ns) << ": "
             << manifest.cameras.size() << " of " << targets.size() << " cameras, spread "

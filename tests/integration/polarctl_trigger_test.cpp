@@ -283,7 +283,7 @@ TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
   const auto args = capture_args(out, 3);
   auto r = polarctl(args);
   EXPECT_EQ(r.exit_code, 1) << joined(args) << ":\n" << r.out;
-  EXPECT_NE(r.out.find("camera " + gone.control + " (" + gone.control + ") missed trigger 4242"), std::string::npos)
+  EXPECT_NE(r.out.find("camera at " + gone.control + " missed trigger 4242"), std::string::npos)
       << r.out;
   const std::string manifest = read_text(out / "manifest.json");
   google::protobuf::Struct parsed;
