@@ -109,41 +109,46 @@ int synchronised_snapshot(const std::vector<DaemonTarget> &targets, TriggerSetti
   const auto reachable = on_each<Reachability>(
       targets, [](const DaemonTarget &target) { return probe_endpoint(target.control_endpoint); });
   std::vector<DaemonTarget> asked;
-  CaptureManifest manifest;
-  for (std::size_t i = 0; i < targets.size(); ++i) {
-    if (reachable[i] == Reachability::Refused)
-      manifest.missed.push_back({targets[i].serial.empty() ? targets[i].control_endpoint : targets[i].serial,
-                                 targets[i].control_endpoint,
-                                 "nothing listens at " + targets[i].control_endpoint + " (is polard running?)"});
-    else
+  for (std::size_t i = 0; i < targets.size(); ++i)
+    if (reachable[i] != Reachability::Refused)
       asked.push_back(targets[i]);
-  }
   if (settings.at_host_ns == 0)
     settings.at_host_ns = realtime_ns() + std::uint64_t(margin.count()) * 1'000'000ULL;
+  CaptureManifest manifest;
   manifest.trigger_id = settings.trigger_id;
   manifest.at_host_ns = settings.at_host_ns;
-  auto outcomes = trigger_all(asked, settings, "snapshot", kTransferMargin);
+  auto answers = trigger_all(asked, settings, "snapshot", kTransferMargin);
+  // Every target's outcome, in the order given.
+  std::vector<TriggerOutcome> outcomes(targets.size());
+  for (std::size_t i = 0, next = 0; i < targets.size(); ++i)
+    if (reachable[i] == Reachability::Refused) {
+      outcomes[i].camera = targets[i].serial.empty() ? targets[i].control_endpoint : targets[i].serial;
+      outcomes[i].error = "nothing listens at " + targets[i].control_endpoint + " (is polard running?)";
+    } else {
+      outcomes[i] = std::move(answers[next++]);
+    }
 
   // The cameras' files, every one staged before any is renamed into place.
   std::vector<std::string> serials;
-  for (std::size_t i = 0; i < asked.size(); ++i)
-    if (outcomes[i].reply)
-      serials.push_back(outcomes[i].camera);
+  for (const auto &o : outcomes)
+    if (o.reply)
+      serials.push_back(o.camera);
   const auto names = camera_directory_names(serials);
   std::vector<std::unique_ptr<polar::StagedFiles>> staged;
   std::error_code ec;
   std::size_t next_name = 0;
-  for (std::size_t i = 0; i < asked.size(); ++i) {
+  for (std::size_t i = 0; i < targets.size(); ++i) {
     auto &o = outcomes[i];
+    const std::string &endpoint = targets[i].control_endpoint;
     if (!o.reply) {
-      manifest.missed.push_back({o.camera, asked[i].control_endpoint, o.error});
+      manifest.missed.push_back({o.camera, endpoint, o.error});
       continue;
     }
     const std::string &name = names[next_name++];
     const auto &header = o.reply->reply.snapshot().header();
     auto files = snapshot_reply_files(header, o.reply->planes);
     if (!files.ok()) { // a malformed reply: this camera missed, the others go on
-      manifest.missed.push_back({o.camera, asked[i].control_endpoint, files.message()});
+      manifest.missed.push_back({o.camera, endpoint, files.message()});
       continue;
     }
     const std::string camera_dir = (std::filesystem::path(dir) / name).string();
@@ -158,7 +163,7 @@ int synchronised_snapshot(const std::vector<DaemonTarget> &targets, TriggerSetti
       return 1;
     }
     o.reply->planes.clear(); // the encoded files are all that is needed now
-    manifest.cameras.push_back(captured_camera(header, asked[i].control_endpoint, name));
+    manifest.cameras.push_back(captured_camera(header, endpoint, name));
   }
   const std::string manifest_path = (std::filesystem::path(dir) / "manifest.json").string();
   std::filesystem::create_directories(dir, ec);
