@@ -6,6 +6,7 @@
 // that every reply (six planes) is small and quick on a loaded machine.
 #include <chrono>
 #include <csignal>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -34,13 +35,22 @@ using test::binary;
 using test::ChildProcess;
 using test::CommandResult;
 
-// How far apart the three cameras' frames may arrive (host_timestamp_ns) for one trigger. Each
-// polard sleeps until the same at_host_ns on this host's clock and sends TriggerSoftware; the
-// fake camera then renders and sends a 64x48 frame. What spreads the arrivals is scheduling: six
-// processes (plus their threads) on 2 shared cores, with other builds running. Measured on the
-// 2-core build machine under the other engineers' builds: see docs/timing.md ("Triggers and
-// synchronised capture"); the bound leaves room for a descheduled process.
-constexpr std::uint64_t kArrivalSpreadBoundNs = 50'000'000;
+// How far apart the daemons may fire for one trigger (trigger.issued_ns, issued_spread_ns in
+// the manifest): each polard sleeps until the same at_host_ns on this host's one clock, so what
+// spreads them is the scheduler waking three processes on 2 shared cores. Measured on the 2-core
+// build machine beside other builds: median 0.14 ms, at most 0.9 ms (docs/timing.md, "Triggers
+// and synchronised capture"); the bound leaves room for a descheduled daemon.
+constexpr std::uint64_t kIssuedSpreadBoundNs = 25'000'000;
+// How far apart the frames may arrive (host_timestamp_ns, arrival_spread_ns). This adds the fake
+// camera's path from TriggerSoftware to a frame: Aravis' fake camera makes a triggered frame only
+// at ticks of its trigger frequency, aligned to the wall clock (arv_fake_camera_wait_for_next_frame),
+// and acknowledges the command 8-46 ms after it was sent on this machine. The three cameras share
+// those ticks, so their frames arrive either within 1 ms of each other (median 0.4 ms over 80
+// captures in a loop) or, when the commands land on either side of a tick, a tick or two apart:
+// 4 of those 80 captures 40-101 ms, and most of this test's (one tick, 39-42 ms, also with two
+// busy loops beside it). The bound is that with slack, not polard's accuracy (the bound on
+// issued_spread_ns above is).
+constexpr std::uint64_t kArrivalSpreadBoundNs = 200'000'000;
 
 CommandResult polarctl(std::vector<std::string> args) {
   args.insert(args.begin(), binary("client/polarctl"));
@@ -120,8 +130,7 @@ protected:
     return d;
   }
 
-  // Starts every camera's polard and waits until each answers a trigger (its camera opened and
-  // streaming: UNAVAILABLE until then), or, for a free-running one, until it streams.
+  // Starts every camera's polard and waits until each camera streams (polard's status).
   void start_daemons() {
     for (auto &d : daemons_) {
       test::DaemonEndpoints endpoints;
@@ -130,8 +139,18 @@ protected:
       ASSERT_TRUE(d.polard) << error;
       d.control = endpoints.control;
     }
-    for (auto &d : daemons_)
-      ASSERT_TRUE(d.polard->wait_for_output("streaming", 30s)) << d.serial << ":\n" << d.polard->output();
+    // In trigger mode no frame comes to say so in the log: polard's status does.
+    for (auto &d : daemons_) {
+      const auto deadline = std::chrono::steady_clock::now() + 30s;
+      for (;;) {
+        auto status = polarctl({"status", "--endpoint", d.control});
+        if (status.out.find("state       STREAMING") != std::string::npos)
+          break;
+        ASSERT_LT(std::chrono::steady_clock::now(), deadline)
+            << d.serial << " never streamed:\n" << status.out << "\npolard:\n" << d.polard->output();
+        std::this_thread::sleep_for(200ms);
+      }
+    }
   }
 
   // `polarctl trigger` until one succeeds (the first trigger after a start may meet a camera
@@ -157,7 +176,7 @@ protected:
   }
 
   static std::optional<std::string> no_network_;
-  std::vector<Daemon> daemons_;
+  std::deque<Daemon> daemons_; // add_camera()'s references stay valid
 };
 
 std::optional<std::string> PolarctlTriggerTest::no_network_;
@@ -270,6 +289,7 @@ TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
     const auto issued = json_integer(manifest, "issued_spread_ns");
     ASSERT_TRUE(arrival && issued) << manifest;
     EXPECT_LT(*arrival, kArrivalSpreadBoundNs) << manifest;
+    EXPECT_LT(*issued, kIssuedSpreadBoundNs) << manifest;
     std::cout << "[ spread   ] " << cameras << " cameras: arrivals " << double(*arrival) / 1e6 << " ms, issued "
               << double(*issued) / 1e6 << " ms apart\n";
     RecordProperty("arrival_spread_ns_" + std::to_string(cameras), std::to_string(*arrival));
