@@ -38,18 +38,16 @@ using test::CommandResult;
 // How far apart the daemons may fire for one trigger (trigger.issued_ns, issued_spread_ns in
 // the manifest): each polard sleeps until the same at_host_ns on this host's one clock, so what
 // spreads them is the scheduler waking three processes on 2 shared cores. Measured on the 2-core
-// build machine beside other builds: median 0.14 ms, at most 0.9 ms (docs/timing.md, "Triggers
-// and synchronised capture"); the bound leaves room for a descheduled daemon.
+// build machine: median 0.11 ms, at most 1.2 ms over 40 captures (docs/timing.md, "Triggers and
+// synchronised capture"); the bound leaves room for a descheduled daemon.
 constexpr std::uint64_t kIssuedSpreadBoundNs = 25'000'000;
-// How far apart the frames may arrive (host_timestamp_ns, arrival_spread_ns). This adds the fake
-// camera's path from TriggerSoftware to a frame: Aravis' fake camera makes a triggered frame only
-// at ticks of its trigger frequency, aligned to the wall clock (arv_fake_camera_wait_for_next_frame),
-// and acknowledges the command 8-46 ms after it was sent on this machine. The three cameras share
-// those ticks, so their frames arrive either within 1 ms of each other (median 0.4 ms over 80
-// captures in a loop) or, when the commands land on either side of a tick, a tick or two apart:
-// 4 of those 80 captures 40-101 ms, and most of this test's (one tick, 39-42 ms, also with two
-// busy loops beside it). The bound is that with slack, not polard's accuracy (the bound on
-// issued_spread_ns above is).
+// How far apart the frames may arrive (host_timestamp_ns, arrival_spread_ns). This adds each
+// fake camera's path from the TriggerSoftware write to its exposure start and on to the frame's
+// arrival. Three polar-fake-cameras in trigger mode each spin about half a core (their README),
+// so on 2 cores each command waits for its camera to be scheduled: acknowledged 12-50 ms after it
+// was sent, exposures started a median 30 ms and at most 47 ms apart, arrivals a median 30 ms and
+// at most 58 ms apart over 40 captures, once 105 ms in this test. The bound is that with slack,
+// not polard's accuracy (kIssuedSpreadBoundNs is).
 constexpr std::uint64_t kArrivalSpreadBoundNs = 200'000'000;
 
 CommandResult polarctl(std::vector<std::string> args) {
@@ -290,8 +288,10 @@ TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
     ASSERT_TRUE(arrival && issued) << manifest;
     EXPECT_LT(*arrival, kArrivalSpreadBoundNs) << manifest;
     EXPECT_LT(*issued, kIssuedSpreadBoundNs) << manifest;
-    std::cout << "[ spread   ] " << cameras << " cameras: arrivals " << double(*arrival) / 1e6 << " ms, issued "
-              << double(*issued) / 1e6 << " ms apart\n";
+    const auto exposures = json_integer(manifest, "max_difference_ns"); // timestamp_spread
+    std::cout << "[ spread   ] " << cameras << " cameras: issued " << double(*issued) / 1e6 << " ms, exposures "
+              << (exposures ? double(*exposures) / 1e6 : -1.0) << " ms, arrivals " << double(*arrival) / 1e6
+              << " ms apart\n";
     RecordProperty("arrival_spread_ns_" + std::to_string(cameras), std::to_string(*arrival));
     RecordProperty("issued_spread_ns_" + std::to_string(cameras), std::to_string(*issued));
   }
