@@ -20,11 +20,13 @@
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
+#include <zmq.hpp>
 
 #include "child_process.h"
 #include "live_daemon.h"
 #include "live_daemon_test.h"
 #include "private_network.h"
+#include "received_frame.h"
 
 namespace polar {
 namespace {
@@ -79,7 +81,7 @@ std::optional<std::uint64_t> json_integer(const std::string &text, const std::st
 }
 
 struct Daemon {
-  std::string serial, control;
+  std::string serial, control, publish;
   std::unique_ptr<ChildProcess> camera, polard;
 };
 
@@ -136,6 +138,7 @@ protected:
       d.polard = test::start_polard((dir_ / (d.serial + ".conf")).string(), endpoints, error);
       ASSERT_TRUE(d.polard) << error;
       d.control = endpoints.control;
+      d.publish = endpoints.publish;
     }
     // In trigger mode no frame comes to say so in the log: polard's status does.
     for (auto &d : daemons_) {
@@ -195,6 +198,15 @@ TEST_F(PolarctlTriggerTest, TriggerPrintsTheFrameItProducedAndFreeRunningIsRefus
   auto first = first_trigger(software);
   ASSERT_EQ(first.exit_code, 0) << first.out << "\npolard:\n" << software.polard->output();
 
+  // The frames a trigger produced also go to subscribers: the same frame id. (The context is made
+  // here, after the suite entered its network namespace: its I/O threads must be in it.)
+  zmq::context_t context(1);
+  zmq::socket_t sub(context, zmq::socket_type::sub);
+  sub.set(zmq::sockopt::rcvtimeo, 3000);
+  sub.set(zmq::sockopt::subscribe, software.serial + "/polar");
+  sub.connect(software.publish);
+  std::this_thread::sleep_for(300ms); // the subscription reaches polard before the first trigger
+
   std::vector<std::uint64_t> frames;
   for (int i = 0; i < 5; ++i) {
     const std::vector<std::string> args = {"trigger", "--endpoint", software.control, "--id", std::to_string(100 + i)};
@@ -206,6 +218,9 @@ TEST_F(PolarctlTriggerTest, TriggerPrintsTheFrameItProducedAndFreeRunningIsRefus
     auto frame = frame_of(r.out);
     ASSERT_TRUE(frame) << r.out;
     frames.push_back(*frame);
+    auto published = test::receive_frame(sub);
+    ASSERT_TRUE(published) << "trigger " << 100 + i << ": nothing published";
+    EXPECT_EQ(published->header.frame_id(), *frame) << "the published frame is the one polarctl printed";
   }
   for (std::size_t i = 1; i < frames.size(); ++i)
     EXPECT_GT(frames[i], frames[i - 1]) << "frame ids of successive triggers";
