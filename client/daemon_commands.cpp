@@ -180,6 +180,8 @@ int snapshot_command(Args args) {
       return p.usage_error("--sync-margin is for several daemons; give one --at TIME");
     return triggered_snapshot(targets->front(), *settings, dir);
   }
+  if (p.has("at") && p.has("sync-margin"))
+    return p.usage_error("give --at TIME or --sync-margin S, not both");
   std::string error;
   const auto margin = p.real("sync-margin", 0.0, kMaxTriggerLeadSeconds, error);
   if (!error.empty())

@@ -357,6 +357,10 @@ TEST_F(PolarctlTriggerTest, SeveralDaemonsNeedTrigger) {
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_NE(r.out.find("add --trigger"), std::string::npos) << r.out;
   EXPECT_EQ(polarctl({"snapshot", "--at", "+1", "--endpoint", "tcp://127.0.0.1:1", "-o", "x"}).exit_code, 2);
+  auto both = polarctl({"snapshot", "--trigger", "--at", "+1", "--sync-margin", "1", "--endpoint", "tcp://127.0.0.1:1",
+                        "--endpoint", "tcp://127.0.0.1:2", "-o", (dir_ / "x").string()});
+  EXPECT_EQ(both.exit_code, 2) << both.out;
+  EXPECT_NE(both.out.find("not both"), std::string::npos) << both.out;
   EXPECT_FALSE(fs::exists(dir_ / "x"));
 }
 
