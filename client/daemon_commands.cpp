@@ -103,9 +103,23 @@ int status_command(Args args) {
   if (s.has_device_clock()) { // docs/timing.md
     const auto &t = s.device_clock();
     char line[160];
-    std::snprintf(line, sizeof line, "clock       camera %+.2f ppm against the host, mapped within %.1f µs (fit of %u frames), %llu resets\n",
-                  t.drift_ppm(), double(t.uncertainty_ns()) * 1e-3, t.frames(), static_cast<unsigned long long>(t.resets()));
+    if (t.source() == polar::v1::DeviceTime::SOURCE_PTP)
+      std::snprintf(line, sizeof line, "clock       camera on PTP time, mapped within %.1f µs (its offset from master)\n",
+                    double(t.uncertainty_ns()) * 1e-3);
+    else
+      std::snprintf(line, sizeof line,
+                    "clock       camera %+.2f ppm against the host, mapped within %.1f µs (fit of %u frames), %llu resets\n",
+                    t.drift_ppm(), double(t.uncertainty_ns()) * 1e-3, t.frames(),
+                    static_cast<unsigned long long>(t.resets()));
     std::cout << line;
+  }
+  if (s.has_ptp()) { // [camera] ptp: the camera's IEEE 1588 state (docs/timing.md, "PTP")
+    const auto &p = s.ptp();
+    std::cout << "ptp         " << (p.enabled() ? "enabled, " : "disabled, ") << p.status();
+    if (p.has_offset_from_master_ns())
+      std::cout << ", offset from master " << (p.offset_from_master_ns() >= 0 ? "+" : "") << p.offset_from_master_ns()
+                << " ns";
+    std::cout << ", timescale " << p.timescale() << (p.in_use() ? ", timestamps used as host time" : "") << "\n";
   }
   if (s.has_trigger()) // [camera] trigger and the software triggers polard fired (docs/timing.md)
     std::cout << trigger_status_line(s.trigger()) << "\n";

@@ -316,8 +316,13 @@ void CameraRunner::pump() {
     return;
   }
 
-  const BufferOutcome outcome =
-      camera_->next_buffer(spare_, std::chrono::duration_cast<std::chrono::microseconds>(options_.poll_interval));
+  // Feature requests wait while this thread waits for a buffer. A software trigger is one,
+  // and cameras fired together must not wait up to a poll interval each: 1 ms then (a
+  // thousand cheap wake-ups a second, in a mode where frames are rare anyway).
+  const auto poll = config_.trigger.mode == TriggerMode::Software
+                        ? std::min<std::chrono::microseconds>(options_.poll_interval, std::chrono::milliseconds(1))
+                        : std::chrono::duration_cast<std::chrono::microseconds>(options_.poll_interval);
+  const BufferOutcome outcome = camera_->next_buffer(spare_, poll);
   const auto now = Clock::now();
   if (outcome != BufferOutcome::None) {
     const std::uint64_t missing = frame_id_gaps_.next(camera_->last_buffer_frame_id(), session_id_,

@@ -224,6 +224,14 @@ TEST_P(PtpClockTest, ASlaveCamerasTimestampsAreHostTimeWithinItsOffsetFromMaster
     EXPECT_LE(arrival_after_ms, 100) << "a frame made on the host's time arrives within ms";
   }
   EXPECT_GE(ptp_frames, 20);
+
+  const auto out = test::run_command({test::binary("client/polarctl"), "status", "--endpoint", ep.control});
+  EXPECT_EQ(out.exit_code, 0) << out.out;
+  const std::regex ptp_line(std::string(R"(ptp         enabled, Slave, offset from master \+[234]\d\d\d ns, timescale )") +
+                            (tai ? "tai" : "utc") + ", timestamps used as host time");
+  EXPECT_TRUE(std::regex_search(out.out, ptp_line)) << out.out;
+  EXPECT_TRUE(std::regex_search(out.out, std::regex(R"(clock       camera on PTP time, mapped within [0-9.]+ µs)")))
+      << out.out;
 }
 
 INSTANTIATE_TEST_SUITE_P(Timescales, PtpClockTest, ::testing::Values(false, true),

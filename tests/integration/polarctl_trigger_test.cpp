@@ -43,14 +43,12 @@ using test::CommandResult;
 // build machine: median 0.11 ms, at most 1.2 ms over 40 captures (docs/timing.md, "Triggers and
 // synchronised capture"); the bound leaves room for a descheduled daemon.
 constexpr std::uint64_t kIssuedSpreadBoundNs = 25'000'000;
-// How far apart the frames may arrive (host_timestamp_ns, arrival_spread_ns). This adds each
-// fake camera's path from the TriggerSoftware write to its exposure start and on to the frame's
-// arrival. Three polar-fake-cameras in trigger mode each spin about half a core (their README),
-// so on 2 cores each command waits for its camera to be scheduled: acknowledged 12-50 ms after it
-// was sent, exposures started a median 30 ms and at most 47 ms apart, arrivals a median 30 ms and
-// at most 58 ms apart over 40 captures, once 105 ms in this test. The bound is that with slack,
-// not polard's accuracy (kIssuedSpreadBoundNs is).
-constexpr std::uint64_t kArrivalSpreadBoundNs = 200'000'000;
+// How far apart the exposures may start and the frames arrive (timestamp_spread and
+// arrival_spread_ns: the fake cameras stamp host time). This adds each command's way through
+// polard's camera worker to its fake camera. Measured on the 2-core build machine, otherwise
+// idle, in 7 runs of this test: exposures 0.15-1.3 ms apart, arrivals 0.17-5.1 ms (docs/timing.md).
+// The bound leaves room for a loaded CI machine descheduling one of the six processes.
+constexpr std::uint64_t kArrivalSpreadBoundNs = 100'000'000;
 
 CommandResult polarctl(std::vector<std::string> args) {
   args.insert(args.begin(), binary("client/polarctl"));
@@ -304,6 +302,8 @@ TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
     EXPECT_LT(*arrival, kArrivalSpreadBoundNs) << manifest;
     EXPECT_LT(*issued, kIssuedSpreadBoundNs) << manifest;
     const auto exposures = json_integer(manifest, "max_difference_ns"); // timestamp_spread
+    ASSERT_TRUE(exposures) << manifest;
+    EXPECT_LT(*exposures, kArrivalSpreadBoundNs) << manifest;
     std::cout << "[ spread   ] " << cameras << " cameras: issued " << double(*issued) / 1e6 << " ms, exposures "
               << (exposures ? double(*exposures) / 1e6 : -1.0) << " ms, arrivals " << double(*arrival) / 1e6
               << " ms apart\n";
