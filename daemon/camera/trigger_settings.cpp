@@ -33,7 +33,8 @@ std::string joined(const std::vector<std::string> &items) {
   return out.empty() ? "none" : out;
 }
 
-// Writes an enumeration entry the camera offers; `key` and `value` name the config setting.
+// Writes an enumeration entry the camera offers; `setting` ("trigger_source = Line1") names
+// the config key and value in the error.
 Status set_entry(ArvCamera *camera, const char *feature, const std::string &entry, const std::string &setting) {
   const std::vector<std::string> offered = entries_of(camera, feature);
   if (std::find(offered.begin(), offered.end(), entry) == offered.end())

@@ -402,12 +402,11 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
         r.timeout_ms() == 0 ? options.default_snapshot_timeout : std::chrono::milliseconds(r.timeout_ms());
     // The wait for the frame runs from the time the trigger fires. The handler refuses a
     // time further ahead than it schedules; the cap only bounds what that refusal could hold.
-    std::chrono::nanoseconds lead{0};
-    const auto now_real = std::chrono::duration_cast<std::chrono::nanoseconds>(
-        std::chrono::system_clock::now().time_since_epoch());
-    if (r.at_host_ns() > std::uint64_t(now_real.count()))
-      lead = std::min<std::chrono::nanoseconds>(std::chrono::nanoseconds(r.at_host_ns()) - now_real,
-                                                std::chrono::seconds(11));
+    const auto now_real = std::uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                            std::chrono::system_clock::now().time_since_epoch())
+                                            .count());
+    const std::uint64_t ahead_ns = r.at_host_ns() > now_real ? r.at_host_ns() - now_real : 0;
+    const auto lead = std::chrono::nanoseconds(std::int64_t(std::min<std::uint64_t>(ahead_ns, 11'000'000'000ull)));
     std::vector<v1::PlaneKind> planes;
     for (int k : r.planes())
       planes.push_back(v1::PlaneKind(k));

@@ -3,6 +3,7 @@
 #include <pthread.h>
 
 #include <chrono>
+#include <cstdio>
 #include <optional>
 #include <string>
 
@@ -18,9 +19,9 @@ class TriggerWait final : public FrameWaiter {
 public:
   TriggerWait(control::Completion<control::SnapshotFrame> done, v1::TriggerInfo info,
               std::atomic<std::uint64_t> &answered)
-      : done_(std::move(done)), info_(std::move(info)), answered_(answered) {}
+      : trigger_id_(info.trigger_id()), done_(std::move(done)), info_(std::move(info)), answered_(answered) {}
 
-  std::uint64_t trigger_id() const { return info_.trigger_id(); }
+  std::uint64_t trigger_id() const { return trigger_id_; }
 
   void issued(std::uint64_t ns) {
     std::lock_guard lock(mutex_);
@@ -68,6 +69,7 @@ private:
     ++answered_;
   }
 
+  const std::uint64_t trigger_id_;
   mutable std::mutex mutex_;
   std::optional<control::Completion<control::SnapshotFrame>> done_; // empty once answered
   v1::TriggerInfo info_;

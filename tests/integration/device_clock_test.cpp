@@ -8,8 +8,6 @@
 #include <gtest/gtest.h>
 #include <regex>
 #include <string>
-#include <fstream>
-#include <sstream>
 #include <thread>
 #include <vector>
 #include <zmq.hpp>
@@ -56,16 +54,6 @@ protected:
     return t;
   }
 
-  // write_config() with `camera_keys` in [camera].
-  std::string config_with(const std::string &serial, const std::string &camera_keys) {
-    const std::string path = write_config(serial, "", "intensity");
-    std::stringstream text;
-    text << std::ifstream(path).rdbuf();
-    std::string s = text.str();
-    s.replace(s.find("lost_after_s"), 0, camera_keys);
-    std::ofstream(path) << s;
-    return path;
-  }
 
   zmq::context_t context_{1};
 };
@@ -186,7 +174,7 @@ TEST_P(PtpClockTest, ASlaveCamerasTimestampsAreHostTimeWithinItsOffsetFromMaster
   test::DaemonEndpoints ep;
   std::string error;
   daemon_ = test::start_polard(
-      config_with(serial, std::string("ptp = on\nptp_timescale = ") + (tai ? "tai" : "utc") + "\n"), ep, error);
+      write_config(serial, "", "intensity", std::string("ptp = on\nptp_timescale = ") + (tai ? "tai" : "utc") + "\n"), ep, error);
   ASSERT_TRUE(daemon_) << error;
   v1::StatusReply st;
   for (auto deadline = Clock::now() + 20s; Clock::now() < deadline; std::this_thread::sleep_for(200ms))

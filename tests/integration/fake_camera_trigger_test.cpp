@@ -25,6 +25,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "fake_camera_process.h"
 #include "tests/fake-camera/frame_index.h"
 
 namespace polar::fake_camera {
@@ -33,10 +34,10 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-constexpr int kExitCannotServe = 3;
-constexpr char kReady[] = "polar-fake-camera: serving ";
-
-std::string fake_camera_binary() { return std::string(POLAR_BINARY_DIR) + "/tests/polar-fake-camera"; }
+using CameraProcess = test::FakeCameraProcess;
+using test::fake_camera_binary;
+using test::GObjectUnref;
+using test::take_error;
 
 std::string unique_serial() {
   static int counter = 0;
@@ -46,128 +47,6 @@ std::string unique_serial() {
 std::int64_t realtime_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
-}
-
-// The binary with its output in a file, killed whatever happens (PR_SET_PDEATHSIG too).
-class CameraProcess {
-public:
-  explicit CameraProcess(std::vector<std::string> args) : args_(std::move(args)) {
-    char path[] = "/tmp/polar-fake-camera-trigger-test-XXXXXX";
-    const int fd = ::mkstemp(path);
-    if (fd >= 0)
-      ::close(fd);
-    log_path_ = path;
-  }
-  ~CameraProcess() {
-    kill_now();
-    ::unlink(log_path_.c_str());
-  }
-  CameraProcess(const CameraProcess &) = delete;
-  CameraProcess &operator=(const CameraProcess &) = delete;
-
-  bool start_and_wait_ready(std::chrono::milliseconds timeout = 60s) {
-    const auto deadline = Clock::now() + timeout;
-    while (Clock::now() < deadline) {
-      spawn();
-      while (Clock::now() < deadline && output().find(kReady) == std::string::npos && running())
-        std::this_thread::sleep_for(20ms);
-      if (output().find(kReady) != std::string::npos)
-        return true;
-      if (exit_code_ != kExitCannotServe)
-        return false;
-      std::this_thread::sleep_for(200ms); // another camera serves the address
-    }
-    return false;
-  }
-  std::optional<int> run_to_exit(std::chrono::milliseconds timeout = 20s) {
-    spawn();
-    const auto deadline = Clock::now() + timeout;
-    while (running())
-      if (Clock::now() > deadline)
-        return std::nullopt;
-      else
-        std::this_thread::sleep_for(10ms);
-    return exit_code_;
-  }
-  bool running() {
-    if (pid_ < 0)
-      return false;
-    int status = 0;
-    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-      exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      pid_ = -1;
-      return false;
-    }
-    return true;
-  }
-  void signal(int s) { ::kill(pid_, s); }
-  std::string output() const {
-    std::ifstream in(log_path_);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-  // Waits until the output matches `pattern` (a stats line, a status line).
-  bool wait_for_output(const std::regex &pattern, std::chrono::milliseconds timeout) {
-    const auto deadline = Clock::now() + timeout;
-    while (!std::regex_search(output(), pattern)) {
-      if (Clock::now() > deadline)
-        return false;
-      std::this_thread::sleep_for(50ms);
-    }
-    return true;
-  }
-
-private:
-  void spawn() {
-    kill_now();
-    exit_code_.reset();
-    const int log_fd = ::open(log_path_.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
-    const pid_t parent = ::getpid();
-    std::vector<std::string> argv{fake_camera_binary()};
-    argv.insert(argv.end(), args_.begin(), args_.end());
-    std::vector<char *> cargv;
-    for (auto &a : argv)
-      cargv.push_back(a.data());
-    cargv.push_back(nullptr);
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-      if (::getppid() != parent)
-        ::_exit(126);
-      ::dup2(log_fd, STDOUT_FILENO);
-      ::dup2(log_fd, STDERR_FILENO);
-      ::execv(cargv[0], cargv.data());
-      ::_exit(127);
-    }
-    ::close(log_fd);
-  }
-  void kill_now() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      int status = 0;
-      ::waitpid(pid_, &status, 0);
-      pid_ = -1;
-    }
-  }
-
-  std::vector<std::string> args_;
-  std::string log_path_;
-  pid_t pid_ = -1;
-  std::optional<int> exit_code_;
-};
-
-struct GObjectUnref {
-  void operator()(gpointer p) const {
-    if (p)
-      g_object_unref(p);
-  }
-};
-
-std::string take_error(GError *&error) {
-  std::string m = error ? error->message : "";
-  g_clear_error(&error);
-  return m;
 }
 
 struct Frame {

@@ -6,10 +6,8 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
-#include <fstream>
 #include <gtest/gtest.h>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -34,23 +32,13 @@ class TriggerTest : public test::LiveDaemonTest {
 protected:
   TriggerTest() : LiveDaemonTest("polard-trigger") {}
 
-  // write_config() with `camera_keys` in [camera] (its extra text lands after the last group).
-  std::string config_with(const std::string &serial, const std::string &camera_keys) {
-    const std::string path = write_config(serial, "", "intensity,raw");
-    std::stringstream text;
-    text << std::ifstream(path).rdbuf();
-    std::string s = text.str();
-    s.replace(s.find("lost_after_s"), 0, camera_keys);
-    std::ofstream(path) << s;
-    return path;
-  }
 
   void start(const std::string &serial, const std::string &camera_keys, const std::vector<std::string> &camera_args = {}) {
     std::vector<std::string> args = {"--width", "320", "--height", "256", "--fps", "20"};
     args.insert(args.end(), camera_args.begin(), camera_args.end());
     start_camera(serial, args);
     std::string error;
-    daemon_ = test::start_polard(config_with(serial, camera_keys), endpoints_, error);
+    daemon_ = test::start_polard(write_config(serial, "", "intensity,raw", camera_keys), endpoints_, error);
     ASSERT_TRUE(daemon_) << error;
     for (auto deadline = Clock::now() + 20s; Clock::now() < deadline; std::this_thread::sleep_for(100ms))
       if (status().state() == v1::CAMERA_STATE_STREAMING)
@@ -232,8 +220,8 @@ TEST_F(TriggerTest, AnEdgeTheCameraLacksIsAnOpenErrorNamingTheKeyAndTheEntries) 
   const std::string serial = test::unique_serial("PK", "E");
   start_camera(serial, {"--width", "320", "--height", "256"});
   std::string error;
-  daemon_ = test::start_polard(config_with(serial, "trigger = hardware\ntrigger_activation = AnyEdge\n"), endpoints_,
-                               error);
+  daemon_ = test::start_polard(
+      write_config(serial, "", "intensity,raw", "trigger = hardware\ntrigger_activation = AnyEdge\n"), endpoints_, error);
   ASSERT_TRUE(daemon_) << error;
   v1::StatusReply st;
   for (auto deadline = Clock::now() + 20s; Clock::now() < deadline; std::this_thread::sleep_for(200ms))

@@ -43,13 +43,15 @@ protected:
 
   // Writes dir_/<serial>.conf and returns its path: the fake camera `serial`, loss after
   // 1 s and backoff capped at 1 s (quick reconnects), bilinear on 2 threads, `planes`
-  // published, both sockets on tcp://127.0.0.1:*; `extra` is appended.
+  // published, both sockets on tcp://127.0.0.1:*; `extra` is appended, `camera_keys` ("key =
+  // value" lines) go into [camera].
   std::string write_config(const std::string &serial, const std::string &extra = "",
-                           const std::string &planes = "intensity,aolp,dolp,raw") {
+                           const std::string &planes = "intensity,aolp,dolp,raw", const std::string &camera_keys = "") {
     const std::filesystem::path path = dir_ / (serial + ".conf");
     std::ofstream(path) << "[camera]\nserial = " << serial
                         << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
-                           "[demosaic]\nmethod = bilinear\nthreads = 2\n"
+                        << camera_keys
+                        << "[demosaic]\nmethod = bilinear\nthreads = 2\n"
                            "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = "
                         << planes << "\n[control]\nendpoint = tcp://127.0.0.1:*\n"
                         << extra;

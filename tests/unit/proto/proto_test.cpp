@@ -185,7 +185,8 @@ TEST(ProtoSchema, FrameFieldNumbersAreStable) {
                        {{"camera_serial", 1}, {"camera_vendor", 2}, {"camera_model", 3},
                         {"sequence", 10}, {"frame_id", 11}, {"timestamp_ns", 12},
                         {"host_timestamp_ns", 13}, {"publisher_start_ns", 14},
-                        {"processing_latency_ns", 15}, {"device_time", 16}, {"exposure_us", 20}, {"gain_db", 21},
+                        {"processing_latency_ns", 15}, {"device_time", 16}, {"trigger", 17}, {"exposure_us", 20},
+                        {"gain_db", 21},
                         {"roi", 22}, {"mosaic_phase", 23}, {"pixel_format", 24}, {"pixel_bits", 25},
                         {"demosaic", 40}, {"decimation", 41}, {"drops", 42}, {"planes", 60}});
   EXPECT_TRUE(pv::FrameHeader::descriptor()->FindFieldByName("planes")->is_repeated());
@@ -217,7 +218,9 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
   expect_field_numbers(pv::Request::descriptor(),
                        {{"request_id", 1}, {"client", 2}, {"status", 10}, {"snapshot", 11},
                         {"get_feature", 12}, {"set_feature", 13}, {"reload_config", 14},
-                        {"start_recording", 15}, {"stop_recording", 16}});
+                        {"start_recording", 15}, {"stop_recording", 16}, {"trigger", 17}});
+  expect_field_numbers(pv::TriggerRequest::descriptor(),
+                       {{"planes", 1}, {"timeout_ms", 2}, {"at_host_ns", 3}, {"trigger_id", 4}, {"header_only", 5}});
   expect_field_numbers(pv::Reply::descriptor(),
                        {{"request_id", 1}, {"error", 2}, {"status", 10}, {"snapshot", 11},
                         {"get_feature", 12}, {"set_feature", 13}, {"reload_config", 14},
@@ -229,9 +232,10 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
                       {"ERROR_CODE_UNKNOWN_FEATURE", 2}, {"ERROR_CODE_INVALID_VALUE", 3},
                       {"ERROR_CODE_BUSY", 4}, {"ERROR_CODE_TIMEOUT", 5}, {"ERROR_CODE_INTERNAL", 6},
                       {"ERROR_CODE_UNSUPPORTED", 7}, {"ERROR_CODE_UNAVAILABLE", 8},
-                      {"ERROR_CODE_READ_ONLY", 9}, {"ERROR_CODE_PERMISSION_DENIED", 10}});
+                      {"ERROR_CODE_READ_ONLY", 9}, {"ERROR_CODE_PERMISSION_DENIED", 10},
+                      {"ERROR_CODE_FAILED_PRECONDITION", 11}});
   expect_field_numbers(pv::StatusReply::descriptor(),
-                       {{"device_clock", 12}, {"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36},
+                       {{"device_clock", 12}, {"trigger", 13}, {"ptp", 14}, {"worker_crashes", 34}, {"worker_restarts", 35}, {"security", 36},
                         {"overload", 37}, {"processing", 38}, {"recording", 39}});
   expect_field_numbers(pv::SecurityStats::descriptor(),
                        {{"mechanism", 1}, {"insecure_remote", 2}, {"authorized_keys", 3}, {"subscribe_denied", 4},
@@ -244,9 +248,10 @@ TEST(ProtoSchema, ControlFieldNumbersAreStable) {
                       {"CAMERA_STATE_REOPENING", 5}});
   // The request kinds and their replies are one oneof each, so exactly one can be set.
   ASSERT_EQ(pv::Request::descriptor()->oneof_decl_count(), 1);
-  EXPECT_EQ(pv::Request::descriptor()->oneof_decl(0)->field_count(), 7);
+  EXPECT_EQ(pv::Request::descriptor()->oneof_decl(0)->field_count(), 8);
   ASSERT_EQ(pv::Reply::descriptor()->oneof_decl_count(), 1);
-  EXPECT_EQ(pv::Reply::descriptor()->oneof_decl(0)->field_count(), 8); // error + 7 replies
+  // error + 7 replies: a trigger is answered with `snapshot`
+  EXPECT_EQ(pv::Reply::descriptor()->oneof_decl(0)->field_count(), 8);
   expect_growth_range_reserved(pv::Request::descriptor());
   expect_growth_range_reserved(pv::Reply::descriptor());
   expect_growth_range_reserved(pv::StatusReply::descriptor());
@@ -502,12 +507,12 @@ TEST(ProtoCompatibility, UnknownEnumValueIsKeptSoThePlaneCanBeSkipped) {
 }
 
 TEST(ProtoCompatibility, UnknownRequestKindParsesWithNoBody) {
-  // A newer client's request kind (field 17 of the oneof, the first free one): the server
+  // A newer client's request kind (field 18 of the oneof, the first free one): the server
   // sees no body and answers UNSUPPORTED with the request id.
   std::string bytes;
   append_tag(bytes, 1, 0);
   append_varint(bytes, 77);
-  append_length_delimited(bytes, 17, bytes_of({0x08, 0x01}));
+  append_length_delimited(bytes, 18, bytes_of({0x08, 0x01}));
   pv::Request request;
   ASSERT_TRUE(request.ParseFromString(bytes));
   EXPECT_EQ(request.request_id(), 77u);

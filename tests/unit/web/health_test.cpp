@@ -13,6 +13,7 @@ constexpr std::uint64_t kSince = 1'797'000'000'000'000'000ull; // 2026-12-11T14:
 
 v1::StatusReply in_state(v1::CameraState state, const std::string &last_error = "") {
   auto s = full_status();
+  s.clear_trigger(); // free-running; the trigger test below sets its own
   s.set_state(state);
   s.set_state_since_ns(kSince);
   s.set_last_error(last_error);
