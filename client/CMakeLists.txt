@@ -41,6 +41,7 @@ polar_layer_library(client
     sequence_gaps.cpp
     snapshot_reply_files.cpp
     stop_signal.cpp
+    synchronised_record.cpp
     synchronised_snapshot.cpp
     trigger_command.cpp
     trigger_options.cpp

@@ -53,7 +53,7 @@ std::string number_or_null(const std::optional<std::uint64_t> &v) { return v ? s
 
 } // namespace
 
-std::string manifest_json(const CaptureManifest &m) {
+std::string manifest_json(const CaptureManifest &m, std::string_view location_key) {
   std::ostringstream out;
   out << "{\n"
       << "  \"trigger_id\": " << m.trigger_id << ",\n"
@@ -66,7 +66,7 @@ std::string manifest_json(const CaptureManifest &m) {
     arrivals.push_back(c.host_timestamp_ns);
     issued.push_back(c.issued_ns);
     out << (i ? ",\n" : "\n") << "    {\"serial\": " << json_string(c.serial)
-        << ", \"endpoint\": " << json_string(c.endpoint) << ", \"directory\": " << json_string(c.directory)
+        << ", \"endpoint\": " << json_string(c.endpoint) << ", " << json_string(std::string(location_key)) << ": " << json_string(c.directory)
         << ",\n     \"frame_id\": " << c.frame_id << ", \"timestamp_ns\": " << c.timestamp_ns
         << ", \"host_timestamp_ns\": " << c.host_timestamp_ns << ",\n     \"device_time\": ";
     if (c.device_time)

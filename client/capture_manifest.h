@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "polar/v1/frame.pb.h"
@@ -66,6 +67,8 @@ struct CaptureManifest {
 //   arrival_spread_ns, issued_spread_ns: max_pairwise_difference() of host_timestamp_ns and of
 //              trigger.issued_ns (null without cameras),
 //   missed: [{camera, endpoint, error}]
-std::string manifest_json(const CaptureManifest &manifest);
+// `location_key` names CapturedCamera.directory in the object: "directory" (snapshot: DIR/<name>/)
+// or "file" (record --trigger: DIR/<name>, the camera's recording).
+std::string manifest_json(const CaptureManifest &manifest, std::string_view location_key = "directory");
 
 } // namespace polarctl

@@ -4,9 +4,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 
 #include "commands.h"
 #include "control_client.h"
@@ -18,6 +20,9 @@
 #include "recorded_frame.h"
 #include "sequence_gaps.h"
 #include "stop_signal.h"
+#include "synchronised_record.h"
+#include "trigger_options.h"
+#include "trigger_time.h"
 
 namespace polarctl {
 namespace {
@@ -100,13 +105,66 @@ polar::Result<std::vector<RecordedPlane>> parse_planes(const std::string &list) 
   }
 }
 
+// record --trigger: the options checked, then synchronised_record().
+int triggered_record(const OptionParser &p) {
+  for (const std::string name : {"seconds", "queue", "planes", "publish-endpoint"})
+    if (p.has(name))
+      return p.usage_error("--" + name + " is not for --trigger (captures are counted with --frames N)");
+  if (!p.has("frames"))
+    return p.usage_error("--trigger needs --frames N (the number of captures)");
+  if (!p.has("output-dir"))
+    return p.usage_error("--trigger needs -o DIR (a new or empty directory for DIR/<serial>.h5 and manifest.json)");
+  SyncRecordOptions o;
+  o.dir = *p.value("output-dir");
+  if (is_hdf5_output(o.dir))
+    return p.usage_error("--trigger records one file per camera: -o DIR, a directory, not '" + o.dir + "'");
+  std::string error;
+  const auto frames = p.integer("frames", 1, 1000000, error);
+  if (!error.empty())
+    return p.usage_error(error);
+  o.captures = std::uint64_t(*frames);
+  if (p.has("interval")) {
+    const auto interval = p.real("interval", 0.001, 3600, error);
+    if (!error.empty())
+      return p.usage_error(error);
+    o.interval = std::chrono::milliseconds(std::max(1L, std::lround(*interval * 1000)));
+  }
+  const auto margin = p.real("sync-margin", 0.0, kMaxTriggerLeadSeconds, error);
+  if (!error.empty())
+    return p.usage_error(error);
+  o.margin = std::chrono::milliseconds(std::lround(margin.value_or(0.1) * 1000));
+  if (p.has("compression")) {
+    auto compression = polar::recording::Compression::parse(*p.value("compression"));
+    if (!compression)
+      return p.usage_error("--compression: " + compression.message());
+    o.compression = *compression;
+  }
+  if (auto id = p.value("id")) {
+    auto n = parse_trigger_id(*id);
+    if (!n.ok())
+      return p.usage_error(n.message());
+    if (*n > std::numeric_limits<std::uint64_t>::max() - o.captures)
+      return p.usage_error("--id " + *id + ": the last capture's id would pass 18446744073709551615");
+    o.first_trigger_id = *n;
+  } else {
+    o.first_trigger_id = random_trigger_id() / 2 + 1; // room for N ids after it
+  }
+  auto targets = parse_targets(p);
+  if (!targets)
+    return 2;
+  o.timeout = targets->front().timeout;
+  o.progress = ::isatty(STDERR_FILENO) == 1;
+  return synchronised_record(*targets, o);
+}
+
 } // namespace
 
 int record_command(Args args) {
   // `record --on-daemon` (polard writes the file itself) never gets here: polarctl_main.cpp
   // dispatches it to record_on_daemon_command.cpp, which has its own options.
   OptionParser p("polarctl record (--endpoint URL | --serial S) -o REC.h5|DIR [--frames N | --seconds S] "
-                 "[--planes LIST]",
+                 "[--planes LIST]\n"
+                 "       polarctl record --trigger (--endpoint URL | --serial S)... --frames N [--interval S] -o DIR",
                  "Records raw mosaics from polard's stream <serial>/polar (its [publish] planes must\n"
                  "include raw).\n"
                  "-o REC.h5 (or .hdf5): one HDF5 file (docs/recording.md) of sensor codes and per-frame\n"
@@ -122,7 +180,13 @@ int record_command(Args args) {
                  "gaps); --frames N is required. To fine-tune, add truth_s0.tiff and truth_aolp.tiff to\n"
                  "each frame directory.\n"
                  "Lost messages (sequence gaps) are reported, not fatal. --timeout is also the longest\n"
-                 "wait for each frame.");
+                 "wait for each frame.\n"
+                 "--trigger: a synchronised recording ([camera] trigger = software): N captures, one every\n"
+                 "--interval S (at least as long as a capture's replies take); each capture one trigger id\n"
+                 "and one time for every daemon, the raw plane only, each camera's frame appended to\n"
+                 "DIR/<serial>.h5; DIR/manifest.json lists every capture's frames, times, spreads and\n"
+                 "misses (exit 1 if any camera missed any capture; docs/timing.md). Ctrl-C stops after\n"
+                 "the current capture.");
   add_target_options(p);
   p.add_value("output-dir", "REC.h5|DIR", "a new HDF5 recording (.h5, .hdf5), or an empty or new directory");
   p.add_alias("-o", "output-dir");
@@ -135,10 +199,20 @@ int record_command(Args args) {
               "REC.h5: published planes to store too, comma-separated [publish] planes names (intensity, aolp, "
               "dolp, s1, s2), each the raw mosaic's size");
   p.add_value("publish-endpoint", "URL", "subscribe here instead of the endpoint polard reports in its status");
+  p.add_flag("trigger", "synchronised captures by software trigger, one or several daemons, to DIR/<serial>.h5");
+  p.add_value("interval", "S", "--trigger: seconds from one capture's start to the next's (default 0.5)");
+  p.add_value("sync-margin", "S", "--trigger: fire this many seconds after each capture's requests go out",
+              "0.1");
+  p.add_value("id", "N", "--trigger: the first capture's trigger id, the next N+1, ... (default: random)");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
   if (!p.positional().empty())
     return p.usage_error("unexpected argument '" + p.positional().front() + "'");
+  if (p.has("trigger"))
+    return triggered_record(p);
+  for (const std::string name : {"interval", "sync-margin", "id"})
+    if (p.has(name))
+      return p.usage_error("--" + name + " needs --trigger");
   if (!p.has("output-dir"))
     return p.usage_error("-o REC.h5 or -o DIR is required");
   const std::string dir = *p.value("output-dir");

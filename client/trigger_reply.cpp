@@ -18,6 +18,8 @@ polar::v1::Request trigger_request(std::string_view command, const TriggerSettin
   t->set_at_host_ns(settings.at_host_ns);
   t->set_timeout_ms(std::uint32_t(std::clamp<long long>(settings.timeout.count(), 1, 30000)));
   t->set_header_only(settings.header_only);
+  for (const auto kind : settings.planes)
+    t->add_planes(kind);
   return request;
 }
 

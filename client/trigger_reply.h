@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "polar/v1/control.pb.h"
 #include "polar/v1/frame.pb.h"
@@ -17,9 +18,11 @@ struct TriggerSettings {
   std::uint64_t at_host_ns = 0; // 0: at once
   std::chrono::milliseconds timeout{5000}; // from at_host_ns; capped at polard's 30000
   bool header_only = false;
+  std::vector<polar::v1::PlaneKind> planes; // empty: polard's default (as SnapshotRequest.planes)
 };
 
-// new_request(command) carrying TriggerRequest `settings` (planes: polard's default).
+// new_request(command) carrying TriggerRequest `settings` (planes: settings.planes, empty for
+// polard's default).
 polar::v1::Request trigger_request(std::string_view command, const TriggerSettings &settings);
 
 // How long to wait for the answer: until at_host_ns (from `now_ns`), the trigger's timeout,
