@@ -2,8 +2,8 @@
 // daemons) against real polard processes, each with its own polar-fake-camera, as a user runs
 // them. The cameras serve GigE Vision on 127.0.0.2, .3 and .4, one UDP port 3956 each, so the
 // test runs in a private network namespace of its own (tests/support/private_network.h) where
-// it may add those addresses to lo; skipped where it cannot. Small frames (64x48 Mono8), so
-// that every reply (six planes) is small and quick on a loaded machine.
+// it may add those addresses to lo; skipped where it cannot (trigger_cameras_fixture.h). Small
+// frames (64x48 Mono8), so that every reply (six planes) is small and quick on a loaded machine.
 #include <chrono>
 #include <csignal>
 #include <deque>
@@ -22,20 +22,15 @@
 #include <gtest/gtest.h>
 #include <zmq.hpp>
 
-#include "child_process.h"
-#include "live_daemon.h"
-#include "live_daemon_test.h"
-#include "private_network.h"
 #include "received_frame.h"
+#include "trigger_cameras_fixture.h"
 
 namespace polar {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-using test::binary;
-using test::ChildProcess;
-using test::CommandResult;
+using namespace test::trigger_cameras;
 
 // How far apart the daemons may fire for one trigger (trigger.issued_ns, issued_spread_ns in
 // the manifest): each polard sleeps until the same at_host_ns on this host's one clock, so what
@@ -50,120 +45,9 @@ constexpr std::uint64_t kIssuedSpreadBoundNs = 25'000'000;
 // The bound leaves room for a loaded CI machine descheduling one of the six processes.
 constexpr std::uint64_t kArrivalSpreadBoundNs = 100'000'000;
 
-CommandResult polarctl(std::vector<std::string> args) {
-  args.insert(args.begin(), binary("client/polarctl"));
-  return test::run_command(args, 60s);
-}
-
-std::string joined(const std::vector<std::string> &args) {
-  std::string s = "polarctl";
-  for (const auto &a : args)
-    s += " " + a;
-  return s;
-}
-
-std::string read_text(const fs::path &path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// The number after `key": ` at or after `from` in `text` (exact, unlike a JSON double).
-std::optional<std::uint64_t> json_integer(const std::string &text, const std::string &key, std::size_t from = 0) {
-  const std::string needle = "\"" + key + "\": ";
-  const auto at = text.find(needle, from);
-  if (at == std::string::npos)
-    return std::nullopt;
-  return std::stoull(text.substr(at + needle.size()));
-}
-
-struct Daemon {
-  std::string serial, control, publish;
-  std::unique_ptr<ChildProcess> camera, polard;
-};
-
-class PolarctlTriggerTest : public test::LiveDaemonTest {
+class PolarctlTriggerTest : public TriggerCamerasTest {
 protected:
-  PolarctlTriggerTest() : LiveDaemonTest("polarctl-trigger-test") {}
-
-  static void SetUpTestSuite() {
-    no_network_ = test::enter_private_network();
-    if (no_network_)
-      return;
-    for (const char *address : {"127.0.0.2/8", "127.0.0.3/8", "127.0.0.4/8"}) {
-      auto r = test::run_command({"/usr/sbin/ip", "addr", "replace", address, "dev", "lo"}, 10s);
-      if (r.exit_code != 0) {
-        no_network_ = std::string("cannot add ") + address + " to lo in the private namespace: " + r.out;
-        return;
-      }
-    }
-  }
-
-  void SetUp() override {
-    if (no_network_)
-      GTEST_SKIP() << *no_network_;
-    LiveDaemonTest::SetUp();
-  }
-  void TearDown() override {
-    daemons_.clear();
-    LiveDaemonTest::TearDown();
-  }
-
-  // polar-fake-camera at `address` and its config (trigger = `trigger`); polard is started by
-  // start_daemons(), all of them at once.
-  Daemon &add_camera(const std::string &tag, const std::string &address, const std::string &trigger) {
-    Daemon &d = daemons_.emplace_back();
-    d.serial = test::unique_serial("PT", tag);
-    std::string error;
-    d.camera = test::start_fake_camera(
-        d.serial, {"--interface", address, "--width", "64", "--height", "48", "--pixel-format", "Mono8"}, error);
-    EXPECT_TRUE(d.camera) << error;
-    std::ofstream(dir_ / (d.serial + ".conf"))
-        << "[camera]\nserial = " << d.serial << "\ntrigger = " << trigger
-        << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
-           "[demosaic]\nmethod = bilinear\nthreads = 1\n"
-           "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = intensity\n"
-           "[control]\nendpoint = tcp://127.0.0.1:*\n";
-    return d;
-  }
-
-  // Starts every camera's polard and waits until each camera streams (polard's status).
-  void start_daemons() {
-    for (auto &d : daemons_) {
-      test::DaemonEndpoints endpoints;
-      std::string error;
-      d.polard = test::start_polard((dir_ / (d.serial + ".conf")).string(), endpoints, error);
-      ASSERT_TRUE(d.polard) << error;
-      d.control = endpoints.control;
-      d.publish = endpoints.publish;
-    }
-    // In trigger mode no frame comes to say so in the log: polard's status does.
-    for (auto &d : daemons_) {
-      const auto deadline = std::chrono::steady_clock::now() + 30s;
-      for (;;) {
-        auto status = polarctl({"status", "--endpoint", d.control});
-        if (status.out.find("state       STREAMING") != std::string::npos)
-          break;
-        ASSERT_LT(std::chrono::steady_clock::now(), deadline)
-            << d.serial << " never streamed:\n" << status.out << "\npolard:\n" << d.polard->output();
-        std::this_thread::sleep_for(200ms);
-      }
-    }
-  }
-
-  // `polarctl trigger` until one succeeds (the first trigger after a start may meet a camera
-  // that is not streaming yet); the last result.
-  CommandResult first_trigger(const Daemon &d) {
-    const auto deadline = std::chrono::steady_clock::now() + 30s;
-    for (;;) {
-      auto r = polarctl({"trigger", "--endpoint", d.control, "--timeout", "3000"});
-      if (r.exit_code == 0 || std::chrono::steady_clock::now() > deadline ||
-          r.out.find("UNAVAILABLE") == std::string::npos)
-        return r;
-      std::this_thread::sleep_for(200ms);
-    }
-  }
+  PolarctlTriggerTest() : TriggerCamerasTest("polarctl-trigger-test") {}
 
   std::vector<std::string> capture_args(const fs::path &out, std::size_t cameras) {
     std::vector<std::string> args = {"snapshot", "--trigger", "--id", "4242", "-o", out.string()};
@@ -173,12 +57,7 @@ protected:
     }
     return args;
   }
-
-  static std::optional<std::string> no_network_;
-  std::deque<Daemon> daemons_; // add_camera()'s references stay valid
 };
-
-std::optional<std::string> PolarctlTriggerTest::no_network_;
 
 // "trigger ID -> frame N (...)": N.
 std::optional<std::uint64_t> frame_of(const std::string &out) {
