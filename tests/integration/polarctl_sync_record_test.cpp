@@ -1,7 +1,7 @@
 // polarctl record --trigger (client/synchronised_record.h) against real polard processes in
 // software trigger mode, each with its own polar-fake-camera (trigger_cameras_fixture.h): N
 // synchronised captures of three cameras into one recording per camera and a manifest, the
-// files read back with polard's recording reader; and the same with one daemon stopped.
+// files read back with polard's recording reader; one camera; Ctrl-C; one daemon stopped.
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <google/protobuf/struct.pb.h>
@@ -143,6 +144,23 @@ TEST_F(PolarctlSyncRecordTest, ThreeCamerasFiveCapturesAndOneDaemonStopped) {
   ASSERT_EQ(one.exit_code, 0) << one.out;
   EXPECT_EQ(recorded_frame_ids(single / (daemons_[0].serial + ".h5"), daemons_[0].serial).size(), 2u);
   EXPECT_EQ(parsed_manifest(single).fields().at("captures").list_value().values_size(), 2);
+
+  // Ctrl-C: the run stops after the current capture, every file closed with its frames, exit 1.
+  const fs::path stopped = dir_ / "stopped";
+  auto stopped_args = record_args(stopped, 3, 1000);
+  stopped_args.insert(stopped_args.begin(), test::binary("client/polarctl"));
+  test::ChildProcess running(stopped_args);
+  std::this_thread::sleep_for(1200ms);
+  EXPECT_EQ(running.stop(SIGINT, 15s), std::optional<int>(1)) << running.output();
+  EXPECT_NE(running.output().find("stopped by a signal after "), std::string::npos) << running.output();
+  const auto stopped_manifest = parsed_manifest(stopped);
+  EXPECT_TRUE(stopped_manifest.fields().at("interrupted").bool_value());
+  const auto made = std::size_t(stopped_manifest.fields().at("captures_made").number_value());
+  EXPECT_GE(made, 1u);
+  EXPECT_LT(made, 1000u);
+  EXPECT_EQ(stopped_manifest.fields().at("missed_captures").number_value(), 0) << read_text(stopped / "manifest.json");
+  for (const auto &d : daemons_)
+    EXPECT_EQ(recorded_frame_ids(stopped / (d.serial + ".h5"), d.serial).size(), made) << d.serial;
 
   // One daemon stopped before the start: every capture misses it, the others' files are whole, exit 1.
   Daemon &gone = daemons_[2];

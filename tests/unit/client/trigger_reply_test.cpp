@@ -67,7 +67,7 @@ TEST(TriggerJson, OneObjectWithExactIntegers) {
 }
 
 TEST(TriggerRequest, CarriesTheSettings) {
-  TriggerSettings s{42, 1734500000000000000ULL, std::chrono::milliseconds(60000), true};
+  TriggerSettings s{42, 1734500000000000000ULL, std::chrono::milliseconds(60000), true, {}};
   const auto r = trigger_request("trigger", s);
   ASSERT_TRUE(r.has_trigger());
   EXPECT_EQ(r.trigger().trigger_id(), 42u);
@@ -79,7 +79,7 @@ TEST(TriggerRequest, CarriesTheSettings) {
 }
 
 TEST(TriggerReplyWait, LeadThenTimeoutThenTransfer) {
-  TriggerSettings s{1, 10'000'000'000ULL, std::chrono::milliseconds(2000), false};
+  TriggerSettings s{1, 10'000'000'000ULL, std::chrono::milliseconds(2000), false, {}};
   using std::chrono::milliseconds;
   EXPECT_EQ(trigger_reply_wait(s, 9'500'000'000ULL, milliseconds(15000)), milliseconds(500 + 2000 + 15000));
   EXPECT_EQ(trigger_reply_wait(s, 11'000'000'000ULL, milliseconds(100)), milliseconds(2100)) << "late: no lead";
