@@ -56,6 +56,31 @@ polar::Result<std::vector<std::vector<float>>> recorded_planes(const std::vector
   return out;
 }
 
+
+void print_progress(const rec::FrameRecorder::Stats &s, double seconds) {
+  std::fprintf(stderr, "\rrecording: %llu frames, %.1f fps, %llu lost, queue %zu/%zu   ",
+               static_cast<unsigned long long>(s.written), seconds > 0 ? double(s.written) / seconds : 0.0,
+               static_cast<unsigned long long>(s.lost), s.queue_depth, s.capacity);
+  std::fflush(stderr);
+}
+
+} // namespace
+
+rec::RecordingInfo recording_info(const polar::v1::FrameHeader &h, const RawCodes &codes, std::string source,
+                                  const rec::Compression &compression) {
+  rec::RecordingInfo info;
+  info.source = std::move(source);
+  info.camera_serial = h.camera_serial();
+  info.camera_vendor = h.camera_vendor();
+  info.camera_model = h.camera_model();
+  info.pixel_format = h.pixel_format();
+  info.pixel_bits = codes.bits;
+  info.width = codes.width;
+  info.height = codes.height;
+  info.compression = compression;
+  return info;
+}
+
 rec::FrameRecord frame_record(const polar::v1::FrameHeader &h, std::uint64_t lost_before) {
   rec::FrameRecord r;
   r.frame_id = h.frame_id();
@@ -70,15 +95,6 @@ rec::FrameRecord frame_record(const polar::v1::FrameHeader &h, std::uint64_t los
   r.lost_before = lost_before;
   return r;
 }
-
-void print_progress(const rec::FrameRecorder::Stats &s, double seconds) {
-  std::fprintf(stderr, "\rrecording: %llu frames, %.1f fps, %llu lost, queue %zu/%zu   ",
-               static_cast<unsigned long long>(s.written), seconds > 0 ? double(s.written) / seconds : 0.0,
-               static_cast<unsigned long long>(s.lost), s.queue_depth, s.capacity);
-  std::fflush(stderr);
-}
-
-} // namespace
 
 int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, const std::string &topic) {
   const StopSignal stop;
@@ -128,17 +144,8 @@ int record_to_hdf5(const Hdf5RecordOptions &o, FrameSubscriber &subscriber, cons
     }
 
     if (!recorder) {
-      // The first frame says what the file holds: one camera, one format and size.
-      info.source = "polarctl record";
-      info.camera_serial = h.camera_serial();
-      info.camera_vendor = h.camera_vendor();
-      info.camera_model = h.camera_model();
-      info.pixel_format = h.pixel_format();
-      info.pixel_bits = codes->bits;
-      info.width = codes->width;
-      info.height = codes->height;
+      info = recording_info(h, *codes, "polarctl record", o.compression);
       info.config = o.config;
-      info.compression = o.compression;
       for (const RecordedPlane &p : o.planes)
         info.planes.push_back(p.name);
       auto writer = rec::RecordingWriter::create(o.path, info);

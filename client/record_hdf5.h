@@ -9,12 +9,20 @@
 #include <vector>
 
 #include "frame_subscriber.h"
+#include "recorded_frame.h"
 #include "recording/recording_file.h"
 
 namespace polarctl {
 
 // True for an -o that names an HDF5 recording (ends .h5 or .hdf5) rather than a directory.
 bool is_hdf5_output(const std::string &path);
+
+// A published frame's header as its recording's /frames row; `lost_before`: frames lost just
+// before it (sequence gaps, the writer's queue).
+polar::recording::FrameRecord frame_record(const polar::v1::FrameHeader &header, std::uint64_t lost_before = 0);
+// What a recording's first frame says the file holds: one camera, one format and size.
+polar::recording::RecordingInfo recording_info(const polar::v1::FrameHeader &header, const RawCodes &codes,
+                                               std::string source, const polar::recording::Compression &compression);
 
 // A published plane kept beside the mosaic in /planes/<name> (--planes).
 struct RecordedPlane {

@@ -15,6 +15,7 @@
 #include "camera_directory.h"
 #include "core/staged_files.h"
 #include "endpoint_probe.h"
+#include "record_hdf5.h"
 #include "recorded_frame.h"
 #include "recording/frame_recorder.h"
 #include "stop_signal.h"
@@ -69,18 +70,6 @@ int raw_plane_index(const polar::v1::FrameHeader &h) {
   return -1;
 }
 
-rec::FrameRecord frame_record(const polar::v1::FrameHeader &h) {
-  rec::FrameRecord r;
-  r.frame_id = h.frame_id();
-  r.sequence = h.sequence();
-  r.session = h.publisher_start_ns();
-  r.timestamp_ns = h.timestamp_ns();
-  r.host_timestamp_ns = h.host_timestamp_ns();
-  r.exposure_us = h.exposure_us();
-  r.gain_db = h.gain_db();
-  r.phase = polar::MosaicPhase{std::uint8_t(h.mosaic_phase().dx() & 1), std::uint8_t(h.mosaic_phase().dy() & 1)};
-  return r;
-}
 
 // One camera's recording, opened at its first frame.
 struct CameraFile {
@@ -215,20 +204,11 @@ int synchronised_record(const std::vector<DaemonTarget> &targets, const SyncReco
       }
       CameraFile &file = files[i];
       if (!file.recorder) {
-        rec::RecordingInfo &info = file.info;
-        info.source = "polarctl record --trigger";
-        info.camera_serial = h.camera_serial();
-        info.camera_vendor = h.camera_vendor();
-        info.camera_model = h.camera_model();
-        info.pixel_format = h.pixel_format();
-        info.pixel_bits = codes->bits;
-        info.width = codes->width;
-        info.height = codes->height;
-        info.compression = o.compression;
+        file.info = recording_info(h, *codes, "polarctl record --trigger", o.compression);
         std::string name = camera_directory_name(out.camera) + ".h5";
         for (int n = 2; names_taken.count(name); ++n)
           name = camera_directory_name(out.camera) + "-" + std::to_string(n) + ".h5";
-        auto writer = rec::RecordingWriter::create((fs::path(o.dir) / name).string(), info);
+        auto writer = rec::RecordingWriter::create((fs::path(o.dir) / name).string(), file.info);
         if (!writer.ok()) {
           std::cerr << (o.progress ? "\n" : "") << "polarctl record: " << writer.message() << "\n";
           failed = true;

@@ -33,18 +33,6 @@ class PolarctlSyncRecordTest : public TriggerCamerasTest {
 protected:
   PolarctlSyncRecordTest() : TriggerCamerasTest("polarctl-sync-record-test") {}
 
-  void start_three() {
-    add_camera("A", "127.0.0.2", "software");
-    add_camera("B", "127.0.0.3", "software");
-    add_camera("C", "127.0.0.4", "software");
-    ASSERT_FALSE(HasFailure());
-    ASSERT_NO_FATAL_FAILURE(start_daemons());
-    for (const auto &d : daemons_) {
-      auto r = first_trigger(d);
-      ASSERT_EQ(r.exit_code, 0) << d.serial << ": " << r.out << "\npolard:\n" << d.polard->output();
-    }
-  }
-
   std::vector<std::string> record_args(const fs::path &out, std::size_t cameras, int captures = kCaptures) {
     std::vector<std::string> args = {"record", "--trigger", "--frames", std::to_string(captures), "--interval", "0.3",
                                      "--id", std::to_string(kFirstId), "-o", out.string()};
@@ -93,7 +81,7 @@ const google::protobuf::Value &field(const google::protobuf::Value &v, const std
 }
 
 TEST_F(PolarctlSyncRecordTest, ThreeCamerasFiveCapturesAndOneDaemonStopped) {
-  ASSERT_NO_FATAL_FAILURE(start_three());
+  ASSERT_NO_FATAL_FAILURE(start_three_triggered_cameras());
 
   const fs::path out = dir_ / "rec";
   const auto args = record_args(out, 3);

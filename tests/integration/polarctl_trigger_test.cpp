@@ -138,15 +138,7 @@ TEST_F(PolarctlTriggerTest, TriggerPrintsTheFrameItProducedAndFreeRunningIsRefus
 }
 
 TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
-  add_camera("A", "127.0.0.2", "software");
-  add_camera("B", "127.0.0.3", "software");
-  add_camera("C", "127.0.0.4", "software");
-  ASSERT_FALSE(HasFailure());
-  ASSERT_NO_FATAL_FAILURE(start_daemons());
-  for (const auto &d : daemons_) {
-    auto r = first_trigger(d);
-    ASSERT_EQ(r.exit_code, 0) << d.serial << ": " << r.out << "\npolard:\n" << d.polard->output();
-  }
+  ASSERT_NO_FATAL_FAILURE(start_three_triggered_cameras());
 
   for (std::size_t cameras : {2u, 3u}) {
     const fs::path out = dir_ / ("capture" + std::to_string(cameras));

@@ -144,6 +144,20 @@ protected:
     }
   }
 
+  // Three software-triggered cameras on 127.0.0.2-4 (A, B, C), their daemons started, each
+  // answering a first trigger.
+  void start_three_triggered_cameras() {
+    add_camera("A", "127.0.0.2", "software");
+    add_camera("B", "127.0.0.3", "software");
+    add_camera("C", "127.0.0.4", "software");
+    ASSERT_FALSE(HasFailure());
+    ASSERT_NO_FATAL_FAILURE(start_daemons());
+    for (const auto &d : daemons_) {
+      auto r = first_trigger(d);
+      ASSERT_EQ(r.exit_code, 0) << d.serial << ": " << r.out << "\npolard:\n" << d.polard->output();
+    }
+  }
+
   inline static std::optional<std::string> no_network_;
   std::deque<Daemon> daemons_; // add_camera()'s references stay valid
 };
