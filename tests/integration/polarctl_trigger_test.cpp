@@ -138,7 +138,7 @@ TEST_F(PolarctlTriggerTest, TriggerPrintsTheFrameItProducedAndFreeRunningIsRefus
 }
 
 TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
-  ASSERT_NO_FATAL_FAILURE(start_three_triggered_cameras());
+  ASSERT_NO_FATAL_FAILURE(start_three_triggered_cameras(/*ptp=*/true));
 
   for (std::size_t cameras : {2u, 3u}) {
     const fs::path out = dir_ / ("capture" + std::to_string(cameras));
@@ -174,6 +174,8 @@ TEST_F(PolarctlTriggerTest, SynchronisedSnapshotOfThreeCamerasAndOneMissing) {
     EXPECT_LT(*issued, kIssuedSpreadBoundNs) << manifest;
     const auto exposures = json_integer(manifest, "max_difference_ns"); // timestamp_spread
     ASSERT_TRUE(exposures) << manifest;
+    // The cameras are PTP slaves: the spread is of their mapped timestamps (device_time).
+    EXPECT_NE(manifest.find("\"basis\": \"device_time\""), std::string::npos) << manifest;
     EXPECT_LT(*exposures, kArrivalSpreadBoundNs) << manifest;
     std::cout << "[ spread   ] " << cameras << " cameras: issued " << double(*issued) / 1e6 << " ms, exposures "
               << (exposures ? double(*exposures) / 1e6 : -1.0) << " ms, arrivals " << double(*arrival) / 1e6

@@ -90,17 +90,22 @@ protected:
   }
 
   // polar-fake-camera at `address` and its config (trigger = `trigger`); polard is started by
-  // start_daemons(), all of them at once.
-  Daemon &add_camera(const std::string &tag, const std::string &address, const std::string &trigger) {
+  // start_daemons(), all of them at once. With `ptp`, the camera is a PTP slave as soon as
+  // polard enables PTP (its clock is then host time, as a PTP network's would be).
+  Daemon &add_camera(const std::string &tag, const std::string &address, const std::string &trigger,
+                     bool ptp = false) {
     Daemon &d = daemons_.emplace_back();
     d.serial = test::unique_serial("PT", tag);
     std::string error;
-    d.camera = test::start_fake_camera(
-        d.serial, {"--interface", address, "--width", "64", "--height", "48", "--pixel-format", "Mono8"}, error);
+    std::vector<std::string> args = {"--interface", address, "--width", "64", "--height", "48", "--pixel-format",
+                                     "Mono8"};
+    if (ptp)
+      args.insert(args.end(), {"--ptp-lock-s", "0"});
+    d.camera = test::start_fake_camera(d.serial, args, error);
     EXPECT_TRUE(d.camera) << error;
     std::ofstream(dir_ / (d.serial + ".conf"))
         << "[camera]\nserial = " << d.serial << "\ntrigger = " << trigger
-        << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
+        << (ptp ? "\nptp = on\nptp_timescale = utc" : "") << "\nlost_after_s = 1\nreconnect_max_backoff_s = 1\n"
            "[demosaic]\nmethod = bilinear\nthreads = 1\n"
            "[publish]\nendpoint = tcp://127.0.0.1:*\nplanes = intensity\n"
            "[control]\nendpoint = tcp://127.0.0.1:*\n";
@@ -145,13 +150,26 @@ protected:
   }
 
   // Three software-triggered cameras on 127.0.0.2-4 (A, B, C), their daemons started, each
-  // answering a first trigger.
-  void start_three_triggered_cameras() {
-    add_camera("A", "127.0.0.2", "software");
-    add_camera("B", "127.0.0.3", "software");
-    add_camera("C", "127.0.0.4", "software");
+  // answering a first trigger; with `ptp`, each daemon also maps its camera's timestamps from
+  // PTP (add_camera), so that triggered frames carry device_time from the first.
+  void start_three_triggered_cameras(bool ptp = false) {
+    add_camera("A", "127.0.0.2", "software", ptp);
+    add_camera("B", "127.0.0.3", "software", ptp);
+    add_camera("C", "127.0.0.4", "software", ptp);
     ASSERT_FALSE(HasFailure());
     ASSERT_NO_FATAL_FAILURE(start_daemons());
+    for (const auto &d : daemons_) {
+      if (!ptp)
+        break;
+      const auto deadline = std::chrono::steady_clock::now() + 20s;
+      for (;;) { // polard reads the PTP state once a second
+        auto status = polarctl({"status", "--endpoint", d.control});
+        if (status.out.find("timestamps used as host time") != std::string::npos)
+          break;
+        ASSERT_LT(std::chrono::steady_clock::now(), deadline) << d.serial << " never on PTP:\n" << status.out;
+        std::this_thread::sleep_for(200ms);
+      }
+    }
     for (const auto &d : daemons_) {
       auto r = first_trigger(d);
       ASSERT_EQ(r.exit_code, 0) << d.serial << ": " << r.out << "\npolard:\n" << d.polard->output();
