@@ -43,6 +43,12 @@ void check_accepted(const v1::Request &r) {
     require(r.snapshot().timeout_ms() <= std::uint64_t(kLimits.max_timeout.count()));
     require(std::size_t(r.snapshot().planes_size()) <= 6);
     break;
+  case v1::Request::kTrigger:
+    // When it fires (at_host_ns) is the handler's to judge against its clock, not the checks'.
+    require(r.trigger().timeout_ms() <= std::uint64_t(kLimits.max_timeout.count()));
+    require(std::size_t(r.trigger().planes_size()) <= 6);
+    require(!(r.trigger().header_only() && r.trigger().planes_size() > 0));
+    break;
   case v1::Request::kStartRecording: {
     // The daemon joins the name to its [record] directory: it must be a file name only.
     const std::string &name = r.start_recording().name();
