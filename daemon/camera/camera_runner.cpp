@@ -298,7 +298,9 @@ void CameraRunner::start_stream() {
   }
   const auto now = Clock::now();
   last_good_ = last_stats_ = now;
-  last_temperature_ = last_ptp_ = now - std::chrono::seconds(10); // read them on the first pass
+  // The first PTP and temperature reads a quarter of a second into the session (pump()).
+  last_ptp_ = now - std::chrono::milliseconds(750);
+  last_temperature_ = now - std::chrono::milliseconds(4750);
   move_to(CameraState::Streaming, "acquisition started");
 }
 
@@ -365,19 +367,14 @@ void CameraRunner::pump() {
     std::lock_guard lock(mutex_);
     counters_.stream_underruns = underruns;
   }
-  // Only while frames flow: a GVCP read from a vanished camera blocks for its retries and
-  // would delay the loss detection below.
-  if (seconds_between(last_temperature_, now) >= 5.0 && seconds_between(last_good_, now) < 0.5) {
-    last_temperature_ = now;
-    const std::optional<double> t = camera_->read_temperature_c();
-    std::lock_guard lock(mutex_);
-    session_status_.temperature_c = t;
-  }
-
-  // PTP once a second, also while a triggered camera waits (its loss is the heartbeat's to
-  // see, which a slow read delays by a GVCP timeout at most).
-  if (seconds_between(last_ptp_, now) >= 1.0 &&
-      (seconds_between(last_good_, now) < 0.5 || config_.trigger.mode != TriggerMode::Free)) {
+  // Register reads (PTP, temperature) at most one per pass, and only on a pass that has just
+  // taken a frame (or, for PTP, while a triggered camera waits; its loss is the heartbeat's
+  // to see): a GVCP read from a camera that vanished blocks for all its retries (about
+  // 2.5 s) and delays the loss detection below by as much. Both reads on the session's first
+  // frame, as before, delayed it by 5 s when the camera died right then (stop 28's CI), so
+  // the first reads come a little into the session (start_stream).
+  const bool just_took_a_frame = outcome == BufferOutcome::Good;
+  if (seconds_between(last_ptp_, now) >= 1.0 && (just_took_a_frame || config_.trigger.mode != TriggerMode::Free)) {
     last_ptp_ = now;
     std::optional<PtpReading> ptp = camera_->read_ptp();
     if (ptp) {
@@ -386,6 +383,11 @@ void CameraRunner::pump() {
     }
     std::lock_guard lock(mutex_);
     session_status_.ptp = std::move(ptp);
+  } else if (just_took_a_frame && seconds_between(last_temperature_, now) >= 5.0) {
+    last_temperature_ = now;
+    const std::optional<double> t = camera_->read_temperature_c();
+    std::lock_guard lock(mutex_);
+    session_status_.temperature_c = t;
   }
 
   if (camera_->control_lost()) {

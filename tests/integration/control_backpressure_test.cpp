@@ -262,10 +262,11 @@ TEST_F(ControlBackpressureTest, ASnapshotAskedWhileTheCameraRestartsWaitsForItAn
   camera_->stop(SIGKILL, 10s);
   camera_.reset();
   const auto killed = Clock::now();
-  // The daemon sees the loss after lost_after_s = 1 and starts reopening: the snapshot is
+  // The daemon sees the loss after lost_after_s = 1 (later by up to one GVCP read's retries,
+  // 2.5 s, if the camera died during a register read) and starts reopening: the snapshot is
   // asked then (polard answered UNAVAILABLE at once before snapshots waited).
   std::string state;
-  for (std::uint64_t id = 1; Clock::now() - killed < 3s; ++id) {
+  for (std::uint64_t id = 1; Clock::now() - killed < 5s; ++id) {
     auto st = status(s, id);
     ASSERT_TRUE(st.has_value());
     state = v1::CameraState_Name(st->state());
@@ -273,7 +274,7 @@ TEST_F(ControlBackpressureTest, ASnapshotAskedWhileTheCameraRestartsWaitsForItAn
       break;
     std::this_thread::sleep_for(20ms);
   }
-  ASSERT_NE(state, "CAMERA_STATE_STREAMING") << "polard did not see the camera go";
+  ASSERT_NE(state, "CAMERA_STATE_STREAMING") << "polard did not see the camera go:\n" << daemon_->output();
   send_request(s, snapshot_request(500, 15000));
   const auto asked = Clock::now();
   ASSERT_NO_FATAL_FAILURE(start_camera(serial)); // back within 2 s of the kill
