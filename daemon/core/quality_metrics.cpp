@@ -58,4 +58,25 @@ Result<QualityReport> measure_quality(const ImageF &s0, const ImageF &aolp, cons
   return r;
 }
 
+Result<SigmaCoverage> measure_sigma_coverage(const ImageF &aolp, const ImageF &aolp_sigma, const ImageU8 &validity,
+                                             const ImageF &true_aolp, int border) {
+  const int w = true_aolp.width(), h = true_aolp.height();
+  if (aolp.width() != w || aolp.height() != h || aolp_sigma.width() != w || aolp_sigma.height() != h ||
+      validity.width() != w || validity.height() != h)
+    return Status::error("sigma coverage: the AoLP, sigma, validity and true AoLP planes differ in size");
+  if (border < 0 || w <= 2 * border || h <= 2 * border)
+    return Status::error("sigma coverage: a border of " + std::to_string(border) + " leaves no pixel of " +
+                         std::to_string(w) + "x" + std::to_string(h));
+  SigmaCoverage c;
+  for (int y = border; y < h - border; ++y)
+    for (int x = border; x < w - border; ++x) {
+      ++c.pixels;
+      if (validity.at(x, y) != 0)
+        continue;
+      ++c.valid;
+      c.within += aolp_difference(aolp.at(x, y), true_aolp.at(x, y)) <= aolp_sigma.at(x, y);
+    }
+  return c;
+}
+
 } // namespace polar

@@ -31,4 +31,24 @@ Result<QualityReport> measure_quality(const ImageF &s0, const ImageF &aolp, cons
                                       const ImageF &true_s0, const ImageF &true_aolp, const ImageF &true_dolp,
                                       const QualityOptions &options = {});
 
+// How well an AoLP sigma describes the errors (docs/confidence.md): of the pixels inside the
+// border, those the validity plane marks valid (0), and of these those whose true AoLP lies
+// within +-1 sigma of the estimate (68.3% of them for a calibrated sigma).
+struct SigmaCoverage {
+  long long pixels = 0;
+  long long valid = 0;
+  long long within = 0;
+  double valid_fraction() const { return pixels ? double(valid) / double(pixels) : 0.0; }
+  double within_fraction() const { return valid ? double(within) / double(valid) : 0.0; }
+  SigmaCoverage &operator+=(const SigmaCoverage &o) {
+    pixels += o.pixels;
+    valid += o.valid;
+    within += o.within;
+    return *this;
+  }
+};
+// All planes must have the same size, larger than twice the border.
+Result<SigmaCoverage> measure_sigma_coverage(const ImageF &aolp, const ImageF &aolp_sigma, const ImageU8 &validity,
+                                             const ImageF &true_aolp, int border = 0);
+
 } // namespace polar

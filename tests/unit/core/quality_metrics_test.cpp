@@ -73,5 +73,34 @@ TEST(MeasureQuality, SizeMismatchNamesThePlane) {
   EXPECT_NE(b.message().find("border 6"), std::string::npos);
 }
 
+TEST(MeasureSigmaCoverage, CountsTheValidPixelsAndThoseWithinSigmaAcrossTheWrap) {
+  // 4x2 inside a border of 1 (6x4 planes): errors 0.1 rad with sigma 0.2 (within), the
+  // same across the wrap (pi/2 - 0.05 against -pi/2 + 0.05: 0.1 apart), 0.3 (outside),
+  // and one invalid pixel, whatever its error.
+  ImageF aolp(6, 4, 0.0f), truth(6, 4, 0.1f), sigma(6, 4, 0.2f);
+  ImageU8 validity(6, 4, 0);
+  aolp.at(1, 1) = float(std::numbers::pi / 2 - 0.05);
+  truth.at(1, 1) = float(-std::numbers::pi / 2 + 0.05);
+  truth.at(2, 1) = 0.3f;
+  validity.at(3, 1) = 4;
+  truth.at(3, 1) = 1.0f;
+  validity.at(0, 0) = 1; // in the border: not counted
+  auto c = measure_sigma_coverage(aolp, sigma, validity, truth, 1);
+  ASSERT_TRUE(c.ok()) << c.message();
+  EXPECT_EQ(c->pixels, 8);
+  EXPECT_EQ(c->valid, 7);
+  EXPECT_EQ(c->within, 6);
+  EXPECT_DOUBLE_EQ(c->within_fraction(), 6.0 / 7.0);
+  EXPECT_DOUBLE_EQ(c->valid_fraction(), 7.0 / 8.0);
+
+  const ImageU8 small(4, 4, 0);
+  auto bad = measure_sigma_coverage(aolp, sigma, small, truth, 1);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.message().find("differ in size"), std::string::npos) << bad.message();
+  auto border = measure_sigma_coverage(aolp, sigma, validity, truth, 2);
+  ASSERT_FALSE(border.ok());
+  EXPECT_NE(border.message().find("a border of 2 leaves no pixel of 6x4"), std::string::npos) << border.message();
+}
+
 } // namespace
 } // namespace polar
