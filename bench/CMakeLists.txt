@@ -10,6 +10,12 @@ foreach(b demosaic_bench.cpp)
                                             POLAR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 
+# The AoLP sigma's calibration (demosaic/confidence_planes.h): coverage per method on
+# rendered scenes with ground truth, and --fit for the table of confidence_planes.cpp.
+add_executable(polar-confidence-bench confidence_bench.cpp)
+polar_strict(polar-confidence-bench)
+target_link_libraries(polar-confidence-bench PRIVATE polar_demosaic polar_scene)
+
 # The PFADN bench (bench/pfadn/, one file per section) runs the same network through
 # OpenCV DNN and PyTorch (bench/pfadn_torch.py) for side-by-side ratios.
 add_executable(polar-pfadn-bench

@@ -13,7 +13,12 @@ struct PolarPlanes {
   ImageF s2;
   ImageF aolp;
   ImageF dolp;
+  // Per-pixel confidence, empty unless asked for (demosaic/confidence_planes.h): the
+  // ValidityBit flags, and the AoLP standard deviation in radians.
+  ImageU8 validity;
+  ImageF aolp_sigma;
 
+  // The five planes every method fills; the confidence planes keep their size.
   void resize(int width, int height) {
     for (ImageF *p : {&s0, &s1, &s2, &aolp, &dolp})
       p->resize(width, height);

@@ -1,9 +1,10 @@
 # demosaic: the classical methods, PFADN (pfadn/: model, model file, network, tiling,
-# engine), the settings type and the one factory.
+# engine), the per-pixel confidence, the settings type and the one factory.
 polar_layer_library(demosaic
   SOURCES
     bicubic.cpp
     bilinear.cpp
+    confidence_planes.cpp
     demosaic_factory.cpp
     demosaicer.cpp
     frame_demosaicer.cpp
