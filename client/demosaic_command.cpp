@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 
 #include "batch_command.h"
 #include "batch_sink.h"
@@ -18,6 +19,7 @@
 #include "core/mosaic_io.h"
 #include "core/quality_metrics.h"
 #include "core/staged_files.h"
+#include "demosaic/confidence_planes.h"
 #include "demosaic/demosaic_factory.h"
 #include "kernels/kernel_set.h"
 #include "option_parser.h"
@@ -32,6 +34,20 @@ int fail(const std::string &message) {
 }
 
 // Scores the result against ground truth written by polar-synth (truth_s0/aolp/dolp.tiff).
+// With the confidence planes: the fraction of valid pixels whose true AoLP lies within
+// +-1 aolp_sigma (docs/confidence.md).
+int print_sigma_coverage(const polar::PolarPlanes &planes, const polar::ImageF &truth_aolp, int border) {
+  if (planes.validity.empty() || planes.aolp_sigma.empty())
+    return 0;
+  auto c = polar::measure_sigma_coverage(planes.aolp, planes.aolp_sigma, planes.validity, truth_aolp, border);
+  if (!c.ok())
+    return fail("--truth-dir: " + c.message());
+  std::cout << std::fixed << std::setprecision(1) << "confidence: " << c->valid << " valid pixels ("
+            << 100.0 * c->valid_fraction() << "%), true AoLP within +-1 aolp_sigma at " << 100.0 * c->within_fraction()
+            << "% of them (68.3% when calibrated)\n";
+  return 0;
+}
+
 int compare_with_truth(const std::string &dir, const polar::PolarPlanes &planes, const std::string &method,
                        const polar::ImageLimits &limits) {
   auto s0 = polar::read_float_tiff(dir + "/truth_s0.tiff", limits);
@@ -49,7 +65,7 @@ int compare_with_truth(const std::string &dir, const polar::PolarPlanes &planes,
             << " dB, S0 MAE " << q->s0_mae << ", AoLP MAE " << q->aolp_mae_deg_masked << " deg (DoLP >= "
             << options.dolp_mask_threshold << "), " << q->aolp_mae_deg << " deg (all), DoLP MAE " << q->dolp_mae
             << "\n";
-  return 0;
+  return print_sigma_coverage(planes, *aolp, options.border);
 }
 
 // Options that only some methods use (the rest apply to every method).
@@ -67,7 +83,10 @@ const MethodOption kMethodOptions[] = {
 };
 
 // Options of one mode only: the single file (--output-dir) or the batch (--output).
-const std::vector<std::string> kSingleOnly = {"output-dir", "truth-dir", "all-planes", "no-previews"};
+const std::vector<std::string> kSingleOnly = {"output-dir", "truth-dir", "all-planes", "no-previews",
+                                              "confidence", "gain-db",   "full-well",  "read-noise"};
+// Options of --confidence only.
+const std::vector<std::string> kConfidenceOnly = {"gain-db", "full-well", "read-noise"};
 const std::vector<std::string> kBatchOnly = {"overwrite", "max-frames", "progress-every", "compression", "planes"};
 
 } // namespace
@@ -118,6 +137,13 @@ int demosaic_command(Args args) {
               std::to_string(polar::kDefaultMaxImagePixels));
   p.add_value("truth-dir", "DIR", "also print accuracy against truth_s0/aolp/dolp.tiff in DIR (polar-synth output)");
   p.add_flag("all-planes", "also write s0.tiff, s1.tiff and s2.tiff");
+  p.add_flag("confidence",
+             "also write validity.png (per pixel: 0 valid, else bits 1 saturated, 2 dark, 4 unpolarised)\n"
+             "and aolp_sigma.tiff (the AoLP standard deviation, radians), with the IMX250MZR noise model\n"
+             "at --gain-db (docs/confidence.md); with --truth-dir also the sigma's coverage");
+  p.add_value("gain-db", "DB", "with --confidence: the analog gain the mosaic was captured at", "0");
+  p.add_value("full-well", "E", "with --confidence: electrons at full scale at 0 dB", "10500");
+  p.add_value("read-noise", "E", "with --confidence: read noise in electrons", "2.5");
   p.add_flag("no-previews", "skip the PNG previews");
   if (auto o = p.parse(args); o != OptionParser::Outcome::Ok)
     return p.finish(o);
@@ -221,6 +247,23 @@ int demosaic_command(Args args) {
     return fail(s.message());
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
+  for (const std::string &name : kConfidenceOnly)
+    if (p.has(name) && !p.has("confidence"))
+      return p.usage_error("--" + name + " is used only with --confidence");
+  if (p.has("confidence")) {
+    polar::ConfidenceSettings confidence;
+    const auto gain_db = p.real("gain-db", 0.0, 48.0, error);
+    const auto full_well = p.real("full-well", 1.0, 1e12, error);
+    const auto read_noise = p.real("read-noise", 0.0, 1e6, error);
+    if (!gain_db || !full_well || !read_noise)
+      return p.usage_error(error);
+    confidence.sensor = {*full_well, *read_noise};
+    const polar::ConfidenceInputs in{&*mosaic, *gain_db, file_options.bits ? file_options.bits : 12};
+    if (auto s = polar::compute_confidence(in, confidence, polar::confidence_calibration(settings.method), planes);
+        !s.ok())
+      return fail(s.message());
+  }
+
   const std::string dir = *p.value("output-dir");
   std::filesystem::create_directories(dir, ec);
   if (ec)
@@ -237,6 +280,16 @@ int demosaic_command(Args args) {
     if (!bytes.ok())
       return fail("could not write '" + dir + "/" + name + "': " + bytes.message());
     if (auto s = staged.add(name, *bytes); !s.ok())
+      return fail(s.message());
+  }
+  if (p.has("confidence")) {
+    auto sigma = polar::encode_float_tiff(planes.aolp_sigma);
+    auto validity = polar::encode_u8_png(planes.validity);
+    if (!sigma.ok() || !validity.ok())
+      return fail("could not write the confidence planes: " + (sigma.ok() ? validity.message() : sigma.message()));
+    if (auto s = staged.add("aolp_sigma.tiff", *sigma); !s.ok())
+      return fail(s.message());
+    if (auto s = staged.add("validity.png", *validity); !s.ok())
       return fail(s.message());
   }
   if (!p.has("no-previews")) {

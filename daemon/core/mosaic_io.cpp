@@ -152,6 +152,19 @@ Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane) {
   return bytes;
 }
 
+Result<std::vector<std::uint8_t>> encode_u8_png(const ImageU8 &plane) {
+  const cv::Mat m(plane.height(), plane.width(), CV_8UC1, const_cast<std::uint8_t *>(plane.data()));
+  std::vector<std::uint8_t> bytes;
+  try {
+    if (!cv::imencode(".png", m, bytes))
+      return Status::error("OpenCV could not encode a " + std::to_string(plane.width()) + "x" +
+                           std::to_string(plane.height()) + " 8-bit PNG");
+  } catch (const cv::Exception &e) {
+    return Status::error(std::string("OpenCV could not encode an 8-bit PNG: ") + e.what());
+  }
+  return bytes;
+}
+
 // Encoded in memory and written by write_file_atomically, whose every write is checked:
 // imwrite's TIFF writer does not report a failed final flush (TIFFClose returns nothing).
 Status write_float_tiff(const std::string &path, const ImageF &plane) {

@@ -37,6 +37,9 @@ Result<ImageF> decode_mosaic(std::span<const std::uint8_t> bytes, const std::str
 
 // A plane as the bytes of a 32-bit float single-channel TIFF.
 Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane);
+// An 8-bit plane (a bitmask such as the validity plane) as the bytes of a grayscale PNG,
+// values unscaled.
+Result<std::vector<std::uint8_t>> encode_u8_png(const ImageU8 &plane);
 // Writes a plane as a 32-bit float single-channel TIFF, to a temporary name renamed into
 // place (core/staged_files.h): a failed write leaves no file at `path`.
 Status write_float_tiff(const std::string &path, const ImageF &plane);

@@ -89,6 +89,37 @@ TEST_F(PolarctlDemosaic, TruthDirPrintsAccuracy) {
   EXPECT_FALSE(fs::exists(dir_ / "acc/intensity.png"));
 }
 
+TEST_F(PolarctlDemosaic, ConfidenceWritesTheValidityAndSigmaPlanesAndTheirCoverage) {
+  // A noisy 16-bit capture at 12 dB (a quarter of the electrons per full scale).
+  const fs::path scene = dir_ / "noisy";
+  auto synth = run_command({binary("scene/polar-synth"), "--scene", "spheres", "--seed", "5", "--width", "320",
+                            "--height", "256", "--bits", "16", "--scale", "0.5", "--noise", "--full-well", "2636",
+                            "--output-dir", scene.string()});
+  ASSERT_EQ(synth.exit_code, 0) << synth.out;
+  const fs::path out = dir_ / "confidence";
+  auto r = run_command({binary("client/polarctl"), "demosaic", "--input", (scene / "mosaic.png").string(), "--bits",
+                        "16", "--method", "bilinear", "--output-dir", out.string(), "--no-previews", "--confidence",
+                        "--gain-db", "12", "--truth-dir", scene.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const cv::Mat validity = cv::imread((out / "validity.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(validity.empty());
+  EXPECT_EQ(validity.depth(), CV_8U);
+  EXPECT_EQ(validity.cols, 320);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(validity, &lo, &hi);
+  EXPECT_LE(hi, 7.0) << "only the three bits";
+  EXPECT_GT(cv::countNonZero(validity == 0), 320 * 256 / 2) << "most of a lit scene is valid";
+  auto sigma = read_float_tiff((out / "aolp_sigma.tiff").string());
+  ASSERT_TRUE(sigma.ok()) << sigma.message();
+  for (float v : sigma->span())
+    ASSERT_TRUE(v > 0.0f && v <= 0.907f) << v;
+  // The calibrated sigma's coverage on this capture, printed from the truth.
+  const auto at = r.out.find("true AoLP within +-1 aolp_sigma at ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const double percent = std::stod(r.out.substr(at + std::string("true AoLP within +-1 aolp_sigma at ").size()));
+  EXPECT_NEAR(percent, 68.3, 10.0) << r.out;
+}
+
 TEST_F(PolarctlDemosaic, UsageErrorsExitTwoAndNameTheProblem) {
   const std::string input = (dir_ / "scene/mosaic.png").string();
   struct Case {
@@ -101,6 +132,8 @@ TEST_F(PolarctlDemosaic, UsageErrorsExitTwoAndNameTheProblem) {
       {{"demosaic", "--input", input, "--output-dir", "/tmp/x", "--phase", "12,3"}, "mosaic phase '12,3'"},
       {{"demosaic", "--input", input, "--output-dir", "/tmp/x", "--bits", "40"}, "--bits '40'"},
       {{"demosaic", "--input", input, "--output-dir"}, "needs a value"},
+      {{"demosaic", "--input", input, "--output-dir", "/tmp/x", "--gain-db", "6"}, "--gain-db is used only with --confidence"},
+      {{"demosaic", "--input", input, "--output-dir", "/tmp/x", "--confidence", "--gain-db", "60"}, "--gain-db"},
       {{"frobnicate"}, "unknown command 'frobnicate'"},
   };
   for (const auto &c : cases) {
