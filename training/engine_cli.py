@@ -68,9 +68,14 @@ def methods():
 
 
 def demosaic_file(input_path, out_dir, method, model=None, phase=(0, 0), threads=1, all_planes=False,
-                  precision=None):
+                  precision=None, confidence=None):
+    """The planes polarctl writes for one mosaic file, by name. With `confidence` = (full
+    well, read noise) in electrons, also "validity" (uint8 bits) and "aolp_sigma" (radians)
+    from that noise model (docs/confidence.md)."""
     args = ["demosaic", "--input", input_path, "--output-dir", out_dir, "--method", method,
             "--phase", phase_text(phase), "--no-previews"]
+    if confidence is not None:
+        args += ["--confidence", "--full-well", repr(float(confidence[0])), "--read-noise", repr(float(confidence[1]))]
     if method == "pfadn":
         args += ["--threads", threads]
         if model is not None:
@@ -81,7 +86,14 @@ def demosaic_file(input_path, out_dir, method, model=None, phase=(0, 0), threads
         args.append("--all-planes")
     run(args)
     names = ["intensity", "aolp", "dolp"] + (["s0", "s1", "s2"] if all_planes else [])
-    return {n: read_float_tiff(Path(out_dir) / (n + ".tiff")) for n in names}
+    planes = {n: read_float_tiff(Path(out_dir) / (n + ".tiff")) for n in names}
+    if confidence is not None:
+        planes["aolp_sigma"] = read_float_tiff(Path(out_dir) / "aolp_sigma.tiff")
+        validity = cv2.imread(str(Path(out_dir) / "validity.png"), cv2.IMREAD_UNCHANGED)
+        if validity is None or validity.dtype != np.uint8:
+            raise EngineError("polarctl wrote no 8-bit validity.png in %s" % out_dir)
+        planes["validity"] = validity
+    return planes
 
 
 def demosaic(mosaic, method, model=None, phase=(0, 0), threads=1, all_planes=False):

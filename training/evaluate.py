@@ -18,7 +18,7 @@ import numpy as np
 from . import engine_cli, metrics, model_file, sources, synthetic
 
 EVAL_SEED = 0x5E7
-SET_VERSION = 2
+SET_VERSION = 3
 # A well-exposed camera: the brightest polariser pixel of an image at 40-100% of full scale.
 EVAL_PEAK_RANGE = (0.4, 1.0)
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -56,40 +56,56 @@ def make_eval_set(directory, count=32, size=(256, 256), seed=0):
         engine_cli.write_float_tiff(sub / "truth_aolp.tiff", s.aolp)
         engine_cli.write_float_tiff(sub / "truth_dolp.tiff", s.dolp)
         (sub / "meta.json").write_text(json.dumps({"source": s.source, "bits": 0, "quantised_to_bits": s.bits,
-                                                   "phase": "0,0"}) + "\n")
-        images.append({"dir": sub.name, "source": s.source, "bits": s.bits})
+                                                   "phase": "0,0", "full_well_electrons": s.full_well,
+                                                   "read_noise_electrons": s.read_noise}) + "\n")
+        images.append({"dir": sub.name, "source": s.source, "bits": s.bits, "full_well": s.full_well,
+                       "read_noise": s.read_noise})
     index["images"] = images
     (d / "index.json").write_text(json.dumps(index, indent=1) + "\n")
     return index
 
 
+# A noiseless image's sigma: the noise model with (practically) no shot or read noise.
+NOISELESS = (1e12, 0.0)
+
+
 def evaluate_method(set_dir, index, method, model=None, threads=1, precision="fp32"):
     """Per-image metrics.Quality of one method (and model, in one precision of the PFADN
-    layers) over the set, and per image the least-squares S0 gain with the S0 PSNR after it
-    ([(gain, psnr_db)])."""
-    out, gains = [], []
+    layers) over the set; per image the least-squares S0 gain with the S0 PSNR after it
+    ([(gain, psnr_db)]); and per image the confidence planes' (valid pixels, of which within
+    +-1 sigma) with the pixel count (metrics.sigma_coverage), their noise model being the
+    image's own (the full well and read noise drawn)."""
+    out, gains, coverage = [], [], []  # coverage: (pixels, valid, within) per image
     with tempfile.TemporaryDirectory(prefix="polar-eval-") as tmp:
         for img in index["images"]:
             sub = Path(set_dir) / img["dir"]
+            noise = (img["full_well"], img["read_noise"]) if img.get("full_well") else NOISELESS
             planes = engine_cli.demosaic_file(sub / "mosaic.tiff", Path(tmp) / img["dir"], method, model,
-                                              threads=threads, precision=None if precision == "fp32" else precision)
+                                              threads=threads, precision=None if precision == "fp32" else precision,
+                                              confidence=noise)
             truth = {k: engine_cli.read_float_tiff(sub / ("truth_%s.tiff" % k)) for k in ("s0", "aolp", "dolp")}
             out.append(metrics.measure(planes["intensity"], planes["aolp"], planes["dolp"],
                                        truth["s0"], truth["aolp"], truth["dolp"]))
             g = metrics.s0_gain(planes["intensity"], truth["s0"])
             gains.append((g, metrics.s0_psnr_db(g * planes["intensity"], truth["s0"])))
-    return out, gains
+            coverage.append(metrics.sigma_coverage(planes["aolp"], planes["aolp_sigma"], planes["validity"],
+                                                   truth["aolp"]))
+    return out, gains, coverage
 
 
 def summarise(measured):
-    qs, gains = measured
+    qs, gains, coverage = measured
     def ms(values):
         v = np.asarray(values, np.float64)
         return float(v.mean()), float(v.std())
     return {"s0_psnr_db": ms([q.s0_psnr_db for q in qs]), "s0_mae_x1e3": ms([1e3 * q.s0_mae for q in qs]),
             "aolp_mae_deg_masked": ms([q.aolp_mae_deg_masked for q in qs]),
             "aolp_mae_deg": ms([q.aolp_mae_deg for q in qs]), "images": len(qs),
-            "s0_gain": ms([g for g, _ in gains]), "s0_psnr_db_gain_removed": ms([p for _, p in gains])}
+            "s0_gain": ms([g for g, _ in gains]), "s0_psnr_db_gain_removed": ms([p for _, p in gains]),
+            "dolp_mae": ms([q.dolp_mae for q in qs]),
+            # Pooled over the set's valid pixels, as a fraction; and the valid share of all pixels.
+            "sigma_coverage": sum(c[2] for c in coverage) / max(sum(c[1] for c in coverage), 1),
+            "valid_fraction": sum(c[1] for c in coverage) / max(sum(c[0] for c in coverage), 1)}
 
 
 def import_keras_models(keras_dir, work_dir):
@@ -201,12 +217,22 @@ def render(rows, index, set_dir, provenance, command, precisions=("fp32",)):
         "border is ignored (the definitions of daemon/core/quality_metrics.cpp). Every method runs through",
         "`polarctl demosaic`, i.e. the product's own code.",
         "",
-        "| Method | S0 PSNR (dB) | S0 MAE x10^3 | AoLP MAE (°), DoLP >= 0.05 | AoLP MAE (°), all |",
-        "|---:|:---:|:---:|:---:|:---:|",
+        "",
+        "The last two columns are polard's per-pixel confidence (docs/confidence.md), computed with each",
+        "image's own noise model (the full well and read noise it was drawn with, as polard would use the",
+        "camera's gain): the share of pixels the validity plane marks valid, and the share of those whose",
+        "true AoLP lies within ±1 aolp_sigma (68.3% for a calibrated sigma), pooled over the set. The",
+        "sigma's gains were fitted on rendered scenes (`polar-confidence-bench --fit`), never on this set.",
+        "",
+        "| Method | S0 PSNR (dB) | S0 MAE x10^3 | AoLP MAE (°), DoLP >= 0.05 | AoLP MAE (°), all | DoLP MAE x10^3 "
+        "| Valid pixels | AoLP within ±1σ |",
+        "|---:|:---:|:---:|:---:|:---:|:---:|:---:|:---:|",
     ]
     for label, s in rows:
-        lines.append("| %s | %s | %s | %s | %s |" % (label, _fmt(s["s0_psnr_db"], 2), _fmt(s["s0_mae_x1e3"], 2),
-                                                      _fmt(s["aolp_mae_deg_masked"], 2), _fmt(s["aolp_mae_deg"], 2)))
+        lines.append("| %s | %s | %s | %s | %s | %s | %.1f%% | %.1f%% |" % (
+            label, _fmt(s["s0_psnr_db"], 2), _fmt(s["s0_mae_x1e3"], 2), _fmt(s["aolp_mae_deg_masked"], 2),
+            _fmt(s["aolp_mae_deg"], 2), _fmt((1e3 * s["dolp_mae"][0], 1e3 * s["dolp_mae"][1]), 1),
+            100 * s["valid_fraction"], 100 * s["sigma_coverage"]))
     lines += ["", "## The set", "",
               "%d held-out synthetic images of %dx%d pixels (training/synthetic.py, seed stream `held_out`, "
               "set seed %d, set version %d): %s; mosaics quantised as %s. Photos (held out from training by "

@@ -56,3 +56,14 @@ def s0_psnr_db(s0, true_s0, border=BORDER):
     e = np.asarray(s0, np.float64)[sl] - np.asarray(true_s0, np.float64)[sl]
     mse = float((e * e).mean())
     return 10 * np.log10(S0_PEAK ** 2 / mse) if mse > 0 else float("inf")
+
+
+def sigma_coverage(aolp, aolp_sigma, validity, true_aolp, border=BORDER):
+    """(pixels, valid pixels, valid pixels within +-1 sigma) of the confidence planes
+    (docs/confidence.md): valid pixels have validity 0; within, the true AoLP lies within
+    aolp_sigma of the estimate (68.3% of the valid ones for a calibrated sigma)."""
+    sl = (slice(border, -border or None), slice(border, -border or None))
+    valid = np.asarray(validity)[sl] == 0
+    d = aolp_difference(np.asarray(aolp)[sl], np.asarray(true_aolp)[sl])
+    within = d <= np.asarray(aolp_sigma, np.float64)[sl]
+    return int(valid.size), int(valid.sum()), int((within & valid).sum())

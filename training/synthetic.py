@@ -30,6 +30,8 @@ class Sample:
     dolp: np.ndarray
     source: str         # where the intensity came from
     bits: int           # 8, 12, or 0 (not quantised)
+    full_well: float = 0.0   # electrons at full scale of the noise drawn; 0: noiseless
+    read_noise: float = 0.0  # read noise drawn, electrons
 
 
 def filter_angles(shape, phase=(0, 0)):
@@ -58,11 +60,16 @@ def wrap_aolp(a):
 
 def add_noise_and_quantise(rng, mosaic, noise=True, bits=None):
     """Shot noise (Gaussian approximation, full well 1.5k-20k e-) and read noise (1-5 e-),
-    then clipping to [0, 1] and quantisation to 8 or 12 bits (or none: bits 0)."""
+    then clipping to [0, 1] and quantisation to 8 or 12 bits (or none: bits 0). Returns
+    (mosaic, bits, (full well, read noise) in electrons or None when noiseless): the noise
+    model polard's AoLP sigma needs (docs/confidence.md)."""
     m = mosaic
+    drawn = None
     if noise:
         full_well = float(np.exp(rng.uniform(np.log(1500), np.log(20000))))
-        read = rng.uniform(1, 5) / full_well
+        read_electrons = float(rng.uniform(1, 5))
+        read = read_electrons / full_well
+        drawn = (full_well, read_electrons)
         m = m + np.sqrt(np.maximum(m, 0) / full_well + read * read) * rng.standard_normal(m.shape).astype(np.float32)
     m = np.clip(m, 0, 1)
     if bits is None:
@@ -70,7 +77,7 @@ def add_noise_and_quantise(rng, mosaic, noise=True, bits=None):
     if bits:
         levels = float((1 << bits) - 1)
         m = np.round(m * levels) / levels
-    return m.astype(np.float32), bits
+    return m.astype(np.float32), bits, drawn
 
 
 def _region_values(rng, labels, low, high):
@@ -154,8 +161,9 @@ def make_sample(split, seed, index, size=(128, 128), phase=(0, 0), photos=None, 
     clean = mosaic_from_stokes(s0, aolp, dolp, phase)
     if noise is None:
         noise = rng.uniform() < 0.85
-    mosaic, bits = add_noise_and_quantise(rng, clean, noise=noise, bits=bits)
-    return Sample(mosaic, s0, aolp, dolp, source, bits)
+    mosaic, bits, drawn = add_noise_and_quantise(rng, clean, noise=noise, bits=bits)
+    full_well, read_noise = drawn or (0.0, 0.0)
+    return Sample(mosaic, s0, aolp, dolp, source, bits, full_well, read_noise)
 
 
 def make_batch(split, seed, start, count, size=(128, 128), photos=None):

@@ -13,21 +13,23 @@ from training import engine_cli, evaluate, sources
 
 REPO = Path(__file__).resolve().parents[2]
 ACCURACY_DOC = REPO / "docs" / "accuracy.md"
-# Half a unit of the document's last digit, and a little for float summation order.
-TOLERANCE = 0.0051
 ROW = re.compile(r"^\| (?P<label>[^|]+?) \| (?P<cells>.+) \|$")
-MEAN_COLUMNS = ("s0_psnr_db", "s0_mae_x1e3", "aolp_mae_deg_masked", "aolp_mae_deg")
+# The table's columns: the summary's key, the factor the document shows it with, and half a
+# unit of the document's last digit (with a little for float summation order).
+COLUMNS = (("s0_psnr_db", 1, 0.0051), ("s0_mae_x1e3", 1, 0.0051), ("aolp_mae_deg_masked", 1, 0.0051),
+           ("aolp_mae_deg", 1, 0.0051), ("dolp_mae", 1e3, 0.051), ("valid_fraction", 100, 0.051),
+           ("sigma_coverage", 100, 0.051))
 
 
 def documented_rows(text):
-    """{label: (means of the four columns)} of the table in docs/accuracy.md."""
+    """{label: (the mean or the percentage of each column)} of the table in docs/accuracy.md."""
     rows = {}
     for line in text.splitlines():
         m = ROW.match(line)
         if not m or " ± " not in line:
             continue
         cells = [c.strip() for c in m.group("cells").split("|")]
-        rows[m.group("label")] = tuple(float(c.split(" ± ")[0]) for c in cells)
+        rows[m.group("label")] = tuple(float(c.split(" ± ")[0].rstrip("%")) for c in cells)
     return rows
 
 
@@ -76,11 +78,13 @@ class DefaultModel(unittest.TestCase):
         documented = documented_rows(text)
         for label, measured in self.rows:
             self.assertIn(label, documented, "docs/accuracy.md has no row for %r: regenerate it" % label)
-            for column, doc_value in zip(MEAN_COLUMNS, documented[label]):
-                self.assertAlmostEqual(measured[column][0], doc_value, delta=TOLERANCE,
+            self.assertEqual(len(documented[label]), len(COLUMNS), "docs/accuracy.md's %r: regenerate it" % label)
+            for (column, factor, tolerance), doc_value in zip(COLUMNS, documented[label]):
+                value = measured[column]
+                value = factor * (value[0] if isinstance(value, tuple) else value)
+                self.assertAlmostEqual(value, doc_value, delta=tolerance,
                                        msg="%s, %s: measured %.4f, docs/accuracy.md says %.2f: regenerate it "
-                                           "(its first lines give the command)"
-                                           % (label, column, measured[column][0], doc_value))
+                                           "(its first lines give the command)" % (label, column, value, doc_value))
 
 
 if __name__ == "__main__":

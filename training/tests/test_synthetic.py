@@ -39,7 +39,8 @@ class Mosaicking(unittest.TestCase):
         rng = np.random.default_rng(0)
         m = rng.uniform(-0.1, 1.1, (32, 32)).astype(np.float32)
         for bits in (8, 12):
-            q, b = synthetic.add_noise_and_quantise(rng, m, noise=False, bits=bits)
+            q, b, drawn = synthetic.add_noise_and_quantise(rng, m, noise=False, bits=bits)
+            self.assertIsNone(drawn)
             levels = q * ((1 << bits) - 1)
             np.testing.assert_allclose(levels, np.round(levels), atol=1e-3)
             self.assertEqual(b, bits)
@@ -49,11 +50,11 @@ class Mosaicking(unittest.TestCase):
     def test_noise_follows_shot_and_read_model(self):
         rng = np.random.default_rng(1)
         flat = np.full((256, 256), 0.5, np.float32)
-        noisy, _ = synthetic.add_noise_and_quantise(rng, flat, noise=True, bits=0)
+        noisy, _, (full_well, read) = synthetic.add_noise_and_quantise(rng, flat, noise=True, bits=0)
         sigma = float((noisy - flat).std())
-        # full well 1.5k..20k e-: sigma of a half-scale pixel between sqrt(0.5/20000) and sqrt(0.5/1500) (+ read)
-        self.assertGreater(sigma, np.sqrt(0.5 / 20000) * 0.9)
-        self.assertLess(sigma, np.sqrt(0.5 / 1500 + (5 / 1500) ** 2) * 1.1)
+        self.assertTrue(1500 <= full_well <= 20000 and 1 <= read <= 5, (full_well, read))
+        # The spread is the drawn model's: sqrt(v / E + (r / E)^2) for v = 0.5.
+        self.assertAlmostEqual(sigma, np.sqrt(0.5 / full_well + (read / full_well) ** 2), delta=0.02 * sigma)
 
 
 class Samples(unittest.TestCase):
