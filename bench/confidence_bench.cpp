@@ -11,6 +11,7 @@
 // confidence_planes.cpp. The fit's seeds (default 1..3) and the check's (default 101..103,
 // what the unit test uses) differ; neither is the evaluation set.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -262,6 +263,32 @@ int main(int argc, char **argv) {
                 100 * c.within1, 100 * c.within2, c.median_error * 180 / std::numbers::pi,
                 c.median_sigma * 180 / std::numbers::pi, calibration.noise_gain, calibration.structure_gain,
                 do_fit ? " (fitted)" : " (shipped)");
+  }
+  // What the planes cost polard per frame: one full-resolution frame, one thread.
+  {
+    const auto full = render_captures(512, 1, 1).front();
+    polar::PolarPlanes planes;
+    polar::DemosaicSettings settings;
+    settings.threads = 1;
+    auto bilinear = polar::make_demosaicer(settings, kernels, nullptr);
+    polar::ImageF mosaic(2448, 2048);
+    for (int y = 0; y < 2048; ++y)
+      for (int x = 0; x < 2448; ++x)
+        mosaic.at(x, y) = full.mosaic.at(x % 512, y % 512);
+    if (!bilinear || !(*bilinear)->run(mosaic, polar::MosaicPhase{}, planes)) {
+      std::fprintf(stderr, "the timing frame did not demosaic\n");
+      return 1;
+    }
+    std::vector<double> ms;
+    for (int run = 0; run < 5; ++run) {
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!polar::compute_confidence({&mosaic, 0.0, 12}, {}, polar::confidence_calibration("bilinear"), planes))
+        return 1;
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(ms.begin(), ms.end());
+    std::printf("\ncompute_confidence (validity + sigma), 2448x2048, one thread: %.1f ms (median of 5, min %.1f)\n",
+                ms[2], ms[0]);
   }
   return failures ? 1 : 0;
 }

@@ -32,6 +32,11 @@ polar::Result<polar::views::EncodedFiles> snapshot_reply_files(const polar::v1::
       images.raw_codes = std::move(codes);
       continue;
     }
+    if (d.kind() == polar::v1::PLANE_KIND_VALIDITY && d.dtype() == polar::v1::PLANE_DTYPE_U8) {
+      images.planes.validity.resize(w, h);
+      std::memcpy(images.planes.validity.data(), part.data(), part.size());
+      continue;
+    }
     if (d.dtype() != polar::v1::PLANE_DTYPE_F32)
       continue;
     polar::ImageF *plane = nullptr;
@@ -41,6 +46,7 @@ polar::Result<polar::views::EncodedFiles> snapshot_reply_files(const polar::v1::
     case polar::v1::PLANE_KIND_DOLP: plane = &images.planes.dolp; break;
     case polar::v1::PLANE_KIND_S1: plane = &images.planes.s1; break;
     case polar::v1::PLANE_KIND_S2: plane = &images.planes.s2; break;
+    case polar::v1::PLANE_KIND_AOLP_SIGMA: plane = &images.planes.aolp_sigma; break;
     default: break;
     }
     if (!plane)

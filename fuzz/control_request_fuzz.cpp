@@ -12,6 +12,7 @@
 
 #include <google/protobuf/stubs/logging.h>
 
+#include "config/daemon_config.h"
 #include "control/request_checks.h"
 
 namespace {
@@ -41,12 +42,12 @@ void check_accepted(const v1::Request &r) {
     break;
   case v1::Request::kSnapshot:
     require(r.snapshot().timeout_ms() <= std::uint64_t(kLimits.max_timeout.count()));
-    require(std::size_t(r.snapshot().planes_size()) <= 6);
+    require(std::size_t(r.snapshot().planes_size()) <= known_plane_names().size()); // each kind at most once
     break;
   case v1::Request::kTrigger:
     // When it fires (at_host_ns) is the handler's to judge against its clock, not the checks'.
     require(r.trigger().timeout_ms() <= std::uint64_t(kLimits.max_timeout.count()));
-    require(std::size_t(r.trigger().planes_size()) <= 6);
+    require(std::size_t(r.trigger().planes_size()) <= known_plane_names().size());
     require(!(r.trigger().header_only() && r.trigger().planes_size() > 0));
     break;
   case v1::Request::kStartRecording: {

@@ -108,6 +108,9 @@ write("daemon_config_fuzz", "near-misses", "# comment\n[camera]\nserial = 1\nfra
 write("daemon_config_fuzz", "http", "[camera]\nserial = W\n[http]\nendpoint = [::1]:8080\ntls_certificate = /c.pem\n"
       "tls_key = /k.pem\ntoken_file = /t\nmax_viewers = 4\nview_fps = 0.5\nview_downscale = 2\njpeg_quality = 10\n"
       "stall_timeout_s = 300\n")
+write("daemon_config_fuzz", "confidence", "[camera]\nserial = C\n[publish]\nplanes = intensity,aolp,validity,aolp_sigma\n"
+      "[confidence]\nfull_well_electrons = 2636\nread_noise_electrons = 3\nsaturation = 0.98\ns0_floor = 0.02\n"
+      "dolp_floor = 0.01\nunpolarised_sigmas = 3\n")
 write("daemon_config_fuzz", "bad-endpoint", "[camera]\nserial = x\n[publish]\nendpoint = tcp://nohost:abc\n[control]\nendpoint = tcp://999.1.1.1:5\n")
 
 # model_file_fuzz: a model of the right architecture with all-zero weights (the shapes of

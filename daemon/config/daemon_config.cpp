@@ -43,6 +43,8 @@ const std::map<std::string, std::set<std::string>> &schema() {
       {"log", {"level"}},
       {"security", {"server_secret_key", "authorized_keys", "allow_insecure_remote"}},
       {"record", {"directory", "queue_frames", "compression"}},
+      {"confidence",
+       {"full_well_electrons", "read_noise_electrons", "saturation", "s0_floor", "dolp_floor", "unpolarised_sigmas"}},
       {"http",
        {"endpoint", "tls_certificate", "tls_key", "token_file", "max_viewers", "view_fps", "view_downscale",
         "jpeg_quality", "stall_timeout_s"}},
@@ -398,12 +400,16 @@ std::optional<std::pair<std::string, std::string>> first_unprotected_endpoint(co
   return std::nullopt;
 }
 
+bool DaemonConfig::wants_plane(std::string_view name) const {
+  return std::find(publish.planes.begin(), publish.planes.end(), name) != publish.planes.end();
+}
+
 bool insecure_remote(const DaemonConfig &config) {
   return config.security.allow_insecure_remote && first_unprotected_endpoint(config).has_value();
 }
 
 const std::vector<std::string> &known_plane_names() {
-  static const std::vector<std::string> names = {"intensity", "aolp", "dolp", "s1", "s2", "raw"};
+  static const std::vector<std::string> names = {"intensity", "aolp", "dolp", "s1", "s2", "raw", "validity", "aolp_sigma"};
   return names;
 }
 
@@ -587,6 +593,16 @@ Result<DaemonConfig> parse_daemon_config(const std::string &text, const std::str
                 ": set both [security] server_secret_key (the server's .key_secret file) and "
                 "[security] authorized_keys (the client keys it accepts) to turn CURVE on, or neither");
 
+  // [confidence]: the noise model and thresholds of the validity and aolp_sigma planes
+  // (demosaic/confidence_planes.h), used when [publish] planes lists either.
+  auto &conf = c.confidence;
+  r.real("confidence", "full_well_electrons", conf.sensor.full_well_electrons, 1.0, 1e9);
+  r.real("confidence", "read_noise_electrons", conf.sensor.read_noise_electrons, 0.0, 1e6);
+  r.real("confidence", "saturation", conf.saturation, 0.001, 1.0);
+  r.real("confidence", "s0_floor", conf.s0_floor, 0.0, 2.0);
+  r.real("confidence", "dolp_floor", conf.dolp_floor, 0.0, 0.999);
+  r.real("confidence", "unpolarised_sigmas", conf.unpolarised_sigmas, 0.0, 10.0);
+
   // [record]: where polard's recorder may write (the directory's existence and permissions
   // are check_daemon_environment's), how far its writer may lag, and the default filter.
   auto &rec = c.record;
@@ -728,6 +744,13 @@ std::vector<ConfigEntry> config_entries(const DaemonConfig &c) {
   add("publish", "dtype", p.dtype == PlaneDtype::F32 ? "f32" : p.dtype == PlaneDtype::U16 ? "u16" : "u8");
   add("publish", "send_hwm", std::to_string(p.send_hwm));
   add("publish", "preview_downscale", std::to_string(p.preview_downscale));
+  const auto &conf = c.confidence;
+  add("confidence", "full_well_electrons", num(conf.sensor.full_well_electrons));
+  add("confidence", "read_noise_electrons", num(conf.sensor.read_noise_electrons));
+  add("confidence", "saturation", num(conf.saturation));
+  add("confidence", "s0_floor", num(conf.s0_floor));
+  add("confidence", "dolp_floor", num(conf.dolp_floor));
+  add("confidence", "unpolarised_sigmas", num(conf.unpolarised_sigmas));
   add("control", "endpoint", c.control.endpoint);
   add("control", "max_request_bytes", std::to_string(c.control.max_request_bytes));
   add("log", "level", c.log_level);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/status.h"
+#include "demosaic/confidence_planes.h"
 #include "demosaic/demosaic_settings.h"
 
 namespace polar {
@@ -141,7 +142,10 @@ struct DaemonConfig {
   SecurityConfig security;
   RecordConfig record;
   HttpConfig http;
+  ConfidenceSettings confidence; // [confidence]
   std::string log_level = "info";
+  // Whether [publish] planes asks for the validity or the aolp_sigma plane.
+  bool wants_plane(std::string_view name) const;
 };
 
 // Parses key-file text; `source` names it in error messages. Besides the keys' values, the

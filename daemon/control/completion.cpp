@@ -31,8 +31,10 @@ void fill_result(Outcome &o, SnapshotFrame frame, const std::vector<v1::PlaneKin
   for (auto kind : kinds) {
     auto plane = publish::encode_plane(frame.source, kind, kind == v1::PLANE_KIND_RAW ? PlaneDtype::U16 : PlaneDtype::F32);
     if (!plane) {
+      // A confidence plane the config does not compute is the asker's to fix, not a fault.
+      const bool confidence = kind == v1::PLANE_KIND_VALIDITY || kind == v1::PLANE_KIND_AOLP_SIGMA;
       auto *e = o.reply.mutable_error();
-      e->set_code(v1::ERROR_CODE_INTERNAL);
+      e->set_code(confidence ? v1::ERROR_CODE_FAILED_PRECONDITION : v1::ERROR_CODE_INTERNAL);
       e->set_message("snapshot: " + plane.message());
       return;
     }

@@ -34,10 +34,6 @@ constexpr int kRequestsPerIteration = 64;
 // What a reply other than a snapshot is assumed to cost when a request is admitted.
 constexpr std::size_t kStatusEstimateBytes = 4096;
 
-const std::vector<v1::PlaneKind> kDefaultSnapshotPlanes = {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY,
-                                                          v1::PLANE_KIND_AOLP, v1::PLANE_KIND_DOLP,
-                                                          v1::PLANE_KIND_S1,  v1::PLANE_KIND_S2};
-
 ControlError error(v1::ErrorCode code, std::string message, std::string field = {}) {
   return ControlError{code, std::move(message), std::move(field)};
 }
@@ -386,7 +382,7 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
     for (int k : r.planes())
       planes.push_back(v1::PlaneKind(k));
     if (planes.empty())
-      planes = kDefaultSnapshotPlanes;
+      planes = options.default_snapshot_planes;
     return start_async<SnapshotFrame>(std::move(envelope), id, true, now + timeout, std::move(planes),
                                       [this](Completion<SnapshotFrame> c) { handler.snapshot(std::move(c)); },
                                       timeout);
@@ -411,7 +407,7 @@ void ControlServer::Impl::dispatch(std::vector<zmq::message_t> envelope, const v
     for (int k : r.planes())
       planes.push_back(v1::PlaneKind(k));
     if (planes.empty() && !r.header_only())
-      planes = kDefaultSnapshotPlanes;
+      planes = options.default_snapshot_planes;
     return start_async<SnapshotFrame>(
         std::move(envelope), id, true, now + std::chrono::duration_cast<Clock::duration>(lead) + timeout,
         std::move(planes), [&](Completion<SnapshotFrame> c) { handler.trigger(r, std::move(c)); }, timeout, true);

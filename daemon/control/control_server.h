@@ -35,6 +35,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <zmq.hpp>
 
@@ -70,6 +71,11 @@ struct ControlServerOptions {
   std::size_t trim_after_bytes = std::size_t(16) << 20;
   // Unset: the NULL mechanism (anyone who can connect may make any request).
   std::optional<ControlSecurity> security;
+  // What a snapshot or trigger that names no planes gets: RAW (u16 codes), INTENSITY, AOLP,
+  // DOLP, S1, S2, and the confidence planes the daemon computes (demosaic/confidence_planes.h).
+  std::vector<v1::PlaneKind> default_snapshot_planes = {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY,
+                                                        v1::PLANE_KIND_AOLP, v1::PLANE_KIND_DOLP,
+                                                        v1::PLANE_KIND_S1,  v1::PLANE_KIND_S2};
 };
 
 struct ControlServerCounters {

@@ -139,7 +139,8 @@ std::optional<ControlError> check_frame_wait(const FrameRequest &r, const std::s
     const std::string field = request + ".planes[" + std::to_string(i) + "]";
     if (publish::plane_kind_name(v1::PlaneKind(kind)).empty())
       return bad_request(field + "=" + std::to_string(kind) +
-                             " is not a plane kind this daemon produces; accepted: RAW, INTENSITY, AOLP, DOLP, S1, S2",
+                             " is not a plane kind this daemon produces; accepted: RAW, INTENSITY, AOLP, DOLP, S1, S2, "
+                             "VALIDITY, AOLP_SIGMA",
                          field);
     if (std::find(seen.begin(), seen.end(), kind) != seen.end())
       return bad_request(field + ": plane " + v1::PlaneKind_Name(v1::PlaneKind(kind)) +

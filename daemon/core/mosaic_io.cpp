@@ -139,30 +139,31 @@ Result<ImageF> decode_mosaic(std::span<const std::uint8_t> bytes, const std::str
   return mosaic_from(m, origin, options);
 }
 
-Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane) {
-  const cv::Mat m(plane.height(), plane.width(), CV_32FC1, const_cast<float *>(plane.data()));
+namespace {
+
+// `m` as the bytes of an image file of `extension`; `what` names it in errors.
+Result<std::vector<std::uint8_t>> encode_image(const cv::Mat &m, const char *extension, const std::string &what) {
   std::vector<std::uint8_t> bytes;
   try {
-    if (!cv::imencode(".tiff", m, bytes))
-      return Status::error("OpenCV could not encode a " + std::to_string(plane.width()) + "x" +
-                           std::to_string(plane.height()) + " float TIFF");
+    if (!cv::imencode(extension, m, bytes))
+      return Status::error("OpenCV could not encode a " + std::to_string(m.cols) + "x" + std::to_string(m.rows) + " " +
+                           what);
   } catch (const cv::Exception &e) {
-    return Status::error(std::string("OpenCV could not encode a float TIFF: ") + e.what());
+    return Status::error("OpenCV could not encode a " + what + ": " + e.what());
   }
   return bytes;
 }
 
+} // namespace
+
+Result<std::vector<std::uint8_t>> encode_float_tiff(const ImageF &plane) {
+  return encode_image(cv::Mat(plane.height(), plane.width(), CV_32FC1, const_cast<float *>(plane.data())), ".tiff",
+                      "float TIFF");
+}
+
 Result<std::vector<std::uint8_t>> encode_u8_png(const ImageU8 &plane) {
-  const cv::Mat m(plane.height(), plane.width(), CV_8UC1, const_cast<std::uint8_t *>(plane.data()));
-  std::vector<std::uint8_t> bytes;
-  try {
-    if (!cv::imencode(".png", m, bytes))
-      return Status::error("OpenCV could not encode a " + std::to_string(plane.width()) + "x" +
-                           std::to_string(plane.height()) + " 8-bit PNG");
-  } catch (const cv::Exception &e) {
-    return Status::error(std::string("OpenCV could not encode an 8-bit PNG: ") + e.what());
-  }
-  return bytes;
+  return encode_image(cv::Mat(plane.height(), plane.width(), CV_8UC1, const_cast<std::uint8_t *>(plane.data())),
+                      ".png", "8-bit PNG");
 }
 
 // Encoded in memory and written by write_file_atomically, whose every write is checked:

@@ -6,6 +6,7 @@
 #include "camera/drop_counters.h"
 #include "core/log.h"
 #include "core/pixel_format.h"
+#include "demosaic/confidence_planes.h"
 #include "demosaic/demosaic_factory.h"
 
 namespace polar {
@@ -62,7 +63,9 @@ FramePipeline::FramePipeline(const DaemonConfig &config, camera::CameraSuperviso
                              publish::FramePublisher &publisher)
     : config_(config), camera_(camera), publisher_(publisher), overload_(config.queue.overload),
       max_in_flight_(queue_in_flight(config)), done_(std::size_t(max_in_flight_)),
-      recycler_(std::make_shared<Recycler>()) {
+      recycler_(std::make_shared<Recycler>()), want_validity_(config.wants_plane("validity")),
+      want_sigma_(config.wants_plane("aolp_sigma")),
+      confidence_calibration_(confidence_calibration(config.demosaic.method)) {
   recycler_->keep = std::size_t(max_in_flight_) + 2;
 }
 
@@ -183,9 +186,18 @@ void FramePipeline::process(std::shared_ptr<PipelineFrame> frame) {
   f.submitted = Clock::now();
   demosaicer_->submit(f.mosaic, f.raw.geometry.phase, f.planes, [this, frame = std::move(frame)](Status result) {
     frame->result = std::move(result);
+    if (frame->result.ok() && (want_validity_ || want_sigma_))
+      frame->result = add_confidence(*frame);
     record_processing(frame->submitted, frame->result.ok());
     done_.push(frame);
   });
+}
+
+// On the worker that finished the frame, so it counts in the frame's processing time.
+Status FramePipeline::add_confidence(PipelineFrame &frame) const {
+  const ConfidenceInputs in{&frame.mosaic, frame.raw.gain_db, frame.raw.geometry.format->bits};
+  return compute_confidence(in, config_.confidence, confidence_calibration_, frame.planes, want_validity_,
+                            want_sigma_);
 }
 
 void FramePipeline::record_processing(Clock::time_point submitted, bool ok) {

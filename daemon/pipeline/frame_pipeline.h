@@ -40,6 +40,7 @@
 #include "control/completion.h"
 #include "core/polar_planes.h"
 #include "core/thread_pool.h"
+#include "demosaic/confidence_planes.h"
 #include "demosaic/frame_demosaicer.h"
 #include "kernels/kernel_set.h"
 #include "pipeline/bounded_queue.h"
@@ -138,6 +139,7 @@ private:
   void map_device_time(PipelineFrame &frame); // the intake thread
   void release_slot();
   void record_processing(std::chrono::steady_clock::time_point submitted, bool ok);
+  Status add_confidence(PipelineFrame &frame) const; // the planes [publish] planes asks for
 
   DaemonConfig config_;
   camera::CameraSupervisor &camera_;
@@ -158,6 +160,9 @@ private:
 
   struct Recycler;
   std::shared_ptr<Recycler> recycler_;
+  // The confidence planes [publish] planes lists (demosaic/confidence_planes.h).
+  const bool want_validity_, want_sigma_;
+  const ConfidenceCalibration confidence_calibration_;
 
   std::mutex snapshot_mutex_;
   std::vector<control::Completion<control::SnapshotFrame>> snapshots_;

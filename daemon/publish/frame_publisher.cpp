@@ -88,8 +88,8 @@ Result<std::unique_ptr<FramePublisher>> FramePublisher::create(zmq::context_t &c
   pub->streams_.push_back(Stream{serial + "/polar", planes, 1});
   if (config.preview_downscale != 0) {
     Stream preview{serial + "/preview", {}, config.preview_downscale};
-    for (auto kind : planes)
-      if (kind != v1::PLANE_KIND_RAW)
+    for (auto kind : planes) // the box filter makes neither the mosaic nor the confidence planes
+      if (kind != v1::PLANE_KIND_RAW && kind != v1::PLANE_KIND_VALIDITY && kind != v1::PLANE_KIND_AOLP_SIGMA)
         preview.planes.push_back(kind);
     if (!preview.planes.empty())
       pub->streams_.push_back(std::move(preview));

@@ -22,7 +22,11 @@ struct KindName {
 constexpr KindName kKindNames[] = {
     {v1::PLANE_KIND_INTENSITY, "intensity"}, {v1::PLANE_KIND_AOLP, "aolp"}, {v1::PLANE_KIND_DOLP, "dolp"},
     {v1::PLANE_KIND_S1, "s1"},               {v1::PLANE_KIND_S2, "s2"},     {v1::PLANE_KIND_RAW, "raw"},
+    {v1::PLANE_KIND_VALIDITY, "validity"},   {v1::PLANE_KIND_AOLP_SIGMA, "aolp_sigma"},
 };
+
+// The AoLP sigma's cap (demosaic/confidence_planes.h): the top of its integer code range.
+constexpr double kAolpSigmaMax = std::numbers::pi / 3.4641016151377544; // pi / sqrt(12)
 
 std::string accepted_names() {
   std::string s;
@@ -84,6 +88,7 @@ const ImageF *plane_image(const PolarPlanes &p, v1::PlaneKind kind) {
   case v1::PLANE_KIND_DOLP: return &p.dolp;
   case v1::PLANE_KIND_S1: return &p.s1;
   case v1::PLANE_KIND_S2: return &p.s2;
+  case v1::PLANE_KIND_AOLP_SIGMA: return &p.aolp_sigma;
   default: return nullptr;
   }
 }
@@ -91,6 +96,26 @@ const ImageF *plane_image(const PolarPlanes &p, v1::PlaneKind kind) {
 bool same_size(const ImageF &a, const ImageF &b) { return a.width() == b.width() && a.height() == b.height(); }
 
 void release_owner(void * /*data*/, void *hint) { delete static_cast<std::shared_ptr<const void> *>(hint); }
+
+// The validity bits as they are (U8, scale 1, no copy), whatever the stream's dtype.
+Result<EncodedPlane> validity_plane(const PlaneSource &source) {
+  if (!source.planes || source.planes->validity.empty())
+    return Status::error("plane 'validity' requested but the frame's validity image is empty (it is computed only "
+                         "when [publish] planes lists validity)");
+  const ImageU8 &image = source.planes->validity;
+  EncodedPlane plane;
+  plane.descriptor.set_kind(v1::PLANE_KIND_VALIDITY);
+  plane.descriptor.set_dtype(v1::PLANE_DTYPE_U8);
+  plane.descriptor.set_width(std::uint32_t(image.width()));
+  plane.descriptor.set_height(std::uint32_t(image.height()));
+  plane.descriptor.set_scale(1.0);
+  plane.descriptor.set_offset(0.0);
+  plane.descriptor.set_byte_size(std::uint64_t(image.size()));
+  plane.data = image.data();
+  plane.bytes = image.bytes();
+  plane.owner = std::shared_ptr<const void>(source.planes, image.data());
+  return plane;
+}
 
 } // namespace
 
@@ -127,7 +152,7 @@ std::size_t dtype_bytes(PlaneDtype dtype) {
 }
 
 PlaneScale plane_scale(v1::PlaneKind kind, PlaneDtype dtype, int pixel_bits) {
-  if (dtype == PlaneDtype::F32)
+  if (dtype == PlaneDtype::F32 || kind == v1::PLANE_KIND_VALIDITY)
     return {1.0, 0.0};
   const bool u16 = dtype == PlaneDtype::U16;
   const double max_code = u16 ? 65535.0 : 255.0;
@@ -137,6 +162,7 @@ PlaneScale plane_scale(v1::PlaneKind kind, PlaneDtype dtype, int pixel_bits) {
   case v1::PLANE_KIND_DOLP: return {1.0 / max_code, 0.0};
   case v1::PLANE_KIND_S1:
   case v1::PLANE_KIND_S2: return {2.0 / max_code, -1.0};
+  case v1::PLANE_KIND_AOLP_SIGMA: return {kAolpSigmaMax / max_code, 0.0};
   case v1::PLANE_KIND_RAW:
     if (u16)
       return {1.0 / double((1u << std::clamp(pixel_bits, 1, 16)) - 1u), 0.0};
@@ -152,6 +178,9 @@ Result<EncodedPlane> encode_plane(const PlaneSource &source, v1::PlaneKind kind,
   if (source.pixel_bits < 1 || source.pixel_bits > 16)
     return Status::error("pixel_bits " + std::to_string(source.pixel_bits) + " is outside 1..16");
 
+  if (kind == v1::PLANE_KIND_VALIDITY)
+    return validity_plane(source);
+
   const ImageF *image = nullptr;
   std::shared_ptr<const void> frame_owner;
   if (kind == v1::PLANE_KIND_RAW) {
@@ -165,7 +194,10 @@ Result<EncodedPlane> encode_plane(const PlaneSource &source, v1::PlaneKind kind,
     return Status::error("plane '" + name + "' requested but the frame has no " +
                          (kind == v1::PLANE_KIND_RAW ? "raw mosaic" : "demosaiced planes"));
   if (image->empty())
-    return Status::error("plane '" + name + "' requested but the frame's " + name + " image is empty");
+    return Status::error("plane '" + name + "' requested but the frame's " + name + " image is empty" +
+                         (kind == v1::PLANE_KIND_AOLP_SIGMA ? " (it is computed only when [publish] planes lists "
+                                                              "aolp_sigma)"
+                                                            : ""));
 
   const PlaneScale s = plane_scale(kind, dtype, source.pixel_bits);
   v1::PlaneDescriptor desc;

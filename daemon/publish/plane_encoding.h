@@ -42,7 +42,8 @@ struct PlaneScale {
   double offset = 0;
 };
 
-// Config names (known_plane_names(): intensity, aolp, dolp, s1, s2, raw) <-> wire kinds.
+// Config names (known_plane_names(): intensity, aolp, dolp, s1, s2, raw, validity,
+// aolp_sigma) <-> wire kinds.
 Result<v1::PlaneKind> plane_kind_from_name(std::string_view name);
 std::string_view plane_kind_name(v1::PlaneKind kind); // "" for kinds we do not produce
 v1::PlaneDtype wire_dtype(PlaneDtype dtype);
@@ -53,7 +54,7 @@ std::size_t dtype_bytes(PlaneDtype dtype);
 PlaneScale plane_scale(v1::PlaneKind kind, PlaneDtype dtype, int pixel_bits);
 
 // Encodes one plane of `source` at full resolution. F32 is zero-copy; U16/U8 round to
-// nearest and clamp, AoLP wraps (period pi). Fails, naming the plane, if it is missing or
+// nearest and clamp, AoLP wraps (period pi); VALIDITY is always its U8 bits, zero-copy. Fails, naming the plane, if it is missing or
 // empty, the kind is unknown or pixel_bits is outside 1..16.
 Result<EncodedPlane> encode_plane(const PlaneSource &source, v1::PlaneKind kind, PlaneDtype dtype);
 

@@ -154,6 +154,10 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
     return Status::error(with_prefix("[security]", loaded.message()));
   publish::PublisherOptions publisher_options;
   control::ControlServerOptions control_options;
+  if (c.wants_plane("validity"))
+    control_options.default_snapshot_planes.push_back(v1::PLANE_KIND_VALIDITY);
+  if (c.wants_plane("aolp_sigma"))
+    control_options.default_snapshot_planes.push_back(v1::PLANE_KIND_AOLP_SIGMA);
   if (*loaded) {
     auto authenticator = security::ZapAuthenticator::start(d->context_, (*loaded)->keys);
     if (!authenticator.ok())

@@ -40,13 +40,20 @@ Result<EncodedFiles> snapshot_files(const SnapshotImages &images) {
                                     {"aolp.tiff", &p.aolp},
                                     {"dolp.tiff", &p.dolp},
                                     {"s1.tiff", &p.s1},
-                                    {"s2.tiff", &p.s2}}) {
+                                    {"s2.tiff", &p.s2},
+                                    {"aolp_sigma.tiff", &p.aolp_sigma}}) {
     if (plane->empty())
       continue;
     auto tiff = encode_float_tiff(*plane);
     if (!tiff.ok())
       return Status::error(std::string("could not encode ") + name + ": " + tiff.message());
     out.emplace_back(name, std::move(tiff).value());
+  }
+  if (!p.validity.empty()) {
+    auto png = encode_u8_png(p.validity);
+    if (!png.ok())
+      return Status::error("could not encode validity.png: " + png.message());
+    out.emplace_back("validity.png", std::move(png).value());
   }
   if (!p.s0.empty() && !p.aolp.empty() && !p.dolp.empty()) {
     auto previews = encode_previews(p);

@@ -1,9 +1,10 @@
 #pragma once
 // The files of one snapshot, as polarctl snapshot writes them to a directory and the web
 // view's /snapshot.zip holds them (README, "Snapshots"): raw.png (16-bit sensor codes),
-// intensity/aolp/dolp/s1/s2.tiff (32-bit float) for the planes present, the four preview
-// PNGs (views/preview_images.h) when s0, aolp and dolp are present, and metadata.json (the
-// frame header as JSON, .proto field names).
+// intensity/aolp/dolp/s1/s2/aolp_sigma.tiff (32-bit float) for the planes present,
+// validity.png (8-bit, the bits of docs/confidence.md) when present, the four preview PNGs
+// (views/preview_images.h) when s0, aolp and dolp are present, and metadata.json (the frame
+// header as JSON, .proto field names).
 #include <optional>
 
 #include "core/image.h"

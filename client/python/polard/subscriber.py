@@ -100,7 +100,8 @@ def plane_name(pb, kind):
 
 
 def decode_plane(pb, desc, part):
-    """One plane part -> float32 array (height, width) of physical values."""
+    """One plane part -> float32 array (height, width) of physical values (the VALIDITY plane:
+    its uint8 bits)."""
     dtypes = {pb.PLANE_DTYPE_F32: np.dtype("<f4"), pb.PLANE_DTYPE_U16: np.dtype("<u2"),
               pb.PLANE_DTYPE_U8: np.dtype("u1")}
     dtype = dtypes.get(desc.dtype)
@@ -113,6 +114,8 @@ def decode_plane(pb, desc, part):
     if desc.scale == 0:
         raise PolarWireError("plane descriptor with scale 0 (malformed)")
     stored = np.frombuffer(part, dtype=dtype).reshape(desc.height, desc.width)
+    if desc.kind == pb.PLANE_KIND_VALIDITY:
+        return stored.copy()  # the validity bits (docs/confidence.md) stay uint8
     if desc.dtype == pb.PLANE_DTYPE_F32 and desc.scale == 1 and desc.offset == 0:
         return stored.copy()  # own the memory: the ZeroMQ frame is released after the call
     return (stored * desc.scale + desc.offset).astype(np.float32)

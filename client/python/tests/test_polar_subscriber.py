@@ -196,6 +196,25 @@ class SubscriberTest(DaemonFixture):
         self.assertEqual(batch["mosaic"].shape, (2, 1, 32, 32))
 
 
+class ConfidenceSubscriberTest(DaemonFixture):
+    planes = "intensity,aolp,validity,aolp_sigma"
+    dtype = "u16"
+
+    def test_the_confidence_planes_arrive_as_bits_and_radians(self):
+        import numpy as np
+        import polar_subscriber
+        with polar_subscriber.Subscriber(self.publish, self.serial, timeout=15) as sub:
+            header, planes = next(iter(sub))
+            self.assertEqual(sorted(planes), ["aolp", "aolp_sigma", "intensity", "validity"])
+            # docs/confidence.md: the bits stay uint8 (always u8 on the wire); the sigma in radians.
+            self.assertEqual(planes["validity"].dtype, np.uint8)
+            self.assertLessEqual(int(planes["validity"].max()), 7)
+            self.assertGreater(int((planes["validity"] == 0).sum()), 0)
+            self.assertEqual(planes["aolp_sigma"].dtype, np.float32)
+            self.assertGreaterEqual(float(planes["aolp_sigma"].min()), 0.0)
+            self.assertLessEqual(float(planes["aolp_sigma"].max()), np.pi / np.sqrt(12) + 1e-4)
+
+
 class CurveDaemonTest(DaemonFixture):
     """polard with [security]: keys made by `polarctl keygen`, the subscriber and viewer with and without them."""
     planes = "intensity,aolp,dolp"

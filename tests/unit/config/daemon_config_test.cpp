@@ -115,8 +115,11 @@ TEST(DaemonConfig, BadFilesNameKeyValueAndAccepted) {
   const BadCase cases[] = {
       {"[camera]\n", "[camera] serial is required"},
       {"[camera]\nserial=A\nfoo=1\n", "unknown key 'foo' in [camera]; accepted keys:"},
-      {"[camera]\nserial=A\n[cmaera]\n", "unknown group [cmaera]; accepted groups: camera, control"},
+      {"[camera]\nserial=A\n[cmaera]\n", "unknown group [cmaera]; accepted groups: camera, confidence, control"},
       {"[camera]\nserial=A\nbuffers=1\n", "[camera] buffers = '1' is invalid: expected a decimal integer in [2, 256]"},
+      {"[camera]\nserial=A\n[confidence]\nsaturation=1.5\n", "[confidence] saturation = '1.5' is invalid"},
+      {"[camera]\nserial=A\n[confidence]\nfull_well_electrons=0\n", "[confidence] full_well_electrons = '0'"},
+      {"[camera]\nserial=A\n[publish]\nplanes=validity,sigma\n", "validity, aolp_sigma"},
       {"[camera]\nserial=A\nbuffers=eight\n", "buffers = 'eight'"},
       {"[camera]\nserial=A\nexposure_us=nan\n", "exposure_us = 'nan'"},
       {"[camera]\nserial=A\nwidth=1225\n", "an even number"},

@@ -59,6 +59,15 @@ std::shared_ptr<PolarPlanes> random_planes(int w, int h, unsigned seed) {
   std::mt19937 rng(seed);
   auto p = std::make_shared<PolarPlanes>();
   test::fill_physical_planes(*p, w, h, rng);
+  // The confidence planes: sigma over its range [0, pi/sqrt(12)], validity any of the bits.
+  std::uniform_real_distribution<float> sigma(0.0f, float(kPi / std::sqrt(12.0)));
+  std::uniform_int_distribution<int> bits(0, 7);
+  p->aolp_sigma.resize(w, h);
+  p->validity.resize(w, h);
+  for (float &v : p->aolp_sigma.span())
+    v = sigma(rng);
+  for (std::uint8_t &v : p->validity.span())
+    v = std::uint8_t(bits(rng));
   return p;
 }
 
@@ -76,25 +85,32 @@ const ImageF &source_image(const PlaneSource &s, v1::PlaneKind kind) {
   case v1::PLANE_KIND_DOLP: return s.planes->dolp;
   case v1::PLANE_KIND_S1: return s.planes->s1;
   case v1::PLANE_KIND_S2: return s.planes->s2;
+  case v1::PLANE_KIND_AOLP_SIGMA: return s.planes->aolp_sigma;
   default: return *s.raw;
   }
 }
 
+// The kinds held as float images (every kind but VALIDITY, whose bits have tests of their own).
 const v1::PlaneKind kAllKinds[] = {v1::PLANE_KIND_INTENSITY, v1::PLANE_KIND_AOLP, v1::PLANE_KIND_DOLP,
-                                   v1::PLANE_KIND_S1,        v1::PLANE_KIND_S2,   v1::PLANE_KIND_RAW};
+                                   v1::PLANE_KIND_S1,        v1::PLANE_KIND_S2,   v1::PLANE_KIND_RAW,
+                                   v1::PLANE_KIND_AOLP_SIGMA};
 
 TEST(PlaneEncoding, ConfigNamesMapToWireKindsAndBack) {
-  ASSERT_EQ(known_plane_names().size(), std::size(kAllKinds));
+  const v1::PlaneKind named[] = {v1::PLANE_KIND_INTENSITY, v1::PLANE_KIND_AOLP,     v1::PLANE_KIND_DOLP,
+                                 v1::PLANE_KIND_S1,        v1::PLANE_KIND_S2,       v1::PLANE_KIND_RAW,
+                                 v1::PLANE_KIND_VALIDITY,  v1::PLANE_KIND_AOLP_SIGMA};
+  ASSERT_EQ(known_plane_names().size(), std::size(named));
   for (std::size_t i = 0; i < known_plane_names().size(); ++i) {
     auto kind = plane_kind_from_name(known_plane_names()[i]);
     ASSERT_TRUE(kind.ok()) << kind.message();
-    EXPECT_EQ(*kind, kAllKinds[i]);
+    EXPECT_EQ(*kind, named[i]);
     EXPECT_EQ(plane_kind_name(*kind), known_plane_names()[i]);
   }
   auto bad = plane_kind_from_name("Intensity");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.message().find("'Intensity'"), std::string::npos) << bad.message();
-  EXPECT_NE(bad.message().find("intensity, aolp, dolp, s1, s2, raw"), std::string::npos) << bad.message();
+  EXPECT_NE(bad.message().find("intensity, aolp, dolp, s1, s2, raw, validity, aolp_sigma"), std::string::npos)
+      << bad.message();
   EXPECT_EQ(plane_kind_name(v1::PLANE_KIND_UNSPECIFIED), "");
 }
 
@@ -110,6 +126,8 @@ TEST(PlaneEncoding, ScaleTableIsTheReadmes) {
       {v1::PLANE_KIND_S1, 2 / 65535.0, -1, 2 / 255.0, -1},
       {v1::PLANE_KIND_S2, 2 / 65535.0, -1, 2 / 255.0, -1},
       {v1::PLANE_KIND_RAW, 1 / 4095.0, 0, 1 / 255.0, 0},
+      {v1::PLANE_KIND_VALIDITY, 1, 0, 1, 0},
+      {v1::PLANE_KIND_AOLP_SIGMA, kPi / std::sqrt(12.0) / 65535, 0, kPi / std::sqrt(12.0) / 255, 0},
   };
   for (const auto &r : rows) {
     SCOPED_TRACE(plane_kind_name(r.kind));
@@ -150,6 +168,38 @@ TEST(PlaneEncoding, F32PlanesPointIntoTheFrameAndShareIt) {
     EXPECT_EQ(d.scale(), 1.0);
     EXPECT_EQ(d.offset(), 0.0);
     EXPECT_EQ(d.byte_size(), 13u * 7u * 4u);
+  }
+}
+
+TEST(PlaneEncoding, ValidityIsItsOwnBitsInU8WhateverTheDtype) {
+  PlaneSource src{random_planes(9, 5, 4), nullptr, 12};
+  for (PlaneDtype dtype : {PlaneDtype::F32, PlaneDtype::U16, PlaneDtype::U8}) {
+    auto plane = encode_plane(src, v1::PLANE_KIND_VALIDITY, dtype);
+    ASSERT_TRUE(plane.ok()) << plane.message();
+    const auto &d = plane->descriptor;
+    EXPECT_EQ(d.kind(), v1::PLANE_KIND_VALIDITY);
+    EXPECT_EQ(d.dtype(), v1::PLANE_DTYPE_U8);
+    EXPECT_EQ(d.scale(), 1.0);
+    EXPECT_EQ(d.offset(), 0.0);
+    EXPECT_EQ(d.byte_size(), 45u);
+    EXPECT_EQ(plane->data, src.planes->validity.data()) << "no copy";
+    const auto values = decode(*plane);
+    for (std::size_t i = 0; i < values.size(); ++i)
+      ASSERT_EQ(values[i], double(src.planes->validity.data()[i])) << i;
+  }
+}
+
+TEST(PlaneEncoding, AConfidencePlaneTheFrameLacksNamesTheConfigKey) {
+  PlaneSource src{random_planes(4, 4, 3), nullptr, 12};
+  auto planes = std::make_shared<PolarPlanes>(*src.planes);
+  planes->validity = ImageU8();
+  planes->aolp_sigma = ImageF();
+  src.planes = planes;
+  for (auto kind : {v1::PLANE_KIND_VALIDITY, v1::PLANE_KIND_AOLP_SIGMA}) {
+    auto plane = encode_plane(src, kind, PlaneDtype::F32);
+    ASSERT_FALSE(plane.ok());
+    EXPECT_NE(plane.message().find("it is computed only when [publish] planes lists"), std::string::npos)
+        << plane.message();
   }
 }
 
