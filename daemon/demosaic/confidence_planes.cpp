@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <string>
 #include <vector>
 
@@ -23,9 +22,6 @@ constexpr MethodCalibration kCalibrations[] = {
     {"ic", {0.89, 0.53}},         {"pfadn", {0.42, 1.14}},
 };
 constexpr ConfidenceCalibration kUnknownMethod = {0.89, 1.14};
-
-// The standard deviation of an angle spread evenly over its period pi.
-constexpr float kUndefinedAolpSigma = float(std::numbers::pi / 3.4641016151377544); // pi / sqrt(12)
 
 bool same_size(const ImageF &a, const ImageF &b) { return a.width() == b.width() && a.height() == b.height(); }
 
@@ -72,7 +68,7 @@ float polarisation_sigma(float stokes_variance, float s0_gradient, const Confide
 }
 
 float aolp_sigma_of(float polarisation_sigma, float p) {
-  return p > 0.0f ? std::min(0.5f * polarisation_sigma / p, kUndefinedAolpSigma) : kUndefinedAolpSigma;
+  return p > 0.0f ? std::min(0.5f * polarisation_sigma / p, float(kAolpSigmaCap)) : float(kAolpSigmaCap);
 }
 
 float s0_gradient(const ImageF &s0, int x, int y) {

@@ -26,6 +26,9 @@
 
 namespace polar {
 
+// The AoLP sigma's largest value, pi / sqrt(12): the deviation of an undefined angle.
+inline constexpr double kAolpSigmaCap = 0.90689968211710892;
+
 // Bits of the validity plane; 0 means the pixel's AoLP and DoLP can be trusted.
 enum ValidityBit : std::uint8_t {
   kValiditySaturated = 1,   // a pixel of a 2x2 neighbourhood holding it (its 3x3 window) at saturation

@@ -8,6 +8,8 @@
 #include <numbers>
 #include <string>
 
+#include "demosaic/confidence_planes.h"
+
 namespace polar::publish {
 namespace {
 
@@ -24,9 +26,6 @@ constexpr KindName kKindNames[] = {
     {v1::PLANE_KIND_S1, "s1"},               {v1::PLANE_KIND_S2, "s2"},     {v1::PLANE_KIND_RAW, "raw"},
     {v1::PLANE_KIND_VALIDITY, "validity"},   {v1::PLANE_KIND_AOLP_SIGMA, "aolp_sigma"},
 };
-
-// The AoLP sigma's cap (demosaic/confidence_planes.h): the top of its integer code range.
-constexpr double kAolpSigmaMax = std::numbers::pi / 3.4641016151377544; // pi / sqrt(12)
 
 std::string accepted_names() {
   std::string s;
@@ -162,7 +161,7 @@ PlaneScale plane_scale(v1::PlaneKind kind, PlaneDtype dtype, int pixel_bits) {
   case v1::PLANE_KIND_DOLP: return {1.0 / max_code, 0.0};
   case v1::PLANE_KIND_S1:
   case v1::PLANE_KIND_S2: return {2.0 / max_code, -1.0};
-  case v1::PLANE_KIND_AOLP_SIGMA: return {kAolpSigmaMax / max_code, 0.0};
+  case v1::PLANE_KIND_AOLP_SIGMA: return {kAolpSigmaCap / max_code, 0.0}; // its range tops at the cap
   case v1::PLANE_KIND_RAW:
     if (u16)
       return {1.0 / double((1u << std::clamp(pixel_bits, 1, 16)) - 1u), 0.0};
