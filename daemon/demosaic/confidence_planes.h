@@ -45,21 +45,21 @@ struct SensorNoise {
 // [confidence] in the daemon's config; `polarctl demosaic` takes the same as options.
 struct ConfidenceSettings {
   SensorNoise sensor;
-  double saturation = 0.995;       // fraction of full scale at or above which a pixel is saturated, (0, 1]
+  double saturation = 0.995;       // fraction of full scale at or above which a pixel is saturated, [0.001, 1]
   double s0_floor = 0.01;          // S0 (in [0, 2]) below which a pixel is dark
-  double dolp_floor = 0.0;         // DoLP below which AoLP is undefined, whatever the noise, [0, 1)
+  double dolp_floor = 0.0;         // DoLP below which AoLP is undefined, whatever the noise, [0, 0.999]
   double unpolarised_sigmas = 2.0; // P below this many sigma_P is noise, [0, 10]
 };
 
 // What a method does to sigma_P (see the top of this file). Fitted on rendered scenes with
-// ground truth by bench/confidence (never on the evaluation set).
+// ground truth by bench/confidence_bench.cpp (never on the evaluation set).
 struct ConfidenceCalibration {
   double noise_gain = 1.0;
   double structure_gain = 0.0;
 };
 
 // The calibration of a method by name ("superpixel", "bilinear", "bicubic", "ic", "pfadn");
-// an unknown name gets the most conservative one of the table.
+// an unknown name gets each gain's largest value in the table (the widest sigma).
 ConfidenceCalibration confidence_calibration(std::string_view method);
 
 // The terms of the model above, shared by compute_confidence and the calibration bench.
@@ -71,7 +71,9 @@ struct NoiseTerms {
 // bits outside [1, 16].
 Result<NoiseTerms> noise_terms(const SensorNoise &sensor, double gain_db, int bits);
 // var_S at a pixel of S0 `s0`.
-inline float stokes_variance(const NoiseTerms &t, float s0) { return (s0 > 0 ? s0 : 0.0f) * t.inv_electrons + t.variance_floor; }
+inline float stokes_variance(const NoiseTerms &t, float s0) {
+  return (s0 > 0 ? s0 : 0.0f) * t.inv_electrons + t.variance_floor;
+}
 // sigma_P from var_S and |grad S0|.
 float polarisation_sigma(float stokes_variance, float s0_gradient, const ConfidenceCalibration &calibration);
 // sigma_AoLP from sigma_P and P, capped at pi / sqrt(12).
@@ -83,7 +85,7 @@ float s0_gradient(const ImageF &s0, int x, int y);
 struct ConfidenceInputs {
   const ImageF *mosaic = nullptr; // the normalised mosaic the planes came from (saturation)
   double gain_db = 0.0;           // the frame's analog gain
-  int bits = 12;                  // bits per pixel of the camera's format (one code = 2^-bits of full scale)
+  int bits = 12;                  // bits per pixel of the camera's format (one code = 1/(2^bits - 1) of full scale)
 };
 
 // Fills `planes.validity` (ValidityBit per pixel) and `planes.aolp_sigma` (radians) from
