@@ -9,6 +9,9 @@
   make-recorded DIR    a small synthetic data set in the recorded-frame layout (tests, demos)
   evaluate             accuracy table of every method on the held-out set -> docs/accuracy.md
   smoke OUT            CI-sized recipe: a few steps, export, load and run in the engine
+  lcd-acquire SESSION  the paper's LCD method: capture K screen poses through polard
+  lcd-truth SESSION    ground truth and training pairs from an LCD session (docs/lcd-calibration.md)
+  lcd-evaluate PAIRS   models before/after fine-tuning on a session's held-out poses
 """
 import argparse
 import json
@@ -297,6 +300,9 @@ def main(argv=None):
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--no-photos", action="store_true", help="procedural images only (no photo loading)")
     p.set_defaults(func=cmd_smoke)
+
+    from .lcd import cli as lcd_cli
+    lcd_cli.add_commands(sub, argv[0] if argv else None)
 
     a = ap.parse_args(argv)
     a.argv = argv
