@@ -28,6 +28,8 @@ packages=(
   # training pipeline and its tests (docs/training.md): PyTorch on CPU, progress bars,
   # tcmalloc (glibc malloc trains several times slower here), free-licensed photos
   python3-torch python3-tqdm libtcmalloc-minimal4 mate-backgrounds lomiri-wallpapers
+  # the LCD acquisition's window test (docs/lcd-calibration.md): a virtual X display
+  xvfb
 )
 
 missing=()
