@@ -6,6 +6,8 @@ Layout: a directory with one sub-directory per recorded frame, each holding
   truth_s0.tiff              S0 = I0 + I90 in normalised units (32-bit float)
   truth_aolp.tiff            AoLP in radians, [-pi/2, pi/2)
   truth_dolp.tiff            optional: DoLP; where below the DoLP floor the angle is not trained
+  mask.png                   optional: 8-bit grey, same size; 255 = the pixel has ground truth,
+                             0 = it has none (e.g. outside an LCD screen); any other value is refused
   meta.json                  optional: {"bits": 12, "phase": "90-45/135-0" or "dx,dy"}
 which is the layout polar-synth writes and `polarctl demosaic --truth-dir` reads. Without
 meta.json a 16-bit file is taken as full 16-bit scale and the phase as the sensor's own
@@ -15,7 +17,12 @@ Or a polard recording REC.h5 (`polarctl record -o REC.h5`, docs/recording.md), r
 the polard package (client/python, polard.recording): each complete frame is one training
 frame, its sensor codes normalised by the file's pixel_bits, its phase from its /frames row,
 and the ground truth from the planes truth_s0, truth_aolp and optionally truth_dolp
-(/planes/<name>, float32 [N, H, W], the units above; docs/training.md shows how to add them).
+(/planes/<name>, float32 [N, H, W], the units above; docs/training.md shows how to add them),
+and optionally the plane truth_mask (float32, 1 = ground truth, 0 = none; nothing else).
+
+A mask takes its pixels out of training (loss.pfadn_loss's `mask`) and out of the validation
+figures; training crops are drawn where the mask has valid pixels (RecordedDataset.batch). A
+frame without a mask is trained everywhere.
 
 Frames are split into training and validation by a hash of the frame's name (the directory
 name; REC#000012 for frame 12 of REC.h5): val_fraction of them for validation, at least one
@@ -23,6 +30,7 @@ of each when there are two or more.
 """
 import hashlib
 import json
+import math
 import os
 import sys
 from collections import OrderedDict
@@ -36,7 +44,12 @@ from .synthetic import SENSOR_CELL
 
 MAX_META_BYTES = 64 << 10
 RECORDING_SUFFIXES = (".h5", ".hdf5")
-TRUTH_PLANES = ("truth_s0", "truth_aolp")  # and optionally truth_dolp
+TRUTH_PLANES = ("truth_s0", "truth_aolp")  # and optionally truth_dolp, truth_mask
+MASK_PLANE = "truth_mask"
+MASK_FILE = "mask.png"
+# A training crop is drawn among those with at least this share of valid (mask) pixels; where a
+# frame has no such crop, among those with at least half the valid pixels of its best crop.
+CROP_MIN_VALID = 0.5
 
 
 class RecordedDataError(Exception):
@@ -113,6 +126,28 @@ def _read_meta(path):
     return meta
 
 
+def read_mask(path, shape, max_pixels=DEFAULT_MAX_PIXELS):
+    """mask.png -> bool [h, w] (True = ground truth): 8-bit grey of exactly 0 and 255, the mosaic's size."""
+    img = _checked_imread(path, "mask", max_pixels)
+    if img is None or img.ndim != 2 or img.dtype != np.uint8:
+        raise RecordedDataError("%s is not an 8-bit single-channel image (%s); accepted: 8-bit grey PNG, "
+                                "255 = ground truth, 0 = none" % (path, "unreadable" if img is None else
+                                                                  "%s, %s" % (img.dtype, img.shape)))
+    return _mask_from(img, 255, path, shape, "255 = ground truth, 0 = none")
+
+
+def _mask_from(values, valid, where, shape, accepted):
+    if values.shape != tuple(shape):
+        raise RecordedDataError("%s is %dx%d, the mosaic is %dx%d" % (where, values.shape[1], values.shape[0],
+                                                                     shape[1], shape[0]))
+    bad = (values != 0) & (values != valid)
+    if bad.any():
+        y, x = (int(v[0]) for v in np.nonzero(bad))
+        raise RecordedDataError("%s has the value %s at pixel (x %d, y %d) (%d such pixels); accepted: %s"
+                                % (where, values[y, x], x, y, int(bad.sum()), accepted))
+    return values == valid
+
+
 class RecordedFrame:
     def __init__(self, directory):
         self.dir = Path(directory)
@@ -132,6 +167,11 @@ class RecordedFrame:
             raise RecordedDataError("%s has no mosaic.png or mosaic.tiff" % self.dir)
 
     def load(self):
+        """(mosaic, truth S0, truth AoLP, truth DoLP), float32 [h, w]; DoLP 1 where absent."""
+        return self.load_with_mask()[0]
+
+    def load_with_mask(self):
+        """(load()'s planes, mask): the mask bool [h, w] from mask.png, or None without one."""
         m = read_mosaic(self.mosaic_path, self.bits)
         s0 = _read_float(self.dir / "truth_s0.tiff")
         aolp = _read_float(self.dir / "truth_aolp.tiff")
@@ -141,7 +181,8 @@ class RecordedFrame:
                 raise RecordedDataError("%s: %s is %s, the mosaic is %s" % (self.dir, name, plane.shape, m.shape))
         if dolp is None:
             dolp = np.ones_like(s0)
-        return m, s0, aolp, dolp
+        mask = read_mask(self.dir / MASK_FILE, m.shape) if (self.dir / MASK_FILE).exists() else None
+        return (m, s0, aolp, dolp), mask
 
 
 def _recording_module():
@@ -170,15 +211,23 @@ class RecordingFrame:
         self.mosaic_path = self.dir
 
     def load(self):
+        return self.load_with_mask()[0]
+
+    def load_with_mask(self):
+        """(load()'s planes, mask): the mask bool [h, w] from the truth_mask plane, or None without one."""
         recording = _recording_module()
         try:
             with recording.Recording(self.dir) as rec:
                 m = rec.mosaic(self.index)
                 s0, aolp = (rec.plane(self.index, k) for k in TRUTH_PLANES)
                 dolp = rec.plane(self.index, "truth_dolp") if "truth_dolp" in rec.planes else np.ones_like(s0)
+                mask = rec.plane(self.index, MASK_PLANE) if MASK_PLANE in rec.planes else None
         except (recording.RecordingError, KeyError, IndexError) as e:
             raise RecordedDataError("%s frame %d: %s" % (self.dir, self.index, e))
-        return m, s0, aolp, dolp
+        if mask is not None:
+            mask = _mask_from(mask, 1.0, "%s frame %d plane %s" % (self.dir, self.index, MASK_PLANE), m.shape,
+                              "1 = ground truth, 0 = none")
+        return (m, s0, aolp, dolp), mask
 
 
 def recording_frames(path):
@@ -231,44 +280,92 @@ class RecordedDataset:
     def __len__(self):
         return len(self.frames)
 
-    def frame(self, i):
+    def _entry(self, i):
         f = self.frames[i]
         if f.name not in self._cache:
-            self._cache[f.name] = f.load()
+            planes, mask = f.load_with_mask()
+            self._cache[f.name] = {"planes": planes, "mask": mask, "origins": {}}
             if len(self._cache) > self._cache_size:
                 self._cache.popitem(last=False)
         self._cache.move_to_end(f.name)
         return f, self._cache[f.name]
 
+    def frame(self, i):
+        """(frame, (mosaic, s0, aolp, dolp))."""
+        f, e = self._entry(i)
+        return f, e["planes"]
+
+    def mask(self, i):
+        """Frame i's mask (bool [h, w], True = ground truth), or None when it has none."""
+        return self._entry(i)[1]["mask"]
+
+    def _masked_origins(self, f, entry, tile, px, py):
+        """Crop origins (y0, x0) of parity (py, px) to draw from in a masked frame: those whose
+        tile x tile crop has at least CROP_MIN_VALID valid pixels, or, where none has, at least
+        half the valid pixels of the frame's best crop. Never a crop without a valid pixel."""
+        key = (tile, px, py)
+        if key not in entry["origins"]:
+            mask = entry["mask"]
+            h, w = mask.shape
+            ii = np.zeros((h + 1, w + 1), np.int64)
+            ii[1:, 1:] = np.cumsum(np.cumsum(mask, axis=0, dtype=np.int64), axis=1)
+            ys = np.arange(py, h - tile + 1, 2)
+            xs = np.arange(px, w - tile + 1, 2)
+            counts = (ii[np.ix_(ys + tile, xs + tile)] - ii[np.ix_(ys, xs + tile)] - ii[np.ix_(ys + tile, xs)]
+                      + ii[np.ix_(ys, xs)])
+            best = int(counts.max())
+            if best == 0:
+                raise RecordedDataError("%s: its mask has no valid pixel in any %dx%d crop in the model's phase "
+                                        "(%d valid pixels in all)" % (f.dir, tile, tile, int(mask.sum())))
+            need = max(1, min(int(math.ceil(CROP_MIN_VALID * tile * tile)), (best + 1) // 2))
+            iy, ix = np.nonzero(counts >= need)
+            entry["origins"][key] = np.stack((ys[iy], xs[ix]), axis=1)
+        return entry["origins"][key]
+
     def batch(self, rng, count, tile, model_phase):
-        """`count` random tile x tile crops in the model's phase: dict of (count, 1, tile, tile)."""
+        """`count` random tile x tile crops in the model's phase: dict of (count, 1, tile, tile)
+        arrays "mosaic", "s0", "aolp", "dolp", and "mask" (1 = ground truth, 0 = none) when the
+        frame has a mask. The crops of a masked frame are drawn among those with valid pixels
+        (_masked_origins); a frame without a mask is cropped uniformly, as before masks existed."""
         fi = int(rng.integers(len(self.frames)))
-        f, (m, s0, aolp, dolp) = self.frame(fi)
+        f, entry = self._entry(fi)
+        m, s0, aolp, dolp = entry["planes"]
+        mask = entry["mask"]
         h, w = m.shape
         if h < tile + 2 or w < tile + 2:
             raise RecordedDataError("%s is %dx%d, smaller than a %d tile (+2)" % (f.dir, w, h, tile))
-        out = {k: [] for k in ("mosaic", "s0", "aolp", "dolp")}
+        names = ("mosaic", "s0", "aolp", "dolp") + (("mask",) if mask is not None else ())
+        planes = (m, s0, aolp, dolp) + ((mask,) if mask is not None else ())
+        out = {k: [] for k in names}
+        # crop origin parity that puts the frame into the model's phase
+        px = (f.phase[0] ^ model_phase[0]) & 1
+        py = (f.phase[1] ^ model_phase[1]) & 1
+        origins = self._masked_origins(f, entry, tile, px, py) if mask is not None else None
         for _ in range(count):
-            # crop origin parity that puts the frame into the model's phase
-            px = (f.phase[0] ^ model_phase[0]) & 1
-            py = (f.phase[1] ^ model_phase[1]) & 1
-            x0 = 2 * int(rng.integers(0, (w - tile - px) // 2 + 1)) + px
-            y0 = 2 * int(rng.integers(0, (h - tile - py) // 2 + 1)) + py
-            for k, plane in zip(out, (m, s0, aolp, dolp)):
+            if origins is None:
+                x0 = 2 * int(rng.integers(0, (w - tile - px) // 2 + 1)) + px
+                y0 = 2 * int(rng.integers(0, (h - tile - py) // 2 + 1)) + py
+            else:
+                y0, x0 = (int(v) for v in origins[int(rng.integers(len(origins)))])
+            for k, plane in zip(names, planes):
                 out[k].append(plane[y0:y0 + tile, x0:x0 + tile])
         return {k: np.stack(v)[:, None].astype(np.float32) for k, v in out.items()}
 
-    def whole_frames(self, model_phase):
-        """Every frame cropped to the model's phase and even size: [(name, m, s0, aolp, dolp)]."""
+    def whole_frames(self, model_phase, with_mask=False):
+        """Every frame cropped to the model's phase and even size: [(name, m, s0, aolp, dolp)],
+        with with_mask [(name, m, s0, aolp, dolp, mask or None)]."""
         out = []
         for i in range(len(self.frames)):
-            f, (m, s0, aolp, dolp) = self.frame(i)
+            f, entry = self._entry(i)
+            m, s0, aolp, dolp = entry["planes"]
+            mask = entry["mask"]
             px = (f.phase[0] ^ model_phase[0]) & 1
             py = (f.phase[1] ^ model_phase[1]) & 1
             h = (m.shape[0] - py) // 2 * 2
             w = (m.shape[1] - px) // 2 * 2
             sl = (slice(py, py + h), slice(px, px + w))
-            out.append((f.name, m[sl], s0[sl], aolp[sl], dolp[sl]))
+            row = (f.name, m[sl], s0[sl], aolp[sl], dolp[sl])
+            out.append(row + ((None if mask is None else mask[sl]),) if with_mask else row)
         return out
 
 

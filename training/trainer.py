@@ -166,10 +166,12 @@ class Progress:
 
 
 def validation_set(r, conv):
-    """Fixed validation tiles: held-out synthetic tiles, or the recorded validation frames."""
+    """Fixed validation tiles (mosaic, s0, aolp, dolp[, mask]): held-out synthetic tiles, or the
+    recorded validation frames (a masked frame with its mask: validated inside it)."""
     if r.recorded:
         ds = RecordedDataset(r.recorded, split="val", val_fraction=r.val_fraction)
-        return [(m, s0, a, d) for _, m, s0, a, d in ds.whole_frames(tuple(conv["mosaic_phase"]))]
+        return [(m, s0, a, d) + ((k,) if k is not None else ())
+                for _, m, s0, a, d, k in ds.whole_frames(tuple(conv["mosaic_phase"]), with_mask=True)]
     out = []
     photos = None if r.photos else []
     for i in range(r.validation_tiles):
@@ -183,9 +185,13 @@ def validate(net, conv, tiles):
     meta = model_meta(conv)
     qs = []
     net.eval()
-    for m, s0, a, d in tiles:
+    for m, s0, a, d, *mask in tiles:
         p = pfadn_torch.demosaic(net, meta, m, phase=tuple(conv["mosaic_phase"]))
-        qs.append(metrics.measure(p["s0"], p["aolp"], p["dolp"], s0, a, d))
+        if mask:
+            from .lcd.evaluate import measure_masked
+            qs.append(measure_masked(p["s0"], p["aolp"], p["dolp"], s0, a, d, mask[0]))
+        else:
+            qs.append(metrics.measure(p["s0"], p["aolp"], p["dolp"], s0, a, d))
     net.train()
     return {"val_s0_psnr_db": float(np.mean([q.s0_psnr_db for q in qs])),
             "val_s0_mae": float(np.mean([q.s0_mae for q in qs])),
@@ -265,10 +271,11 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
             b = synthetic.make_batch("train", r.seed, step * r.batch, r.batch, (r.tile, r.tile), photos=photos)
         x = torch.from_numpy(b["mosaic"]) * float(conv["input_scale"])
         s0, aolp, dolp = (torch.from_numpy(b[k]) for k in ("s0", "aolp", "dolp"))
+        mask = torch.from_numpy(b["mask"]) if "mask" in b else None  # recorded frames with a mask only
         ti, tuv = loss_mod.targets(meta, s0, aolp)
         intensity, uv = net(x)
         total, l_i, l_a = loss_mod.pfadn_loss(intensity, uv, ti, tuv, dolp, 2.0 / meta.intensity_to_s0(),
-                                              gamma=r.gamma, beta=r.beta, dolp_floor=r.dolp_floor)
+                                              gamma=r.gamma, beta=r.beta, dolp_floor=r.dolp_floor, mask=mask)
         opt.zero_grad(set_to_none=True)
         total.backward()
         opt.step()
