@@ -317,7 +317,9 @@ class RecordedDataset:
             if best == 0:
                 raise RecordedDataError("%s: its mask has no valid pixel in any %dx%d crop in the model's phase "
                                         "(%d valid pixels in all)" % (f.dir, tile, tile, int(mask.sum())))
-            need = max(1, min(int(math.ceil(CROP_MIN_VALID * tile * tile)), (best + 1) // 2))
+            need = int(math.ceil(CROP_MIN_VALID * tile * tile))
+            if best < need:
+                need = max(1, (best + 1) // 2)
             iy, ix = np.nonzero(counts >= need)
             entry["origins"][key] = np.stack((ys[iy], xs[ix]), axis=1)
         return entry["origins"][key]
@@ -373,4 +375,6 @@ def describe(root):
     if is_recording(root):
         return "recorded frames from the recording %s (%d frames)" % (os.path.abspath(root), len(recording_frames(root)))
     frames = [d for d in sorted(Path(root).iterdir()) if (d / "truth_s0.tiff").is_file()]
-    return "recorded frames from %s (%d frames)" % (os.path.abspath(root), len(frames))
+    masked = sum(1 for d in frames if (d / MASK_FILE).exists())
+    return "recorded frames from %s (%d frames)%s" % (os.path.abspath(root), len(frames),
+                                                     ", %d of them with a mask" % masked if masked else "")

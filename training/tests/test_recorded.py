@@ -107,6 +107,130 @@ class RecordedFramesFromOutside(unittest.TestCase):
                 self.assertIn(expected, str(e.exception))
 
 
+class Masks(unittest.TestCase):
+    """mask.png (255 = ground truth, 0 = none): checked, and crops are drawn where it is valid."""
+
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.root = Path(self.tmp.name)
+        self.h, self.w = 64, 80
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def frame(self, name="f0", mask=None, phase=(0, 0)):
+        d = self.root / name
+        d.mkdir()
+        rng = np.random.default_rng(len(name))
+        s0 = rng.uniform(0.2, 1.8, (self.h, self.w)).astype(np.float32)
+        aolp = rng.uniform(-1.5, 1.5, (self.h, self.w)).astype(np.float32)
+        dolp = np.full((self.h, self.w), 0.5, np.float32)
+        cv2.imwrite(str(d / "mosaic.tiff"), synthetic.mosaic_from_stokes(s0, aolp, dolp, phase))
+        for k, v in (("s0", s0), ("aolp", aolp), ("dolp", dolp)):
+            cv2.imwrite(str(d / ("truth_%s.tiff" % k)), v)
+        (d / "meta.json").write_text(json.dumps({"phase": "%d,%d" % phase}))
+        if mask is not None:
+            cv2.imwrite(str(d / "mask.png"), mask)
+        return d
+
+    def test_mask_is_read_and_checked(self):
+        mask = np.zeros((self.h, self.w), np.uint8)
+        mask[10:50, 30:70] = 255
+        d = self.frame(mask=mask)
+        planes, got = recorded.RecordedFrame(d).load_with_mask()
+        np.testing.assert_array_equal(got, mask == 255)
+        self.assertEqual(len(recorded.RecordedFrame(d).load()), 4)
+        bad = mask.copy()
+        bad[12, 40] = 128
+        cv2.imwrite(str(d / "mask.png"), bad)
+        with self.assertRaises(recorded.RecordedDataError) as e:
+            recorded.RecordedFrame(d).load_with_mask()
+        self.assertIn(str(d / "mask.png"), str(e.exception))
+        self.assertIn("value 128 at pixel (x 40, y 12)", str(e.exception))
+        self.assertIn("255 = ground truth, 0 = none", str(e.exception))
+        cv2.imwrite(str(d / "mask.png"), mask[:, :40])
+        with self.assertRaises(recorded.RecordedDataError) as e:
+            recorded.RecordedFrame(d).load_with_mask()
+        self.assertIn("mask.png is 40x64, the mosaic is 80x64", str(e.exception))
+        cv2.imwrite(str(d / "mask.png"), mask.astype(np.uint16) * 257)
+        with self.assertRaises(recorded.RecordedDataError) as e:
+            recorded.RecordedFrame(d).load_with_mask()
+        self.assertIn("not an 8-bit single-channel image", str(e.exception))
+
+    def test_crops_of_a_masked_frame_hold_valid_pixels(self):
+        mask = np.zeros((self.h, self.w), np.uint8)
+        mask[:, 50:] = 255  # 30 valid columns of 80
+        self.frame(mask=mask, phase=(1, 0))
+        ds = recorded.RecordedDataset(self.root, split="all")
+        rng = np.random.default_rng(0)
+        seen = set()
+        for _ in range(20):
+            b = ds.batch(rng, 4, 32, (0, 0))
+            self.assertEqual(b["mask"].shape, (4, 1, 32, 32))
+            for k in range(4):
+                self.assertGreaterEqual(b["mask"][k].sum(), 0.5 * 32 * 32)
+                seen.add(float(b["mask"][k].sum()))
+        self.assertGreater(len(seen), 1)  # not one fixed crop
+        # a small valid region: every crop holds at least half of what the best crop holds
+        mask[:] = 0
+        mask[20:30, 60:72] = 255
+        cv2.imwrite(str(self.root / "f0" / "mask.png"), mask)
+        ds = recorded.RecordedDataset(self.root, split="all")
+        for _ in range(10):
+            b = ds.batch(rng, 4, 32, (0, 0))
+            for k in range(4):
+                self.assertGreaterEqual(b["mask"][k].sum(), 60)
+        mask[:] = 0
+        cv2.imwrite(str(self.root / "f0" / "mask.png"), mask)
+        with self.assertRaises(recorded.RecordedDataError) as e:
+            recorded.RecordedDataset(self.root, split="all").batch(rng, 4, 32, (0, 0))
+        self.assertIn("no valid pixel in any 32x32 crop", str(e.exception))
+        self.assertIn(str(self.root / "f0"), str(e.exception))
+
+    def test_crops_keep_the_masks_alignment_with_the_truth(self):
+        mask = np.zeros((self.h, self.w), np.uint8)
+        mask[8:56, 16:64] = 255
+        d = self.frame(mask=mask, phase=(1, 1))
+        ds = recorded.RecordedDataset(self.root, split="all")
+        (m, s0, aolp, dolp), full = recorded.RecordedFrame(d).load_with_mask()
+        rng = np.random.default_rng(1)
+        for _ in range(8):
+            b = ds.batch(rng, 2, 16, (0, 0))
+            for k in range(2):
+                ys, xs = np.nonzero((s0 == b["s0"][k, 0, 0, 0]))
+                y0, x0 = int(ys[0]), int(xs[0])
+                np.testing.assert_array_equal(b["s0"][k, 0], s0[y0:y0 + 16, x0:x0 + 16])
+                np.testing.assert_array_equal(b["mask"][k, 0], full[y0:y0 + 16, x0:x0 + 16])
+                self.assertEqual((x0 % 2, y0 % 2), (1, 1))  # the crop puts the frame into the model's phase
+
+    def test_a_frame_without_a_mask_is_cropped_as_before(self):
+        self.frame()
+        ds = recorded.RecordedDataset(self.root, split="all")
+        b = ds.batch(np.random.default_rng(4), 3, 16, (0, 0))
+        self.assertNotIn("mask", b)
+        self.assertIsNone(ds.mask(0))
+        # the draws of the unmasked path: frame index, then (x, y) per crop
+        rng = np.random.default_rng(4)
+        rng.integers(1)
+        _, (m, s0, _, _) = ds.frame(0)
+        for k in range(3):
+            x0 = 2 * int(rng.integers(0, (self.w - 16) // 2 + 1))
+            y0 = 2 * int(rng.integers(0, (self.h - 16) // 2 + 1))
+            np.testing.assert_array_equal(b["s0"][k, 0], s0[y0:y0 + 16, x0:x0 + 16])
+
+    def test_whole_frames_carry_the_mask(self):
+        mask = np.full((self.h, self.w), 255, np.uint8)
+        mask[:, :8] = 0
+        self.frame("a", mask=mask, phase=(1, 0))
+        self.frame("b")
+        rows = recorded.RecordedDataset(self.root, split="all").whole_frames((0, 0), with_mask=True)
+        self.assertEqual([r[0] for r in rows], ["a", "b"])
+        self.assertEqual(rows[0][5].shape, rows[0][1].shape)
+        np.testing.assert_array_equal(rows[0][5], (mask == 255)[:, 1:1 + 78])
+        self.assertIsNone(rows[1][5])
+        self.assertEqual(len(recorded.RecordedDataset(self.root, split="all").whole_frames((0, 0))[0]), 5)
+
+
 def h5py_missing():
     try:
         import h5py  # noqa: F401
@@ -176,6 +300,32 @@ class Recordings(unittest.TestCase):
             recorded.RecordedDataset(self.path)
         self.assertIn("has no truth_aolp plane (its planes: truth_s0)", str(e.exception))
         self.assertIn("docs/training.md", str(e.exception))
+
+    def test_a_truth_mask_plane_is_the_frames_mask(self):
+        w = self.layout.LayoutWriter(str(self.path), width=24, height=20, bits=12,
+                                     planes=("truth_s0", "truth_aolp", "truth_mask"))
+        f = lambda v: np.full((20, 24), v, np.float32)
+        mask = f(0.0)
+        mask[4:16, 6:20] = 1.0
+        for i in range(2):
+            bad = mask.copy()
+            if i == 1:
+                bad[5, 7] = 0.5
+            m = synthetic.mosaic_from_stokes(f(1.0), f(0.2), f(0.6), (0, 0))
+            w.append(np.rint(m * 4095).astype(np.uint16), self.layout.frame_row(i),
+                     {"truth_s0": f(1.0), "truth_aolp": f(0.2), "truth_mask": bad})
+        w.close()
+        ds = recorded.RecordedDataset(self.path, split="all")
+        np.testing.assert_array_equal(ds.mask(0), mask == 1.0)
+        good = recorded.RecordedDataset(self.path, split="all")
+        good.frames = good.frames[:1]  # frame 0 only: its crops carry the mask
+        b = good.batch(np.random.default_rng(0), 2, 8, (0, 0))
+        self.assertEqual(b["mask"].shape, (2, 1, 8, 8))
+        self.assertTrue((b["mask"].reshape(2, -1).sum(1) >= 32).all())
+        with self.assertRaises(recorded.RecordedDataError) as e:
+            ds.mask(1)
+        self.assertIn("%s frame 1 plane truth_mask has the value 0.5 at pixel (x 7, y 5)" % self.path, str(e.exception))
+        self.assertIn("1 = ground truth, 0 = none", str(e.exception))
 
     def test_not_a_recording(self):
         self.path.write_text("not hdf5")
