@@ -3,6 +3,11 @@
 polar_layer_library(scene
   SOURCES
     dead_leaves.cpp
+    lcd_homography.cpp
+    lcd_scene.cpp
+    lcd_screen_file.cpp
+    lcd_screen_link.cpp
+    lcd_settings.cpp
     ramp_scene.cpp
     render.cpp
     scene.cpp

@@ -10,6 +10,8 @@ namespace polar::scene {
 std::unique_ptr<Scene> make_spheres_scene(const SceneConfig &config);
 std::unique_ptr<Scene> make_ramp_scene(const SceneConfig &config);
 std::unique_ptr<Scene> make_texture_scene(const SceneConfig &config);
+// The lcd scene with default settings and the screen off (scene/lcd_scene.h has the rest).
+std::unique_ptr<Scene> make_default_lcd_scene(const SceneConfig &config);
 
 // Angle of a periodic motion: 2*pi * (frame mod period) / period, exact for any frame
 // index (no precision loss at large indices), so every motion repeats exactly.

@@ -2,10 +2,12 @@
 // IMX250MZR mosaic as a PNG (in the mosaic phase of the requested sensor region) and the
 // ground truth S0/AoLP/DoLP as 32-bit float TIFFs — for tests, demos and offline work.
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -19,6 +21,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/pixel_format.h"
+#include "scene/lcd_scene.h"
+#include "scene/lcd_screen_link.h"
 #include "scene/render.h"
 #include "scene/scene.h"
 
@@ -57,6 +61,18 @@ std::string usage() {
          "  --full-well E         electrons at full scale, for --noise (default 10500)\n"
          "  --read-noise E        read noise in electrons, for --noise (default 2.5)\n"
          "  --noise-seed N        noise seed (default: the scene seed)\n"
+         "  --polariser-offsets-deg a,b,c,d   degrees added to the 0/45/90/135 filters' axes, each in\n"
+         "                        [-45, 45] (default 0,0,0,0; never in the truth)\n"
+         "  --crosstalk C         each noise-free pixel becomes (1-C) v + C/4 * its 4 neighbours (at the\n"
+         "                        region's edges the mean of those that exist), C in [0, 0.5) (default 0)\n"
+         "  --lcd-screen DIR      with --scene lcd (required there): render what DIR/screen.txt says the\n"
+         "                        screen shows (the fake camera's protocol, tests/fake-camera/README.md);\n"
+         "                        without screen.txt the screen is off\n"
+         "  --lcd-alpha-deg A     the screen's polarisation angle, degrees in [-180, 180] (default 30)\n"
+         "  --lcd-gamma G         screen response exponent in [0.1, 10] (default 2.2)\n"
+         "  --lcd-black B         emission of a black pixel relative to white, in [0, 0.99] (default 0.02)\n"
+         "  --lcd-gain K          S0 of a white pixel, in (0, 4] (default 0.8)\n"
+         "  --lcd-ambient M       unpolarised ambient S0, in [0, 1] (default 0.05)\n"
          "  --bench N             also time N renders of consecutive frames and print ms per frame\n"
          "  --list-scenes         print the scenes and exit\n"
          "  --help                print this text and exit\n"
@@ -103,6 +119,11 @@ struct Options {
   float full_well = 10500.0f;
   float read_noise = 2.5f;
   std::optional<std::uint64_t> noise_seed;
+  std::array<float, 4> polariser_offsets_deg{};
+  float crosstalk = 0.0f;
+  std::string lcd_screen;
+  polar::scene::LcdSettings lcd;
+  std::vector<std::string> lcd_options_given;
   int bench = 0;
   bool help = false;
   bool list = false;
@@ -164,7 +185,43 @@ Options parse_args(int argc, char **argv) {
       o.read_noise = parse_float(flag, value(), 0.0f, "a number >= 0");
     else if (flag == "--noise-seed")
       o.noise_seed = parse_number<std::uint64_t>(flag, value(), 0, UINT64_MAX, "a non-negative integer");
-    else if (flag == "--bench")
+    else if (flag == "--polariser-offsets-deg") {
+      auto offsets = polar::scene::parse_polariser_offsets_deg(value());
+      if (!offsets)
+        throw UsageError{std::string(flag) + ": " + offsets.message()};
+      o.polariser_offsets_deg = *offsets;
+    } else if (flag == "--crosstalk") {
+      o.crosstalk = parse_float(flag, value(), 0.0f, "a number in [0, 0.5)");
+      if (o.crosstalk >= polar::scene::kMaxCrosstalk)
+        throw UsageError{"--crosstalk: '" + std::string(argv[i]) + "' is not a number in [0, 0.5)"};
+    } else if (flag == "--lcd-screen") {
+      o.lcd_screen = value();
+      if (o.lcd_screen.empty())
+        throw UsageError{"--lcd-screen: '' is not a directory"};
+    } else if (flag == "--lcd-alpha-deg" || flag == "--lcd-gamma" || flag == "--lcd-black" || flag == "--lcd-gain" ||
+               flag == "--lcd-ambient") {
+      using namespace polar::scene;
+      const std::string_view text = value();
+      const struct {
+        std::string_view flag;
+        double *field;
+        LcdRange range;
+      } lcd_flags[] = {{"--lcd-alpha-deg", &o.lcd.alpha_deg, kLcdAlphaDegRange},
+                       {"--lcd-gamma", &o.lcd.gamma, kLcdGammaRange},
+                       {"--lcd-black", &o.lcd.black, kLcdBlackRange},
+                       {"--lcd-gain", &o.lcd.gain, kLcdGainRange},
+                       {"--lcd-ambient", &o.lcd.ambient, kLcdAmbientRange}};
+      for (const auto &f : lcd_flags)
+        if (f.flag == flag) {
+          const std::string t(text);
+          char *end = nullptr;
+          const double v = t.empty() ? NAN : std::strtod(t.c_str(), &end);
+          if (t.empty() || end != t.c_str() + t.size() || !f.range.contains(v))
+            throw UsageError{std::string(flag) + ": '" + t + "' is not a number in " + f.range.describe()};
+          *f.field = v;
+        }
+      o.lcd_options_given.push_back(std::string(flag));
+    } else if (flag == "--bench")
       o.bench = parse_number<int>(flag, value(), 1, 100000, "an integer in [1, 100000]");
     else
       throw UsageError{"unknown argument '" + std::string(flag) + "'"};
@@ -175,6 +232,12 @@ Options parse_args(int argc, char **argv) {
     throw UsageError{"--scene is required"};
   if (o.output_dir.empty())
     throw UsageError{"--output-dir is required"};
+  if (o.scene == "lcd" && o.lcd_screen.empty())
+    throw UsageError{"--scene lcd needs --lcd-screen DIR (the directory of screen.txt)"};
+  if (o.scene != "lcd" && !o.lcd_screen.empty())
+    throw UsageError{"--lcd-screen is for --scene lcd only"};
+  if (o.scene != "lcd" && !o.lcd_options_given.empty())
+    throw UsageError{o.lcd_options_given.front() + " is for --scene lcd only"};
   return o;
 }
 
@@ -202,9 +265,29 @@ cv::Mat wrap(const polar::ImageF &plane) {
   return cv::Mat(plane.height(), plane.width(), CV_32FC1, const_cast<float *>(plane.data()));
 }
 
+// The scene to render; for lcd, with the screen state DIR/screen.txt describes now.
+polar::Result<std::unique_ptr<polar::scene::Scene>> build_scene(const Options &o, std::string &screen_note) {
+  const polar::scene::SceneConfig config{
+      .name = o.scene, .seed = o.seed, .sensor_width = o.sensor_width, .sensor_height = o.sensor_height};
+  if (o.scene != "lcd")
+    return polar::scene::make_scene(config);
+  auto lcd = polar::scene::make_lcd_scene(config, o.lcd);
+  if (!lcd)
+    return lcd.status();
+  auto link = polar::scene::LcdScreenLink::open(**lcd, o.lcd_screen);
+  if (!link)
+    return Status::error("--lcd-screen: " + link.message());
+  if (Status st = link->poll(0); !st)
+    return Status::error("--lcd-screen: " + st.message());
+  screen_note = (*lcd)->state_at(0)
+                    ? " screen version " + std::to_string(link->loaded_version())
+                    : " screen off (no screen.txt)";
+  return std::unique_ptr<polar::scene::Scene>(std::move(*lcd));
+}
+
 int run(const Options &o) {
-  auto scene = polar::scene::make_scene(
-      {.name = o.scene, .seed = o.seed, .sensor_width = o.sensor_width, .sensor_height = o.sensor_height});
+  std::string screen_note;
+  auto scene = build_scene(o, screen_note);
   if (!scene) {
     std::cerr << "polar-synth: " << scene.message() << "\n";
     return kUsageError;
@@ -230,6 +313,8 @@ int run(const Options &o) {
   }
   polar::scene::Exposure exposure;
   exposure.scale = o.scale;
+  exposure.imperfections.polariser_offsets_deg = o.polariser_offsets_deg;
+  exposure.imperfections.crosstalk = o.crosstalk;
   if (o.noise)
     exposure.noise = polar::scene::NoiseModel{o.full_well, o.read_noise, o.noise_seed.value_or(o.seed)};
 
@@ -256,7 +341,8 @@ int run(const Options &o) {
     }
   }
   std::cout << "scene " << o.scene << " seed " << o.seed << " frame " << o.frame << " region "
-            << region.describe() << " phase " << region.phase().name() << " -> " << dir.string() << "\n";
+            << region.describe() << " phase " << region.phase().name() << screen_note << " -> " << dir.string()
+            << "\n";
 
   if (o.bench > 0) {
     // CPU time of this thread (the renderer is single-threaded here), so that other

@@ -13,7 +13,7 @@ struct SceneEntry {
   std::unique_ptr<Scene> (*make)(const SceneConfig &);
 };
 
-constexpr std::array<SceneEntry, 3> kScenes = {{
+constexpr std::array<SceneEntry, 4> kScenes = {{
     {"spheres",
      "Fresnel-lit spheres (diffuse and specular, n = 1.5) and a cylinder moving and rotating over a textured "
      "wall and floor; sharp occlusion edges in S0, AoLP and DoLP",
@@ -26,6 +26,10 @@ constexpr std::array<SceneEntry, 3> kScenes = {{
      "dead-leaves discs, fine stripes and multi-octave value noise in S0, over Voronoi regions of constant, "
      "linearly ramped and vortex AoLP/DoLP that rotate with the frame",
      make_texture_scene},
+    {"lcd",
+     "an LCD screen at a pose (a homography) showing an image, polarised at alpha with a gamma response, plus "
+     "unpolarised ambient light on a faint texture; what it shows comes from DIR/screen.txt (--lcd-screen DIR)",
+     make_default_lcd_scene},
 }};
 
 constexpr std::array<std::string_view, kScenes.size()> kNames = [] {

@@ -87,7 +87,8 @@ private:
   SceneConfig config_;
 };
 
-// Names make_scene accepts, in a stable order: "spheres", "ramp", "texture".
+// Names make_scene accepts, in a stable order: "spheres", "ramp", "texture", "lcd" (make_scene
+// gives the lcd scene its default settings with the screen off; scene/lcd_scene.h for the rest).
 std::span<const std::string_view> scene_names();
 // One line per scene: "name: what it shows" (for --help texts).
 std::string describe_scenes();
