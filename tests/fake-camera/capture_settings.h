@@ -81,6 +81,7 @@ struct CaptureSettings {
   std::uint32_t gain_centi_db = 0;          // Gain register: hundredths of a dB
   bool noise = false;                       // shot + read noise (--noise)
   std::uint64_t noise_seed = 0;             // the scene seed
+  scene::SensorImperfections imperfections{}; // --polariser-offsets-deg, --crosstalk
 
   friend bool operator==(const CaptureSettings &, const CaptureSettings &) = default;
 
@@ -93,6 +94,7 @@ struct CaptureSettings {
     scene::Exposure e;
     const double gain = gain_factor();
     e.scale = float(double(exposure_us) / kNominalExposureUs * gain);
+    e.imperfections = imperfections;
     if (noise) {
       scene::NoiseModel n;
       n.full_scale_electrons = float(double(kFullWellElectrons) / gain);

@@ -182,11 +182,11 @@ Status check_interface(const std::string &name) {
 }
 
 FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene,
-                       std::unique_ptr<RecordingReplay> replay)
+                       std::unique_ptr<RecordingReplay> replay, std::optional<scene::LcdScreenLink> screen)
     : options_(options),
       renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads(),
                 options.prerender),
-      replay_(std::move(replay)), clock_start_host_ns_(host_realtime_ns()), clock_(options, clock_start_host_ns_) {
+      replay_(std::move(replay)), screen_(std::move(screen)), clock_start_host_ns_(host_realtime_ns()), clock_(options, clock_start_host_ns_) {
   // A replay's sensor is its window shifted by the recorded phase (OffsetX/Y = dx/dy), so
   // that WidthMax/HeightMax are the recorded size.
   sensor_width_ = replay_ ? replay_->info().width + replay_->info().phase.dx : scene.sensor_width();
@@ -195,7 +195,8 @@ FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &sce
 
 Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &options, const scene::Scene &scene,
                                                       const std::string &genicam_xml,
-                                                      std::unique_ptr<RecordingReplay> replay) {
+                                                      std::unique_ptr<RecordingReplay> replay,
+                                                      std::optional<scene::LcdScreenLink> screen) {
   const auto ipv4 = interface_ipv4(options.interface_name);
   if (!ipv4)
     return check_interface(options.interface_name);
@@ -209,7 +210,7 @@ Result<std::unique_ptr<FakeCamera>> FakeCamera::start(const FakeCameraOptions &o
   if (!xml_file)
     return xml_file.status();
 
-  std::unique_ptr<FakeCamera> self(new FakeCamera(options, scene, std::move(replay)));
+  std::unique_ptr<FakeCamera> self(new FakeCamera(options, scene, std::move(replay), std::move(screen)));
   // The loss ratio is a construct property, so the stream thread never sees it change
   // under it; later changes (stalls) happen on that thread.
   self->gv_camera_ = ARV_GV_FAKE_CAMERA(g_object_new(ARV_TYPE_GV_FAKE_CAMERA, "interface-name",
@@ -356,6 +357,8 @@ CaptureSettings FakeCamera::read_settings() const {
   s.gain_centi_db = read_register(reg::kGainCentiDb);
   s.noise = options_.noise;
   s.noise_seed = options_.seed;
+  s.imperfections.polariser_offsets_deg = options_.polariser_offsets_deg;
+  s.imperfections.crosstalk = options_.crosstalk;
   return s;
 }
 
@@ -412,6 +415,13 @@ void FakeCamera::fill(ArvBuffer *buffer) {
   last_index_.store(index);
   frames_produced_.store(produced + 1);
 
+  // The screen: frame `index` was asked for (and maybe rendered) already, later ones not
+  // yet (the prefetch below asks for next_index_ or, after a jump, a later one), so a new
+  // screen state shows from next_index_ on and every frame shows its index's state.
+  if (screen_)
+    if (Status st = screen_->poll(next_index_); !st)
+      std::fprintf(stderr, "polar-fake-camera: lcd screen: %s\n", st.message().c_str());
+
   // Temperature follows the time spent streaming (gaps longer than a second are idle).
   if (last_fill_ != std::chrono::steady_clock::time_point{})
     streaming_seconds_ += std::min(1.0, std::chrono::duration<double>(now - last_fill_).count());
@@ -465,6 +475,12 @@ void FakeCamera::fill(ArvBuffer *buffer) {
     std::memset(data + n, 0, payload - n);
     frames_sent_.fetch_add(1);
     last_error_.clear();
+    if (screen_) {
+      Status ack = screen_->frame_sent(index, frame_id_for_index(index));
+      if (!ack && ack.message() != last_screen_error_)
+        std::fprintf(stderr, "polar-fake-camera: lcd screen: %s\n", ack.message().c_str());
+      last_screen_error_ = ack.message();
+    }
   } else {
     std::memset(data, 0, payload);
     frames_failed_.fetch_add(1);

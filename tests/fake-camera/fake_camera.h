@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,7 @@
 #include "frame_renderer.h"
 #include "ptp_clock.h"
 #include "recording_replay.h"
+#include "scene/lcd_screen_link.h"
 #include "scene/scene.h"
 #include "trigger_scheduler.h"
 
@@ -55,10 +57,13 @@ public:
   // Starts serving. `genicam_xml` is the description clients download. Errors: the GVCP
   // port could not be bound (another camera serves that address), the XML was refused.
   // With `replay` (--replay), the frames are the recording's; `options` must have been
-  // fitted to it (fit_options_to_replay).
+  // fitted to it (fit_options_to_replay). With `screen` (--scene lcd; `scene` is its
+  // LcdScene), the camera thread looks at the screen file before each frame and
+  // acknowledges what was sent (scene/lcd_screen_link.h).
   static Result<std::unique_ptr<FakeCamera>> start(const FakeCameraOptions &options, const scene::Scene &scene,
                                                    const std::string &genicam_xml,
-                                                   std::unique_ptr<RecordingReplay> replay = nullptr);
+                                                   std::unique_ptr<RecordingReplay> replay = nullptr,
+                                                   std::optional<scene::LcdScreenLink> screen = std::nullopt);
   ~FakeCamera(); // stops serving; returns within a frame render
   FakeCamera(const FakeCamera &) = delete;
   FakeCamera &operator=(const FakeCamera &) = delete;
@@ -74,7 +79,8 @@ public:
   std::string describe_clock() const;
 
 private:
-  FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene, std::unique_ptr<RecordingReplay> replay);
+  FakeCamera(const FakeCameraOptions &options, const scene::Scene &scene, std::unique_ptr<RecordingReplay> replay,
+             std::optional<scene::LcdScreenLink> screen);
   static void fill_pattern_callback(ArvBuffer *buffer, void *self, unsigned exposure_us, unsigned gain,
                                     unsigned pixel_format);
   void fill(ArvBuffer *buffer);
@@ -93,6 +99,8 @@ private:
   const FakeCameraOptions options_;
   FrameRenderer renderer_;
   const std::unique_ptr<RecordingReplay> replay_; // null unless --replay
+  std::optional<scene::LcdScreenLink> screen_;    // --scene lcd; camera thread only
+  std::string last_screen_error_;
   int sensor_width_ = 0, sensor_height_ = 0;      // the scene's, or the recording's window + phase
   ArvGvFakeCamera *gv_camera_ = nullptr;
   ArvFakeCamera *camera_ = nullptr; // owned by gv_camera_

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <glib-unix.h>
 #include <glib.h>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,8 @@
 #include "fake_camera_options.h"
 #include "genicam_xml.h"
 #include "recording_replay.h"
+#include "scene/lcd_scene.h"
+#include "scene/lcd_screen_link.h"
 #include "scene/scene.h"
 
 namespace {
@@ -115,13 +119,36 @@ int main(int argc, char **argv) {
     replay = std::move(*opened);
   }
 
-  auto scene = polar::scene::make_scene({.name = options->scene, .seed = options->seed});
-  if (!scene) {
-    std::fprintf(stderr, "polar-fake-camera: %s\n", scene.message().c_str());
-    return kExitBadOptions;
+  // --scene lcd: the screen directory is checked now (a bad one is a bad option), and a
+  // screen.txt already there is shown from the first frame.
+  std::unique_ptr<polar::scene::Scene> scene;
+  std::optional<polar::scene::LcdScreenLink> screen;
+  if (options->scene == "lcd") {
+    auto lcd = polar::scene::make_lcd_scene({.name = "lcd", .seed = options->seed}, options->lcd);
+    if (!lcd) {
+      std::fprintf(stderr, "polar-fake-camera: %s\n", lcd.message().c_str());
+      return kExitBadOptions;
+    }
+    auto link = polar::scene::LcdScreenLink::open(**lcd, options->lcd_screen_dir);
+    if (!link) {
+      std::fprintf(stderr, "polar-fake-camera: option --lcd-screen: %s\n", link.message().c_str());
+      return kExitBadOptions;
+    }
+    if (polar::Status st = link->poll(0); !st)
+      std::fprintf(stderr, "polar-fake-camera: lcd screen: %s\n", st.message().c_str());
+    screen = std::move(*link);
+    scene = std::move(*lcd);
+  } else {
+    auto made = polar::scene::make_scene({.name = options->scene, .seed = options->seed});
+    if (!made) {
+      std::fprintf(stderr, "polar-fake-camera: %s\n", made.message().c_str());
+      return kExitBadOptions;
+    }
+    scene = std::move(*made);
   }
 
-  auto camera = FakeCamera::start(*options, **scene, std::string(polar::fake_camera::kGenicamXml), std::move(replay));
+  auto camera = FakeCamera::start(*options, *scene, std::string(polar::fake_camera::kGenicamXml), std::move(replay),
+                                  std::move(screen));
   if (!camera) {
     std::fprintf(stderr, "polar-fake-camera: %s\n", camera.message().c_str());
     return kExitCannotServe;

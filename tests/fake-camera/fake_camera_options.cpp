@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "capture_settings.h"
+#include "scene/render.h"
 #include "scene/scene.h"
 #include "scene/sensor_region.h"
 
@@ -86,6 +87,14 @@ Status set_double(std::string_view option, std::string_view value, double min, d
   if (!v || (min_open ? *v <= min : *v < min) || *v > max)
     return bad(option, value,
                std::string("a number in ") + (min_open ? "(" : "[") + text(min) + ", " + text(max) + "]");
+  out = *v;
+  return {};
+}
+
+Status set_lcd(std::string_view option, std::string_view value, const scene::LcdRange &range, double &out) {
+  const auto v = parse_double(value);
+  if (!v || !range.contains(*v))
+    return bad(option, value, "a number in " + range.describe());
   out = *v;
   return {};
 }
@@ -237,6 +246,39 @@ const std::vector<OptionSpec> &option_specs() {
          o.hide_stream_source_port = true;
          return {};
        }},
+      {"lcd-screen", true,
+       [](FakeCameraOptions &o, std::string_view v) -> Status {
+         if (v.empty())
+           return bad("lcd-screen", v, "the directory the screen's screen.txt is written to (tests/fake-camera/README.md)");
+         o.lcd_screen_dir = std::string(v);
+         return {};
+       }},
+      {"lcd-alpha-deg", true,
+       [](FakeCameraOptions &o, std::string_view v) { return set_lcd("lcd-alpha-deg", v, scene::kLcdAlphaDegRange, o.lcd.alpha_deg); }},
+      {"lcd-gamma", true,
+       [](FakeCameraOptions &o, std::string_view v) { return set_lcd("lcd-gamma", v, scene::kLcdGammaRange, o.lcd.gamma); }},
+      {"lcd-black", true,
+       [](FakeCameraOptions &o, std::string_view v) { return set_lcd("lcd-black", v, scene::kLcdBlackRange, o.lcd.black); }},
+      {"lcd-gain", true,
+       [](FakeCameraOptions &o, std::string_view v) { return set_lcd("lcd-gain", v, scene::kLcdGainRange, o.lcd.gain); }},
+      {"lcd-ambient", true,
+       [](FakeCameraOptions &o, std::string_view v) { return set_lcd("lcd-ambient", v, scene::kLcdAmbientRange, o.lcd.ambient); }},
+      {"polariser-offsets-deg", true,
+       [](FakeCameraOptions &o, std::string_view v) -> Status {
+         auto offsets = scene::parse_polariser_offsets_deg(v);
+         if (!offsets)
+           return Status::error("option --polariser-offsets-deg: " + offsets.message());
+         o.polariser_offsets_deg = *offsets;
+         return {};
+       }},
+      {"crosstalk", true,
+       [](FakeCameraOptions &o, std::string_view v) -> Status {
+         const auto c = parse_double(v);
+         if (!c || *c < 0.0 || *c >= double(scene::kMaxCrosstalk))
+           return bad("crosstalk", v, "a number in [0, 0.5)");
+         o.crosstalk = float(*c);
+         return {};
+       }},
       {"render-threads", true,
        [](FakeCameraOptions &o, std::string_view v) { return set_integer<int>("render-threads", v, 1, 256, o.render_threads); }},
       {"prerender", true,
@@ -287,6 +329,8 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
   bool seen_stall_seconds = false, seen_jump_size = false, seen_width = false, seen_height = false;
   std::vector<std::string> scene_options; // given, and of no use to a replay
   std::vector<std::string> slave_options;  // given, and of no use to a PTP master
+  std::vector<std::string> lcd_options;    // given, and of use to the lcd scene only
+  bool seen_prerender = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     std::string_view arg = args[i];
     if (arg.substr(0, 2) != "--")
@@ -323,7 +367,11 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
     o.offset_given |= name == "offset-x" || name == "offset-y";
     o.pixel_format_given |= name == "pixel-format";
     o.fps_given |= name == "fps";
-    if (name == "scene" || name == "seed" || name == "noise" || name == "prerender")
+    seen_prerender |= name == "prerender";
+    if (name.substr(0, 4) == "lcd-")
+      lcd_options.push_back("--" + std::string(name));
+    if (name == "scene" || name == "seed" || name == "noise" || name == "prerender" ||
+        name == "polariser-offsets-deg" || name == "crosstalk" || name.substr(0, 4) == "lcd-")
       scene_options.push_back("--" + std::string(name));
     if (name == "ptp-lock-s" || name == "ptp-offset-ns" || name == "ptp-jitter-ns" || name == "ptp-fault-after-s")
       slave_options.push_back("--" + std::string(name));
@@ -343,6 +391,14 @@ Result<FakeCameraOptions> parse_fake_camera_options(const std::vector<std::strin
   if (!o.replay_path.empty() && !scene_options.empty())
     return Status::error("option " + scene_options.front() +
                          " has no effect with --replay (the frames are the recording's, not a scene's)");
+  if (o.scene == "lcd" && o.lcd_screen_dir.empty())
+    return Status::error("option --scene lcd needs --lcd-screen DIR (the directory of the screen's screen.txt; "
+                         "tests/fake-camera/README.md)");
+  if (o.scene != "lcd" && !lcd_options.empty())
+    return Status::error("option " + lcd_options.front() + " is for --scene lcd only (the scene is " + o.scene + ")");
+  if (o.scene == "lcd" && seen_prerender)
+    return Status::error("option --prerender cannot be used with --scene lcd: what the screen shows changes, so "
+                         "frames cannot be rendered once and served again");
   if (o.ptp_master && !slave_options.empty())
     return Status::error("option " + slave_options.front() +
                          " has no effect with --ptp-master (a master is Master at once and is the time reference)");
@@ -408,6 +464,17 @@ std::string fake_camera_usage() {
        "  --frame-id-jump N       after N frames skip --frame-id-jump-size (default 1000) frame ids once\n"
        "  --frame-id-jump-size K  ids skipped by that jump, in [1, 30000]\n"
        "  --no-stream-source-port leave register SCSP0 (stream source port) at 0, like cameras without it\n"
+       "  --lcd-screen DIR        with --scene lcd (required there): the screen shows what DIR/screen.txt\n"
+       "                          says; the camera acknowledges each version in DIR/shown.txt (README)\n"
+       "  --lcd-alpha-deg A       the screen's polarisation angle in screen coordinates, [-180, 180] (30)\n"
+       "  --lcd-gamma G           screen response p^G, G in [0.1, 10] (default 2.2)\n"
+       "  --lcd-black B           black level relative to white, [0, 0.99] (default 0.02)\n"
+       "  --lcd-gain K            S0 of a white screen pixel, (0, 4] (default 0.8)\n"
+       "  --lcd-ambient M         unpolarised ambient S0 everywhere, [0, 1] (default 0.05)\n"
+       "  --polariser-offsets-deg a,b,c,d  degrees added to the 0/45/90/135 filters' axes, each in\n"
+       "                          [-45, 45] (default 0,0,0,0)\n"
+       "  --crosstalk C           each noise-free pixel becomes (1-C) v + C/4 * its 4 neighbours (the\n"
+       "                          mean of those in the window at its edges), C in [0, 0.5) (default 0)\n"
        "  --render-threads N      threads rendering each frame (default: CPU count, at most 8)\n"
        "  --prerender N           render N frames once (each the first time it is sent), then serve\n"
        "                          copies in a loop: frame index i shows scene frame i mod N [1, 64]\n"

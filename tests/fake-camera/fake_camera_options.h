@@ -1,12 +1,14 @@
 #pragma once
 // Command line of polar-fake-camera (contract: docs/architecture.md, plus fault
 // injection and tuning options).
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/status.h"
+#include "scene/lcd_settings.h"
 
 namespace polar::fake_camera {
 
@@ -32,6 +34,14 @@ struct FakeCameraOptions {
   // Leave the stream source port register (SCSP0) at 0, as cameras that do not implement it
   // do: receivers cannot pin their stream socket to the camera.
   bool hide_stream_source_port = false;
+  // --scene lcd: the screen directory (screen.txt in, shown.txt out; README) and how the
+  // screen emits (--lcd-alpha-deg, --lcd-gamma, --lcd-black, --lcd-gain, --lcd-ambient).
+  std::string lcd_screen_dir;
+  scene::LcdSettings lcd;
+  // Sensor imperfections for any scene (scene/render.h): --polariser-offsets-deg a,b,c,d
+  // and --crosstalk C.
+  std::array<float, 4> polariser_offsets_deg{0.0f, 0.0f, 0.0f, 0.0f};
+  float crosstalk = 0.0f;
   int render_threads = 0; // 0: automatic
   int prerender = 0;      // N > 0: serve N renders in a loop (frame index i shows scene frame i mod N)
   double stats_interval_s = 0.0; // 0: no periodic statistics line
