@@ -254,8 +254,14 @@ def _is_validation(name, fraction):
     return int(hashlib.sha1(name.encode()).hexdigest()[:8], 16) % 1000 < fraction * 1000
 
 
+# Loaded frames kept in memory (planes, mask, crop origins) when cache_frames is None: as many as
+# fit in this many bytes, at least 4. A full 2448x2048 frame with its mask and tile-128 origins
+# is about 110 MB; reloading one took 0.5 s here, more than a training step at batch 16.
+CACHE_BYTES = 2 << 30
+
+
 class RecordedDataset:
-    def __init__(self, root, split="train", val_fraction=0.25, cache_frames=4):
+    def __init__(self, root, split="train", val_fraction=0.25, cache_frames=None):
         root = Path(root)
         if is_recording(root):
             frames = recording_frames(root)
@@ -275,7 +281,7 @@ class RecordedDataset:
         self.frames = {"train": train, "val": val, "all": frames}[split] or frames
         self.root = root
         self._cache = OrderedDict()
-        self._cache_size = cache_frames
+        self._cache_size = cache_frames  # None: set from the first frame's size (CACHE_BYTES)
 
     def __len__(self):
         return len(self.frames)
@@ -285,6 +291,10 @@ class RecordedDataset:
         if f.name not in self._cache:
             planes, mask = f.load_with_mask()
             self._cache[f.name] = {"planes": planes, "mask": mask, "origins": {}}
+            if self._cache_size is None:
+                # planes + mask + (for masked frames) about one int64 pair of crop origins per 4 pixels
+                per_frame = sum(p.nbytes for p in planes) + (5 * mask.size if mask is not None else 0)
+                self._cache_size = max(4, int(CACHE_BYTES // max(per_frame, 1)))
             if len(self._cache) > self._cache_size:
                 self._cache.popitem(last=False)
         self._cache.move_to_end(f.name)
