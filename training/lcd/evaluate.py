@@ -94,7 +94,10 @@ def evaluate_pairs(pairs, models, threads=1, classical=True, log=None):
     try:
         ds = RecordedDataset(pairs, split="all", cache_frames=1)
     except RecordedDataError as e:
-        raise LcdEvaluateError(str(e))
+        hint = ""
+        if (Path(pairs) / "held-out").is_dir():
+            hint = " (lcd-truth's output: evaluate on %s, the held-out poses)" % (Path(pairs) / "held-out")
+        raise LcdEvaluateError(str(e) + hint)
     methods = [m for m in CLASSICAL_ORDER if m in engine_cli.methods()] if classical else []
     runs = [(m.capitalize() if m != "ic" else "IC", "classical", m, None) for m in methods]
     runs += [(label, "model", "pfadn", Path(path)) for label, path in models]

@@ -230,6 +230,10 @@ class LcdEvaluate(unittest.TestCase):
         r = subprocess.run([PY, "-m", "training", "lcd-evaluate", str(empty), "--model", "a=%s" % DEFAULT_MODEL],
                            cwd=REPO, capture_output=True, text=True)
         self.assertIn("%s holds no frame directories with truth_s0.tiff" % empty, r.stderr)
+        (empty / "held-out").mkdir()
+        r = subprocess.run([PY, "-m", "training", "lcd-evaluate", str(empty), "--model", "a=%s" % DEFAULT_MODEL],
+                           cwd=REPO, capture_output=True, text=True)
+        self.assertIn("evaluate on %s, the held-out poses" % (empty / "held-out"), r.stderr)
 
 
 if __name__ == "__main__":
