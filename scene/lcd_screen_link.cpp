@@ -31,6 +31,7 @@ Status LcdScreenLink::poll(std::uint64_t first_unshown_index) {
                          nanoseconds(st.st_mtim), nanoseconds(st.st_ctim)};
   if (seen_ && *seen_ == now)
     return {};
+  seen_ = now; // also when it cannot be read: reported once, not every frame
   return load(first_unshown_index);
 }
 
@@ -39,10 +40,8 @@ Status LcdScreenLink::load(std::uint64_t first_unshown_index) {
   const std::string keeps = loaded_any_ ? "; the screen keeps showing version " + std::to_string(loaded_version_)
                                         : "; the screen stays off";
   auto input = InputFile::open(path, "screen file");
-  if (!input) {
-    seen_.reset();
+  if (!input)
     return Status::error(input.message() + keeps);
-  }
   // The identity of the file actually read (it may have been replaced since the stat).
   struct stat st{};
   if (::fstat(input->fd(), &st) == 0)
