@@ -276,3 +276,43 @@ def detect_board(s0, spec, min_corners=8, ransac_px=2.0):
     rms = float(np.sqrt(np.mean(np.sum((apply_homography(h, screen) - sensor) ** 2, axis=1))))
     return Detection(screen_points=screen, sensor_points=sensor, homography=h,
                      reprojection_rms_px=rms, corner_count=int(len(screen)))
+
+
+def refine_homography(s0, board_image, spec, h, max_shift_px=2.0, iterations=100):
+    """The homography `h` (screen -> sensor) refined by direct image alignment of the shown board
+    to the sensor image: cv2.findTransformECC (homography motion; invariant to the capture's gain
+    and offset) between `s0` (float [h, w], the board capture's S0, sensor grid) and `board_image`
+    (the board as shown, screen grid), over the board and a band of its white margin. Every edge pixel of the board contributes, not only the corners, so the result
+    is far less sensitive to noise and to the pixel grid's aliasing (which moves single corners by
+    up to ~0.5 px when the board is imaged square to the pixel grid). Returns (h, moved_px): the
+    largest change of the board's corners; the corner homography is returned unchanged (moved_px
+    None) when ECC fails or would move a corner by more than max_shift_px."""
+    s0 = np.asarray(s0, np.float32)
+    h = np.asarray(h, np.float64)
+    t = lambda a: np.array([[1, 0, a], [0, 1, a], [0, 0, 1.0]])
+    # OpenCV indexes pixel centres at integers: screen index -> sensor index is T(-.5) h T(.5)
+    m = t(-0.5) @ h @ t(0.5)
+    warp = np.linalg.inv(m)                # template (sensor) index -> input (screen) index
+    warp = (warp / warp[2, 2]).astype(np.float32)
+    # ECC's mask is on the input (screen) image: the board and part of its white margin
+    pad = 0.3 * spec.square_px
+    mask = np.zeros((spec.screen_height, spec.screen_width), np.uint8)
+    x0, y0 = int(max(0, spec.origin_x - pad)), int(max(0, spec.origin_y - pad))
+    x1 = int(min(spec.screen_width, spec.origin_x + spec.squares_x * spec.square_px + pad))
+    y1 = int(min(spec.screen_height, spec.origin_y + spec.squares_y * spec.square_px + pad))
+    mask[y0:y1, x0:x1] = 1
+    template = np.where(np.isfinite(s0), s0, 0).astype(np.float32)
+    try:
+        _, w = cv2.findTransformECC(template, np.asarray(board_image, np.float32), warp, cv2.MOTION_HOMOGRAPHY,
+                                    (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, iterations, 1e-7),
+                                    mask, 1)
+    except cv2.error:
+        return h, None
+    m2 = np.linalg.inv(w.astype(np.float64))
+    h2 = t(0.5) @ m2 @ t(-0.5)
+    h2 = h2 / h2[2, 2]
+    corners = spec.corner_screen_points()
+    moved = float(np.max(np.linalg.norm(apply_homography(h2, corners) - apply_homography(h, corners), axis=1)))
+    if not np.all(np.isfinite(h2)) or moved > max_shift_px:
+        return h, None
+    return h2, moved
