@@ -7,7 +7,8 @@ CTest's other camera tests do with `unshare -n`), else on the shared loopback, w
 bench_child.start_fake_camera waits for 127.0.0.1:3956 to be free. With a fake camera that has
 `--scene lcd` the end-to-end test checks the detected board against the planned pose; before
 that, a reader here plays the camera's side of the screen protocol over a camera showing its
-spheres scene (the board is then not detected, and every pose must say so).
+spheres scene (the board is then not detected, and every pose must say so);
+POLAR_LCD_TEST_EMULATE_SCREEN=1 runs that variant with any fake camera.
 
 Run: POLAR_BUILD_DIR=build /usr/bin/python3 training/tests/run_module.py lcd_acquire"""
 import ctypes
@@ -326,6 +327,53 @@ class OptionsTest(unittest.TestCase):
             polard_control.mosaic_cell({})
 
 
+class StubPolard:
+    """polard_control.Polard's snapshot() over a list of frame ids (the capture loop's test)."""
+
+    def __init__(self, frame_ids):
+        self.ids = list(frame_ids)
+        self.taken = []
+
+    def snapshot(self, directory):
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        fid = self.ids.pop(0) if self.ids else self.taken[-1]
+        self.taken.append(fid)
+        cv2.imwrite(str(directory / "raw.png"), np.full((4, 6), fid % 4096, np.uint16))
+        meta = {"frame_id": str(fid), "pixel_bits": 12, "mosaic_phase": {"top_left": "FILTER_ANGLE_90"}}
+        (directory / "metadata.json").write_text(json.dumps(meta))
+        return meta
+
+
+class CaptureLoopTest(unittest.TestCase):
+    def capture(self, ids, ack, frames=2):
+        acq = acquire.Acquisition.__new__(acquire.Acquisition)
+        acq.args = type("Args", (), {"frames_per_image": frames})()
+        acq.polard = StubPolard(ids)
+        with tempfile.TemporaryDirectory() as d:
+            acq.dir = Path(d)
+            out = acq.capture(3, "image", ack)
+            codes = [int(c[0, 0]) for c, _ in out]
+            on_disk = [json.loads((sess.capture_dir(d, 3, "image", k) / "metadata.json").read_text())["frame_id"]
+                       for k in range(frames)]
+        return [int(m["frame_id"]) for _, m in out], codes, on_disk, acq.polard.taken
+
+    def test_snapshots_again_until_the_acknowledged_frame(self):
+        # before the acknowledged 65534 (also across the wrap), then a repeat of a frame taken
+        got, codes, on_disk, taken = self.capture([65000, 65533, 65534, 65534, 2, 3], 65534)
+        self.assertEqual(got, [65534, 2])
+        self.assertEqual(on_disk, ["65534", "2"])   # the kept snapshot is the one in KK/
+        self.assertEqual(codes, [65534 % 4096, 2])
+        self.assertEqual(taken, [65000, 65533, 65534, 65534, 2])
+        got, _, _, taken = self.capture([7, 8, 9], None)   # a real window acknowledges nothing
+        self.assertEqual((got, taken), ([7, 8], [7, 8]))
+
+    def test_gives_up_with_a_reason(self):
+        with self.assertRaisesRegex(acquire.AcquireError, r"pose 3 image: 200 snapshots, none of a frame at or after "
+                                    r"the acknowledged frame 500 \(last frame_id 100\)"):
+            self.capture([100] * 300, 500, frames=1)
+
+
 def free_display_number():
     for n in range(90, 200):
         if not os.path.exists("/tmp/.X%d-lock" % n) and not os.path.exists("/tmp/.X11-unix/X%d" % n):
@@ -475,3 +523,221 @@ class WindowDisplayTest(unittest.TestCase):
             self.assertRegex(r.stdout, r"ERR --monitor 3: accepted 0\.\.0 \(0: \S+ 800x600\+0\+0\)", r.stderr)
         finally:
             x.cleanup()
+
+
+def next_frame_id(frame_id, step):
+    """GigE Vision frame ids run 1..65535 and skip 0 when they wrap."""
+    return (int(frame_id) - 1 + step) % 65535 + 1
+
+
+class AcquireIntegrationTest(unittest.TestCase):
+    """lcd-acquire against a real polard and polar-fake-camera."""
+
+    @classmethod
+    def setUpClass(cls):
+        missing = [str(b) for b in (FAKE_CAMERA, POLARD, POLARCTL) if not b.is_file()]
+        if missing:
+            raise unittest.SkipTest("not built (POLAR_BUILD_DIR=%s): %s" % (BUILD, ", ".join(missing)))
+        from bench_child import Child, start_fake_camera
+        cls.netns = private_network()
+        cls.tmp = tempfile.TemporaryDirectory(prefix="lcd-acquire-test-")
+        cls.root = Path(cls.tmp.name)
+        cls.screen_dir = cls.root / "screen"
+        cls.screen_dir.mkdir()
+        # POLAR_LCD_TEST_EMULATE_SCREEN=1: the camera side played here even where the camera has the scene
+        cls.lcd = fake_camera_has_lcd() and os.environ.get("POLAR_LCD_TEST_EMULATE_SCREEN") != "1"
+        cls.serial = "LA%d" % (os.getpid() % 100000)
+        cls.processes = []
+        try:
+            argv = [str(FAKE_CAMERA), "--serial", cls.serial, "--fps", "20", "--width", "640", "--height", "512",
+                    "--pixel-format", "Mono12p", "--render-threads", "2"]
+            if cls.lcd:
+                argv += ["--scene", "lcd", "--lcd-screen", str(cls.screen_dir), "--lcd-alpha-deg", "30"]
+            cam, why = start_fake_camera(argv)
+            if not cam:
+                raise RuntimeError(why)
+            cls.processes.append(cam)
+            config = cls.root / (cls.serial + ".conf")
+            config.write_text("[camera]\nserial = %s\nlost_after_s = 2\n[demosaic]\nmethod = bilinear\nthreads = 2\n"
+                              "[publish]\nendpoint = tcp://127.0.0.1:*\n[control]\nendpoint = tcp://127.0.0.1:*\n"
+                              % cls.serial)
+            cls.daemon = Child([str(POLARD), "--config", str(config)])
+            cls.processes.append(cls.daemon)
+            m = cls.daemon.wait_for(r"control on ([^\s,]+)", 30)
+            if not m or not cls.daemon.wait_for("streaming", 30):
+                raise RuntimeError("polard did not start streaming:\n" + cls.daemon.output())
+            cls.endpoint = m.group(1)
+            cls.polard = polard_control.Polard(endpoint=cls.endpoint, polarctl=str(POLARCTL))
+        except Exception:
+            cls.tearDownClass()
+            raise
+
+    @classmethod
+    def tearDownClass(cls):
+        for p in reversed(getattr(cls, "processes", [])):
+            p.close()
+        if hasattr(cls, "tmp"):
+            cls.tmp.cleanup()
+
+    def acquire(self, session, *extra, env=None):
+        argv = [PYTHON, "-m", "training", "lcd-acquire", str(session), "--endpoint", self.endpoint,
+                "--polarctl", str(POLARCTL), "--no-prompt"] + list(extra)
+        return subprocess.run(argv, cwd=str(REPO), capture_output=True, text=True, timeout=240,
+                              env=dict(env or os.environ, POLAR_BUILD_DIR=str(BUILD)))
+
+    def test_1_polard_client(self):
+        st = self.polard.status()
+        self.assertEqual(st["state"], "CAMERA_STATE_STREAMING")
+        self.assertEqual(st["camera"]["serial"], self.serial)
+        v = self.polard.get_values("Width", "Height", "PixelFormat")
+        self.assertEqual(v, {"Width": 640, "Height": 512, "PixelFormat": "Mono12p"})
+        self.assertEqual(self.polard.set("ExposureTime", 8000), 8000.0)
+        lock = self.polard.lock_exposure()
+        self.assertEqual((lock["exposure_us"], lock["gain_db"]), (8000.0, 0.0))
+        if not self.polard.has_feature("ExposureAuto"):  # polard's feature list has no auto features today
+            self.assertEqual(lock["auto"]["ExposureAuto"], "absent")
+            self.assertTrue(any("ExposureAuto: polard does not offer it" in n for n in lock["notes"]), lock["notes"])
+        with tempfile.TemporaryDirectory() as d:
+            meta = self.polard.snapshot(Path(d) / "snap")
+            self.assertEqual(sorted(p.name for p in (Path(d) / "snap").iterdir()), ["metadata.json", "raw.png"])
+            codes, meta2 = sess.read_capture(Path(d) / "snap")
+            self.assertEqual(codes.shape, (512, 640))
+            self.assertEqual(meta["frame_id"], meta2["frame_id"])
+            self.assertEqual(meta["pixel_bits"], 12)
+            self.assertLessEqual(int(codes.max()), 4095)
+        with self.assertRaisesRegex(polard_control.PolarctlError,
+                                    r"`polarctl set ExposureTime -5 --type float`|INVALID_VALUE: ExposureTime"):
+            self.polard.set("ExposureTime", -5, "float")
+        with self.assertRaisesRegex(polard_control.PolarctlError, r"UNKNOWN_FEATURE.*accepted: ExposureTime"):
+            self.polard.get("NoSuchFeature")
+        dead = polard_control.Polard(endpoint="tcp://127.0.0.1:1", polarctl=str(POLARCTL), timeout_ms=500)
+        with self.assertRaisesRegex(polard_control.PolarctlError, r"failed with exit status 1: .*nothing listens"):
+            dead.status()
+
+    def test_2_simulated_session(self):
+        session = self.root / "sim-session"
+        reader = None
+        acks = {}
+        if not self.lcd:
+            # the camera's side played here: each screen version is "shown" 30 frames (1.5 s) after
+            # the next one, so lcd-acquire must take snapshots again until it gets there
+            def frame_for(version):
+                with tempfile.TemporaryDirectory() as d:
+                    f = next_frame_id(self.polard.snapshot(Path(d) / "s")["frame_id"], 30)
+                acks[version] = f
+                return f
+            reader = ScreenReader(self.screen_dir, frame_for, delay_s=0)
+        try:
+            settings = '{"alpha_deg": 30, "gamma": 2.2}'
+            r = self.acquire(session, "--poses", "3", "--simulate-screen", str(self.screen_dir), "--sim-seed", "4",
+                             "--sim-settings", settings, "--frames-per-image", "2")
+        finally:
+            if reader:
+                reader.close()
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        if reader:
+            self.assertEqual(reader.errors, [])
+        s = sess.load(session)
+        self.assertEqual((s.screen_width, s.screen_height), acquire.DEFAULT_SIM_SCREEN)
+        self.assertEqual(s.display, "fake-camera:%s" % self.screen_dir)
+        self.assertEqual(s.frames_per_image, 2)
+        self.assertEqual(s.simulation["alpha_deg"], 30.0)
+        self.assertEqual(s.simulation["gamma"], 2.2)
+        cam = s.camera
+        self.assertEqual((cam["serial"], cam["width"], cam["height"], cam["pixel_bits"], cam["phase"]),
+                         (self.serial, 640, 512, 12, "90-45/135-0"))
+        plan = poses.plan_poses(3, acquire.DEFAULT_SIM_SCREEN, (0, 0, 640, 512), 4)
+        self.assertEqual([p.index for p in s.poses], [0, 1, 2])
+        board = cv2.imread(str(session / "shown/board.png"), cv2.IMREAD_UNCHANGED)
+        self.assertEqual(board.shape, (600, 960))
+        self.assertFalse(cv2.imread(str(session / "shown/black.png"), cv2.IMREAD_UNCHANGED).any())
+        for p, planned in zip(s.poses, plan):
+            np.testing.assert_allclose(np.array(p.simulated_homography).reshape(3, 3), planned.homography)
+            self.assertEqual(cv2.imread(str(session / p.image), cv2.IMREAD_UNCHANGED).shape, (600, 960))
+            log = json.loads((session / p.dir_name / "captures.json").read_text())
+            for kind in sess.KINDS:
+                ids = log[kind]["frame_ids"]
+                ack = log[kind]["acknowledged_frame_id"]
+                self.assertEqual(len(set(ids)), 2, "two different frames per shown image")
+                for f in ids:
+                    self.assertTrue(polard_control.frame_at_or_after(f, ack), (kind, f, ack))
+                for k in range(2):
+                    codes, meta = sess.read_capture(sess.capture_dir(session, p.index, kind, k))
+                    self.assertEqual(codes.shape, (512, 640))
+                    self.assertEqual(int(meta["frame_id"]), ids[k])
+            if self.lcd:
+                self.assertTrue(p.board_detected, p.problems)
+                self.assertEqual(p.problems, [])
+                self.assertGreaterEqual(p.board_corners, 12)
+                self.assertIn("pose %d/3: board %d corners" % (p.index + 1, p.board_corners), r.stdout)
+                # the board as detected where the pose plan put the screen (screen corners within 1 px)
+                from training.lcd.board import BoardSpec, detect_board
+                codes, _ = sess.read_capture(sess.capture_dir(session, p.index, "board", 0))
+                det = detect_board(acquire.s0_box(codes), BoardSpec.from_dict(s.board))
+                corners = poses.screen_corners(acquire.DEFAULT_SIM_SCREEN)
+                np.testing.assert_allclose(poses.project(det.homography, corners), planned.corners(
+                    acquire.DEFAULT_SIM_SCREEN), atol=1.5)
+            else:
+                self.assertFalse(p.board_detected)
+                self.assertIn("board not detected", p.problems)
+                self.assertIn("pose %d/3: board not detected" % (p.index + 1), r.stdout)
+        if reader:
+            # what the screen showed: the board, the pose's image, black, at the pose's homography
+            self.assertEqual(len(reader.states), 9)
+            for k, st in enumerate(reader.states):
+                p = s.poses[k // 3]
+                np.testing.assert_allclose(st["homography"], np.array(p.simulated_homography).reshape(3, 3))
+                expect = [board, cv2.imread(str(session / p.image), cv2.IMREAD_UNCHANGED), np.zeros_like(board)][k % 3]
+                np.testing.assert_array_equal(st["image"], expect)
+                self.assertEqual(log_ack(session, p, k % 3), acks[st["version"]])
+        self.assertIn("session %s: 3 pose(s), %d accepted" % (session, 3 if self.lcd else 0), r.stdout)
+        # a second run into the same session is refused
+        again = self.acquire(session, "--poses", "1", "--simulate-screen", str(self.screen_dir))
+        self.assertEqual(again.returncode, 1)
+        self.assertIn("already holds a session", again.stderr)
+
+    def test_3_errors_name_the_option(self):
+        r = self.acquire(self.root / "x1", "--poses", "0", "--simulate-screen", str(self.screen_dir))
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--poses: '0': accepted a pose count in 1..1000", r.stderr)
+        r = self.acquire(self.root / "x2", "--simulate-screen", str(self.screen_dir), "--sim-settings", '{"gama": 2}')
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("--sim-settings: unknown key 'gama'", r.stderr)
+        env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+        r = self.acquire(self.root / "x3", "--poses", "1", env=env)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("lcd-acquire: no display: neither $DISPLAY nor $WAYLAND_DISPLAY is set", r.stderr)
+        r = self.acquire(self.root / "x4", "--simulate-screen", str(self.root / "nowhere"))
+        self.assertEqual(r.returncode, 1)
+        self.assertIn("--simulate-screen %s: not a directory" % (self.root / "nowhere"), r.stderr)
+
+    @unittest.skipUnless(shutil.which("Xvfb"), "Xvfb is not installed (Debian: xvfb); no display to open a window on")
+    def test_4_real_window_session(self):
+        """The command with a real full-screen window (under Xvfb), capturing through polard. The
+        fake camera does not see this screen, so the live check must report the board missing."""
+        x = Xvfb(800, 600)
+        try:
+            env = dict(os.environ, DISPLAY=x.display, QT_QPA_PLATFORM="xcb")
+            env.pop("WAYLAND_DISPLAY", None)
+            session = self.root / "window-session"
+            r = self.acquire(session, "--poses", "2", "--settle", "0.2", env=env)
+        finally:
+            x.cleanup()
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        s = sess.load(session)
+        self.assertRegex(s.display, r"^window:0:\S+:800x600\+0\+0$")
+        self.assertEqual((s.screen_width, s.screen_height), (800, 600))
+        self.assertEqual(s.settle_seconds, 0.2)
+        self.assertIsNone(s.simulation)
+        self.assertEqual(len(s.poses), 2)
+        for p in s.poses:
+            self.assertIsNone(p.simulated_homography)
+            self.assertFalse(p.accepted)
+            self.assertIn("board not detected", p.problems)
+            for kind in sess.KINDS:
+                self.assertTrue((sess.capture_dir(session, p.index, kind, 0) / "raw.png").is_file())
+
+
+def log_ack(session, pose, kind_index):
+    log = json.loads((Path(session) / pose.dir_name / "captures.json").read_text())
+    return log[sess.KINDS[kind_index]]["acknowledged_frame_id"]
