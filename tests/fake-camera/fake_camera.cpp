@@ -186,7 +186,8 @@ FakeCamera::FakeCamera(const FakeCameraOptions &options, const scene::Scene &sce
     : options_(options),
       renderer_(scene, options.render_threads > 0 ? options.render_threads : default_render_threads(),
                 options.prerender),
-      replay_(std::move(replay)), screen_(std::move(screen)), clock_start_host_ns_(host_realtime_ns()), clock_(options, clock_start_host_ns_) {
+      replay_(std::move(replay)), screen_(std::move(screen)), clock_start_host_ns_(host_realtime_ns()),
+      clock_(options, clock_start_host_ns_) {
   // A replay's sensor is its window shifted by the recorded phase (OffsetX/Y = dx/dy), so
   // that WidthMax/HeightMax are the recorded size.
   sensor_width_ = replay_ ? replay_->info().width + replay_->info().phase.dx : scene.sensor_width();
