@@ -7,9 +7,9 @@ d = J e, J = d(x, y)/d(u, v) of the homography at (u, v), and the AoLP is atan2(
 into [-pi/2, pi/2) (the project's convention: from +x towards -y, scene/scene.h).
 
 Fit: minimise sum over pixels of wrap(naive AoLP - model AoLP(alpha))^2, wrap into [-pi/2, pi/2)
-(the AoLP is an axis): a coarse grid over alpha in [0, 180) deg, then golden-section search on the
-bracket around the grid's best (the cost is smooth there), then optionally once more without the
-pixels whose residual is an outlier (edges of the shown image, where the naive demosaic's AoLP is
+(the AoLP is an axis): a coarse grid over alpha in [0, 180) deg (2-degree steps), then
+golden-section search on the bracket around the grid's best (the cost is smooth there), then
+optionally once more (+-1 deg) without the pixels whose residual is an outlier (edges of the shown image, where the naive demosaic's AoLP is
 wrong). numpy only.
 """
 import math
@@ -96,9 +96,10 @@ def _golden(f, lo, hi, tol=1e-5):
     return 0.5 * (a + b)
 
 
-def fit_alpha(poses, grid_step_deg=0.5, outlier_deg=None, max_pixels=400000, seed=0):
+def fit_alpha(poses, grid_step_deg=2.0, outlier_deg=None, max_pixels=200000, seed=0):
     """AlphaFit over `poses` ([PoseSamples]). `outlier_deg`: after the first fit, pixels whose
-    |residual| exceeds max(outlier_deg, 4 x the first fit's RMS) are dropped and the fit is redone
+    |residual| exceeds max(outlier_deg, 4 x the first fit's robust sigma, 1.4826 x the median
+    |residual|) are dropped and the fit is redone
     (None: one pass). At most `max_pixels` are used, drawn evenly from every pose (fixed seed)."""
     poses = [p for p in poses if len(p.aolp)]
     if not poses:
@@ -117,21 +118,19 @@ def fit_alpha(poses, grid_step_deg=0.5, outlier_deg=None, max_pixels=400000, see
     ju, jv, ao, who = (np.concatenate(v) for v in (ju, jv, ao, who))
     offered = len(ao)
 
-    def fit(ju, jv, ao):
-        grid = np.arange(0.0, 180.0, grid_step_deg)
-        costs = np.array([_cost(a, ju, jv, ao) for a in grid])
-        k = int(np.argmin(costs))
-        best = _golden(lambda a: _cost(a, ju, jv, ao), grid[k] - grid_step_deg, grid[k] + grid_step_deg)
-        return best % 180.0, [(float(a), float(math.degrees(math.sqrt(c)))) for a, c in zip(grid, costs)]
-
-    alpha, curve = fit(ju, jv, ao)
+    grid = np.arange(0.0, 180.0, grid_step_deg)
+    costs = np.array([_cost(a, ju, jv, ao) for a in grid])
+    k = int(np.argmin(costs))
+    curve = [(float(a), float(math.degrees(math.sqrt(c)))) for a, c in zip(grid, costs)]
+    alpha = _golden(lambda a: _cost(a, ju, jv, ao), grid[k] - grid_step_deg, grid[k] + grid_step_deg) % 180.0
     if outlier_deg is not None:
         r = _residuals(alpha, ju, jv, ao)
-        rms = math.sqrt(float(np.mean(r * r)))
-        keep = np.abs(r) <= max(math.radians(outlier_deg), 4 * rms)
+        sigma = 1.4826 * float(np.median(np.abs(r)))     # robust: the outliers do not widen it
+        keep = np.abs(r) <= max(math.radians(outlier_deg), 4 * sigma)
         if keep.sum() >= 0.5 * len(keep):
             ju, jv, ao, who = ju[keep], jv[keep], ao[keep], who[keep]
-            alpha, _ = fit(ju, jv, ao)
+            # the outliers move the minimum by far less than the bracket
+            alpha = _golden(lambda a: _cost(a, ju, jv, ao), alpha - 1.0, alpha + 1.0) % 180.0
     r = _residuals(alpha, ju, jv, ao)
     per_rms, per_mean = {}, {}
     for k, p in enumerate(poses):

@@ -278,7 +278,7 @@ def detect_board(s0, spec, min_corners=8, ransac_px=2.0):
                      reprojection_rms_px=rms, corner_count=int(len(screen)))
 
 
-def refine_homography(s0, board_image, spec, h, max_shift_px=2.0, iterations=100):
+def refine_homography(s0, board_image, spec, h, max_shift_px=2.0, iterations=30):
     """The homography `h` (screen -> sensor) refined by direct image alignment of the shown board
     to the sensor image: cv2.findTransformECC (homography motion; invariant to the capture's gain
     and offset) between `s0` (float [h, w], the board capture's S0, sensor grid) and `board_image`
@@ -304,7 +304,7 @@ def refine_homography(s0, board_image, spec, h, max_shift_px=2.0, iterations=100
     template = np.where(np.isfinite(s0), s0, 0).astype(np.float32)
     try:
         _, w = cv2.findTransformECC(template, np.asarray(board_image, np.float32), warp, cv2.MOTION_HOMOGRAPHY,
-                                    (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, iterations, 1e-7),
+                                    (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, iterations, 1e-6),
                                     mask, 1)
     except cv2.error:
         return h, None

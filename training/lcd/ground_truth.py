@@ -49,7 +49,7 @@ import numpy as np
 from .. import recorded
 from ..synthetic import filter_angles
 from . import alpha_fit, report as report_mod, session as session_mod, stokes
-from .board import BoardError, BoardSpec, detect_board, refine_homography
+from .board import BoardError, BoardSpec, apply_homography, detect_board, refine_homography
 
 PAIR_FILES = ("mosaic.tiff", "truth_s0.tiff", "truth_aolp.tiff", "truth_dolp.tiff", "mask.png", "meta.json")
 SPLITS = ("train", "held-out")
@@ -339,6 +339,7 @@ class PoseResult:
     reprojection_rms_px: float = float("nan")
     homography: list = None
     ecc_moved_px: float = None
+    simulated_homography_error_px: float = None   # simulated sessions: the board corners' largest error
     problems: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     acquisition_problems: list = field(default_factory=list)
@@ -434,6 +435,11 @@ def process(session_dir, out_dir, opts=None):
                                   "2 px; the corner homography is used")
             det.homography = h2
         r.homography = [float(v) for v in det.homography.ravel()]
+        if pose.simulated_homography is not None:
+            hs = np.asarray(pose.simulated_homography, np.float64).reshape(3, 3)
+            c = spec.corner_screen_points()
+            r.simulated_homography_error_px = float(np.max(np.linalg.norm(
+                apply_homography(det.homography, c) - apply_homography(hs, c), axis=1)))
         image = read_capture_set(session_dir, sess, pose, "image")
         _same_camera(image, black, session_dir, pose)
         shape = image.mean.shape
@@ -461,7 +467,10 @@ def process(session_dir, out_dir, opts=None):
                                                             for r in results))
     fit = None
     if opts.alpha_deg is None:
-        fit = alpha_fit.fit_alpha(samples, outlier_deg=3.0)
+        try:
+            fit = alpha_fit.fit_alpha(samples, outlier_deg=3.0)
+        except ValueError as e:
+            raise TruthError("%s (--alpha-deg gives alpha instead)" % e) from None
         alpha = fit.alpha_deg
         _progress("alpha %.3f deg: RMS residual %.3f deg over %d pixels of %d poses"
                   % (alpha, fit.rms_deg, fit.pixels, len(samples)))
@@ -533,6 +542,11 @@ def _prepare_output(out_dir, overwrite):
                     raise TruthError("%s holds files lcd-truth does not write (%s); not replacing it"
                                      % (p, ", ".join(sorted(names - set(PAIR_FILES)))))
                 shutil.rmtree(p)
+        pictures = out_dir / "report"
+        if pictures.is_dir():
+            for p in pictures.iterdir():
+                if p.is_file() and p.suffix == ".png":
+                    p.unlink()
     out_dir.mkdir(parents=True, exist_ok=True)
 
 

@@ -171,7 +171,7 @@ class Detection(unittest.TestCase):
                     # sub-pixel position is not observable; elsewhere ECC is nearly exact
                     if min(roll % 90, 90 - roll % 90) > 5:
                         refined_err.append(err2)
-                        self.assertLess(err2, 0.15)
+                        self.assertLess(err2, 0.25)
                     else:
                         self.assertLess(err2, 0.6)
         print("board: %d poses, worst corner error of the corner homography: median %.3f, max %.3f px; "

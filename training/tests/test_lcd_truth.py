@@ -69,6 +69,18 @@ def true_aolp(h, u, v, alpha_deg):
     return synthetic.wrap_aolp(np.arctan2(-(y1 - y0), x1 - x0))
 
 
+def imperfect_mosaic(s0, aolp, dolp, phase, offsets_deg, crosstalk):
+    """The contract's sensor imperfections: per-filter polariser offsets (degrees added to the
+    0/45/90/135 axes) and crosstalk c (v -> (1 - c) v + c/4 * its 4 neighbours)."""
+    theta = synthetic.filter_angles(s0.shape, phase)
+    off = np.zeros_like(theta)
+    for a, o in zip((0, 45, 90, 135), offsets_deg):
+        off[theta == a] = o
+    v = synthetic.intensities(s0, aolp, dolp, theta + off).astype(np.float32)
+    n = cv2.filter2D(v, -1, np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]], np.float32), borderType=cv2.BORDER_REFLECT_101)
+    return ((1 - crosstalk) * v + crosstalk / 4 * n).astype(np.float32)
+
+
 def render(h, shown, rng, texture, physics=PHYSICS, frames=1):
     """[frames] uint16 code images of the screen showing `shown` (float [0, 1], screen grid, or
     None: screen off) at homography h, and the noise-free truth (S0 of the screen's light alone,
@@ -81,7 +93,12 @@ def render(h, shown, rng, texture, physics=PHYSICS, frames=1):
     s0 = np.where(inside, screen + amb, amb * texture)
     dolp = np.where(inside, screen / s0, 0.0)
     aolp = np.where(inside, true_aolp(h, u, v, physics["alpha_deg"]), 0.0)
-    clean = synthetic.mosaic_from_stokes(s0.astype(np.float32), aolp.astype(np.float32), dolp.astype(np.float32), PHASE)
+    s0, aolp, dolp = (x.astype(np.float32) for x in (s0, aolp, dolp))
+    if physics.get("offsets_deg") or physics.get("crosstalk"):
+        clean = imperfect_mosaic(s0, aolp, dolp, PHASE, physics.get("offsets_deg", (0, 0, 0, 0)),
+                                 physics.get("crosstalk", 0.0))
+    else:
+        clean = synthetic.mosaic_from_stokes(s0, aolp, dolp, PHASE)
     codes = []
     for _ in range(frames):
         m, _, _ = synthetic.add_noise_and_quantise(rng, clean, noise=True, bits=BITS)
@@ -234,6 +251,7 @@ class LcdTruthOnASimulatedSession(unittest.TestCase):
             self.assertAlmostEqual(sum(p["coverage"]), 1.0, places=5)
             self.assertGreater(p["mask_fraction"], 0.15)
             self.assertIsNotNone(p["alpha_rms_deg"])
+            self.assertLess(p["simulated_homography_error_px"], 0.3)
             self.assertTrue((self.pairs / "report" / ("pose-%03d.png" % p["index"])).is_file())
         # rolls over 0-180 put truth angles into every 15-degree bin
         self.assertTrue(all(c > 0.01 for c in rep["coverage"]), rep["coverage"])
@@ -286,12 +304,117 @@ class LcdTruthOnASimulatedSession(unittest.TestCase):
         self.assertLess(np.mean([e[0] for e in errs]), np.mean([e[1] for e in errs]))
 
 
+class LcdTruthWithSensorImperfections(unittest.TestCase):
+    """Another screen (alpha -50 deg, gamma 2.5, gain 0.6) seen by a camera with polariser
+    offsets and crosstalk (the issue's fine-tuning case): the truth must still be the screen's,
+    not the camera's. 6 poses, rolls over 0-180."""
+
+    def test_alpha_aolp_and_s0_hold_under_offsets_and_crosstalk(self):
+        physics = dict(alpha_deg=-50.0, gain=0.6, black=0.03, gamma=2.5, ambient=0.08,
+                       offsets_deg=(1.0, -1.0, 0.5, -0.5), crosstalk=0.05)
+        poses = [(12.0 + 30 * k, (5, 20, 12)[k % 3], 60 * k) for k in range(6)]
+        with tempfile.TemporaryDirectory() as tmp:
+            truth = make_session(Path(tmp) / "s", poses=poses, hidden=(), physics=physics, seed=9)
+            rep = GT.process(Path(tmp) / "s", Path(tmp) / "p", GT.Options(held_out_every=0, pictures=False))
+            err = abs((rep["alpha_deg"] - physics["alpha_deg"] + 90) % 180 - 90)
+            maes, s0_errs = [], []
+            for k in range(len(poses)):
+                d = Path(tmp) / "p" / "train" / ("pose-%03d" % k)
+                t_s0, t_aolp, _, _ = truth[k]
+                mask = cv2.imread(str(d / "mask.png"), cv2.IMREAD_UNCHANGED) == 255
+                aolp = cv2.imread(str(d / "truth_aolp.tiff"), cv2.IMREAD_UNCHANGED)
+                s0 = cv2.imread(str(d / "truth_s0.tiff"), cv2.IMREAD_UNCHANGED)
+                maes.append(float(aolp_error_deg(aolp[mask], t_aolp[mask]).mean()))
+                s0_errs.append(float(np.abs(s0[mask] - t_s0[mask]).mean() / t_s0[mask].mean()))
+        print("lcd-truth with offsets 1,-1,0.5,-0.5 deg and crosstalk 0.05: alpha error %.4f deg; AoLP MAE max "
+              "%.4f deg; S0 error max %.4f" % (err, max(maes), max(s0_errs)))
+        self.assertLess(err, 0.2)
+        self.assertLess(max(maes), 0.5)
+        self.assertLess(max(s0_errs), 0.01)
+
+
+class Pieces(unittest.TestCase):
+    def test_naive_stokes_in_every_phase(self):
+        from training.lcd import stokes
+        rng = np.random.default_rng(8)
+        for phase in ((0, 0), (1, 0), (0, 1), (1, 1)):
+            s0 = np.full((24, 30), 0.6, np.float32)
+            a = np.full_like(s0, 0.7)
+            d = np.full_like(s0, 0.5)
+            m = synthetic.mosaic_from_stokes(s0, a, d, phase)
+            got = stokes.naive_s0_aolp_dolp(m, phase)
+            for want, g in zip((s0, a, d), got):
+                self.assertLess(float(np.abs(g - want).max()), 1e-5, phase)
+            wrong = ((phase[0] + 1) % 2, phase[1])
+            self.assertGreater(float(np.abs(stokes.naive_s0_aolp_dolp(m, wrong)[1] - a).max()), 0.5)
+        meta = lambda **k: {"mosaic_phase": k}
+        self.assertEqual(stokes.phase_from_metadata(meta(top_left="FILTER_ANGLE_90")), (0, 0))
+        self.assertEqual(stokes.phase_from_metadata(meta(dx=1, dy=1, top_left="FILTER_ANGLE_0")), (1, 1))
+        self.assertEqual(stokes.phase_from_metadata(meta(top_left="FILTER_ANGLE_135")), (0, 1))
+        for bad in (meta(dx=2), meta(dx=1, top_left="FILTER_ANGLE_90"), meta(top_left="X"), {"mosaic_phase": 3}):
+            with self.assertRaises(stokes.PhaseError):
+                stokes.phase_from_metadata(bad)
+        del rng
+
+    def test_jacobian_against_finite_differences(self):
+        from training.lcd import alpha_fit
+        h = pose_homography(SCREEN, SENSOR, 33, 18, 70)
+        u, v = np.array([100.0, 900.0, 1800.0]), np.array([50.0, 600.0, 1000.0])
+        pt = lambda uu, vv: (lambda w: ((h[0] @ [uu, vv, 1]) / w, (h[1] @ [uu, vv, 1]) / w))(h[2] @ [uu, vv, 1])
+        xs, ys = zip(*[pt(a, b) for a, b in zip(u, v)])
+        ju, jv = alpha_fit.homography_jacobian(h, np.array(xs), np.array(ys))
+        for k in range(3):
+            e = 1e-3
+            du = (np.array(pt(u[k] + e, v[k])) - np.array(pt(u[k] - e, v[k]))) / (2 * e)
+            dv = (np.array(pt(u[k], v[k] + e)) - np.array(pt(u[k], v[k] - e))) / (2 * e)
+            # only the direction matters for the AoLP; the scale here is exact too
+            self.assertLess(float(np.abs(ju[k] - du).max()), 1e-6)
+            self.assertLess(float(np.abs(jv[k] - dv).max()), 1e-6)
+
+    def test_alpha_fit_near_the_wrap_and_with_noise(self):
+        from training.lcd import alpha_fit
+        rng = np.random.default_rng(12)
+        for alpha in (0.3, 179.8, 91.0):
+            poses = []
+            for k, roll in enumerate((10, 70, 130)):
+                h = pose_homography(SCREEN, SENSOR, roll, 15, 40 * k)
+                x, y = rng.uniform(150, 500, 3000), rng.uniform(100, 400, 3000)
+                ju, jv = alpha_fit.homography_jacobian(h, x, y)
+                a = alpha_fit.model_aolp(alpha, ju, jv) + rng.normal(0, np.radians(2), 3000)
+                a[:100] = rng.uniform(-np.pi / 2, np.pi / 2, 100)      # outliers
+                poses.append(alpha_fit.PoseSamples("p%d" % k, ju, jv, a))
+            fit = alpha_fit.fit_alpha(poses, outlier_deg=3.0)
+            err = abs((fit.alpha_deg - alpha + 90) % 180 - 90)
+            self.assertLess(err, 0.1, (alpha, fit.alpha_deg))
+            self.assertLess(fit.rms_deg, 2.5)
+            self.assertLess(fit.pixels, fit.pixels_offered)
+        with self.assertRaises(ValueError):
+            alpha_fit.fit_alpha([alpha_fit.PoseSamples("e", np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))])
+
+    def test_response_fit_on_a_noisy_mosaic(self):
+        rng = np.random.default_rng(4)
+        p = cv2.resize(rng.uniform(0, 1, (40, 50)).astype(np.float32), (200, 160), interpolation=cv2.INTER_CUBIC)
+        p = np.clip(p, 0, 1)
+        f = lambda q: 0.7 * q ** 2.4
+        a = np.full(p.shape, 0.4)
+        theta = synthetic.filter_angles(p.shape, (0, 1))
+        clean = 0.5 * f(p) * (1 + np.cos(2 * (a - np.radians(theta))))
+        noisy = clean + rng.normal(0, 0.02, p.shape)
+        r = GT.fit_response(noisy, p, np.cos(2 * a), np.sin(2 * a), theta, np.ones(p.shape, bool))
+        self.assertTrue(np.all(np.diff(r.values) >= -1e-12))
+        err = np.abs(r(p) - f(p)).mean() / f(p).mean()
+        self.assertLess(err, 0.01)
+        with self.assertRaises(GT.TruthError):
+            GT.fit_response(noisy, np.full(p.shape, 0.5, np.float32), np.cos(2 * a), np.sin(2 * a), theta,
+                            np.ones(p.shape, bool))
+
+
 class HostileSessions(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory()
         cls.good = Path(cls.tmp.name) / "good"
-        make_session(cls.good, poses=POSES[:1], hidden=(), seed=3)
+        make_session(cls.good, poses=POSES[:1], hidden=(), seed=3, frames=2)
 
     @classmethod
     def tearDownClass(cls):
@@ -315,8 +438,16 @@ class HostileSessions(unittest.TestCase):
         path.write_text(json.dumps(d))
 
     def test_the_good_one_runs(self):
-        rep = GT.process(self.good, Path(self.tmp.name) / "good-pairs", GT.Options(alpha_deg=30.0, pictures=False))
+        # two frames per image: the mosaic is the black-subtracted mean of the frames
+        out = Path(self.tmp.name) / "good-pairs"
+        rep = GT.process(self.good, out, GT.Options(alpha_deg=30.0, pictures=False))
         self.assertEqual(rep["poses_used"], 1)
+        codes = {kind: np.mean([cv2.imread(str(S.capture_dir(self.good, 0, kind, f) / "raw.png"), cv2.IMREAD_UNCHANGED)
+                                .astype(np.float64) for f in (0, 1)], axis=0) for kind in ("image", "black")}
+        m = cv2.imread(str(out / "train" / "pose-000" / "mosaic.tiff"), cv2.IMREAD_UNCHANGED)
+        want = np.clip((codes["image"] - codes["black"]) / 4095.0, 0, None)
+        self.assertLess(float(np.abs(m - want).max()), 1e-6)
+        self.assertEqual(json.loads((out / "train" / "pose-000" / "meta.json").read_text())["frames_per_image"], 2)
 
     def test_missing_or_broken_session_json(self):
         d = self.copy("nojson")
