@@ -58,6 +58,8 @@ std::vector<Capture> render_captures(int size, int seed_from, int seed_to) {
   for (std::string_view name : polar::scene::scene_names())
     for (int seed = seed_from; seed <= seed_to; ++seed)
       for (const Setting &s : settings) {
+        if (name == "lcd") // shows only ambient light until a screen state is given (scene/lcd_scene.h)
+          continue;
         auto scene = polar::scene::make_scene({.name = std::string(name), .seed = std::uint64_t(seed), .sensor_width = size,
                                                .sensor_height = size});
         if (!scene) {

@@ -158,6 +158,8 @@ TEST(ConfidencePlanes, TheCalibratedSigmaCoversAboutTwoThirdsOfTheErrorsOnRender
     SigmaCoverage coverage;
     for (std::string_view name : scene::scene_names())
       for (double gain_db : {0.0, 12.0}) {
+        if (name == "lcd") // ambient light only without a screen state (scene/lcd_scene.h): not the fit's scenes
+          continue;
         auto made = scene::make_scene({.name = std::string(name), .seed = 101, .sensor_width = 192, .sensor_height = 192});
         ASSERT_TRUE(made.ok()) << made.message();
         scene::Exposure exposure;
