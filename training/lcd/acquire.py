@@ -8,7 +8,10 @@ of the raw codes, which does not depend on the mosaic phase) and the codes must 
 Interactively (a real window, a terminal), the tool prompts between poses and offers a retry
 when the check fails; otherwise a failed check is recorded in the pose's `problems` (never
 silently used). session.json is written after every pose, so an interrupted session keeps its
-finished poses. Layout: training/lcd/session.py.
+finished poses. Layout: training/lcd/session.py; besides it, SESSION/pose-NNN/captures.json
+records the frame ids taken for each shown image (and the one the simulated screen acknowledged).
+The camera's window, pixel format, mosaic phase, exposure and gain (read, and the auto features
+switched off where polard offers them) are in session.camera.
 
 Displays: a real full-screen window on --monitor N (OpenCV highgui), or --simulate-screen DIR,
 the fake camera's simulated screen (polar-fake-camera --scene lcd --lcd-screen DIR): there the

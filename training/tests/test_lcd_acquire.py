@@ -393,7 +393,7 @@ class Xvfb:
                 raise RuntimeError("no free X display number in :90..:199")
             self.proc = subprocess.Popen(["Xvfb", ":%d" % n, "-screen", "0", "%dx%dx24" % (width, height),
                                           "-fbdir", self.fbdir.name, "-nolisten", "tcp", "-noreset", "-nocursor"],
-                                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             deadline = time.monotonic() + 10
             while time.monotonic() < deadline and self.proc.poll() is None:
                 if os.path.exists("/tmp/.X11-unix/X%d" % n):
@@ -528,6 +528,47 @@ class WindowDisplayTest(unittest.TestCase):
 def next_frame_id(frame_id, step):
     """GigE Vision frame ids run 1..65535 and skip 0 when they wrap."""
     return (int(frame_id) - 1 + step) % 65535 + 1
+
+
+class Terminal:
+    """A child on a pseudo-terminal (stdin and stdout), for the interactive prompts."""
+
+    def __init__(self, argv, env, cwd):
+        import pty
+        self.master, slave = pty.openpty()
+        self.proc = subprocess.Popen(argv, stdin=slave, stdout=slave, stderr=slave, env=env, cwd=cwd,
+                                     close_fds=True)
+        os.close(slave)
+        self.text = ""
+
+    def expect(self, needle, timeout=60):
+        import select
+        deadline = time.monotonic() + timeout
+        while needle not in self.text:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise AssertionError("no %r in %ds; the terminal showed:\n%s" % (needle, timeout, self.text))
+            r, _, _ = select.select([self.master], [], [], min(left, 0.5))
+            if r:
+                try:
+                    chunk = os.read(self.master, 4096)
+                except OSError:
+                    chunk = b""
+                if not chunk and self.proc.poll() is not None:
+                    raise AssertionError("exited (%s) before %r:\n%s" % (self.proc.returncode, needle, self.text))
+                self.text += chunk.decode(errors="replace")
+        at = self.text.index(needle) + len(needle)
+        seen, self.text = self.text[:at], self.text[at:]
+        return seen
+
+    def send(self, line):
+        os.write(self.master, (line + "\n").encode())
+
+    def close(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+        os.close(self.master)
 
 
 class AcquireIntegrationTest(unittest.TestCase):
@@ -736,6 +777,45 @@ class AcquireIntegrationTest(unittest.TestCase):
             self.assertIn("board not detected", p.problems)
             for kind in sess.KINDS:
                 self.assertTrue((sess.capture_dir(session, p.index, kind, 0) / "raw.png").is_file())
+
+
+    @unittest.skipUnless(shutil.which("Xvfb"), "Xvfb is not installed (Debian: xvfb); no display to open a window on")
+    def test_5_prompts(self):
+        """The prompts of a real-window session from a terminal: Enter for each pose, the live
+        check's retry offer (the fake camera does not see the window, so the board is never
+        found), 'k' to keep a pose with its problems, 'q' to stop with the finished poses kept."""
+        x = Xvfb(640, 480)
+        session = self.root / "interactive"
+        try:
+            env = dict(os.environ, DISPLAY=x.display, QT_QPA_PLATFORM="xcb", POLAR_BUILD_DIR=str(BUILD))
+            env.pop("WAYLAND_DISPLAY", None)
+            t = Terminal([PYTHON, "-m", "training", "lcd-acquire", str(session), "--endpoint", self.endpoint,
+                          "--polarctl", str(POLARCTL), "--poses", "3", "--settle", "0.1"], env, str(REPO))
+            try:
+                t.expect("pose 1/3: rotate the camera or the screen")
+                t.expect("press Enter (q to stop)")
+                t.send("")
+                t.expect("pose 1/3: board not detected, 0.0% saturated")
+                t.expect("'k' keeps the pose with its problems, 'q' stops:")
+                t.send("")                      # retry: shown and captured again
+                t.expect("pose 1/3: board not detected")
+                t.expect("'q' stops:")
+                t.send("k")
+                t.expect("pose 2/3: rotate the camera or the screen")
+                t.send("q")
+                t.expect("stopped: 1 pose(s) kept in %s" % session)
+                out = t.expect("session %s: 1 pose(s), 0 accepted" % session)
+                t.proc.wait(30)
+                self.assertEqual(t.proc.returncode, 0, out)
+            finally:
+                t.close()
+        finally:
+            x.cleanup()
+        s = sess.load(session)
+        self.assertEqual([p.index for p in s.poses], [0])
+        self.assertEqual(s.poses[0].problems, ["board not detected"])
+        self.assertTrue((sess.capture_dir(session, 0, "black", 0) / "raw.png").is_file())
+        self.assertFalse((session / "pose-001").exists())
 
 
 def log_ack(session, pose, kind_index):
