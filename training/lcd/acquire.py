@@ -260,6 +260,7 @@ class Acquisition:
                              config_dir=args.config_dir, timeout_ms=args.timeout_ms,
                              server_key=args.server_key, client_key=args.client_key)
         self.display = None
+        self.interrupted = False
 
     def say(self, text):
         print(text, file=self.out, flush=True)
@@ -358,6 +359,9 @@ class Acquisition:
                 sess.save(self.dir, self.session)
         except Stop:
             self.say("stopped: %d pose(s) kept in %s" % (len(self.session.poses), self.dir))
+        except KeyboardInterrupt:
+            self.say("\ninterrupted: %d pose(s) kept in %s" % (len(self.session.poses), self.dir))
+            self.interrupted = True
         finally:
             self.display.close()
         accepted = sum(1 for p in self.session.poses if p.accepted)
@@ -494,6 +498,8 @@ def run(args):
     try:
         acq = Acquisition(args)
         acq.run()
+        if acq.interrupted:
+            sys.exit(130)
     except (AcquireError, PolarctlError, sess.SessionError) as e:
         print("lcd-acquire: %s" % e, file=sys.stderr)
         sys.exit(1)

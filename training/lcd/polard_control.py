@@ -7,6 +7,7 @@ what polard refused and what it accepts)."""
 import json
 import os
 import shutil
+import signal
 import subprocess
 from pathlib import Path
 
@@ -79,6 +80,8 @@ class Polard:
             raise PolarctlError("`%s` did not finish in %.0f s" % (" ".join(argv), self.timeout_s)) from None
         except OSError as e:
             raise PolarctlError("cannot run %s: %s" % (self.binary, e)) from None
+        if r.returncode in (-signal.SIGINT, 128 + signal.SIGINT):
+            raise KeyboardInterrupt()  # Ctrl-C reached polarctl too (the terminal's process group)
         if r.returncode != 0:
             err = (r.stderr.strip() or r.stdout.strip() or "no output")
             raise PolarctlError("`polarctl %s` (polard at %s) failed with exit status %d: %s"

@@ -818,6 +818,43 @@ class AcquireIntegrationTest(unittest.TestCase):
         self.assertFalse((session / "pose-001").exists())
 
 
+    def test_6_interrupted_session_keeps_its_poses(self):
+        import signal
+        session = self.root / "interrupted"
+        argv = [PYTHON, "-m", "training", "lcd-acquire", str(session), "--endpoint", self.endpoint, "--polarctl",
+                str(POLARCTL), "--no-prompt", "--poses", "40", "--simulate-screen", str(self.screen_dir)]
+        p = subprocess.Popen(argv, cwd=str(REPO), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                             env=dict(os.environ, POLAR_BUILD_DIR=str(BUILD)))
+        reader = None
+        if not self.lcd:
+            reader = ScreenReader(self.screen_dir, lambda v: next_frame_id(
+                self.polard.snapshot(self.root / "interrupt-ack")["frame_id"], 1), delay_s=0)
+        try:
+            lines = []
+            for line in p.stdout:
+                lines.append(line)
+                if line.startswith("pose 2/40: board"):
+                    break
+            self.assertTrue(lines and lines[-1].startswith("pose 2/40"), "".join(lines))
+            p.send_signal(signal.SIGINT)
+            rest, _ = p.communicate(timeout=60)
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+            if reader:
+                reader.close()
+        self.assertEqual(p.returncode, 130, "".join(lines) + rest)
+        m = re.search(r"interrupted: (\d+) pose\(s\) kept in", rest)
+        self.assertIsNotNone(m, rest)
+        s = sess.load(session)
+        self.assertEqual(len(s.poses), int(m.group(1)))
+        self.assertGreaterEqual(len(s.poses), 1)
+        self.assertLess(len(s.poses), 40)
+        for pose in s.poses:
+            for kind in sess.KINDS:
+                self.assertTrue((sess.capture_dir(session, pose.index, kind, 0) / "raw.png").is_file())
+
 def log_ack(session, pose, kind_index):
     log = json.loads((Path(session) / pose.dir_name / "captures.json").read_text())
     return log[sess.KINDS[kind_index]]["acknowledged_frame_id"]
