@@ -27,10 +27,16 @@ Per pose (the LCD contract, /work/notes/lcd-contract.md):
     target is 1%). The default
     (--s0-matching fit) fits the monotone mapping as binned conditional means instead, on the
     mosaic itself: with the black subtracted the screen's light is fully polarised at the known
-    AoLP A, so each raw pixel behind filter theta is I = f(p) (1 + cos 2(A - theta)) / 2; f is
-    piecewise linear in p (hat functions on 33 knots), fitted by least squares to the sums of
-    2x2 blocks (noise averages out, the four filters' modulation nearly cancels, so polariser
-    offsets and crosstalk hardly bias it), then made monotone (pool adjacent violators).
+    AoLP A, so each raw pixel behind filter theta is I = f(p) g, g = (1 + cos 2(A - theta)) / 2 for
+    ideal filters; f is piecewise linear in p (hat functions on 33 knots), first fitted by least
+    squares to the sums of 2x2 blocks (noise averages out, the filters' modulation nearly
+    cancels). The camera's filters are not ideal (polariser angle offsets move the total
+    transmission with A: +-1.5% for offsets of ~1 deg; crosstalk lowers the modulation), so then
+    g = 0.5 + a_k cos 2(A - theta) + b_k sin 2(A - theta) per filter k, one camera's, is fitted
+    together with every pose's f by Gauss-Newton on the raw pixels (the poses' different AoLPs
+    tell the two apart); report.json gives the filters' offsets and modulation
+    (--nominal-filters keeps the ideal ones). Each f is then made monotone (pool adjacent
+    violators).
     --s0-matching cdf gives the paper's plain CDF matching for comparison.
  6. masks: outside the (eroded) screen, saturated (a code >= --saturation of full scale in the
     3x3 window of any image-capture frame), too dark (truth S0 < --dark).
@@ -80,6 +86,9 @@ def add_arguments(p):
     p.add_argument("--overwrite", action="store_true",
                    help="write into an existing PAIRS, replacing the pose directories an earlier run wrote")
     p.add_argument("--no-pictures", action="store_true", help="report.json only, no report/*.png")
+    p.add_argument("--nominal-filters", action="store_true",
+                   help="fit the S0 response assuming ideal 0/45/90/135 filters (default: their angle offsets and "
+                        "modulation are fitted too, jointly over the poses)")
     p.add_argument("--no-refine", action="store_true",
                    help="use the ChArUco corners' homography as it is (default: refined by ECC on the whole board)")
 
@@ -97,6 +106,7 @@ class Options:
     overwrite: bool = False
     pictures: bool = True
     refine: bool = True
+    model_filters: bool = True
 
     def check(self):
         if not (isinstance(self.held_out_every, int) and 0 <= self.held_out_every <= 1000):
@@ -272,34 +282,59 @@ def _pav(y, w):
     return np.repeat(vals, counts)
 
 
-def fit_response(intensity, p, cos2a, sin2a, theta_deg, ok, knots=33):
-    """The response f (Response) with intensity ~= f(p) (1 + cos 2(A - theta)) / 2 per raw pixel,
-    fitted on the sums of the 2x2 blocks whose four pixels are all `ok`."""
+FILTERS = (0, 45, 90, 135)
+NOMINAL_FILTERS = np.array([[0.5, 0.0]] * 4)   # (a, b) per filter: g = 0.5 + a cos 2(A - theta) + b sin 2(A - theta)
+
+
+@dataclass
+class FitData:
+    """One pose's 2x2 blocks for the response fit (at most max_blocks of them, drawn evenly)."""
+    p: np.ndarray        # [n, 4] remapped shown value of each pixel of the block
+    i: np.ndarray        # [n, 4] black-subtracted normalised raw value
+    c: np.ndarray        # [n, 4] cos 2(A - theta), A the model AoLP, theta the nominal filter angle
+    s: np.ndarray        # [n, 4] sin 2(A - theta)
+    k: np.ndarray        # [n, 4] the filter's index in FILTERS
+
+
+def fit_data(intensity, p, cos2a, sin2a, theta_deg, ok, max_blocks=100000, seed=0):
     h, w = p.shape
     h2, w2 = h // 2 * 2, w // 2 * 2
-    t = np.deg2rad(theta_deg)
-    g = 0.5 * (1.0 + cos2a * np.cos(2 * t) + sin2a * np.sin(2 * t))
 
     def blocks(a):
-        return a[:h2, :w2].reshape(h2 // 2, 2, w2 // 2, 2).transpose(0, 2, 1, 3).reshape(-1, 4)
+        return np.asarray(a)[:h2, :w2].reshape(h2 // 2, 2, w2 // 2, 2).transpose(0, 2, 1, 3).reshape(-1, 4)
 
-    okb = blocks(ok).all(axis=1)
-    if okb.sum() < 4 * knots:
-        raise TruthError("too few screen pixels (%d 2x2 blocks) to fit the screen's response" % int(okb.sum()))
-    pb, gb, ib = blocks(p)[okb].astype(np.float64), blocks(g)[okb], blocks(intensity)[okb]
-    lo, hi = float(pb.min()), float(pb.max())
+    okb = np.nonzero(blocks(ok).all(axis=1))[0]
+    if len(okb) > max_blocks:
+        okb = np.sort(np.random.default_rng(seed).choice(okb, max_blocks, replace=False))
+    t = np.deg2rad(theta_deg)
+    c2, s2 = np.cos(2 * t), np.sin(2 * t)
+    c = cos2a * c2 + sin2a * s2
+    sn = sin2a * c2 - cos2a * s2
+    k = np.searchsorted(FILTERS, np.asarray(theta_deg).astype(int))
+    return FitData(*(blocks(v)[okb].astype(np.float64) for v in (p, intensity, c, sn)), blocks(k)[okb])
+
+
+def fit_response_blocks(fd, filters=NOMINAL_FILTERS, knots=33):
+    """The response f (piecewise linear on `knots` knots over the pose's p range, then made
+    monotone) with, per raw pixel, i ~= f(p) g, g = 0.5 + a_k cos 2(A - theta) + b_k sin 2(A - theta)
+    (`filters` [4, 2] = (a_k, b_k) per filter; nominal filters: 0.5, 0, i.e. (1 + cos 2(A - theta))/2),
+    fitted by least squares to the sums of the 2x2 blocks."""
+    n = len(fd.p)
+    if n < 4 * knots:
+        raise TruthError("too few screen pixels (%d 2x2 blocks) to fit the screen's response" % n)
+    lo, hi = float(fd.p.min()), float(fd.p.max())
     if not hi > lo + 1e-6:
         raise TruthError("the shown image is flat on the screen (p %.4f..%.4f): nothing to fit its response to" % (lo, hi))
+    g = 0.5 + filters[fd.k, 0] * fd.c + filters[fd.k, 1] * fd.s
     tk = np.linspace(lo, hi, knots)
-    pos = (pb - lo) / (hi - lo) * (knots - 1)
+    pos = (fd.p - lo) / (hi - lo) * (knots - 1)
     k0 = np.clip(np.floor(pos).astype(np.int64), 0, knots - 2)
     fr = pos - k0
-    n = len(pb)
     x = np.zeros((n, knots))
     rows = np.repeat(np.arange(n)[:, None], 4, axis=1)
-    np.add.at(x, (rows, k0), gb * (1 - fr))
-    np.add.at(x, (rows, k0 + 1), gb * fr)
-    y = ib.sum(axis=1)
+    np.add.at(x, (rows, k0), g * (1 - fr))
+    np.add.at(x, (rows, k0 + 1), g * fr)
+    y = fd.i.sum(axis=1)
     xtx = x.T @ x
     d2 = np.diff(np.eye(knots), 2, axis=0)
     lam = 1e-6 * np.trace(xtx) / knots
@@ -307,6 +342,111 @@ def fit_response(intensity, p, cos2a, sin2a, theta_deg, ok, knots=33):
     c = _pav(c, np.diag(xtx) + lam)
     res = y - x @ c
     return Response(tk, c, "fit", int(4 * n), float(np.sqrt(np.mean(res * res)) / 4))
+
+
+def fit_response(intensity, p, cos2a, sin2a, theta_deg, ok, knots=33, filters=NOMINAL_FILTERS):
+    """fit_response_blocks on the 2x2 blocks of one capture whose four pixels are all `ok`."""
+    return fit_response_blocks(fit_data(intensity, p, cos2a, sin2a, theta_deg, ok), filters, knots)
+
+
+def fit_filters(fds, responses, ridge=1e-3):
+    """(a_k, b_k) per filter [4, 2] given each pose's response: i - 0.5 f = f (a c + b s), least
+    squares over every pose's pixels of that filter, a small ridge towards the nominal (0.5, 0)."""
+    out = NOMINAL_FILTERS.copy()
+    for k in range(4):
+        xtx, xty = np.zeros((2, 2)), np.zeros(2)
+        for fd, r in zip(fds, responses):
+            sel = fd.k == k
+            f = r(fd.p[sel]).astype(np.float64)
+            x = np.stack([f * fd.c[sel], f * fd.s[sel]], axis=1)
+            xtx += x.T @ x
+            xty += x.T @ (fd.i[sel] - 0.5 * f)
+        lam = ridge * max(np.trace(xtx), 1e-12)
+        out[k] = np.linalg.solve(xtx + lam * np.eye(2), xty + lam * NOMINAL_FILTERS[k])
+    return out
+
+
+def _basis(p, lo, hi, knots):
+    pos = (p - lo) / (hi - lo) * (knots - 1)
+    k0 = np.clip(np.floor(pos).astype(np.int64), 0, knots - 2)
+    fr = pos - k0
+    n = len(p)
+    b = np.zeros((n, knots))
+    b[np.arange(n), k0] += 1 - fr
+    b[np.arange(n), k0 + 1] += fr
+    return b
+
+
+def fit_responses(fds, model_filters=True, iterations=20, pixels_per_pose=120000, knots=33, seed=0):
+    """Each pose's response and the camera's filters (a_k, b_k) together, by Gauss-Newton on the
+    per-pixel model i = f_pose(p) (0.5 + a_k cos 2(A - theta) + b_k sin 2(A - theta)): the filters'
+    angle offsets and modulation (crosstalk, extinction) are one camera's, shared by all poses;
+    the constant 0.5 fixes the scale. Per-pixel rows, since 2x2 sums cannot see one filter's
+    offset. Starts from the nominal filters' block fit. Returns (responses, filters [4, 2]); with
+    model_filters False, the nominal filters' block fit."""
+    filters = NOMINAL_FILTERS.copy()
+    responses = [fit_response_blocks(fd, filters, knots) for fd in fds]
+    if not model_filters:
+        return responses, filters
+    rng = np.random.default_rng(seed)
+    data = []
+    for fd, r in zip(fds, responses):
+        idx = np.arange(fd.p.size)
+        if len(idx) > pixels_per_pose:
+            idx = rng.choice(len(idx), pixels_per_pose, replace=False)
+        p, i, c, sn, k = (v.ravel()[idx] for v in (fd.p, fd.i, fd.c, fd.s, fd.k))
+        data.append((_basis(p, r.knots[0], r.knots[-1], knots), i, c, sn, k))
+    npose = len(fds)
+    nc = npose * knots
+    vals = [r.values.astype(np.float64).copy() for r in responses]
+    fl = filters.ravel().copy()
+    d2 = np.diff(np.eye(knots), 2, axis=0)
+    for _ in range(iterations):
+        a = np.zeros((nc + 8, nc + 8))
+        rhs = np.zeros(nc + 8)
+        for q, (bm, i, c, sn, k) in enumerate(data):
+            f = bm @ vals[q]
+            g = 0.5 + fl[2 * k] * c + fl[2 * k + 1] * sn
+            res = i - f * g
+            jc = bm * g[:, None]
+            jf = np.zeros((len(i), 8))
+            jf[np.arange(len(i)), 2 * k] = f * c
+            jf[np.arange(len(i)), 2 * k + 1] = f * sn
+            sl = slice(q * knots, (q + 1) * knots)
+            a[sl, sl] += jc.T @ jc
+            a[sl, nc:] += jc.T @ jf
+            a[nc:, sl] += jf.T @ jc
+            a[nc:, nc:] += jf.T @ jf
+            rhs[sl] += jc.T @ res
+            rhs[nc:] += jf.T @ res
+            lam = 1e-6 * np.trace(a[sl, sl]) / knots
+            a[sl, sl] += lam * d2.T @ d2
+            rhs[sl] -= lam * d2.T @ d2 @ vals[q]
+        lamf = 1e-9 * np.trace(a[nc:, nc:])
+        a[nc:, nc:] += lamf * np.eye(8)
+        step = np.linalg.solve(a, rhs)
+        for q in range(npose):
+            vals[q] += step[q * knots:(q + 1) * knots]
+        fl += step[nc:]
+        if float(np.abs(step[nc:]).max()) < 1e-7:
+            break
+    filters = fl.reshape(4, 2)
+    out = []
+    for q, (fd, r) in enumerate(zip(fds, responses)):
+        v = _pav(vals[q], np.diag(a[q * knots:(q + 1) * knots, q * knots:(q + 1) * knots]))
+        bm, i, c, sn, k = data[q]
+        res = i - (bm @ v) * (0.5 + filters[k, 0] * c + filters[k, 1] * sn)
+        out.append(Response(r.knots, v, "fit", len(i), float(np.sqrt(np.mean(res * res)))))
+    return out, filters
+
+
+def filter_summary(filters):
+    """{"0": {"offset_deg": .., "modulation": ..}, ...}: g = 0.5 (1 + m cos 2(A - theta - offset))."""
+    out = {}
+    for k, t in enumerate(FILTERS):
+        a, b = filters[k]
+        out[str(t)] = {"offset_deg": float(np.degrees(0.5 * np.arctan2(b, a))), "modulation": float(2 * np.hypot(a, b))}
+    return out
 
 
 def cdf_response(observed_s0, p, ok, levels=1001):
@@ -482,13 +622,24 @@ def process(session_dir, out_dir, opts=None):
         alpha = float(opts.alpha_deg) % 180.0
         _progress("alpha %.3f deg (given)" % alpha)
 
+    used_poses = [p for p in sorted(sess.poses, key=lambda p: p.index) if p.index in geometry]
+    responses, filters = {}, None
+    if opts.s0_matching == "fit":
+        fds = []
+        for pose in used_poses:
+            q = _pose_planes(session_dir, sess, pose, geometry[pose.index], alpha, opts)
+            fds.append(fit_data(q["m"], q["remapped"], q["cos2a"], q["sin2a"], q["theta"], q["ok"], seed=pose.index))
+        rs, filters = fit_responses(fds, model_filters=opts.model_filters)
+        responses = {pose.index: r for pose, r in zip(used_poses, rs)}
+        fs = filter_summary(filters)
+        _progress("filters (fitted with the responses): %s" % ", ".join(
+            "%s deg: offset %+.3f deg, modulation %.4f" % (k, v["offset_deg"], v["modulation"]) for k, v in fs.items()))
     pictures = {}
-    for pose in sorted(sess.poses, key=lambda p: p.index):
-        if pose.index not in geometry:
-            continue
+    for pose in used_poses:
         r = next(q for q in results if q.index == pose.index)
         t0 = time.monotonic()
-        pic = _write_pose(session_dir, out_dir, sess, pose, geometry[pose.index], alpha, opts, r)
+        pic = _write_pose(session_dir, out_dir, sess, pose, geometry[pose.index], alpha, opts, r,
+                          responses.get(pose.index))
         if opts.pictures:
             pictures[r.name] = pic
         r.seconds += time.monotonic() - t0
@@ -496,6 +647,8 @@ def process(session_dir, out_dir, opts=None):
                   % (r.name, r.split, 100 * r.mask_fraction, r.response["method"], r.response["rms_residual"]))
 
     rep = report_mod.build(session_dir, sess, spec, alpha, fit, opts, results, time.monotonic() - start)
+    rep["filters"] = filter_summary(filters) if filters is not None else None
+    rep["filters_fitted"] = bool(filters is not None and opts.model_filters)
     report_mod.write(out_dir, rep, pictures, fit)
     used = sum(r.used for r in results)
     _progress("wrote %d poses (%d train, %d held-out) to %s; %d not used (report.json says why)"
@@ -550,27 +703,33 @@ def _prepare_output(out_dir, overwrite):
     out_dir.mkdir(parents=True, exist_ok=True)
 
 
-def _write_pose(session_dir, out_dir, sess, pose, det, alpha, opts, r):
+def _pose_planes(session_dir, sess, pose, det, alpha, opts):
+    """The planes of one pose that do not depend on the screen's response."""
     black = read_capture_set(session_dir, sess, pose, "black")
     image = read_capture_set(session_dir, sess, pose, "image")
-    shape, bits, phase = image.mean.shape, image.bits, image.phase
+    shape, phase = image.mean.shape, image.phase
     h = det.homography
     m = _normalised(image, black)
-    shown = _shown(session_dir, pose.image, sess)
-    remapped = warp_to_sensor(shown, h, shape)
+    remapped = warp_to_sensor(_shown(session_dir, pose.image, sess), h, shape)
     on_screen = screen_mask(h, shape, sess.screen_width, sess.screen_height, 0)
     inside = screen_mask(h, shape, sess.screen_width, sess.screen_height, opts.edge_px)
-    saturated = saturated_mask(image.maximum, bits, opts.saturation)
-    ok = inside & ~saturated
-
+    saturated = saturated_mask(image.maximum, image.bits, opts.saturation)
     x, y = sensor_grid(shape)
     ju, jv = alpha_fit.homography_jacobian(h, x, y)
-    aolp = alpha_fit.model_aolp(alpha, ju, jv).astype(np.float32)
     cos2a, sin2a = alpha_fit.model_cos_sin_2a(alpha, ju, jv)
+    return dict(image=image, m=m, remapped=remapped, on_screen=on_screen, inside=inside, saturated=saturated,
+                ok=inside & ~saturated, aolp=alpha_fit.model_aolp(alpha, ju, jv).astype(np.float32),
+                cos2a=cos2a, sin2a=sin2a, theta=filter_angles(shape, phase))
+
+
+def _write_pose(session_dir, out_dir, sess, pose, det, alpha, opts, r, resp=None):
+    """Writes one pose's pair with the response `resp` (None: --s0-matching cdf, matched here)."""
+    q = _pose_planes(session_dir, sess, pose, det, alpha, opts)
+    image, m, remapped, on_screen, inside, saturated, ok, aolp = (
+        q[k] for k in ("image", "m", "remapped", "on_screen", "inside", "saturated", "ok", "aolp"))
+    bits, phase = image.bits, image.phase
     s0_obs, _, _ = stokes.naive_s0_aolp_dolp(m, phase)
-    if opts.s0_matching == "fit":
-        resp = fit_response(m, remapped, cos2a, sin2a, filter_angles(shape, phase), ok)
-    else:
+    if resp is None:
         resp = cdf_response(s0_obs, remapped, ok)
     truth_s0 = np.where(on_screen, resp(remapped), 0).astype(np.float32)
     dark = truth_s0 < opts.dark
@@ -612,7 +771,8 @@ def run(args):
     opts = Options(held_out_every=args.held_out_every, edge_px=args.edge_px, saturation=args.saturation,
                    dark=args.dark, s0_matching=args.s0_matching, alpha_deg=args.alpha_deg,
                    max_reprojection_px=args.max_reprojection_px, include_flagged=args.include_flagged,
-                   overwrite=args.overwrite, pictures=not args.no_pictures, refine=not args.no_refine)
+                   overwrite=args.overwrite, pictures=not args.no_pictures, refine=not args.no_refine,
+                   model_filters=not args.nominal_filters)
     try:
         process(args.session, args.output, opts)
     except TruthError as e:

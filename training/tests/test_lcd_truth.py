@@ -326,11 +326,17 @@ class LcdTruthWithSensorImperfections(unittest.TestCase):
                 s0 = cv2.imread(str(d / "truth_s0.tiff"), cv2.IMREAD_UNCHANGED)
                 maes.append(float(aolp_error_deg(aolp[mask], t_aolp[mask]).mean()))
                 s0_errs.append(float(np.abs(s0[mask] - t_s0[mask]).mean() / t_s0[mask].mean()))
+        fs = rep["filters"]
         print("lcd-truth with offsets 1,-1,0.5,-0.5 deg and crosstalk 0.05: alpha error %.4f deg; AoLP MAE max "
-              "%.4f deg; S0 error max %.4f" % (err, max(maes), max(s0_errs)))
+              "%.4f deg; S0 error max %.4f; filters fitted: %s" % (err, max(maes), max(s0_errs), ", ".join(
+                  "%s: %+.3f deg, modulation %.4f" % (k, v["offset_deg"], v["modulation"]) for k, v in fs.items())))
+        # the camera's filters come out of the response fit: offsets as simulated, modulation 1 - crosstalk
+        for k, off in zip(("0", "45", "90", "135"), physics["offsets_deg"]):
+            self.assertLess(abs(fs[k]["offset_deg"] - off), 0.1, fs)
+            self.assertLess(abs(fs[k]["modulation"] - (1 - physics["crosstalk"])), 0.01, fs)
         self.assertLess(err, 0.2)
         self.assertLess(max(maes), 0.5)
-        self.assertLess(max(s0_errs), 0.01)
+        self.assertLess(max(s0_errs), 0.008)
 
 
 class Pieces(unittest.TestCase):
