@@ -57,6 +57,15 @@ from ..synthetic import filter_angles
 from . import alpha_fit, report as report_mod, session as session_mod, stokes
 from .board import BoardError, BoardSpec, apply_homography, detect_board, refine_homography
 
+S0_MATCHING_WHY = {
+    "fit": "the screen's response f (shown value -> S0) fitted per pose as binned conditional means on the raw "
+           "mosaic (piecewise linear, monotone), with the camera's filter offsets/modulation fitted jointly; the "
+           "paper's histogram (CDF) matching to the observed S0 is biased by the observed S0's noise and demosaic "
+           "blur, which widen its distribution (about 1-2% mean S0 error on noisy 12-bit simulated sessions, "
+           "against 0.1-0.2% for the fit)",
+    "cdf": "the paper's histogram matching of the remapped image to the observed (naive, bilinear) S0; biased by "
+           "the observed S0's noise (see --s0-matching fit)",
+}
 PAIR_FILES = ("mosaic.tiff", "truth_s0.tiff", "truth_aolp.tiff", "truth_dolp.tiff", "mask.png", "meta.json")
 SPLITS = ("train", "held-out")
 
@@ -377,7 +386,7 @@ def _basis(p, lo, hi, knots):
     return b
 
 
-def fit_responses(fds, model_filters=True, iterations=20, pixels_per_pose=120000, knots=33, seed=0):
+def fit_responses(fds, model_filters=True, iterations=20, pixels_per_pose=80000, knots=33, seed=0):
     """Each pose's response and the camera's filters (a_k, b_k) together, by Gauss-Newton on the
     per-pixel model i = f_pose(p) (0.5 + a_k cos 2(A - theta) + b_k sin 2(A - theta)): the filters'
     angle offsets and modulation (crosstalk, extinction) are one camera's, shared by all poses;
@@ -649,6 +658,7 @@ def process(session_dir, out_dir, opts=None):
     rep = report_mod.build(session_dir, sess, spec, alpha, fit, opts, results, time.monotonic() - start)
     rep["filters"] = filter_summary(filters) if filters is not None else None
     rep["filters_fitted"] = bool(filters is not None and opts.model_filters)
+    rep["s0_matching"] = {"method": opts.s0_matching, "why": S0_MATCHING_WHY[opts.s0_matching]}
     report_mod.write(out_dir, rep, pictures, fit)
     used = sum(r.used for r in results)
     _progress("wrote %d poses (%d train, %d held-out) to %s; %d not used (report.json says why)"

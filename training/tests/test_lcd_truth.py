@@ -255,6 +255,8 @@ class LcdTruthOnASimulatedSession(unittest.TestCase):
             self.assertTrue((self.pairs / "report" / ("pose-%03d.png" % p["index"])).is_file())
         # rolls over 0-180 put truth angles into every 15-degree bin
         self.assertTrue(all(c > 0.01 for c in rep["coverage"]), rep["coverage"])
+        self.assertEqual(rep["s0_matching"]["method"], "fit")
+        self.assertIn("histogram", rep["s0_matching"]["why"])
         for name in ("coverage.png", "alpha.png"):
             self.assertIsNotNone(cv2.imread(str(self.pairs / "report" / name)))
 
