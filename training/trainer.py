@@ -53,6 +53,26 @@ class Recipe:
     gamma: float = loss_mod.GAMMA
     beta: float = loss_mod.BETA
     dolp_floor: float = loss_mod.DOLP_FLOOR  # L_A ignores pixels whose true DoLP is below this
+    train_only: str = ""      # "" = every weight; "angle" = the angle branch only (TRAIN_ONLY)
+
+
+# Recipe.train_only: which parameters are trained. "angle": the angle branch (ang_*, head_*), the
+# mosaiced-conv blocks and the intensity branch stay as they start, so S0 is exactly the
+# starting model's (a fine-tune for the angle that cannot change S0 anywhere).
+TRAIN_ONLY = {"": None, "angle": ("ang_", "head_")}
+
+
+def trained_parameters(net, r):
+    """The parameters Adam updates under r.train_only; the others get requires_grad False."""
+    if r.train_only not in TRAIN_ONLY:
+        raise ValueError("train_only %r; accepted: %s" % (r.train_only, ", ".join(repr(k) for k in TRAIN_ONLY)))
+    prefixes = TRAIN_ONLY[r.train_only]
+    out = []
+    for name, p in net.named_parameters():
+        p.requires_grad_(prefixes is None or name.startswith(prefixes))
+        if p.requires_grad:
+            out.append(p)
+    return out
 
 
 def learning_rate(r, step):
@@ -119,9 +139,9 @@ def training_data_text(r):
 
 def recipe_text(r, step):
     return ("recipe: %d of %d steps, batch %d, tiles %d, Adam lr %g -> %g over the last %.0f%%, seed %d, "
-            "loss gamma %.2f beta %.2f (L1+SSIM on intensity, L2 on the doubled-angle vector where DoLP >= %g)"
+            "loss gamma %.2f beta %.2f (L1+SSIM on intensity, L2 on the doubled-angle vector where DoLP >= %g)%s"
             % (step, r.steps, r.batch, r.tile, r.lr, r.lr_final, 100 * r.decay_fraction, r.seed, r.gamma, r.beta,
-               r.dolp_floor))
+               r.dolp_floor, "; only the %s branch trained" % r.train_only if r.train_only else ""))
 
 
 def export_model(net, conv, path, name, source, training_data, notes="", camera_serial="", date=None):
@@ -223,7 +243,7 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
         net = pfadn_torch.PFADN()
         net.load_state_dict(ck["network"])
         conv, start_desc, step = ck["conventions"], ck["start"], ck["step"]
-        opt = torch.optim.Adam(net.parameters(), lr=learning_rate(r, step))
+        opt = torch.optim.Adam(trained_parameters(net, r), lr=learning_rate(r, step))
         opt.load_state_dict(ck["optimizer"])
         elapsed_before = ck.get("elapsed_s", 0.0)
     else:
@@ -232,7 +252,7 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
         r = recipe or Recipe()
         net, conv, start_desc = initial_network(r)
         step = 0
-        opt = torch.optim.Adam(net.parameters(), lr=r.lr)
+        opt = torch.optim.Adam(trained_parameters(net, r), lr=r.lr)
         elapsed_before = 0.0
         (out / "recipe.json").write_text(json.dumps(asdict(r), indent=2) + "\n")
     meta = model_meta(conv)

@@ -109,6 +109,35 @@ class Runs(unittest.TestCase):
         notes = model_file.load_model_file(self.dir / "f" / "model.pfadn").provenance.notes
         self.assertIn("doubled-angle vector where DoLP >= 0.2", notes)
 
+    def test_train_only_angle_keeps_every_other_weight_and_so_s0(self):
+        init = model_file.ModelFile(name="init", tensors=pfadn_torch.export_tensors(pfadn_torch.random_network(5)),
+                                    provenance=model_file.Provenance(source="unit-test weights"))
+        model_file.save_model_file(init, self.dir / "init.pfadn")
+        trainer.train(self.dir / "ang", tiny_recipe(steps=3, init=str(self.dir / "init.pfadn"), train_only="angle",
+                                                    lr=1e-2), quiet=True)
+        net0 = pfadn_torch.load_weights(pfadn_torch.PFADN(), init)
+        net = pfadn_torch.PFADN()
+        ck = trainer.load_checkpoint(self.dir / "ang" / "checkpoint.pt")
+        net.load_state_dict(ck["network"])
+        changed = {k for k, v in net.state_dict().items() if not torch.equal(v, net0.state_dict()[k])}
+        self.assertTrue(changed)
+        self.assertTrue(all(k.startswith(("ang_", "head_")) for k in changed), changed)
+        x = torch.from_numpy(synthetic.make_batch("held_out", 1, 0, 1, (32, 32), photos=[])["mosaic"])
+        with torch.no_grad():
+            (i0, uv0), (i1, uv1) = net0(x), net(x)
+        self.assertTrue(torch.equal(i0, i1))
+        self.assertFalse(torch.equal(uv0, uv1))
+        self.assertIn("only the angle branch trained", model_file.load_model_file(self.dir / "ang" / "model.pfadn")
+                      .provenance.notes)
+        # resuming keeps it
+        trainer.train(self.dir / "ang", trainer.Recipe(**dict(ck["recipe"], steps=4)), resume=True, quiet=True)
+        net.load_state_dict(trainer.load_checkpoint(self.dir / "ang" / "checkpoint.pt")["network"])
+        with torch.no_grad():
+            self.assertTrue(torch.equal(net(x)[0], i0))
+        with self.assertRaises(ValueError) as e:
+            trainer.train(self.dir / "bad", tiny_recipe(train_only="intensity"), quiet=True)
+        self.assertIn("train_only 'intensity'; accepted: '', 'angle'", str(e.exception))
+
     def test_export_carries_provenance_and_conventions(self):
         trainer.train(self.dir / "run", tiny_recipe(steps=2, validate_every=2, validation_tiles=1), quiet=True)
         m = model_file.load_model_file(self.dir / "run" / "model.pfadn")
