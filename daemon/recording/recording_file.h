@@ -11,7 +11,8 @@
 //   /frames           compound [N] (FrameRecord below), chunked, maxshape [unlimited]
 //   /losses           compound [M] (LossRecord below), chunked, maxshape [unlimited]
 //   /planes/<name>    optional float32 [N, height, width] per published plane (e.g. "intensity",
-//                     "aolp", "dolp"), one chunk per frame
+//                     "aolp", "dolp"), one chunk per frame; /planes/validity is uint8 (its
+//                     values are the bits of docs/confidence.md, is_u8_plane)
 //
 // Crash safety: a frame is appended as /mosaic (and planes) first, then its /frames row,
 // then the file is flushed. A reader takes min(extent of /mosaic, extent of /frames, extent
@@ -41,6 +42,10 @@ struct Compression {
   static Result<Compression> parse(const std::string &text);
   std::string name() const; // parse() accepts it
 };
+
+// True for the planes stored as uint8 rather than float32: "validity" (the confidence bits).
+// The writer and reader still take their values as floats (integers 0..255, converted exactly).
+bool is_u8_plane(const std::string &name);
 
 // Root attributes: what is the same for every frame of the file.
 struct RecordingInfo {
@@ -96,7 +101,8 @@ public:
   RecordingWriter &operator=(const RecordingWriter &) = delete;
 
   // Appends one frame: `codes` is width*height sensor codes; `planes` (one per info.planes
-  // name, each width*height, or empty when the file has none). Flushes the file afterwards.
+  // name, each width*height, or empty when the file has none; a uint8 plane's values are
+  // integers 0..255). Flushes the file afterwards.
   Status append(const FrameRecord &record, std::span<const std::uint16_t> codes,
                 std::span<const std::span<const float>> planes = {});
   // Appends one frame whose /mosaic chunk is already filtered (recording/mosaic_chunk.h,
@@ -136,7 +142,8 @@ public:
   Result<FrameRecord> record(std::uint64_t index) const;
   // Sensor codes of frame `index` (resized to width*height).
   Status read_codes(std::uint64_t index, std::vector<std::uint16_t> &codes) const;
-  // Plane `name` of frame `index` (resized to width*height); an error if the file has no such plane.
+  // Plane `name` of frame `index` (resized to width*height; a uint8 plane's values as floats); an
+  // error if the file has no such plane.
   Status read_plane(std::uint64_t index, const std::string &name, std::vector<float> &plane) const;
 
 private:

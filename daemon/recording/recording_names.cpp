@@ -1,4 +1,4 @@
-// The names recording files use for their compression and loss causes.
+// The names recording files use for their compression, loss causes and uint8 planes.
 #include <charconv>
 
 #include "recording/recording_file.h"
@@ -58,5 +58,7 @@ const char *loss_cause_name(LossCause cause) {
   }
   return "unknown";
 }
+
+bool is_u8_plane(const std::string &name) { return name == "validity"; }
 
 } // namespace polar::recording

@@ -135,7 +135,8 @@ Result<std::unique_ptr<RecordingReader>> RecordingReader::open(const std::string
     auto plane = open_dataset(impl->file.get(), dataset);
     if (!plane)
       return impl->fail(plane.message());
-    auto plane_frames = check_dataset(plane->get(), dataset, H5T_FLOAT, 4, image);
+    auto plane_frames = is_u8_plane(name) ? check_dataset(plane->get(), dataset, H5T_INTEGER, 1, image)
+                                          : check_dataset(plane->get(), dataset, H5T_FLOAT, 4, image);
     if (!plane_frames)
       return impl->fail(plane_frames.message());
     impl->frames = std::min<std::uint64_t>(impl->frames, *plane_frames);

@@ -183,7 +183,8 @@ Result<std::unique_ptr<RecordingWriter>> RecordingWriter::create(const std::stri
     if (!group.ok())
       return impl->fail("cannot create the group /planes");
     for (const std::string &name : info.planes) {
-      auto plane = create_dataset(group.get(), name.c_str(), H5T_IEEE_F32LE, image, 1, info.compression);
+      auto plane = create_dataset(group.get(), name.c_str(), is_u8_plane(name) ? H5T_STD_U8LE : H5T_IEEE_F32LE, image,
+                                  1, info.compression);
       if (!plane)
         return impl->fail(plane.message());
       impl->planes.push_back(std::move(*plane));
