@@ -18,6 +18,7 @@ polar_layer_library(client
     daemon_commands.cpp
     daemon_target.cpp
     demosaic_command.cpp
+    demosaic_confidence.cpp
     endpoint_probe.cpp
     feature_commands.cpp
     feature_value.cpp

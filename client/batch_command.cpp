@@ -1,6 +1,7 @@
 // polarctl demosaic's batch mode (client/batch_command.h): source, demosaicer, sink, loop.
 #include "batch_command.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -58,10 +59,20 @@ int run_batch_command(const BatchCommand &command) {
     return fail(planes.message());
   sink_options.planes = *planes;
   sink_options.overwrite = command.overwrite;
+  const auto wants = [&](const char *name) {
+    return std::find(planes->begin(), planes->end(), name) != planes->end();
+  };
+  const bool want_validity = wants("validity"), want_sigma = wants("aolp_sigma");
+  DemosaicConfidence confidence;
+  if (command.confidence)
+    confidence = *command.confidence;
+  else
+    confidence.calibration = polar::confidence_calibration(command.settings.method);
   sink_options.settings_text = batch_settings_text(
       absolute(command.input), command.settings.method,
       pfadn ? absolute(command.settings.model.empty() ? polar::default_model_path() : command.settings.model) : "",
-      precision, command.settings.tile, info.config, sink_options.planes);
+      precision, command.settings.tile, info.config, sink_options.planes,
+      want_validity || want_sigma ? demosaic_confidence_text(confidence) : std::string());
   sink_options.compression = info.compression;
   if (!command.compression.empty()) {
     auto c = polar::recording::Compression::parse(command.compression);
@@ -87,6 +98,12 @@ int run_batch_command(const BatchCommand &command) {
   options.max_frames = command.max_frames;
   options.stop_requested = [&stop] { return stop.requested(); };
   options.progress = [&reporter](const BatchProgress &p) { reporter.update(p); };
+  if (want_validity || want_sigma)
+    // At the sensor's depth, as polard computes them for the camera's frames.
+    options.after_demosaic = [&, bits = info.pixel_bits](const BatchFrame &frame, const polar::ImageF &mosaic,
+                                                          polar::PolarPlanes &out) {
+      return add_demosaic_confidence(confidence, mosaic, bits, frame.record.gain_db, out, want_validity, want_sigma);
+    };
   auto result = run_batch(**source, **sink, **demosaicer, options);
   reporter.finish();
   if (!result.ok())

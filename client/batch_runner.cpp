@@ -79,7 +79,9 @@ void read_frames(const BatchSource &source, polar::FrameDemosaicer &demosaicer, 
       ++x.submitted;
       x.read_seconds += std::chrono::duration<double>(Clock::now() - read_start).count();
     }
-    demosaicer.submit(slot->mosaic, slot->frame.record.phase, slot->planes, [slot, &x](Status status) {
+    demosaicer.submit(slot->mosaic, slot->frame.record.phase, slot->planes, [slot, &x, &options](Status status) {
+      if (status.ok() && options.after_demosaic)
+        status = options.after_demosaic(slot->frame, slot->mosaic, slot->planes);
       std::lock_guard lock(x.mutex);
       slot->status = std::move(status);
       x.computed.push_back(slot);

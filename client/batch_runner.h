@@ -29,6 +29,11 @@ struct BatchRunOptions {
   // Polled between frames: true stops reading; the frames in flight are still written.
   std::function<bool()> stop_requested;
   std::function<void(const BatchProgress &)> progress; // after each written frame
+  // Runs after each frame's demosaic, on the worker that finished it (so frames overlap in
+  // it as in the demosaic), before the frame is written: e.g. the confidence planes. An error
+  // fails the frame like a demosaic error.
+  std::function<polar::Status(const BatchFrame &frame, const polar::ImageF &mosaic, polar::PolarPlanes &planes)>
+      after_demosaic;
 };
 
 struct BatchResult {

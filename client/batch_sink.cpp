@@ -1,5 +1,5 @@
 // The output sinks of polarctl demosaic's batch mode (client/batch_sink.h): a recording
-// (RecordingWriter, create or resume) and a directory of per-frame TIFF planes.
+// (RecordingWriter, create or resume) and a directory of per-frame TIFF (and PNG) planes.
 #include <algorithm>
 #include <filesystem>
 #include <span>
@@ -18,8 +18,13 @@ using polar::recording::RecordingInfo;
 using polar::recording::RecordingReader;
 using polar::recording::RecordingWriter;
 
-// A directory output's file for a plane: the one-file mode's names (s0 is intensity.tiff).
-std::string plane_file(const std::string &plane) { return (plane == "s0" ? "intensity" : plane) + ".tiff"; }
+// A directory output's file for a plane: the one-file mode's names (s0 is intensity.tiff, the
+// validity bits an 8-bit PNG).
+std::string plane_file(const std::string &plane) {
+  if (plane == "validity")
+    return "validity.png";
+  return (plane == "s0" ? "intensity" : plane) + ".tiff";
+}
 
 std::string overwrite_hint(const std::string &path) {
   return "; --overwrite starts '" + path + "' over";
@@ -34,8 +39,16 @@ public:
   bool complete() const override { return complete_; }
   Status write(std::uint64_t, const BatchFrame &frame, const polar::PolarPlanes &planes) override {
     spans_.clear();
-    for (const auto &name : planes_)
-      spans_.push_back(batch_plane(planes, name).span());
+    for (const auto &name : planes_) {
+      if (name != "validity") {
+        spans_.push_back(batch_plane(planes, name).span());
+        continue;
+      }
+      // The writer takes every plane as floats and stores this one as uint8 (is_u8_plane):
+      // the bits 0..7 pass through a float exactly.
+      validity_values_.assign(planes.validity.data(), planes.validity.data() + planes.validity.size());
+      spans_.push_back(validity_values_);
+    }
     const auto guard = batch_hdf5_guard();
     return writer_->append(frame.record, frame.codes, spans_);
   }
@@ -52,6 +65,7 @@ private:
   std::unique_ptr<RecordingWriter> writer_; // null when an earlier run completed the file
   std::vector<std::string> planes_;          // RecordingInfo.planes, in its order
   std::vector<std::span<const float>> spans_;
+  std::vector<float> validity_values_;
   std::uint64_t done_ = 0;
   bool complete_ = false;
 };
@@ -90,7 +104,7 @@ polar::Result<std::unique_ptr<BatchSink>> open_recording_sink(const std::string 
     if (old.config != info.config)
       return Status::error("--output '" + path +
                            "' was made with other settings or from another input (its config attribute differs: "
-                           "method, model, precision, tile or input)" +
+                           "method, model, precision, tile, planes, confidence or input)" +
                            overwrite_hint(path));
     if (old.width != info.width || old.height != info.height || old.pixel_bits != info.pixel_bits)
       return Status::error("--output '" + path + "' holds " + std::to_string(old.width) + "x" +
@@ -131,7 +145,8 @@ public:
     polar::StagedFiles staged(frame_dir);
     for (const auto &plane : planes_) {
       const std::string name = plane_file(plane);
-      auto bytes = polar::encode_float_tiff(batch_plane(planes, plane));
+      auto bytes = plane == "validity" ? polar::encode_u8_png(planes.validity)
+                                       : polar::encode_float_tiff(batch_plane(planes, plane));
       if (!bytes.ok())
         return Status::error("could not write '" + frame_dir + "/" + name + "': " + bytes.message());
       if (auto s = staged.add(name, *bytes); !s.ok())
@@ -156,7 +171,7 @@ polar::Result<std::vector<std::string>> parse_batch_planes(const std::string &te
   for (;;) {
     const std::size_t comma = text.find(',', start);
     const std::string name = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (name != "s0" && name != "s1" && name != "s2" && name != "aolp" && name != "dolp")
+    if (name != "s0" && name != "s1" && name != "s2" && name != "aolp" && name != "dolp" && !is_confidence_plane(name))
       return Status::error("--planes '" + text + "': '" + name + "' is not a plane; accepted: " + kBatchPlaneNames +
                            ", comma-separated");
     if (std::find(planes.begin(), planes.end(), name) != planes.end())
@@ -168,6 +183,8 @@ polar::Result<std::vector<std::string>> parse_batch_planes(const std::string &te
   }
 }
 
+bool is_confidence_plane(const std::string &name) { return name == "validity" || name == "aolp_sigma"; }
+
 const polar::ImageF &batch_plane(const polar::PolarPlanes &planes, const std::string &name) {
   if (name == "s1")
     return planes.s1;
@@ -177,19 +194,21 @@ const polar::ImageF &batch_plane(const polar::PolarPlanes &planes, const std::st
     return planes.aolp;
   if (name == "dolp")
     return planes.dolp;
+  if (name == "aolp_sigma")
+    return planes.aolp_sigma;
   return planes.s0;
 }
 
 std::string batch_settings_text(const std::string &input, const std::string &method, const std::string &model,
                                 const std::string &precision, int tile, const std::string &input_config,
-                                const std::vector<std::string> &planes) {
+                                const std::vector<std::string> &planes, const std::string &confidence) {
   std::string text = "[polarctl demosaic]\ninput = " + input + "\nmethod = " + method + "\n";
   if (!model.empty())
     text += "model = " + model + "\nprecision = " + precision + "\ntile = " + std::to_string(tile) + "\n";
   text += "planes =";
   for (const auto &p : planes)
     text += " " + p;
-  text += "\n";
+  text += "\n" + confidence;
   if (!input_config.empty())
     text += "[input config]\n" + input_config;
   return text;

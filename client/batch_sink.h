@@ -2,7 +2,8 @@
 // Where polarctl demosaic's batch mode puts its results: an output recording (OUT.h5: the
 // input's /mosaic and /frames rows copied, the planes (s0, aolp, dolp unless --planes says
 // otherwise) under /planes, the settings in the config attribute) or a directory (one
-// subdirectory per frame with intensity.tiff, aolp.tiff, dolp.tiff). Both are resumable: a rerun with the same
+// subdirectory per frame with intensity.tiff, aolp.tiff, dolp.tiff, and validity.png /
+// aolp_sigma.tiff when asked for). Both are resumable: a rerun with the same
 // arguments continues after the last complete frame (RecordingWriter::resume; for a
 // directory, the frames whose files are all in place), --overwrite starts over.
 #include <cstdint>
@@ -29,18 +30,23 @@ public:
   virtual polar::Status finish(bool complete) = 0;
 };
 
-// The planes an output holds by default, and every name --planes accepts (core/polar_planes.h).
+// The planes an output holds by default, and every name --planes accepts (core/polar_planes.h;
+// validity and aolp_sigma are the confidence planes of docs/confidence.md).
 inline const std::vector<std::string> kDefaultBatchPlanes = {"s0", "aolp", "dolp"};
-inline constexpr const char *kBatchPlaneNames = "s0, s1, s2, aolp, dolp";
+inline constexpr const char *kBatchPlaneNames = "s0, s1, s2, aolp, dolp, validity, aolp_sigma";
 // "aolp,dolp" -> {"aolp", "dolp"}; the error names the value, a duplicate or an unknown name
 // and the accepted ones.
 polar::Result<std::vector<std::string>> parse_batch_planes(const std::string &text);
-// The plane of `planes` called `name` (one of kBatchPlaneNames).
+// True for validity and aolp_sigma: planes the demosaicer does not make (compute_confidence does).
+bool is_confidence_plane(const std::string &name);
+// The float plane of `planes` called `name` (one of kBatchPlaneNames but validity, which is
+// planes.validity, uint8).
 const polar::ImageF &batch_plane(const polar::PolarPlanes &planes, const std::string &name);
 
 struct BatchSinkOptions {
-  // What each frame's output holds: /planes/<name> of OUT.h5, or <name>.tiff of a directory
-  // output (s0 as intensity.tiff, as the one-file mode names it).
+  // What each frame's output holds: /planes/<name> of OUT.h5 (validity as uint8), or
+  // <name>.tiff of a directory output (s0 as intensity.tiff, validity as validity.png, as the
+  // one-file mode names them).
   std::vector<std::string> planes = kDefaultBatchPlanes;
   // The config attribute of an output recording: the batch settings (method, model,
   // precision, input) and the input's own config (batch_settings_text()).
@@ -49,12 +55,14 @@ struct BatchSinkOptions {
   bool overwrite = false; // start over instead of resuming
 };
 
-// "[polarctl demosaic]" key = value lines of the settings, then the input's config after a
-// "[input config]" line: what an output recording's config attribute holds, and what a
+// "[polarctl demosaic]" key = value lines of the settings (with `confidence`, the lines of
+// demosaic_confidence_text when a confidence plane is asked for), then the input's config after
+// an "[input config]" line: what an output recording's config attribute holds, and what a
 // resume compares (so a rerun with other settings is refused, not mixed into one file).
 std::string batch_settings_text(const std::string &input, const std::string &method, const std::string &model,
                                 const std::string &precision, int tile, const std::string &input_config,
-                                const std::vector<std::string> &planes = kDefaultBatchPlanes);
+                                const std::vector<std::string> &planes = kDefaultBatchPlanes,
+                                const std::string &confidence = {});
 
 // An output recording when `path` ends .h5/.hdf5, else an output directory. The error names
 // the output, why it cannot be resumed (other settings, other input size, more frames than

@@ -21,6 +21,7 @@
 #include "core/staged_files.h"
 #include "demosaic/confidence_planes.h"
 #include "demosaic/demosaic_factory.h"
+#include "demosaic_confidence.h"
 #include "kernels/kernel_set.h"
 #include "option_parser.h"
 #include "views/preview_images.h"
@@ -83,10 +84,7 @@ const MethodOption kMethodOptions[] = {
 };
 
 // Options of one mode only: the single file (--output-dir) or the batch (--output).
-const std::vector<std::string> kSingleOnly = {"output-dir", "truth-dir", "all-planes", "no-previews",
-                                              "confidence", "gain-db",   "full-well",  "read-noise"};
-// Options of --confidence only.
-const std::vector<std::string> kConfidenceOnly = {"gain-db", "full-well", "read-noise"};
+const std::vector<std::string> kSingleOnly = {"output-dir", "truth-dir", "all-planes", "no-previews"};
 const std::vector<std::string> kBatchOnly = {"overwrite", "max-frames", "progress-every", "compression", "planes"};
 
 } // namespace
@@ -104,7 +102,8 @@ int demosaic_command(Args args) {
                  "directory of mosaics (polarctl record's frameNNNNNN/ layout, or *.png/*.tif files in\n"
                  "name order) is demosaiced on the pool at full speed (reading, computing and writing\n"
                  "overlap) into OUT.h5 (the input's /mosaic and /frames, planes s0, aolp, dolp under\n"
-                 "/planes, the settings in the config attribute) or OUT/<frame>/{intensity,aolp,dolp}.tiff.\n"
+                 "/planes, the settings in the config attribute) or OUT/<frame>/{intensity,aolp,dolp}.tiff;\n"
+                 "--confidence adds validity (uint8 in OUT.h5, validity.png) and aolp_sigma.\n"
                  "A rerun with the same arguments continues after the last complete frame; Ctrl-C stops\n"
                  "after the frames in flight. Progress: a bar on a terminal, else a line per N frames.");
   p.add_value("input", "FILE|DIR",
@@ -117,7 +116,8 @@ int demosaic_command(Args args) {
   p.add_value("progress-every", "N", "batch mode: a progress line every N frames when not on a terminal", "10");
   p.add_value("planes", "LIST",
               "batch mode: the planes each frame's output holds, of " + std::string(kBatchPlaneNames) +
-                  " (s0 is intensity.tiff in a directory)",
+                  "\n(s0 is intensity.tiff, validity validity.png in a directory; validity and aolp_sigma are\n"
+                  "the confidence planes of --confidence)",
               "s0,aolp,dolp");
   p.add_value("compression", "C",
               "batch mode, OUT.h5: none, deflate[:N], shuffle-deflate[:N] (default: the input recording's)");
@@ -140,8 +140,12 @@ int demosaic_command(Args args) {
   p.add_flag("confidence",
              "also write validity.png (per pixel: 0 valid, else bits 1 saturated, 2 dark, 4 unpolarised)\n"
              "and aolp_sigma.tiff (the AoLP standard deviation, radians), with the IMX250MZR noise model\n"
-             "at --gain-db (docs/confidence.md); with --truth-dir also the sigma's coverage");
-  p.add_value("gain-db", "DB", "with --confidence: the analog gain the mosaic was captured at", "0");
+             "at --gain-db (docs/confidence.md); with --truth-dir also the sigma's coverage; in batch mode\n"
+             "adds validity,aolp_sigma to --planes");
+  p.add_value("gain-db", "DB",
+              "with --confidence: the analog gain the mosaic was captured at (batch mode: default each\n"
+              "frame's recorded gain, 0 for plain image files)",
+              "0");
   p.add_value("full-well", "E", "with --confidence: electrons at full scale at 0 dB", "10500");
   p.add_value("read-noise", "E", "with --confidence: read noise in electrons", "2.5");
   p.add_flag("no-previews", "skip the PNG previews");
@@ -210,6 +214,32 @@ int demosaic_command(Args args) {
     return 2;
   }
 
+  // The noise-model options are for the confidence planes only (--confidence, or in batch mode
+  // validity/aolp_sigma in --planes).
+  std::string planes_text = p.value("planes").value_or("");
+  if (batch && p.has("confidence"))
+    for (const char *name : {"validity", "aolp_sigma"})
+      if (auto listed = parse_batch_planes(planes_text);
+          listed.ok() && std::find(listed->begin(), listed->end(), name) == listed->end())
+        planes_text += std::string(",") + name;
+  bool wants_confidence = p.has("confidence");
+  if (batch) {
+    auto planes = parse_batch_planes(planes_text);
+    if (!planes.ok())
+      return p.usage_error(planes.message());
+    wants_confidence = std::any_of(planes->begin(), planes->end(), is_confidence_plane);
+  }
+  for (const char *name : kConfidenceOptionNames)
+    if (p.has(name) && !wants_confidence)
+      return p.usage_error("--" + std::string(name) + " is used only with --confidence" +
+                           (batch ? " or validity/aolp_sigma in --planes" : ""));
+  std::optional<DemosaicConfidence> confidence;
+  if (wants_confidence) {
+    confidence = parse_demosaic_confidence(p, settings.method, error);
+    if (!confidence)
+      return p.usage_error(error);
+  }
+
   if (batch) {
     BatchCommand command;
     command.input = input;
@@ -219,9 +249,8 @@ int demosaic_command(Args args) {
     command.phase = *phase;
     command.limits = file_options.limits;
     command.compression = p.value("compression").value_or("");
-    command.planes = *p.value("planes");
-    if (auto planes = parse_batch_planes(command.planes); !planes.ok())
-      return p.usage_error(planes.message());
+    command.planes = planes_text;
+    command.confidence = confidence;
     command.overwrite = p.has("overwrite");
     if (auto n = p.integer("max-frames", 1, 1L << 40, error))
       command.max_frames = std::uint64_t(*n);
@@ -247,19 +276,9 @@ int demosaic_command(Args args) {
     return fail(s.message());
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 
-  for (const std::string &name : kConfidenceOnly)
-    if (p.has(name) && !p.has("confidence"))
-      return p.usage_error("--" + name + " is used only with --confidence");
-  if (p.has("confidence")) {
-    polar::ConfidenceSettings confidence;
-    const auto gain_db = p.real("gain-db", 0.0, 48.0, error);
-    const auto full_well = p.real("full-well", 1.0, 1e12, error);
-    const auto read_noise = p.real("read-noise", 0.0, 1e6, error);
-    if (!gain_db || !full_well || !read_noise)
-      return p.usage_error(error);
-    confidence.sensor = {*full_well, *read_noise};
-    const polar::ConfidenceInputs in{&*mosaic, *gain_db, file_options.bits ? file_options.bits : 12};
-    if (auto s = polar::compute_confidence(in, confidence, polar::confidence_calibration(settings.method), planes);
+  if (confidence) {
+    // A bare image file records no gain: 0 dB unless --gain-db says otherwise.
+    if (auto s = add_demosaic_confidence(*confidence, *mosaic, file_options.bits ? file_options.bits : 12, 0.0, planes);
         !s.ok())
       return fail(s.message());
   }
@@ -282,7 +301,7 @@ int demosaic_command(Args args) {
     if (auto s = staged.add(name, *bytes); !s.ok())
       return fail(s.message());
   }
-  if (p.has("confidence")) {
+  if (confidence) {
     auto sigma = polar::encode_float_tiff(planes.aolp_sigma);
     auto validity = polar::encode_u8_png(planes.validity);
     if (!sigma.ok() || !validity.ok())

@@ -2,7 +2,9 @@
 // loop into OUT.h5 equals a per-frame in-memory demosaic of the same codes (bilinear and
 // PFADN); a partial run (--max-frames) resumed gives the same file content as one run;
 // directory inputs (recorded-frame layout, plain PNGs) and directory outputs; --planes;
-// bad inputs and refused resumes are named; the progress texts.
+// the confidence planes (validity as uint8, aolp_sigma) equal compute_confidence in memory at
+// each frame's recorded gain or the one given, and a resume with other confidence settings is
+// refused; bad inputs and refused resumes are named; the progress texts.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -17,11 +19,13 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "batch_command.h"
 #include "batch_progress.h"
 #include "batch_runner.h"
 #include "batch_sink.h"
 #include "batch_source.h"
 #include "core/mosaic_io.h"
+#include "demosaic/confidence_planes.h"
 #include "demosaic/demosaic_factory.h"
 #include "kernels/kernel_set.h"
 #include "recorded_frame.h"
@@ -74,8 +78,20 @@ protected:
     r.lost_before = index == 3 ? 2 : 0;
     return r;
   }
+  // frame_codes with a saturated, a dark and an unpolarised (uniform) block: every validity bit.
+  static std::vector<std::uint16_t> flagged_codes(int index) {
+    auto codes = frame_codes(index);
+    for (int y = 10; y < 20; ++y)
+      for (int x = 10; x < 20; ++x) {
+        codes[std::size_t(y) * kWidth + x] = 4095;
+        codes[std::size_t(y) * kWidth + x + 30] = 5;
+        codes[std::size_t(y) * kWidth + x + 60] = 2000;
+      }
+    return codes;
+  }
   // REC.h5: kFrames frames of 12-bit codes with one loss row, like polarctl record writes.
-  std::string make_recording(const std::string &name = "rec.h5") const {
+  std::string make_recording(const std::string &name = "rec.h5",
+                             std::vector<std::uint16_t> (*codes)(int) = frame_codes) const {
     RecordingInfo info;
     info.source = "test";
     info.camera_serial = "TEST1";
@@ -92,7 +108,7 @@ protected:
       if (i == 3) {
         EXPECT_TRUE((*writer)->add_loss({3, 2, polar::recording::LossCause::SequenceGap}).ok());
       }
-      EXPECT_TRUE((*writer)->append(frame_record(i), frame_codes(i)).ok());
+      EXPECT_TRUE((*writer)->append(frame_record(i), codes(i)).ok());
     }
     EXPECT_TRUE((*writer)->close(true).ok());
     return path(name);
@@ -426,6 +442,134 @@ TEST_F(BatchDemosaicTest, PlanesChooseWhatTheOutputHolds) {
     EXPECT_FALSE(r.ok()) << bad;
     EXPECT_NE(r.message().find("--planes '" + std::string(bad) + "'"), std::string::npos) << r.message();
   }
+}
+
+// Frame `index` demosaiced in memory with `method` and its confidence planes computed by
+// compute_confidence at `gain_db`, as polard would for the frame.
+polar::PolarPlanes confidence_in_memory(const std::vector<std::uint16_t> &codes, polar::MosaicPhase phase,
+                                        const std::string &method, double gain_db,
+                                        const polar::ConfidenceSettings &settings = {}) {
+  polar::ImageF mosaic(kWidth, kHeight);
+  for (std::size_t k = 0; k < codes.size(); ++k)
+    mosaic.data()[k] = float(codes[k]) * (1.0f / 4095.0f);
+  polar::DemosaicSettings s;
+  s.method = method;
+  auto d = polar::make_demosaicer(s, polar::kernels::select_kernel_set());
+  EXPECT_TRUE(d.ok()) << d.message();
+  polar::PolarPlanes planes;
+  EXPECT_TRUE((*d)->run(mosaic, phase, planes).ok());
+  const polar::ConfidenceInputs in{&mosaic, gain_db, kBits};
+  EXPECT_TRUE(polar::compute_confidence(in, settings, polar::confidence_calibration(method), planes).ok());
+  return planes;
+}
+
+TEST_F(BatchDemosaicTest, ConfidencePlanesEqualComputeConfidenceAtEachFramesGain) {
+  const auto rec = make_recording("rec.h5", flagged_codes);
+  BatchCommand command;
+  command.input = rec;
+  command.output = path("out.h5");
+  command.settings.method = "bilinear";
+  command.planes = "s0,validity,aolp_sigma";
+  command.progress_every = 1000;
+  ASSERT_EQ(run_batch_command(command), 0);
+
+  // The reader accepts /planes/validity only as 1-byte unsigned integers (is_u8_plane).
+  auto out = RecordingReader::open(path("out.h5"));
+  ASSERT_TRUE(out.ok()) << out.message();
+  EXPECT_EQ((*out)->info().planes, (std::vector<std::string>{"s0", "validity", "aolp_sigma"}));
+  EXPECT_NE((*out)->info().config.find("confidence gain_db = each frame's\n"), std::string::npos)
+      << (*out)->info().config;
+  ASSERT_EQ((*out)->frames(), std::uint64_t(kFrames));
+  std::vector<float> validity, sigma;
+  std::uint8_t bits_seen = 0;
+  for (int i = 0; i < kFrames; ++i) {
+    // frame_record's gain is 1.5 dB: the /frames row's, not the --gain-db default of 0.
+    const auto expected = confidence_in_memory(flagged_codes(i), frame_record(i).phase, "bilinear", 1.5);
+    ASSERT_TRUE((*out)->read_plane(std::uint64_t(i), "validity", validity).ok());
+    ASSERT_TRUE((*out)->read_plane(std::uint64_t(i), "aolp_sigma", sigma).ok());
+    ASSERT_EQ(validity.size(), expected.validity.size());
+    ASSERT_EQ(sigma.size(), expected.aolp_sigma.size());
+    EXPECT_TRUE(std::equal(validity.begin(), validity.end(), expected.validity.data(),
+                           [](float stored, std::uint8_t bits) { return stored == float(bits); }))
+        << "validity of frame " << i;
+    EXPECT_TRUE(std::equal(sigma.begin(), sigma.end(), expected.aolp_sigma.data())) << "aolp_sigma of frame " << i;
+    for (std::size_t k = 0; k < expected.validity.size(); ++k)
+      bits_seen |= expected.validity.data()[k];
+    // At 0 dB the sigma differs: the gain really is the frame's.
+    const auto at_zero = confidence_in_memory(flagged_codes(i), frame_record(i).phase, "bilinear", 0.0);
+    EXPECT_FALSE(std::equal(sigma.begin(), sigma.end(), at_zero.aolp_sigma.data())) << "frame " << i;
+  }
+  EXPECT_EQ(bits_seen, polar::kValiditySaturated | polar::kValidityDark | polar::kValidityUnpolarised);
+}
+
+TEST_F(BatchDemosaicTest, ConfidenceIntoADirectoryAtTheGivenGainAndResumeChecksItsSettings) {
+  const auto rec = make_recording("rec.h5", flagged_codes);
+  BatchCommand command;
+  command.input = rec;
+  command.output = path("planes");
+  command.settings.method = "bicubic";
+  command.planes = "aolp_sigma,validity";
+  command.progress_every = 1000;
+  DemosaicConfidence confidence;
+  confidence.gain_db = 6.0;
+  confidence.settings.sensor = {9000.0, 3.0};
+  confidence.calibration = polar::confidence_calibration("bicubic");
+  command.confidence = confidence;
+  ASSERT_EQ(run_batch_command(command), 0);
+  for (int i = 0; i < kFrames; ++i) {
+    const auto expected =
+        confidence_in_memory(flagged_codes(i), frame_record(i).phase, "bicubic", 6.0, confidence.settings);
+    const std::string frame = path("planes/frame00000" + std::to_string(i + 1));
+    EXPECT_FALSE(fs::exists(frame + "/intensity.tiff"));
+    const cv::Mat bits = cv::imread(frame + "/validity.png", cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(bits.empty()) << frame;
+    ASSERT_EQ(bits.type(), CV_8UC1);
+    ASSERT_EQ(std::size_t(bits.total()), expected.validity.size());
+    EXPECT_TRUE(std::equal(bits.datastart, bits.dataend, expected.validity.data())) << frame;
+    auto sigma = polar::read_float_tiff(frame + "/aolp_sigma.tiff");
+    ASSERT_TRUE(sigma.ok()) << sigma.message();
+    ASSERT_EQ(sigma->size(), expected.aolp_sigma.size());
+    EXPECT_TRUE(std::equal(sigma->data(), sigma->data() + sigma->size(), expected.aolp_sigma.data())) << frame;
+  }
+
+  // OUT.h5: two frames at 6 dB, then a rerun at another gain or full well is refused.
+  command.output = path("out.h5");
+  command.max_frames = 2;
+  ASSERT_EQ(run_batch_command(command), 0);
+  for (auto change : {+[](DemosaicConfidence &c) { c.gain_db.reset(); },
+                      +[](DemosaicConfidence &c) { c.settings.sensor.full_well_electrons = 10500.0; }}) {
+    BatchCommand other = command;
+    change(*other.confidence);
+    other.max_frames = 0;
+    ::testing::internal::CaptureStderr();
+    EXPECT_EQ(run_batch_command(other), 1);
+    const std::string refused = ::testing::internal::GetCapturedStderr();
+    EXPECT_NE(refused.find("other settings"), std::string::npos) << refused;
+    EXPECT_NE(refused.find("--overwrite"), std::string::npos) << refused;
+  }
+  command.max_frames = 0;
+  ASSERT_EQ(run_batch_command(command), 0); // the same settings resume
+  auto out = RecordingReader::open(path("out.h5"));
+  ASSERT_TRUE(out.ok());
+  EXPECT_TRUE((*out)->complete());
+  EXPECT_EQ((*out)->frames(), std::uint64_t(kFrames));
+}
+
+TEST(BatchPlanes, ConfidencePlaneNamesAreAcceptedAndRefusalsListThem) {
+  auto both = parse_batch_planes("s0,validity,aolp_sigma");
+  ASSERT_TRUE(both.ok()) << both.message();
+  EXPECT_EQ(*both, (std::vector<std::string>{"s0", "validity", "aolp_sigma"}));
+  EXPECT_TRUE(is_confidence_plane("validity"));
+  EXPECT_TRUE(is_confidence_plane("aolp_sigma"));
+  EXPECT_FALSE(is_confidence_plane("aolp"));
+  for (const char *bad : {"sigma", "s0,valid", "validity,validity"}) {
+    auto r = parse_batch_planes(bad);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.message().find("--planes '" + std::string(bad) + "'"), std::string::npos) << r.message();
+  }
+  auto unknown = parse_batch_planes("sigma");
+  EXPECT_NE(unknown.message().find("accepted: s0, s1, s2, aolp, dolp, validity, aolp_sigma"), std::string::npos)
+      << unknown.message();
 }
 
 TEST(BatchProgressText, BarLineAndDurations) {
