@@ -287,13 +287,7 @@ def refine_homography(s0, board_image, spec, h, max_shift_px=2.0, iterations=30)
     up to ~0.5 px when the board is imaged square to the pixel grid). Returns (h, moved_px): the
     largest change of the board's corners; the corner homography is returned unchanged (moved_px
     None) when ECC fails or would move a corner by more than max_shift_px."""
-    s0 = np.asarray(s0, np.float32)
     h = np.asarray(h, np.float64)
-    t = lambda a: np.array([[1, 0, a], [0, 1, a], [0, 0, 1.0]])
-    # OpenCV indexes pixel centres at integers: screen index -> sensor index is T(-.5) h T(.5)
-    m = t(-0.5) @ h @ t(0.5)
-    warp = np.linalg.inv(m)                # template (sensor) index -> input (screen) index
-    warp = (warp / warp[2, 2]).astype(np.float32)
     # ECC's mask is on the input (screen) image: the board and part of its white margin
     pad = 0.3 * spec.square_px
     mask = np.zeros((spec.screen_height, spec.screen_width), np.uint8)
@@ -301,18 +295,33 @@ def refine_homography(s0, board_image, spec, h, max_shift_px=2.0, iterations=30)
     x1 = int(min(spec.screen_width, spec.origin_x + spec.squares_x * spec.square_px + pad))
     y1 = int(min(spec.screen_height, spec.origin_y + spec.squares_y * spec.square_px + pad))
     mask[y0:y1, x0:x1] = 1
-    template = np.where(np.isfinite(s0), s0, 0).astype(np.float32)
-    try:
-        _, w = cv2.findTransformECC(template, np.asarray(board_image, np.float32), warp, cv2.MOTION_HOMOGRAPHY,
-                                    (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, iterations, 1e-6),
-                                    mask, 1)
-    except cv2.error:
+    h2 = ecc_homography(s0, board_image, mask, h, iterations)
+    if h2 is None:
         return h, None
-    m2 = np.linalg.inv(w.astype(np.float64))
-    h2 = t(0.5) @ m2 @ t(-0.5)
-    h2 = h2 / h2[2, 2]
     corners = spec.corner_screen_points()
     moved = float(np.max(np.linalg.norm(apply_homography(h2, corners) - apply_homography(h, corners), axis=1)))
     if not np.all(np.isfinite(h2)) or moved > max_shift_px:
         return h, None
     return h2, moved
+
+
+def ecc_homography(sensor_image, screen_image, screen_mask, h, iterations=30):
+    """cv2.findTransformECC (homography motion) aligning `screen_image` (screen grid, valid where
+    `screen_mask` is non-zero) to `sensor_image` (sensor grid), starting from screen -> sensor `h`
+    (centre conventions); the refined h, or None when ECC fails."""
+    t = lambda a: np.array([[1, 0, a], [0, 1, a], [0, 0, 1.0]])
+    # OpenCV indexes pixel centres at integers: screen index -> sensor index is T(-.5) h T(.5)
+    m = t(-0.5) @ np.asarray(h, np.float64) @ t(0.5)
+    warp = np.linalg.inv(m)                # template (sensor) index -> input (screen) index
+    warp = (warp / warp[2, 2]).astype(np.float32)
+    template = np.asarray(sensor_image, np.float32)
+    template = np.where(np.isfinite(template), template, 0).astype(np.float32)
+    try:
+        _, w = cv2.findTransformECC(template, np.asarray(screen_image, np.float32), warp, cv2.MOTION_HOMOGRAPHY,
+                                    (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, iterations, 1e-6),
+                                    np.asarray(screen_mask, np.uint8), 1)
+    except cv2.error:
+        return None
+    h2 = t(0.5) @ np.linalg.inv(w.astype(np.float64)) @ t(-0.5)
+    h2 = h2 / h2[2, 2]
+    return h2 if np.all(np.isfinite(h2)) else None

@@ -28,7 +28,8 @@ Per pose (the LCD contract, /work/notes/lcd-contract.md):
     (--s0-matching fit) fits the monotone mapping as binned conditional means instead, on the
     mosaic itself: with the black subtracted the screen's light is fully polarised at the known
     AoLP A, so each raw pixel behind filter theta is I = f(p) g, g = (1 + cos 2(A - theta)) / 2 for
-    ideal filters; f is piecewise linear in p (hat functions on 33 knots), first fitted by least
+    ideal filters; f is piecewise linear in p (hat functions on 48 knots, half of them at p's
+    quantiles), first fitted by least
     squares to the sums of 2x2 blocks (noise averages out, the filters' modulation nearly
     cancels). The camera's filters are not ideal (polariser angle offsets move the total
     transmission with A: +-1.5% for offsets of ~1 deg; crosstalk lowers the modulation), so then
@@ -323,7 +324,7 @@ def fit_data(intensity, p, cos2a, sin2a, theta_deg, ok, max_blocks=100000, seed=
     return FitData(*(blocks(v)[okb].astype(np.float64) for v in (p, intensity, c, sn)), blocks(k)[okb])
 
 
-def fit_response_blocks(fd, filters=NOMINAL_FILTERS, knots=33):
+def fit_response_blocks(fd, filters=NOMINAL_FILTERS, knots=48):
     """The response f (piecewise linear on `knots` knots over the pose's p range, then made
     monotone) with, per raw pixel, i ~= f(p) g, g = 0.5 + a_k cos 2(A - theta) + b_k sin 2(A - theta)
     (`filters` [4, 2] = (a_k, b_k) per filter; nominal filters: 0.5, 0, i.e. (1 + cos 2(A - theta))/2),
@@ -335,10 +336,9 @@ def fit_response_blocks(fd, filters=NOMINAL_FILTERS, knots=33):
     if not hi > lo + 1e-6:
         raise TruthError("the shown image is flat on the screen (p %.4f..%.4f): nothing to fit its response to" % (lo, hi))
     g = 0.5 + filters[fd.k, 0] * fd.c + filters[fd.k, 1] * fd.s
-    tk = np.linspace(lo, hi, knots)
-    pos = (fd.p - lo) / (hi - lo) * (knots - 1)
-    k0 = np.clip(np.floor(pos).astype(np.int64), 0, knots - 2)
-    fr = pos - k0
+    tk = response_knots(fd.p, knots)
+    knots = len(tk)
+    k0, fr = _segment(fd.p, tk)
     x = np.zeros((n, knots))
     rows = np.repeat(np.arange(n)[:, None], 4, axis=1)
     np.add.at(x, (rows, k0), g * (1 - fr))
@@ -353,7 +353,7 @@ def fit_response_blocks(fd, filters=NOMINAL_FILTERS, knots=33):
     return Response(tk, c, "fit", int(4 * n), float(np.sqrt(np.mean(res * res)) / 4))
 
 
-def fit_response(intensity, p, cos2a, sin2a, theta_deg, ok, knots=33, filters=NOMINAL_FILTERS):
+def fit_response(intensity, p, cos2a, sin2a, theta_deg, ok, knots=48, filters=NOMINAL_FILTERS):
     """fit_response_blocks on the 2x2 blocks of one capture whose four pixels are all `ok`."""
     return fit_response_blocks(fit_data(intensity, p, cos2a, sin2a, theta_deg, ok), filters, knots)
 
@@ -375,18 +375,36 @@ def fit_filters(fds, responses, ridge=1e-3):
     return out
 
 
-def _basis(p, lo, hi, knots):
-    pos = (p - lo) / (hi - lo) * (knots - 1)
-    k0 = np.clip(np.floor(pos).astype(np.int64), 0, knots - 2)
-    fr = pos - k0
+def response_knots(p, knots=48):
+    """Knots over p's range: half uniform, half at p's quantiles (dense where the pixels are: a
+    dark image's response is convex there, p^2.2, and a linear piece over a wide span would be
+    off by ~1% of a dark pixel's value), closer than 1e-3 merged."""
+    lo, hi = float(np.min(p)), float(np.max(p))
+    t = np.concatenate([np.linspace(lo, hi, knots // 2 + 1), np.quantile(p, np.linspace(0, 1, knots - knots // 2))])
+    t = np.unique(t)
+    keep = np.concatenate([[True], np.diff(t) > 1e-3])
+    t = t[keep]
+    t[-1] = hi
+    return t
+
+
+def _segment(p, tk):
+    k0 = np.clip(np.searchsorted(tk, p, side="right") - 1, 0, len(tk) - 2)
+    fr = np.clip((p - tk[k0]) / (tk[k0 + 1] - tk[k0]), 0, 1)
+    return k0, fr
+
+
+def _basis(p, tk):
+    k0, fr = _segment(p, tk)
     n = len(p)
+    knots = len(tk)
     b = np.zeros((n, knots))
     b[np.arange(n), k0] += 1 - fr
     b[np.arange(n), k0 + 1] += fr
     return b
 
 
-def fit_responses(fds, model_filters=True, iterations=20, pixels_per_pose=80000, knots=33, seed=0):
+def fit_responses(fds, model_filters=True, iterations=20, pixels_per_pose=80000, knots=48, seed=0):
     """Each pose's response and the camera's filters (a_k, b_k) together, by Gauss-Newton on the
     per-pixel model i = f_pose(p) (0.5 + a_k cos 2(A - theta) + b_k sin 2(A - theta)): the filters'
     angle offsets and modulation (crosstalk, extinction) are one camera's, shared by all poses;
@@ -404,12 +422,13 @@ def fit_responses(fds, model_filters=True, iterations=20, pixels_per_pose=80000,
         if len(idx) > pixels_per_pose:
             idx = rng.choice(len(idx), pixels_per_pose, replace=False)
         p, i, c, sn, k = (v.ravel()[idx] for v in (fd.p, fd.i, fd.c, fd.s, fd.k))
-        data.append((_basis(p, r.knots[0], r.knots[-1], knots), i, c, sn, k))
+        data.append((_basis(p, r.knots), i, c, sn, k))
     npose = len(fds)
-    nc = npose * knots
+    sizes = [len(r.knots) for r in responses]
+    offs = np.concatenate([[0], np.cumsum(sizes)])
+    nc = int(offs[-1])
     vals = [r.values.astype(np.float64).copy() for r in responses]
     fl = filters.ravel().copy()
-    d2 = np.diff(np.eye(knots), 2, axis=0)
     for _ in range(iterations):
         a = np.zeros((nc + 8, nc + 8))
         rhs = np.zeros(nc + 8)
@@ -421,28 +440,29 @@ def fit_responses(fds, model_filters=True, iterations=20, pixels_per_pose=80000,
             jf = np.zeros((len(i), 8))
             jf[np.arange(len(i)), 2 * k] = f * c
             jf[np.arange(len(i)), 2 * k + 1] = f * sn
-            sl = slice(q * knots, (q + 1) * knots)
+            sl = slice(offs[q], offs[q + 1])
+            d2 = np.diff(np.eye(sizes[q]), 2, axis=0)
             a[sl, sl] += jc.T @ jc
             a[sl, nc:] += jc.T @ jf
             a[nc:, sl] += jf.T @ jc
             a[nc:, nc:] += jf.T @ jf
             rhs[sl] += jc.T @ res
             rhs[nc:] += jf.T @ res
-            lam = 1e-6 * np.trace(a[sl, sl]) / knots
+            lam = 1e-6 * np.trace(a[sl, sl]) / sizes[q]
             a[sl, sl] += lam * d2.T @ d2
             rhs[sl] -= lam * d2.T @ d2 @ vals[q]
         lamf = 1e-9 * np.trace(a[nc:, nc:])
         a[nc:, nc:] += lamf * np.eye(8)
         step = np.linalg.solve(a, rhs)
         for q in range(npose):
-            vals[q] += step[q * knots:(q + 1) * knots]
+            vals[q] += step[offs[q]:offs[q + 1]]
         fl += step[nc:]
         if float(np.abs(step[nc:]).max()) < 1e-7:
             break
     filters = fl.reshape(4, 2)
     out = []
     for q, (fd, r) in enumerate(zip(fds, responses)):
-        v = _pav(vals[q], np.diag(a[q * knots:(q + 1) * knots, q * knots:(q + 1) * knots]))
+        v = _pav(vals[q], np.diag(a[offs[q]:offs[q + 1], offs[q]:offs[q + 1]]))
         bm, i, c, sn, k = data[q]
         res = i - (bm @ v) * (0.5 + filters[k, 0] * c + filters[k, 1] * sn)
         out.append(Response(r.knots, v, "fit", len(i), float(np.sqrt(np.mean(res * res)))))
