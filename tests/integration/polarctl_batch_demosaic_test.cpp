@@ -1,8 +1,9 @@
 // polarctl demosaic --input REC.h5 --output OUT.h5 as a user runs it: a real polarctl on a
 // recording written here, killed with SIGKILL mid-run and rerun with the same arguments
 // (the result equals one uninterrupted run, frame for frame and bit for bit), a complete
-// output left alone, an output that is the input refused, and the usage errors of the batch
-// options.
+// output left alone, an output that is the input refused, --confidence and the confidence
+// planes of --planes (bit for bit what compute_confidence gives in memory, at each frame's
+// recorded gain or --gain-db), and the usage errors of the batch options.
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -13,7 +14,13 @@
 #include <unistd.h>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "child_process.h"
+#include "core/mosaic_io.h"
+#include "demosaic/confidence_planes.h"
+#include "demosaic/demosaic_factory.h"
+#include "kernels/kernel_set.h"
 #include "recording/recording_file.h"
 
 namespace polar {
@@ -55,11 +62,13 @@ protected:
       recording::FrameRecord r;
       r.frame_id = r.sequence = std::uint64_t(i + 1);
       r.phase = MosaicPhase{std::uint8_t(i & 1), 0};
+      r.gain_db = gain_of(i);
       ASSERT_TRUE((*writer)->append(r, codes).ok());
     }
     ASSERT_TRUE((*writer)->close(true).ok());
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static double gain_of(int frame) { return 6.0 * (frame % 3); } // each frame's recorded gain
   static std::string at(const std::string &name) { return (dir_ / name).string(); }
   static std::vector<std::string> demosaic(const std::string &output, std::vector<std::string> extra = {}) {
     std::vector<std::string> argv = {binary("client/polarctl"), "demosaic", "--input", at("rec.h5"), "--output",
@@ -170,6 +179,81 @@ TEST_F(PolarctlBatchDemosaic, MaxFramesThenRerunEqualsOneRun) {
   EXPECT_EQ(overwritten.exit_code, 0) << overwritten.out;
 }
 
+// Frame `index` of `recording` demosaiced with bilinear in memory, with compute_confidence's
+// planes at `gain_db` (the defaults of docs/confidence.md but `full_well`).
+PolarPlanes confidence_in_memory(const std::string &recording, std::uint64_t index, double gain_db,
+                                 double full_well = 10500.0) {
+  auto reader = RecordingReader::open(recording);
+  EXPECT_TRUE(reader.ok()) << reader.message();
+  std::vector<std::uint16_t> codes;
+  EXPECT_TRUE((*reader)->read_codes(index, codes).ok());
+  ImageF mosaic(kWidth, kHeight);
+  for (std::size_t k = 0; k < codes.size(); ++k)
+    mosaic.data()[k] = float(codes[k]) * (1.0f / 4095.0f);
+  DemosaicSettings s;
+  s.method = "bilinear";
+  auto d = make_demosaicer(s, kernels::select_kernel_set());
+  EXPECT_TRUE(d.ok()) << d.message();
+  PolarPlanes planes;
+  EXPECT_TRUE((*d)->run(mosaic, (*reader)->record(index)->phase, planes).ok());
+  ConfidenceSettings settings;
+  settings.sensor.full_well_electrons = full_well;
+  EXPECT_TRUE(compute_confidence({&mosaic, gain_db, 12}, settings, confidence_calibration("bilinear"), planes).ok());
+  return planes;
+}
+
+TEST_F(PolarctlBatchDemosaic, ConfidencePlanesEqualComputeConfidenceInMemory) {
+  const std::string polarctl = binary("client/polarctl");
+  // --confidence adds both planes to --planes; the gain is each frame's /frames row.
+  auto h5 = run_command({polarctl, "demosaic", "--input", at("rec.h5"), "--output", at("confidence.h5"), "--method",
+                         "bilinear", "--planes", "aolp", "--confidence", "--max-frames", "4"});
+  ASSERT_EQ(h5.exit_code, 0) << h5.out;
+  {
+    auto out = RecordingReader::open(at("confidence.h5"));
+    ASSERT_TRUE(out.ok()) << out.message();
+    EXPECT_EQ((*out)->info().planes, (std::vector<std::string>{"aolp", "validity", "aolp_sigma"}));
+    ASSERT_EQ((*out)->frames(), 4u);
+    std::vector<float> validity, sigma;
+    for (std::uint64_t i = 0; i < 4; ++i) {
+      const PolarPlanes expected = confidence_in_memory(at("rec.h5"), i, gain_of(int(i)));
+      ASSERT_TRUE((*out)->read_plane(i, "validity", validity).ok());
+      ASSERT_TRUE((*out)->read_plane(i, "aolp_sigma", sigma).ok());
+      ASSERT_EQ(validity.size(), expected.validity.size());
+      ASSERT_EQ(sigma.size(), expected.aolp_sigma.size());
+      EXPECT_TRUE(std::equal(validity.begin(), validity.end(), expected.validity.data(),
+                             [](float stored, std::uint8_t bits) { return stored == float(bits); }))
+          << "validity of frame " << i;
+      EXPECT_TRUE(std::equal(sigma.begin(), sigma.end(), expected.aolp_sigma.data())) << "aolp_sigma of frame " << i;
+    }
+  }
+  // A rerun at another gain is another output: refused, naming --overwrite.
+  auto other = run_command({polarctl, "demosaic", "--input", at("rec.h5"), "--output", at("confidence.h5"), "--method",
+                            "bilinear", "--planes", "aolp", "--confidence", "--gain-db", "3"});
+  EXPECT_EQ(other.exit_code, 1) << other.out;
+  EXPECT_NE(other.out.find("other settings"), std::string::npos) << other.out;
+  EXPECT_NE(other.out.find("--overwrite"), std::string::npos) << other.out;
+
+  // A directory at --gain-db for every frame: validity.png and aolp_sigma.tiff per frame.
+  auto dir = run_command({polarctl, "demosaic", "--input", at("rec.h5"), "--output", at("confidence-dir"), "--method",
+                          "bilinear", "--planes", "validity,aolp_sigma", "--gain-db", "12", "--full-well", "9000",
+                          "--max-frames", "2"});
+  ASSERT_EQ(dir.exit_code, 0) << dir.out;
+  for (std::uint64_t i = 0; i < 2; ++i) {
+    const PolarPlanes expected = confidence_in_memory(at("rec.h5"), i, 12.0, 9000.0);
+    const std::string frame = at("confidence-dir/frame00000" + std::to_string(i + 1));
+    const cv::Mat bits = cv::imread(frame + "/validity.png", cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(bits.empty()) << frame;
+    ASSERT_EQ(bits.type(), CV_8UC1);
+    ASSERT_EQ(std::size_t(bits.total()), expected.validity.size());
+    EXPECT_TRUE(std::equal(bits.datastart, bits.dataend, expected.validity.data())) << frame;
+    auto sigma = read_float_tiff(frame + "/aolp_sigma.tiff");
+    ASSERT_TRUE(sigma.ok()) << sigma.message();
+    ASSERT_EQ(sigma->size(), expected.aolp_sigma.size());
+    EXPECT_TRUE(std::equal(sigma->data(), sigma->data() + sigma->size(), expected.aolp_sigma.data())) << frame;
+    EXPECT_FALSE(fs::exists(frame + "/aolp.tiff"));
+  }
+}
+
 TEST_F(PolarctlBatchDemosaic, BatchUsageErrorsExitTwo) {
   const std::string polarctl = binary("client/polarctl");
   const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
@@ -180,6 +264,16 @@ TEST_F(PolarctlBatchDemosaic, BatchUsageErrorsExitTwo) {
       {{"--input", at("rec.h5"), "--output", at("x.h5"), "--max-frames", "0"}, "--max-frames '0'"},
       {{"--input", at("rec.h5"), "--output", at("x.h5"), "--planes", "s0,s9"}, "'s9' is not a plane"},
       {{"--input", at("rec.h5"), "--output-dir", at("x"), "--planes", "s0"}, "used only in batch mode"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--planes", "s0,sigma"},
+       "accepted: s0, s1, s2, aolp, dolp, validity, aolp_sigma"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--gain-db", "6"},
+       "--gain-db is used only with --confidence or validity/aolp_sigma in --planes"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--planes", "s0", "--read-noise", "2"},
+       "--read-noise is used only with --confidence"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--confidence", "--gain-db", "60"},
+       "--gain-db '60' is not a number in [0, 48]"},
+      {{"--input", at("rec.h5"), "--output", at("x.h5"), "--planes", "validity", "--full-well", "0"},
+       "--full-well '0' is not a number in [1, 1e+12]"},
   };
   for (const auto &[args, needle] : cases) {
     std::vector<std::string> argv = {polarctl, "demosaic"};
