@@ -80,18 +80,6 @@ EncodedPlane quantised_plane(const ImageF &image, v1::PlaneKind kind, PlaneScale
   return plane;
 }
 
-const ImageF *plane_image(const PolarPlanes &p, v1::PlaneKind kind) {
-  switch (kind) {
-  case v1::PLANE_KIND_INTENSITY: return &p.s0;
-  case v1::PLANE_KIND_AOLP: return &p.aolp;
-  case v1::PLANE_KIND_DOLP: return &p.dolp;
-  case v1::PLANE_KIND_S1: return &p.s1;
-  case v1::PLANE_KIND_S2: return &p.s2;
-  case v1::PLANE_KIND_AOLP_SIGMA: return &p.aolp_sigma;
-  default: return nullptr;
-  }
-}
-
 bool same_size(const ImageF &a, const ImageF &b) { return a.width() == b.width() && a.height() == b.height(); }
 
 void release_owner(void * /*data*/, void *hint) { delete static_cast<std::shared_ptr<const void> *>(hint); }
@@ -117,6 +105,33 @@ Result<EncodedPlane> validity_plane(const PlaneSource &source) {
 }
 
 } // namespace
+
+std::vector<v1::PlaneKind> snapshot_plane_kinds(const DaemonConfig &config) {
+  std::vector<v1::PlaneKind> kinds = {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY, v1::PLANE_KIND_AOLP,
+                                      v1::PLANE_KIND_DOLP, v1::PLANE_KIND_S1, v1::PLANE_KIND_S2};
+  // Only what the pipeline computes: asking for more would refuse the snapshot.
+  if (config.wants_plane("validity"))
+    kinds.push_back(v1::PLANE_KIND_VALIDITY);
+  if (config.wants_plane("aolp_sigma"))
+    kinds.push_back(v1::PLANE_KIND_AOLP_SIGMA);
+  return kinds;
+}
+
+ImageF *plane_image(PolarPlanes &p, v1::PlaneKind kind) {
+  switch (kind) {
+  case v1::PLANE_KIND_INTENSITY: return &p.s0;
+  case v1::PLANE_KIND_AOLP: return &p.aolp;
+  case v1::PLANE_KIND_DOLP: return &p.dolp;
+  case v1::PLANE_KIND_S1: return &p.s1;
+  case v1::PLANE_KIND_S2: return &p.s2;
+  case v1::PLANE_KIND_AOLP_SIGMA: return &p.aolp_sigma;
+  default: return nullptr;
+  }
+}
+
+const ImageF *plane_image(const PolarPlanes &p, v1::PlaneKind kind) {
+  return plane_image(const_cast<PolarPlanes &>(p), kind); // the same members, read only
+}
 
 Result<v1::PlaneKind> plane_kind_from_name(std::string_view name) {
   for (const auto &k : kKindNames)

@@ -53,6 +53,14 @@ std::size_t dtype_bytes(PlaneDtype dtype);
 // §2; RAW in U16 uses 1/(2^pixel_bits - 1), i.e. stores the sensor code).
 PlaneScale plane_scale(v1::PlaneKind kind, PlaneDtype dtype, int pixel_bits);
 
+// What a snapshot that names no planes holds, as polarctl snapshot and the web view's
+// /snapshot.zip get it: RAW (u16 codes), INTENSITY, AOLP, DOLP, S1, S2, and VALIDITY /
+// AOLP_SIGMA when `config`'s [publish] planes has polard compute them (DaemonConfig::wants_plane).
+std::vector<v1::PlaneKind> snapshot_plane_kinds(const DaemonConfig &config);
+// The float image of `kind` in `planes` (INTENSITY is s0), null for RAW, VALIDITY (u8) and
+// kinds we do not produce.
+const ImageF *plane_image(const PolarPlanes &planes, v1::PlaneKind kind);
+ImageF *plane_image(PolarPlanes &planes, v1::PlaneKind kind);
 // Encodes one plane of `source` at full resolution. F32 is zero-copy; U16/U8 round to
 // nearest and clamp, AoLP wraps (period pi); VALIDITY is always its U8 bits, zero-copy. Fails, naming the plane, if it is missing or
 // empty, the kind is unknown or pixel_bits is outside 1..16.

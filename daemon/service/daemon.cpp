@@ -9,6 +9,7 @@
 #include "config/config_checks.h"
 #include "core/clock.h"
 #include "core/log.h"
+#include "publish/plane_encoding.h"
 #include "security/security_files.h"
 #include "service/feature_errors.h"
 
@@ -154,10 +155,7 @@ Result<std::unique_ptr<Daemon>> Daemon::create(DaemonConfig config, const kernel
     return Status::error(with_prefix("[security]", loaded.message()));
   publish::PublisherOptions publisher_options;
   control::ControlServerOptions control_options;
-  if (c.wants_plane("validity"))
-    control_options.default_snapshot_planes.push_back(v1::PLANE_KIND_VALIDITY);
-  if (c.wants_plane("aolp_sigma"))
-    control_options.default_snapshot_planes.push_back(v1::PLANE_KIND_AOLP_SIGMA);
+  control_options.default_snapshot_planes = publish::snapshot_plane_kinds(c); // the web's /snapshot.zip gets the same
   if (*loaded) {
     auto authenticator = security::ZapAuthenticator::start(d->context_, (*loaded)->keys);
     if (!authenticator.ok())

@@ -128,11 +128,14 @@ struct LiveView::Impl {
     }
   };
 
-  Impl(WebRoutes &r, WebSource &s, const HttpConfig &c)
+  Impl(WebRoutes &r, WebSource &s, const HttpConfig &c, std::vector<v1::PlaneKind> snapshot_planes)
       : routes(r), source(s), config(c), counters(r.counters()),
-        tap(c, counters, [this](std::shared_ptr<const ViewPicture> p) {
-          routes.run_on_web_thread([this, p = std::move(p)] { deliver(p); });
-        }),
+        tap(
+            c, counters,
+            [this](std::shared_ptr<const ViewPicture> p) {
+              routes.run_on_web_thread([this, p = std::move(p)] { deliver(p); });
+            },
+            std::move(snapshot_planes)),
         page(live_page()) {}
 
   ~Impl() {
@@ -431,8 +434,9 @@ void LiveView::Impl::start_ticker() {
   g_source_attach(ticker, routes.context());
 }
 
-LiveView::LiveView(WebRoutes &routes, WebSource &source, const HttpConfig &config)
-    : impl_(std::make_unique<Impl>(routes, source, config)) {
+LiveView::LiveView(WebRoutes &routes, WebSource &source, const HttpConfig &config,
+                   std::vector<v1::PlaneKind> snapshot_planes)
+    : impl_(std::make_unique<Impl>(routes, source, config, std::move(snapshot_planes))) {
   impl_->add_routes();
 }
 

@@ -7,9 +7,11 @@
 // DoLP of the latest frame at a full-resolution pixel) and "/snapshot.zip" (the files
 // polarctl snapshot writes, of the next frame).
 #include <memory>
+#include <vector>
 
 #include "config/daemon_config.h"
 #include "pipeline/frame_observer.h"
+#include "polar/v1/frame.pb.h"
 #include "web/web_routes.h"
 #include "web/web_source.h"
 
@@ -18,7 +20,8 @@ namespace polar::web {
 class LiveView {
 public:
   // Registers its paths on `routes`; routes and source must outlive it.
-  LiveView(WebRoutes &routes, WebSource &source, const HttpConfig &config);
+  // `snapshot_planes`: what /snapshot.zip holds (publish::snapshot_plane_kinds of polard's config).
+  LiveView(WebRoutes &routes, WebSource &source, const HttpConfig &config, std::vector<v1::PlaneKind> snapshot_planes);
   ~LiveView(); // after the web thread stopped
   LiveView(const LiveView &) = delete;
   LiveView &operator=(const LiveView &) = delete;

@@ -91,8 +91,10 @@ std::shared_ptr<ViewFrame> ViewTap::spare_view_frame() {
   return made;
 }
 
-ViewTap::ViewTap(const HttpConfig &config, HttpCounters &counters, PictureSink sink)
-    : config_(config), counters_(counters), sink_(std::move(sink)), rate_(config.view_fps) {
+ViewTap::ViewTap(const HttpConfig &config, HttpCounters &counters, PictureSink sink,
+                 std::vector<v1::PlaneKind> snapshot_planes)
+    : config_(config), snapshot_planes_(std::move(snapshot_planes)), counters_(counters), sink_(std::move(sink)),
+      rate_(config.view_fps) {
   views::make_pictures_on_calling_thread();
   encoder_ = std::thread([this] {
     pthread_setname_np(pthread_self(), "polar-http-enc");
@@ -283,44 +285,29 @@ void ViewTap::capture_snapshot(const v1::FrameHeader &header, const publish::Pla
 
 namespace {
 
-// As polarctl snapshot gets them (control/completion.cpp): RAW as U16 sensor codes, the
-// other planes F32, at full resolution, described in the header.
-views::SnapshotImages snapshot_images(const v1::FrameHeader &header, const publish::PlaneSource &source) {
+// As polarctl snapshot gets `kinds` (control/completion.cpp): RAW as U16 sensor codes,
+// VALIDITY as its U8 bits, the other planes F32, at full resolution, described in the header.
+views::SnapshotImages snapshot_images(const v1::FrameHeader &header, const publish::PlaneSource &source,
+                                      const std::vector<v1::PlaneKind> &kinds) {
   views::SnapshotImages images;
   images.header = header;
   images.header.set_decimation(1);
   images.header.clear_planes();
-  const PolarPlanes *planes = source.planes.get();
-  for (v1::PlaneKind kind : {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY, v1::PLANE_KIND_AOLP, v1::PLANE_KIND_DOLP,
-                             v1::PLANE_KIND_S1, v1::PLANE_KIND_S2}) {
-    const ImageF *plane = nullptr;
-    switch (kind) {
-    case v1::PLANE_KIND_RAW: plane = source.raw.get(); break;
-    case v1::PLANE_KIND_INTENSITY: plane = planes ? &planes->s0 : nullptr; break;
-    case v1::PLANE_KIND_AOLP: plane = planes ? &planes->aolp : nullptr; break;
-    case v1::PLANE_KIND_DOLP: plane = planes ? &planes->dolp : nullptr; break;
-    case v1::PLANE_KIND_S1: plane = planes ? &planes->s1 : nullptr; break;
-    case v1::PLANE_KIND_S2: plane = planes ? &planes->s2 : nullptr; break;
-    default: break;
-    }
-    if (!plane || plane->empty())
-      continue; // absent planes are absent from the snapshot, as in snapshot_files()
+  for (v1::PlaneKind kind : kinds) {
     const bool raw = kind == v1::PLANE_KIND_RAW;
+    // Absent planes (and kinds this frame lacks) are absent from the snapshot, as in snapshot_files().
     auto encoded = publish::encode_plane(source, kind, raw ? PlaneDtype::U16 : PlaneDtype::F32);
     if (!encoded)
       continue;
     *images.header.add_planes() = encoded->descriptor;
     if (raw) {
-      images.raw_codes.emplace(plane->width(), plane->height());
+      images.raw_codes.emplace(source.raw->width(), source.raw->height());
       std::memcpy(images.raw_codes->data(), encoded->data, std::min(encoded->bytes, images.raw_codes->bytes()));
-      continue;
+    } else if (kind == v1::PLANE_KIND_VALIDITY) {
+      images.planes.validity = source.planes->validity;
+    } else if (ImageF *to = publish::plane_image(images.planes, kind)) {
+      *to = *publish::plane_image(*source.planes, kind);
     }
-    ImageF *to = kind == v1::PLANE_KIND_INTENSITY ? &images.planes.s0
-                 : kind == v1::PLANE_KIND_AOLP    ? &images.planes.aolp
-                 : kind == v1::PLANE_KIND_DOLP    ? &images.planes.dolp
-                 : kind == v1::PLANE_KIND_S1      ? &images.planes.s1
-                                                  : &images.planes.s2;
-    *to = *plane;
   }
   return images;
 }
@@ -388,7 +375,7 @@ void ViewTap::snapshot_loop() {
       auto done = std::move(snapshot_done_);
       snapshot_done_ = nullptr;
       lock.unlock();
-      views::SnapshotImages images = snapshot_images(frame.header, frame.source);
+      views::SnapshotImages images = snapshot_images(frame.header, frame.source, snapshot_planes_);
       frame.source = {}; // the pipeline's storage, given back once copied
       SnapshotOutcome outcome = make_snapshot(images);
       // Idle before the answer goes out, so that whoever hears it may ask for the next one.

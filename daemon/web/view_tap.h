@@ -13,8 +13,9 @@
 //
 // A snapshot (/snapshot.zip) takes a reference to the next frame in the same way; the
 // snapshot thread ("polar-http-zip") copies its full-resolution planes and raw sensor
-// codes, lets go, and makes the files of polarctl snapshot (views/snapshot_files.h) and
-// their zip. One snapshot at a time; a second request while one is pending or being made
+// codes (and the confidence planes polard computes: the snapshot plane kinds it was given,
+// publish::snapshot_plane_kinds), lets go, and makes the files of polarctl snapshot
+// (views/snapshot_files.h) and their zip. One snapshot at a time; a second request while one is pending or being made
 // is refused (busy). So the tap holds at most two of the pipeline's frames, each briefly,
 // and the publisher thread never copies or downscales (pipeline/frame_observer.h).
 #include <atomic>
@@ -85,7 +86,10 @@ public:
 
   static constexpr std::size_t kMaxFrameRequests = 32;
 
-  ViewTap(const HttpConfig &config, HttpCounters &counters, PictureSink sink);
+  // `snapshot_planes`: what /snapshot.zip holds of each frame (publish::snapshot_plane_kinds);
+  // a kind the frame lacks is left out.
+  ViewTap(const HttpConfig &config, HttpCounters &counters, PictureSink sink,
+          std::vector<v1::PlaneKind> snapshot_planes = publish::snapshot_plane_kinds(DaemonConfig{}));
   ~ViewTap() override; // answers what is pending (null frame, NoFrame), joins its threads
   ViewTap(const ViewTap &) = delete;
   ViewTap &operator=(const ViewTap &) = delete;
@@ -123,6 +127,7 @@ private:
   void capture_snapshot(const v1::FrameHeader &header, const publish::PlaneSource &source);
 
   const HttpConfig config_;
+  const std::vector<v1::PlaneKind> snapshot_planes_;
   HttpCounters &counters_;
   PictureSink sink_;
   RateGate rate_;                          // publisher thread only

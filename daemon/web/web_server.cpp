@@ -13,6 +13,7 @@
 #include <pthread.h>
 
 #include "core/log.h"
+#include "publish/plane_encoding.h"
 #include "web/access_policy.h"
 #include "web/health.h"
 #include "web/live_view.h"
@@ -230,7 +231,7 @@ Result<std::unique_ptr<WebServer>> WebServer::create(const DaemonConfig &config,
 
   web->add("/metrics", [&d](SoupServerMessage *m, const std::string &, const Query &) { d.serve_metrics(m); });
   web->add("/healthz", [&d](SoupServerMessage *m, const std::string &, const Query &) { d.serve_health(m); });
-  d.live_view = std::make_unique<LiveView>(*web, source, http);
+  d.live_view = std::make_unique<LiveView>(*web, source, http, publish::snapshot_plane_kinds(config));
 
   // Bind: the host as getaddrinfo resolves it (GResolver), its first address.
   const std::string host_text = url_host(http.endpoint);

@@ -2,7 +2,8 @@
 // field: polar-fake-camera on loopback, polard with [http] on an ephemeral port. A viewer
 // that stops reading is disconnected after [http] stall_timeout_s while another viewer
 // keeps getting pictures, and polard's memory (VmRSS) does not grow meanwhile; the page,
-// /api/status, /api/pixel, /snapshot.zip and max_viewers answer as documented.
+// /api/status, /api/pixel, /snapshot.zip and max_viewers answer as documented; the zip holds
+// validity.png and aolp_sigma.tiff exactly when [publish] planes has polard compute them.
 //
 // The streams are read from plain sockets: a viewer that stops reading needs a socket whose
 // receive buffer is small and that the test stops reading; the other requests go through
@@ -325,6 +326,8 @@ TEST_F(LiveViewTest, PageStatusPixelSnapshotAndTheViewerLimit) {
   EXPECT_EQ(zip.body.rfind("PK", 0), 0u);
   for (const char *name : {"/raw.png", "/intensity.tiff", "/aolp.tiff", "/dolp.tiff", "/composite.png", "/metadata.json"})
     EXPECT_NE(zip.body.find(name), std::string::npos) << name;
+  for (const char *name : {"/validity.png", "/aolp_sigma.tiff"}) // not computed by this config
+    EXPECT_EQ(zip.body.find(name), std::string::npos) << name;
 
   // max_viewers = 2: the third stream is refused while two are open.
   const int port = port_of(ep.http);
@@ -342,6 +345,20 @@ TEST_F(LiveViewTest, PageStatusPixelSnapshotAndTheViewerLimit) {
   EXPECT_EQ(s.http().snapshots(), 1u);
   EXPECT_GE(s.http().pictures_sent(), 4u);
   EXPECT_GE(s.http().pictures_encoded(), 2u);
+}
+
+TEST_F(LiveViewTest, SnapshotZipHoldsTheConfidencePlanesPolardComputes) {
+  const std::string serial = test::unique_serial("PL", "C");
+  start_camera(serial);
+  const auto ep = start_daemon_with_http(
+      write_config(serial, "[http]\nendpoint = 127.0.0.1:0\n", "intensity,aolp,dolp,raw,validity,aolp_sigma"));
+  ASSERT_TRUE(daemon_ && !ep.http.empty());
+  auto streaming = wait_status(ep.control, [](const v1::StatusReply &s) { return s.frames_published() > 2; }, 30s);
+  ASSERT_GT(streaming.frames_published(), 2u) << daemon_->output();
+  const auto zip = get(ep.http + "/snapshot.zip");
+  ASSERT_EQ(zip.status, 200u) << zip.body << zip.error;
+  for (const char *name : {"/raw.png", "/intensity.tiff", "/validity.png", "/aolp_sigma.tiff", "/metadata.json"})
+    EXPECT_NE(zip.body.find(name), std::string::npos) << name;
 }
 
 } // namespace

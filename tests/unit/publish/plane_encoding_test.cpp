@@ -203,6 +203,21 @@ TEST(PlaneEncoding, AConfidencePlaneTheFrameLacksNamesTheConfigKey) {
   }
 }
 
+TEST(PlaneEncoding, SnapshotsGetTheConfidencePlanesTheConfigComputes) {
+  const std::vector<v1::PlaneKind> base = {v1::PLANE_KIND_RAW, v1::PLANE_KIND_INTENSITY, v1::PLANE_KIND_AOLP,
+                                           v1::PLANE_KIND_DOLP, v1::PLANE_KIND_S1,        v1::PLANE_KIND_S2};
+  DaemonConfig config;
+  EXPECT_EQ(snapshot_plane_kinds(config), base);
+  config.publish.planes = {"intensity", "aolp_sigma"};
+  auto sigma_only = base;
+  sigma_only.push_back(v1::PLANE_KIND_AOLP_SIGMA);
+  EXPECT_EQ(snapshot_plane_kinds(config), sigma_only);
+  config.publish.planes = {"validity", "dolp", "aolp_sigma"};
+  auto both = base;
+  both.insert(both.end(), {v1::PLANE_KIND_VALIDITY, v1::PLANE_KIND_AOLP_SIGMA});
+  EXPECT_EQ(snapshot_plane_kinds(config), both);
+}
+
 TEST(PlaneEncoding, PlanesOutliveTheFrameHolder) {
   PlaneSource src{random_planes(4, 4, 3), nullptr, 16};
   const float expected = src.planes->dolp.at(3, 2);

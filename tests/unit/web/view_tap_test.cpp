@@ -1,15 +1,25 @@
 // The web view's tap on the published frames (web/view_tap.h): pictures only while wanted
-// and at most view_fps, the view's downscale, pixel frames, snapshots one at a time.
+// and at most view_fps, the view's downscale, pixel frames, snapshots one at a time, the
+// confidence planes in /snapshot.zip when polard's config computes them.
 #include <gtest/gtest.h>
+
+#include <archive.h>
+#include <archive_entry.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <numbers>
+#include <optional>
 #include <thread>
 #include <vector>
 
+#include "demosaic/confidence_planes.h"
+#include "demosaic/demosaic_factory.h"
+#include "kernels/kernel_set.h"
 #include "web/view_tap.h"
 
 namespace polar::web {
@@ -230,6 +240,113 @@ TEST(ViewTapTest, SnapshotOfTheNextFrameOneAtATime) {
   ASSERT_TRUE(cv.wait_for(lock, 5s, [&] { return outcomes.size() == 2; }));
   EXPECT_EQ(outcomes[1].kind, SnapshotOutcome::Kind::NoFrame);
   EXPECT_FALSE(outcomes[1].error.empty());
+}
+
+struct ReadFree {
+  void operator()(archive *a) const { archive_read_free(a); }
+};
+
+// (path, bytes) of every entry of a zip, read back by libarchive.
+views::EncodedFiles unzip(const std::vector<std::uint8_t> &zip) {
+  std::unique_ptr<archive, ReadFree> a(archive_read_new());
+  archive_read_support_format_zip(a.get());
+  EXPECT_EQ(archive_read_open_memory(a.get(), zip.data(), zip.size()), ARCHIVE_OK) << archive_error_string(a.get());
+  views::EncodedFiles out;
+  archive_entry *e = nullptr;
+  while (archive_read_next_header(a.get(), &e) == ARCHIVE_OK) {
+    std::vector<std::uint8_t> bytes;
+    std::uint8_t buffer[8192];
+    la_ssize_t n;
+    while ((n = archive_read_data(a.get(), buffer, sizeof buffer)) > 0)
+      bytes.insert(bytes.end(), buffer, buffer + n);
+    out.emplace_back(archive_entry_pathname(e), std::move(bytes));
+  }
+  return out;
+}
+
+const std::vector<std::uint8_t> *entry(const views::EncodedFiles &files, const std::string &name) {
+  for (const auto &[path, bytes] : files)
+    if (path == name)
+      return &bytes;
+  return nullptr;
+}
+
+// A frame as polard's pipeline makes it with [publish] planes listing validity and
+// aolp_sigma: bilinear planes of a mosaic with a saturated and a dark block, and
+// compute_confidence's planes at 6 dB.
+TestFrame confidence_frame(int width, int height, std::uint64_t frame_id) {
+  TestFrame f = make_frame(width, height, frame_id);
+  auto mosaic = std::make_shared<ImageF>(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const float v = 0.4f + 0.2f * std::sin(0.2f * float(x)) * std::cos(0.15f * float(y)) + 0.1f * float((x & 1) + (y & 1));
+      mosaic->at(x, y) = x < 8 && y < 8 ? 1.0f : x >= width - 8 && y < 8 ? 0.001f : v;
+    }
+  auto planes = std::make_shared<PolarPlanes>();
+  DemosaicSettings s;
+  s.method = "bilinear";
+  auto d = make_demosaicer(s, kernels::select_kernel_set());
+  EXPECT_TRUE(d.ok()) << d.message();
+  EXPECT_TRUE((*d)->run(*mosaic, {}, *planes).ok());
+  EXPECT_TRUE(compute_confidence({mosaic.get(), 6.0, 12}, {}, confidence_calibration("bilinear"), *planes).ok());
+  f.source.planes = planes;
+  f.source.raw = mosaic;
+  return f;
+}
+
+TEST(ViewTapTest, SnapshotZipHoldsTheConfidencePlanesWhenTheConfigComputesThem) {
+  DaemonConfig computes;
+  computes.publish.planes = {"intensity", "aolp", "dolp", "validity", "aolp_sigma"};
+  const auto f = confidence_frame(64, 48, 12);
+  for (const bool with_confidence : {true, false}) {
+    HttpCounters counters;
+    Pictures pictures;
+    std::mutex m;
+    std::condition_variable cv;
+    std::optional<SnapshotOutcome> outcome;
+    ViewTap tap(config(), counters, pictures.sink(),
+                publish::snapshot_plane_kinds(with_confidence ? computes : DaemonConfig{}));
+    ASSERT_TRUE(tap.request_snapshot(Clock::now() + 5s, [&](SnapshotOutcome o) {
+      std::lock_guard lock(m);
+      outcome = std::move(o);
+      cv.notify_all();
+    }));
+    tap.frame_published(f.header, f.source);
+    std::unique_lock lock(m);
+    ASSERT_TRUE(cv.wait_for(lock, 20s, [&] { return outcome.has_value(); }));
+    ASSERT_EQ(outcome->kind, SnapshotOutcome::Kind::Made) << outcome->error;
+    const auto files = unzip(outcome->zip);
+    const auto *validity = entry(files, "polard-TAP1-12/validity.png");
+    const auto *sigma = entry(files, "polard-TAP1-12/aolp_sigma.tiff");
+    ASSERT_NE(entry(files, "polard-TAP1-12/intensity.tiff"), nullptr);
+    if (!with_confidence) {
+      // Not in the config's planes: left out, as polarctl snapshot's default leaves them out.
+      EXPECT_EQ(validity, nullptr);
+      EXPECT_EQ(sigma, nullptr);
+      continue;
+    }
+    ASSERT_NE(validity, nullptr);
+    ASSERT_NE(sigma, nullptr);
+    const cv::Mat bits = cv::imdecode(*validity, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(bits.type(), CV_8UC1);
+    ASSERT_EQ(std::size_t(bits.total()), f.source.planes->validity.size());
+    EXPECT_TRUE(std::equal(bits.datastart, bits.dataend, f.source.planes->validity.data()));
+    std::uint8_t seen = 0;
+    for (std::size_t k = 0; k < f.source.planes->validity.size(); ++k)
+      seen |= f.source.planes->validity.data()[k];
+    EXPECT_TRUE((seen & kValiditySaturated) && (seen & kValidityDark)) << int(seen);
+    const cv::Mat radians = cv::imdecode(*sigma, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(radians.type(), CV_32FC1);
+    ASSERT_EQ(std::size_t(radians.total()), f.source.planes->aolp_sigma.size());
+    EXPECT_TRUE(std::equal(radians.ptr<float>(), radians.ptr<float>() + radians.total(),
+                           f.source.planes->aolp_sigma.data()));
+    // The metadata describes them as polarctl snapshot's header does.
+    const auto *metadata = entry(files, "polard-TAP1-12/metadata.json");
+    ASSERT_NE(metadata, nullptr);
+    const std::string json(metadata->begin(), metadata->end());
+    EXPECT_NE(json.find("PLANE_KIND_VALIDITY"), std::string::npos) << json;
+    EXPECT_NE(json.find("PLANE_KIND_AOLP_SIGMA"), std::string::npos) << json;
+  }
 }
 
 } // namespace
