@@ -1,7 +1,7 @@
 #pragma once
 // A plane-to-plane homography H (3x3, row-major): (x, y, w)^T = H (u, v, 1)^T maps screen
 // coordinates (u, v) to sensor coordinates (x / w, y / w); both with pixel (i, j)'s centre
-// at (i + 0.5, j + 0.5) (/work/notes/lcd-contract.md).
+// at (i + 0.5, j + 0.5) (docs/lcd-calibration.md, "Conventions").
 #include <array>
 #include <optional>
 

@@ -3,7 +3,7 @@
 // emitting light linearly polarised at alpha, with a non-linear response and unpolarised
 // ambient light (scene/lcd_settings.h); around it, the ambient light on a fixed
 // low-contrast unpolarised texture. The PFADN paper's training-data source, simulated
-// (/work/notes/lcd-contract.md).
+// (docs/lcd-calibration.md, "Conventions").
 //
 // At a sensor pixel centre p whose preimage q = H^-1 p lies on the screen ([0, W) x [0, H)
 // in screen pixels, on the camera's side of the horizon):

@@ -1,6 +1,6 @@
 #pragma once
 // The simulated screen's state as a file (the writer side is the acquisition tool's
-// simulated display; /work/notes/lcd-contract.md, "The simulated screen"):
+// simulated display; tests/fake-camera/README.md, "The LCD scene"):
 //   DIR/screen.txt:
 //     polard-lcd-screen 1
 //     version <unsigned integer, larger than every earlier one>

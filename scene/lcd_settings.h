@@ -4,7 +4,7 @@
 //   S0_screen = gain * (black + (1 - black) * p^gamma),
 // linearly polarised at alpha_deg (screen coordinates, from +u towards -v); an unpolarised
 // ambient S0 `ambient` adds everywhere (outside the screen times a fixed texture).
-// Ranges and defaults are those of /work/notes/lcd-contract.md and the --lcd-* options.
+// Ranges and defaults are those of the --lcd-* options (tests/fake-camera/README.md).
 #include <string>
 
 #include "core/status.h"

@@ -112,7 +112,7 @@ std::optional<Shown> read_shown(const fs::path &dir) {
   return s;
 }
 
-// The contract's comparison of 16-bit frame ids: a difference in [0, 32768) is at or after.
+// The documented comparison of 16-bit frame ids (tests/fake-camera/README.md): a difference in [0, 32768) is at or after.
 bool at_or_after(std::uint64_t id, std::uint64_t reference) { return ((id - reference) & 0xffff) < 32768; }
 
 class FakeCameraLcdTest : public test::LiveDaemonTest {

@@ -1,5 +1,5 @@
 """The screen's polarisation angle alpha, fitted jointly over all poses, and the projected AoLP
-model (the LCD contract, /work/notes/lcd-contract.md).
+model (docs/lcd-calibration.md, "Conventions").
 
 Model: the screen emits light polarised along e = (cos a, -sin a) in screen coordinates (u right,
 v down; a from +u towards -v). At a sensor pixel whose preimage is (u, v) the direction is

@@ -1,7 +1,7 @@
 """The ChArUco board shown on the LCD screen: its layout (BoardSpec), rendering, and detection
 in a sensor image giving the screen -> sensor homography.
 
-Coordinates (the LCD contract, /work/notes/lcd-contract.md, and training/lcd/session.py):
+Coordinates (docs/lcd-calibration.md, "Conventions", and training/lcd/session.py):
 screen pixel (i, j) covers [i, i+1) x [j, j+1), its centre at (i + 0.5, j + 0.5); sensor pixels
 likewise. A chessboard corner of the board lies on a pixel edge of the screen: inner corner (cx, cy)
 (1 <= cx < squares_x, 1 <= cy < squares_y) is at (origin_x + cx * square_px, origin_y + cy *

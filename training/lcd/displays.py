@@ -1,6 +1,6 @@
 """Where lcd-acquire shows its images: a real full-screen window (WindowDisplay, OpenCV highgui,
 Qt5 in Debian's build) or the fake camera's simulated screen (FakeCameraScreen, the protocol of
-/work/notes/lcd-contract.md "The simulated screen": the writer side).
+tests/fake-camera/README.md, "The LCD scene": the writer side).
 
 Both have `size` (the screen's width, height in pixels) and `show(image, label)`, which returns
 once the image is on the screen: WindowDisplay after `settle_seconds`, FakeCameraScreen when the

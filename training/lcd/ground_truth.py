@@ -2,7 +2,7 @@
 truth ("Acquiring the Training Data") from an LCD session (training/lcd/session.py), written as
 training pairs in the recorded-frame layout (docs/training.md, training/recorded.py) plus a report.
 
-Per pose (the LCD contract, /work/notes/lcd-contract.md):
+Per pose (docs/lcd-calibration.md, "Conventions"):
  1. every capture's frames averaged; black subtracted: the image capture's normalised mosaic is
     (image - black) / (2^bits - 1), written clipped at 0 as mosaic.tiff;
  2. the ChArUco board found in the naive S0 of (board - black) (board.detect_board): homography

@@ -131,7 +131,7 @@ class PosePlanTest(unittest.TestCase):
 
 class ScreenReader:
     """The camera's side of the simulated-screen protocol, for the tests: polls DIR/screen.txt,
-    checks every line as the contract says, and acknowledges each new version in shown.txt with
+    checks every line as tests/fake-camera/README.md says, and acknowledges each new version in shown.txt with
     the frame id `frame_for(version)` after `delay_s`. Every parsed state is in `states`."""
 
     def __init__(self, directory, frame_for, delay_s=0.05):

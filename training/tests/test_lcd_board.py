@@ -6,7 +6,7 @@ puts the corners within a fraction of a pixel of the truth, with the +0.5 centre
 (a half-pixel error would show). A blank screen is not detected.
 
 The rendering helpers here (pose_homography, sample_screen) are the test's own implementation of
-the LCD contract's geometry, independent of training/lcd; test_lcd_truth.py uses them too."""
+the geometry of docs/lcd-calibration.md ("Conventions"), independent of training/lcd; test_lcd_truth.py uses them too."""
 import math
 import unittest
 

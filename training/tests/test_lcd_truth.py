@@ -1,5 +1,6 @@
 """lcd-truth (training/lcd/ground_truth.py) on simulated LCD sessions that this test renders itself
-with the LCD contract's physics, independently of training/lcd (and of L1's C++ simulation):
+with the physics of docs/lcd-calibration.md, independently of training/lcd (and of the C++
+simulation, scene/lcd_scene.h):
 the shown image sampled bilinearly at each sensor pixel centre's preimage under a known
 homography, the screen's response gain * (black + (1 - black) p^gamma), light fully polarised
 along alpha pushed through the homography's Jacobian (here by finite differences), unpolarised
@@ -70,7 +71,7 @@ def true_aolp(h, u, v, alpha_deg):
 
 
 def imperfect_mosaic(s0, aolp, dolp, phase, offsets_deg, crosstalk):
-    """The contract's sensor imperfections: per-filter polariser offsets (degrees added to the
+    """The documented sensor imperfections (tests/fake-camera/README.md): per-filter polariser offsets (degrees added to the
     0/45/90/135 axes) and crosstalk c (v -> (1 - c) v + c/4 * its 4 neighbours)."""
     theta = synthetic.filter_angles(s0.shape, phase)
     off = np.zeros_like(theta)

@@ -1,6 +1,7 @@
 // The lcd scene (scene/lcd_scene.h): where the screen's pixels land (H), the projected
-// polarisation angle against the contract's formula (rotated, tilted and identity H), the
-// radiance formula, the ambient surround, and which frames show which state.
+// polarisation angle against the documented formula (docs/lcd-calibration.md, "Conventions";
+// rotated, tilted and identity H), the radiance formula, the ambient surround, and which frames
+// show which state.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -53,9 +54,9 @@ std::array<double, 2> apply(const std::array<double, 9> &h, double u, double v) 
   return {(h[0] * u + h[1] * v + h[2]) / w, (h[3] * u + h[4] * v + h[5]) / w};
 }
 
-// The contract's AoLP at a sensor point, from H by numerical differentiation (independent of
+// The documented AoLP at a sensor point, from H by numerical differentiation (independent of
 // the scene's closed form): d = J e, AoLP = atan2(-d_y, d_x) folded into [-pi/2, pi/2).
-double contract_aolp(const std::array<double, 9> &h, double x, double y, double alpha_deg) {
+double documented_aolp(const std::array<double, 9> &h, double x, double y, double alpha_deg) {
   Homography hh;
   hh.m = h;
   const Homography g = *hh.inverse();
@@ -219,7 +220,7 @@ TEST(LcdScene, AolpFollowsTheProjectedPolarisationForRotatedAndTiltedScreens) {
         if (t.dolp.at(x, y) < 0.5f)
           continue;
         ++on;
-        const double want = contract_aolp(h, x + 0.5, y + 0.5, alpha);
+        const double want = documented_aolp(h, x + 0.5, y + 0.5, alpha);
         worst = std::max(worst, axis_difference(t.aolp.at(x, y), want));
         lo = std::min(lo, double(t.aolp.at(x, y)));
         hi = std::max(hi, double(t.aolp.at(x, y)));

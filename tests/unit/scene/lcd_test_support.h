@@ -37,7 +37,7 @@ inline std::string read_text(const std::filesystem::path &path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// screen.txt through screen.txt.tmp and a rename, as the contract's writer does.
+// screen.txt through screen.txt.tmp and a rename, as the acquisition tool's writer does (tests/fake-camera/README.md).
 inline void write_screen(const std::filesystem::path &dir, std::uint64_t version, const std::string &image,
                          const std::string &homography) {
   write_text(dir / "screen.txt.tmp", "polard-lcd-screen 1\nversion " + std::to_string(version) + "\nimage " + image +
