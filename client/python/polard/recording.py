@@ -8,6 +8,7 @@
         for codes, meta in rec:          # every complete frame, in order
             print(meta["sequence"], meta["timestamp_ns"], meta["phase"])
         rec.plane(0, "aolp")             # float32 (height, width), for a file with /planes/aolp
+        rec.plane(0, "validity")         # uint8 bits (docs/confidence.md), for a file with /planes/validity
         rec.losses                       # [{"after_sequence", "count", "cause"}]: frames not in the file
 
 `len(rec)` counts the complete frames: the smallest extent of /mosaic, /frames and every
@@ -38,6 +39,8 @@ FRAME_FIELDS = {
 }
 LOSS_FIELDS = {"after_sequence": ("u", 8), "count": ("u", 8), "cause": ("u", 1)}
 LOSS_CAUSES = {1: "writer_queue_full", 2: "sequence_gap", 3: "source_restarted"}
+# Planes stored as uint8 (the confidence bits of docs/confidence.md); every other one is float32.
+U8_PLANES = ("validity",)
 # Root attributes every recording has, with their Python type once read.
 REQUIRED_ATTRIBUTES = {"polard_format": str, "polard_format_version": int, "pixel_bits": int,
                        "width": int, "height": int, "pixel_format": str, "camera_serial": str}
@@ -171,7 +174,10 @@ class Recording:
                 raise self._error("the attribute planes names %s but /planes/%s is missing" % (name, name))
             if not isinstance(d, h5py.Dataset):
                 raise self._error("/planes/%s is not a dataset" % name)
-            if d.dtype != np.dtype("float32") and not (d.dtype.kind == "f" and d.dtype.itemsize == 4):
+            if name in U8_PLANES:
+                if d.dtype != np.dtype("uint8"):
+                    raise self._error("/planes/%s holds %s; accepted: uint8" % (name, d.dtype))
+            elif d.dtype != np.dtype("float32") and not (d.dtype.kind == "f" and d.dtype.itemsize == 4):
                 raise self._error("/planes/%s holds %s; accepted: float32" % (name, d.dtype))
             self._check_frames_shape("/planes/" + name, d)
             self._planes[name] = d
@@ -278,12 +284,12 @@ class Recording:
         return self.codes(i).astype(np.float32) / float((1 << self.bits) - 1)
 
     def plane(self, i, name):
-        """Plane `name` (/planes/<name>) of frame i: float32 (height, width)."""
+        """Plane `name` (/planes/<name>) of frame i: float32 (height, width); validity uint8."""
         d = self._planes.get(name)
         if d is None:
             raise KeyError("%s has no plane %r (it has: %s)" % (self.path, name, ", ".join(self.planes) or "none"))
         j = self._index(i)
-        return np.asarray(self._read("/planes/" + name, d, j), dtype=np.float32)
+        return np.asarray(self._read("/planes/" + name, d, j), dtype=np.uint8 if name in U8_PLANES else np.float32)
 
     def table(self):
         """Every complete frame's /frames row as one numpy structured array (for analysis)."""

@@ -2,7 +2,7 @@
 (docs/recording.md, version 1), for the reader's tests (and training's): root attributes with
 the writer's types (strings variable-length UTF-8, ints int32, complete uint8, frames_lost
 uint64), /mosaic uint16 [N, H, W] chunked one frame per chunk, /frames and /losses packed
-compounds in the header's field order, optional /planes/<name> float32 [N, H, W]; per frame
+compounds in the header's field order, optional /planes/<name> float32 [N, H, W] (validity uint8); per frame
 the mosaic and planes first, then the /frames row, then a flush, as the C++ writer does."""
 import h5py
 import numpy as np
@@ -49,7 +49,9 @@ class LayoutWriter:
         if planes:
             g = self.f.create_group("planes")
             for name in planes:
-                self.planes[name] = g.create_dataset(name, (0, height, width), np.float32,
+                # validity is uint8, as the C++ writer stores it (recording_file.h, is_u8_plane).
+                self.planes[name] = g.create_dataset(name, (0, height, width),
+                                                     np.uint8 if name == "validity" else np.float32,
                                                      maxshape=(None, height, width), chunks=(1, height, width))
         self.lost = 0
 

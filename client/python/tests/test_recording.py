@@ -99,6 +99,22 @@ class Reading(Files):
             with self.assertRaisesRegex(KeyError, "no plane 'dolp' .*s0, aolp"):
                 rec.plane(0, "dolp")
 
+    def test_the_validity_plane_is_uint8(self):
+        import numpy as np
+        import recording_layout as layout
+        from polard.recording import Recording
+        w = layout.LayoutWriter(self.path(), planes=("validity", "aolp_sigma"))
+        for i in range(2):
+            codes = layout.frame_codes(i, 6, 8, 12)
+            w.append(codes, layout.frame_row(i), {"validity": (codes % 8).astype("uint8"),
+                                                  "aolp_sigma": codes.astype("float32") / 4095})
+        w.close()
+        with Recording(self.path()) as rec:
+            bits = rec.plane(1, "validity")
+            self.assertEqual((bits.dtype, bits.shape), (np.dtype(np.uint8), (6, 8)))
+            np.testing.assert_array_equal(bits, layout.frame_codes(1, 6, 8, 12) % 8)
+            self.assertEqual(rec.plane(1, "aolp_sigma").dtype, np.dtype(np.float32))
+
     def test_planes_without_the_attribute_are_the_groups_datasets(self):
         import recording_layout as layout
         from polard.recording import Recording
@@ -321,6 +337,11 @@ class HostileFiles(Files):
             return change
         self.refused(r"/planes/s0 holds float64; accepted: float32", plane(np.float64, (2, 6, 8)))
         self.refused(r"/planes/s0 has shape \(2, 6, 7\)", plane(np.float32, (2, 6, 7)))
+
+        def float_validity(f):
+            f.attrs["planes"] = "validity"
+            f.create_group("planes").create_dataset("validity", (2, 6, 8), np.float32)
+        self.refused(r"/planes/validity holds float32; accepted: uint8", float_validity)
         self.refused(r"the attribute planes names dolp but /planes/dolp is missing",
                      lambda f: f.attrs.__setitem__("planes", "dolp"))
 
