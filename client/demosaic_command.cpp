@@ -217,17 +217,17 @@ int demosaic_command(Args args) {
   // The noise-model options are for the confidence planes only (--confidence, or in batch mode
   // validity/aolp_sigma in --planes).
   std::string planes_text = p.value("planes").value_or("");
-  if (batch && p.has("confidence"))
-    for (const char *name : {"validity", "aolp_sigma"})
-      if (auto listed = parse_batch_planes(planes_text);
-          listed.ok() && std::find(listed->begin(), listed->end(), name) == listed->end())
-        planes_text += std::string(",") + name;
   bool wants_confidence = p.has("confidence");
   if (batch) {
     auto planes = parse_batch_planes(planes_text);
     if (!planes.ok())
       return p.usage_error(planes.message());
-    wants_confidence = std::any_of(planes->begin(), planes->end(), is_confidence_plane);
+    // --confidence: both confidence planes, after those --planes lists.
+    if (wants_confidence)
+      for (const char *name : {"validity", "aolp_sigma"})
+        if (std::find(planes->begin(), planes->end(), name) == planes->end())
+          planes_text += std::string(",") + name;
+    wants_confidence = wants_confidence || std::any_of(planes->begin(), planes->end(), is_confidence_plane);
   }
   for (const char *name : kConfidenceOptionNames)
     if (p.has(name) && !wants_confidence)
