@@ -43,27 +43,6 @@ constexpr int kWidth = 320, kHeight = 256, kOffsetX = 1000, kOffsetY = 800, kBit
 // The screen: 200x150 pixels, a little rotated and tilted, inside the window.
 constexpr const char *kHomography = "1.2 0.1 1040 -0.05 1.1 840 1e-05 0 1";
 
-std::optional<Codes> raw_codes(const test::ReceivedFrame &r) {
-  for (int i = 0; i < r.header.planes_size(); ++i) {
-    const auto &d = r.header.planes(i);
-    if (d.kind() != v1::PLANE_KIND_RAW || d.dtype() != v1::PLANE_DTYPE_F32)
-      continue;
-    const auto &part = r.parts[std::size_t(2 + i)];
-    const std::size_t n = std::size_t(d.width()) * d.height();
-    if (part.size() != n * sizeof(float))
-      return std::nullopt;
-    const double full = double((1u << r.header.pixel_bits()) - 1u);
-    Codes codes(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      float v;
-      std::memcpy(&v, static_cast<const char *>(part.data()) + k * sizeof v, sizeof v);
-      codes[k] = std::uint16_t(std::lround(double(v) * d.scale() * full + d.offset() * full));
-    }
-    return codes;
-  }
-  return std::nullopt;
-}
-
 // The codes the camera sends for a screen state (nullopt: off): the scene library's render
 // of the window at the nominal exposure, through the camera's Mono12p encoder.
 Codes expected_codes(const fs::path &dir, const std::optional<std::string> &screen_txt) {
@@ -160,7 +139,7 @@ TEST_F(FakeCameraLcdTest, FramesFromTheAcknowledgedIdOnShowTheNewScreenAndEarlie
     ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
     ASSERT_EQ(r->header.roi().offset_x(), std::uint32_t(kOffsetX));
     ASSERT_EQ(r->header.roi().offset_y(), std::uint32_t(kOffsetY));
-    EXPECT_EQ(raw_codes(*r), previous) << "screen off" << outputs();
+    EXPECT_EQ(test::raw_plane_codes(*r), previous) << "screen off" << outputs();
     EXPECT_FALSE(fs::exists(screen / "shown.txt"));
   }
 
@@ -181,7 +160,7 @@ TEST_F(FakeCameraLcdTest, FramesFromTheAcknowledgedIdOnShowTheNewScreenAndEarlie
     while (!seen_new_after_ack && std::chrono::steady_clock::now() < deadline) {
       auto r = test::receive_frame(sub);
       ASSERT_TRUE(r) << "no frame within 15 s" << outputs();
-      const auto codes = raw_codes(*r);
+      const auto codes = test::raw_plane_codes(*r);
       ASSERT_TRUE(codes) << "no raw plane";
       const bool is_new = *codes == next;
       ASSERT_TRUE(is_new || *codes == previous)
@@ -216,7 +195,7 @@ TEST_F(FakeCameraLcdTest, FramesFromTheAcknowledgedIdOnShowTheNewScreenAndEarlie
   for (int n = 0; n < 3; ++n) {
     auto r = test::receive_frame(sub);
     ASSERT_TRUE(r);
-    EXPECT_EQ(raw_codes(*r), previous) << "the last good screen stays";
+    EXPECT_EQ(test::raw_plane_codes(*r), previous) << "the last good screen stays";
   }
   const std::string out = outputs();
   const std::string line = "screen.txt line 4 (homography): has 3 numbers";

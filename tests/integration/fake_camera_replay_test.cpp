@@ -91,28 +91,6 @@ std::vector<Codes> write_recording(const std::string &path, std::uint64_t frames
 
 using Received = test::ReceivedFrame;
 
-// The codes of the raw plane (f32, value = code / (2^bits - 1)): exact after rounding.
-std::optional<Codes> raw_codes(const Received &r) {
-  for (int i = 0; i < r.header.planes_size(); ++i) {
-    const auto &d = r.header.planes(i);
-    if (d.kind() != v1::PLANE_KIND_RAW || d.dtype() != v1::PLANE_DTYPE_F32)
-      continue;
-    const auto &part = r.parts[std::size_t(2 + i)];
-    const std::size_t n = std::size_t(d.width()) * d.height();
-    if (part.size() != n * sizeof(float))
-      return std::nullopt;
-    const double full = double((1u << r.header.pixel_bits()) - 1u);
-    Codes codes(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      float v;
-      std::memcpy(&v, static_cast<const char *>(part.data()) + k * sizeof v, sizeof v);
-      codes[k] = std::uint16_t(std::lround(double(v) * d.scale() * full + d.offset() * full));
-    }
-    return codes;
-  }
-  return std::nullopt;
-}
-
 // polar-fake-camera with exactly `extra` (start_fake_camera() adds a window and a format,
 // which a replay refuses), retried while another fake camera holds the GVCP port (exit 3).
 std::unique_ptr<test::ChildProcess> start_replay_camera(const std::string &serial,
@@ -176,7 +154,7 @@ protected:
       ADD_FAILURE() << "frame id " << h.frame_id() << " is not one the fake camera sends";
       return std::nullopt;
     }
-    const auto codes = raw_codes(r);
+    const auto codes = test::raw_plane_codes(r);
     if (!codes) {
       ADD_FAILURE() << "no f32 raw plane of the right size in frame id " << h.frame_id();
       return std::nullopt;
