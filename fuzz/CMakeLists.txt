@@ -17,6 +17,7 @@ polar_fuzz_target(camera_worker_message_fuzz SOURCES camera_worker_message_fuzz.
 # Security inputs: byte 0 picks an authorised keys file (parse_authorized_keys: roles, Z85
 # keys, names, duplicates) or a CURVE key file (parse_certificate: zcert text, key pairs).
 polar_fuzz_target(authorized_keys_fuzz SOURCES authorized_keys_fuzz.cpp LIBS polar_security)
+polar_fuzz_target(lcd_screen_file_fuzz SOURCES lcd_screen_file_fuzz.cpp LIBS polar_scene)
 # Web requests: an Authorization header and a URL's query -> bearer_token, decode_query and
 # the /api/pixel and /stream.mjpg arguments. The two web sources are compiled in rather than
 # the web layer linked, which would build the whole pipeline in the fuzz tree.

@@ -166,4 +166,17 @@ write("web_query_fuzz", "bad-escape", "Basic dXNlcjpwYXNz\nview=%zz")
 write("web_query_fuzz", "near-miss", "  BEARER t\nx=-1&y=9999999999999999999999&z")
 write("web_query_fuzz", "extra-key", "\nview=composite&fps=5")
 write("web_query_fuzz", "encoded", "Bearer\nx=%30&y=+1&view=%64olp")
+
+# lcd_screen_file_fuzz: the fake camera's screen.txt (tests/fake-camera/README.md).
+SCREEN = "polard-lcd-screen 1\nversion %s\nimage %s\nhomography %s\n"
+write("lcd_screen_file_fuzz", "valid", SCREEN % ("7", "image-003.png", "1.2 0.1 1040 -0.05 1.1 840 1e-05 0 1"))
+write("lcd_screen_file_fuzz", "crlf-no-final-newline",
+      (SCREEN % ("18446744073709551615", "b.png", "1 0 0 0 1 0 0 0 1")).replace("\n", "\r\n").rstrip())
+write("lcd_screen_file_fuzz", "singular", SCREEN % ("1", "a.png", "1 2 3 2 4 6 0 0 1"))
+write("lcd_screen_file_fuzz", "eight-numbers", SCREEN % ("1", "a.png", "1 0 0 0 1 0 0 0"))
+write("lcd_screen_file_fuzz", "dot-name", SCREEN % ("2", ".hidden.png", "1 0 0 0 1 0 0 0 1"))
+write("lcd_screen_file_fuzz", "path-name", SCREEN % ("2", "../x.png", "1 0 0 0 1 0 0 0 1"))
+write("lcd_screen_file_fuzz", "nan", SCREEN % ("3", "a.png", "nan 0 0 0 1 0 0 0 1"))
+write("lcd_screen_file_fuzz", "negative-version", SCREEN % ("-1", "a.png", "1 0 0 0 1 0 0 0 1"))
+write("lcd_screen_file_fuzz", "fifth-line", SCREEN % ("4", "a.png", "1 0 0 0 1 0 0 0 1") + "extra\n")
 print("seeds written under", CORPUS)
