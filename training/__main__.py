@@ -108,8 +108,12 @@ def cmd_resume(a):
 def cmd_finetune(a):
     from . import trainer
     _check_tile(a)
+    if not 0.0 <= a.synthetic_mix < 1.0:
+        sys.exit("--synthetic-mix %g: expected a share in [0, 1)" % a.synthetic_mix)
+    if a.synthetic_mix and not a.recorded:
+        sys.exit("--synthetic-mix needs --recorded (without it the fine-tune is all synthetic)")
     r = _recipe_from(a, recorded=a.recorded or "", val_fraction=a.val_fraction, init=a.init,
-                     camera_serial=a.camera_serial)
+                     camera_serial=a.camera_serial, train_only=a.train_only, synthetic_mix=a.synthetic_mix)
     print(json.dumps(trainer.train(a.out, r, max_minutes=a.max_minutes), indent=1))
 
 
@@ -244,6 +248,11 @@ def main(argv=None):
                                        "(docs/training.md); default synthetic")
     p.add_argument("--val-fraction", type=float, default=0.25)
     p.add_argument("--camera-serial", default="", help="the camera this model is for (provenance)")
+    p.add_argument("--train-only", default="", choices=("", "angle"),
+                   help="'angle': train the angle branch only, S0 stays the starting model's (default: every weight)")
+    p.add_argument("--synthetic-mix", type=float, default=0.0,
+                   help="with --recorded: share of each batch drawn from the synthetic training data (training "
+                        "split), in [0, 1) (default 0)")
     _recipe_args(p, ft)
     p.set_defaults(func=cmd_finetune)
 

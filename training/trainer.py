@@ -54,6 +54,8 @@ class Recipe:
     beta: float = loss_mod.BETA
     dolp_floor: float = loss_mod.DOLP_FLOOR  # L_A ignores pixels whose true DoLP is below this
     train_only: str = ""      # "" = every weight; "angle" = the angle branch only (TRAIN_ONLY)
+    synthetic_mix: float = 0.0  # fine-tuning on recorded frames: share of each batch drawn from the
+    #                             synthetic training data (training split, seed stream r.seed), [0, 1)
 
 
 # Recipe.train_only: which parameters are trained. "angle": the angle branch (ang_*, head_*), the
@@ -126,9 +128,23 @@ def initial_network(r):
     return net, conventions_of(m), "model file %s ('%s', %s)" % (os.path.basename(r.init), m.name, src)
 
 
+def synthetic_count(r):
+    """Samples of each batch drawn from the synthetic training data (0 without recorded frames)."""
+    if not 0.0 <= r.synthetic_mix < 1.0:
+        raise ValueError("synthetic_mix %r: accepted [0, 1)" % r.synthetic_mix)
+    n = int(round(r.synthetic_mix * r.batch)) if r.recorded else 0
+    if n and n >= r.batch:
+        raise ValueError("synthetic_mix %g of a batch of %d leaves no recorded sample" % (r.synthetic_mix, r.batch))
+    return n
+
+
 def training_data_text(r):
     if r.recorded:
-        return describe_recorded(r.recorded) + ", training split (val fraction %.2f)" % r.val_fraction
+        text = describe_recorded(r.recorded) + ", training split (val fraction %.2f)" % r.val_fraction
+        if synthetic_count(r):
+            text += ("; mixed with synthetic data (training/synthetic.py, training split): %d of each batch of %d"
+                     % (synthetic_count(r), r.batch))
+        return text
     photos = sources.photo_paths("train") if r.photos else []
     packages = sorted({p[1] + " (" + p[2] + ")" for p in photos})
     return ("synthetic (training/synthetic.py): S0 from %d photos of %s, training split, and procedural "
@@ -141,7 +157,8 @@ def recipe_text(r, step):
     return ("recipe: %d of %d steps, batch %d, tiles %d, Adam lr %g -> %g over the last %.0f%%, seed %d, "
             "loss gamma %.2f beta %.2f (L1+SSIM on intensity, L2 on the doubled-angle vector where DoLP >= %g)%s"
             % (step, r.steps, r.batch, r.tile, r.lr, r.lr_final, 100 * r.decay_fraction, r.seed, r.gamma, r.beta,
-               r.dolp_floor, "; only the %s branch trained" % r.train_only if r.train_only else ""))
+               r.dolp_floor, "; only the %s branch trained" % r.train_only if r.train_only else "")
+            + ("; synthetic mix %g" % r.synthetic_mix if synthetic_count(r) else ""))
 
 
 def export_model(net, conv, path, name, source, training_data, notes="", camera_serial="", date=None):
@@ -219,6 +236,15 @@ def validate(net, conv, tiles):
             "val_aolp_mae_deg": float(np.mean([q.aolp_mae_deg for q in qs]))}
 
 
+def _mixed(recorded, syn):
+    """A recorded batch followed by synthetic samples; a recorded mask gets ones (train everywhere)
+    for the synthetic samples."""
+    out = {k: np.concatenate([recorded[k], syn[k]]) for k in ("mosaic", "s0", "aolp", "dolp")}
+    if "mask" in recorded:
+        out["mask"] = np.concatenate([recorded["mask"], np.ones_like(syn["s0"])])
+    return out
+
+
 def _atomic_torch_save(obj, path):
     tmp = str(path) + ".tmp"
     torch.save(obj, tmp)
@@ -257,7 +283,8 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
         (out / "recipe.json").write_text(json.dumps(asdict(r), indent=2) + "\n")
     meta = model_meta(conv)
     data = RecordedDataset(r.recorded, "train", r.val_fraction) if r.recorded else None
-    photos = None if r.recorded else (sources.load_photos("train") if r.photos else [])
+    n_syn = synthetic_count(r)
+    photos = None if (r.recorded and not n_syn) else (sources.load_photos("train") if r.photos else [])
     val_tiles = validation_set(r, conv) if r.validate_every > 0 else []
     log = open(out / "log.jsonl", "a")
     progress = None if quiet else Progress(r.steps, step, r.log_every)
@@ -286,7 +313,10 @@ def train(out_dir, recipe=None, resume=False, max_minutes=None, quiet=False):
         for g in opt.param_groups:
             g["lr"] = lr
         if data is not None:
-            b = data.batch(np.random.default_rng([r.seed, step]), r.batch, r.tile, tuple(conv["mosaic_phase"]))
+            b = data.batch(np.random.default_rng([r.seed, step]), r.batch - n_syn, r.tile, tuple(conv["mosaic_phase"]))
+            if n_syn:
+                b = _mixed(b, synthetic.make_batch("train", r.seed, step * n_syn, n_syn, (r.tile, r.tile),
+                                                   photos=photos))
         else:
             b = synthetic.make_batch("train", r.seed, step * r.batch, r.batch, (r.tile, r.tile), photos=photos)
         x = torch.from_numpy(b["mosaic"]) * float(conv["input_scale"])

@@ -178,6 +178,48 @@ class Runs(unittest.TestCase):
         self.assertIn("recorded frames", m.provenance.training_data)
         self.assertFalse(np.array_equal(m.tensors["int.map1.kernel"], init.tensors["int.map1.kernel"]))
 
+    def test_synthetic_mix_fills_part_of_each_recorded_batch(self):
+        from unittest import mock
+        data = self.dir / "recorded-mix"
+        subprocess.run([sys.executable, "-m", "training", "make-recorded", str(data), "--count", "2", "--width", "80",
+                        "--height", "64", "--no-photos"], check=True, cwd=REPO, capture_output=True)
+        init = model_file.ModelFile(name="init", tensors=pfadn_torch.export_tensors(pfadn_torch.random_network(4)),
+                                    provenance=model_file.Provenance(source="unit-test weights"))
+        model_file.save_model_file(init, self.dir / "init-mix.pfadn")
+        seen = []
+        real_loss = loss.pfadn_loss
+
+        def spy_loss(intensity, *args, **kw):
+            seen.append(intensity.shape[0])
+            return real_loss(intensity, *args, **kw)
+        with mock.patch.object(trainer.synthetic, "make_batch", wraps=synthetic.make_batch) as mb, \
+                mock.patch.object(trainer.RecordedDataset, "batch", autospec=True,
+                                  side_effect=recorded.RecordedDataset.batch) as rb, \
+                mock.patch.object(trainer.loss_mod, "pfadn_loss", side_effect=spy_loss):
+            trainer.train(self.dir / "mix", tiny_recipe(steps=2, batch=4, init=str(self.dir / "init-mix.pfadn"),
+                                                        recorded=str(data), synthetic_mix=0.5), quiet=True)
+        self.assertEqual([c.args[3] for c in mb.call_args_list], [2, 2])  # count 2 of each batch of 4
+        self.assertEqual([c.args[2] for c in mb.call_args_list], [0, 2])  # fresh samples every step
+        self.assertEqual([c.args[2] for c in rb.call_args_list], [2, 2])
+        self.assertEqual(seen, [4, 4])
+        m = model_file.load_model_file(self.dir / "mix" / "model.pfadn")
+        self.assertIn("synthetic mix 0.5", m.provenance.notes)
+        self.assertIn("mixed with synthetic data", m.provenance.training_data)
+        self.assertIn("2 of each batch of 4", m.provenance.training_data)
+        # a recorded mask is kept; the synthetic samples train everywhere
+        rec = {k: np.zeros((1, 1, 4, 4), np.float32) for k in ("mosaic", "s0", "aolp", "dolp", "mask")}
+        syn = {k: np.full((2, 1, 4, 4), 0.5, np.float32) for k in ("mosaic", "s0", "aolp", "dolp")}
+        b = trainer._mixed(rec, syn)
+        self.assertEqual(b["mask"].shape, (3, 1, 4, 4))
+        self.assertEqual(float(b["mask"][0].max()), 0.0)
+        self.assertEqual(float(b["mask"][1:].min()), 1.0)
+        self.assertNotIn("mask", trainer._mixed({k: v for k, v in rec.items() if k != "mask"}, syn))
+        for bad in (1.0, -0.1, 0.9):  # 0.9 of 4 rounds to 4: no recorded sample left
+            with self.assertRaises(ValueError):
+                trainer.train(self.dir / ("bad%g" % bad), tiny_recipe(batch=4, recorded=str(data), synthetic_mix=bad,
+                                                                      init=str(self.dir / "init-mix.pfadn")),
+                              quiet=True)
+
     def test_recorded_crops_are_in_the_models_phase(self):
         data = self.dir / "rec"
         for phase in ((1, 0), (0, 1), (1, 1)):
@@ -217,6 +259,26 @@ class Cli(unittest.TestCase):
 
 
 class Acceptance(unittest.TestCase):
+    def test_finetune_train_only_and_synthetic_mix_flags(self):
+        with tempfile.TemporaryDirectory() as d:
+            d = Path(d)
+            subprocess.run([sys.executable, "-m", "training", "make-recorded", str(d / "rec"), "--count", "2",
+                            "--width", "80", "--height", "64", "--no-photos"], check=True, cwd=REPO, capture_output=True)
+            subprocess.run([sys.executable, "-m", "training", "random-model", "-o", str(d / "init.pfadn"), "--seed", "4"],
+                           check=True, cwd=REPO, capture_output=True)
+            base = [sys.executable, "-m", "training", "finetune", "--init", str(d / "init.pfadn"), "--steps", "1",
+                    "--batch", "2", "--tile", "32", "--validate-every", "0", "--no-photos"]
+            subprocess.run(base + [str(d / "ft"), "--recorded", str(d / "rec"), "--train-only", "angle",
+                                   "--synthetic-mix", "0.5"], check=True, cwd=REPO, capture_output=True)
+            recipe = json.loads((d / "ft" / "recipe.json").read_text())
+            self.assertEqual((recipe["train_only"], recipe["synthetic_mix"]), ("angle", 0.5))
+            for extra, message in ((["--recorded", str(d / "rec"), "--synthetic-mix", "1"], "expected a share in [0, 1)"),
+                                   (["--synthetic-mix", "0.5"], "--synthetic-mix needs --recorded"),
+                                   (["--train-only", "intensity"], "invalid choice: 'intensity'")):
+                r = subprocess.run(base + [str(d / "bad")] + extra, cwd=REPO, capture_output=True, text=True)
+                self.assertNotEqual(r.returncode, 0)
+                self.assertIn(message, r.stderr)
+
     def test_issue_bar_for_the_default_model(self):
         from training import evaluate
         row = lambda psnr, aolp: {"s0_psnr_db": (psnr, 0), "aolp_mae_deg_masked": (aolp, 0)}
