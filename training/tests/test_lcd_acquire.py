@@ -65,6 +65,22 @@ def private_network():
     return _NETNS
 
 
+def start_polard(root, serial, processes):
+    """polard for camera `serial` (bilinear, ephemeral ports), config in `root`; appended to
+    `processes` before it is waited for, so the caller's teardown closes it. (Child, control
+    endpoint) once it streams; RuntimeError with its output otherwise."""
+    from bench_child import Child
+    config = Path(root) / (serial + ".conf")
+    config.write_text("[camera]\nserial = %s\nlost_after_s = 2\n[demosaic]\nmethod = bilinear\nthreads = 2\n"
+                      "[publish]\nendpoint = tcp://127.0.0.1:*\n[control]\nendpoint = tcp://127.0.0.1:*\n" % serial)
+    daemon = Child([str(POLARD), "--config", str(config)])
+    processes.append(daemon)
+    m = daemon.wait_for(r"control on ([^\s,]+)", 30)
+    if not m or not daemon.wait_for("streaming", 30):
+        raise RuntimeError("polard did not start streaming:\n" + daemon.output())
+    return daemon, m.group(1)
+
+
 class PosePlanTest(unittest.TestCase):
     SCREEN = (960, 600)
 
@@ -578,7 +594,7 @@ class AcquireIntegrationTest(unittest.TestCase):
         missing = [str(b) for b in (FAKE_CAMERA, POLARD, POLARCTL) if not b.is_file()]
         if missing:
             raise unittest.SkipTest("not built (POLAR_BUILD_DIR=%s): %s" % (BUILD, ", ".join(missing)))
-        from bench_child import Child, start_fake_camera
+        from bench_child import start_fake_camera
         cls.netns = private_network()
         cls.tmp = tempfile.TemporaryDirectory(prefix="lcd-acquire-test-")
         cls.root = Path(cls.tmp.name)
@@ -597,16 +613,7 @@ class AcquireIntegrationTest(unittest.TestCase):
             if not cam:
                 raise RuntimeError(why)
             cls.processes.append(cam)
-            config = cls.root / (cls.serial + ".conf")
-            config.write_text("[camera]\nserial = %s\nlost_after_s = 2\n[demosaic]\nmethod = bilinear\nthreads = 2\n"
-                              "[publish]\nendpoint = tcp://127.0.0.1:*\n[control]\nendpoint = tcp://127.0.0.1:*\n"
-                              % cls.serial)
-            cls.daemon = Child([str(POLARD), "--config", str(config)])
-            cls.processes.append(cls.daemon)
-            m = cls.daemon.wait_for(r"control on ([^\s,]+)", 30)
-            if not m or not cls.daemon.wait_for("streaming", 30):
-                raise RuntimeError("polard did not start streaming:\n" + cls.daemon.output())
-            cls.endpoint = m.group(1)
+            cls.daemon, cls.endpoint = start_polard(cls.root, cls.serial, cls.processes)
             cls.polard = polard_control.Polard(endpoint=cls.endpoint, polarctl=str(POLARCTL))
         except Exception:
             cls.tearDownClass()

@@ -37,7 +37,7 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(REPO / "bench"))
 from test_lcd_acquire import (BUILD, FAKE_CAMERA, POLARCTL, POLARD, PYTHON, fake_camera_has_lcd,  # noqa: E402
-                              private_network)
+                              private_network, start_polard)
 from training.lcd import session as sess  # noqa: E402
 
 POLAR_SYNTH = BUILD / "scene/polar-synth"
@@ -87,7 +87,7 @@ class LcdChainTest(unittest.TestCase):
         why = missing()
         if why:
             raise unittest.SkipTest(why)
-        from bench_child import Child, start_fake_camera
+        from bench_child import start_fake_camera
         private_network()
         cls.tmp = tempfile.TemporaryDirectory(prefix="lcd-chain-")
         cls.root = Path(cls.tmp.name)
@@ -104,16 +104,7 @@ class LcdChainTest(unittest.TestCase):
             if not cam:
                 raise RuntimeError(why)
             cls.processes.append(cam)
-            config = cls.root / (cls.serial + ".conf")
-            config.write_text("[camera]\nserial = %s\nlost_after_s = 2\n[demosaic]\nmethod = bilinear\nthreads = 2\n"
-                              "[publish]\nendpoint = tcp://127.0.0.1:*\n[control]\nendpoint = tcp://127.0.0.1:*\n"
-                              % cls.serial)
-            daemon = Child([str(POLARD), "--config", str(config)])
-            cls.processes.append(daemon)
-            m = daemon.wait_for(r"control on ([^\s,]+)", 30)
-            if not m or not daemon.wait_for("streaming", 30):
-                raise RuntimeError("polard did not start streaming:\n" + daemon.output())
-            endpoint = m.group(1)
+            _, endpoint = start_polard(cls.root, cls.serial, cls.processes)
             cls.session = cls.root / "session"
             settings = dict(PHYSICS, polariser_offsets_deg=OFFSETS, noise=True, seed=CAMERA_SEED)
             t0 = time.monotonic()
