@@ -161,7 +161,7 @@ def main():
                     help="polariser offsets of the 0/45/90/135 filters, deg (README: offsets with d0 = -d90 and "
                          "d45 = -d135 only scale S1/S2 and leave the AoLP nearly unbiased)")
     ap.add_argument("--crosstalk", type=float, default=0.05)
-    ap.add_argument("--gamma", type=float, default=1.8, help="screen response p^G (the contract's default is 2.2)")
+    ap.add_argument("--gamma", type=float, default=1.8, help="screen response p^G (the fake camera's default is 2.2)")
     ap.add_argument("--alpha", type=float, default=30.0)
     ap.add_argument("--black", type=float, default=0.02)
     ap.add_argument("--gain", type=float, default=0.8)
