@@ -2,8 +2,6 @@
 // implementation), the bytes equal what went in, deflated; bad names refused.
 #include <gtest/gtest.h>
 
-#include <archive.h>
-#include <archive_entry.h>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -11,6 +9,7 @@
 #include <unistd.h>
 
 #include "child_process.h"
+#include "unzipped_files.h"
 #include "views/zip_archive.h"
 
 namespace polar::views {
@@ -30,37 +29,13 @@ EncodedFiles some_files() {
           {"empty.txt", {}}};
 }
 
-struct ReadFree {
-  void operator()(archive *a) const { archive_read_free(a); }
-};
-
-// (path, bytes) of every entry, in order, read by libarchive.
-EncodedFiles read_back(const std::vector<std::uint8_t> &zip) {
-  std::unique_ptr<archive, ReadFree> a(archive_read_new());
-  archive_read_support_format_zip(a.get());
-  EXPECT_EQ(archive_read_open_memory(a.get(), zip.data(), zip.size()), ARCHIVE_OK) << archive_error_string(a.get());
-  EncodedFiles out;
-  archive_entry *e = nullptr;
-  while (archive_read_next_header(a.get(), &e) == ARCHIVE_OK) {
-    std::vector<std::uint8_t> bytes;
-    std::uint8_t buffer[8192];
-    la_ssize_t n;
-    while ((n = archive_read_data(a.get(), buffer, sizeof buffer)) > 0)
-      bytes.insert(bytes.end(), buffer, buffer + n);
-    EXPECT_EQ(n, 0) << archive_error_string(a.get());
-    EXPECT_EQ(archive_entry_filetype(e), AE_IFREG);
-    out.emplace_back(archive_entry_pathname(e), std::move(bytes));
-  }
-  return out;
-}
-
 TEST(ZipArchive, LibarchiveReadsBackEveryFile) {
   const EncodedFiles files = some_files();
   auto zip = zip_archive(files, "polard-SIM-0001-42");
   ASSERT_TRUE(zip.ok()) << zip.message();
   ASSERT_GE(zip->size(), 4u);
   EXPECT_EQ(std::string(zip->begin(), zip->begin() + 4), std::string("PK\x03\x04", 4));
-  const EncodedFiles back = read_back(*zip);
+  const EncodedFiles back = test::unzipped_files(*zip);
   ASSERT_EQ(back.size(), files.size());
   for (std::size_t i = 0; i < files.size(); ++i) {
     EXPECT_EQ(back[i].first, "polard-SIM-0001-42/" + files[i].first);
@@ -108,7 +83,7 @@ TEST(ZipArchive, PythonZipfileReadsItDeflated) {
 TEST(ZipArchive, AnEmptyListIsAnEmptyZip) {
   auto zip = zip_archive({}, "nothing");
   ASSERT_TRUE(zip.ok()) << zip.message();
-  EXPECT_TRUE(read_back(*zip).empty());
+  EXPECT_TRUE(test::unzipped_files(*zip).empty());
 }
 
 TEST(ZipArchive, BadNamesAreRefusedAndNamed) {

@@ -3,8 +3,6 @@
 // confidence planes in /snapshot.zip when polard's config computes them.
 #include <gtest/gtest.h>
 
-#include <archive.h>
-#include <archive_entry.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include <chrono>
@@ -20,6 +18,7 @@
 #include "demosaic/confidence_planes.h"
 #include "demosaic/demosaic_factory.h"
 #include "kernels/kernel_set.h"
+#include "unzipped_files.h"
 #include "web/view_tap.h"
 
 namespace polar::web {
@@ -242,28 +241,6 @@ TEST(ViewTapTest, SnapshotOfTheNextFrameOneAtATime) {
   EXPECT_FALSE(outcomes[1].error.empty());
 }
 
-struct ReadFree {
-  void operator()(archive *a) const { archive_read_free(a); }
-};
-
-// (path, bytes) of every entry of a zip, read back by libarchive.
-views::EncodedFiles unzip(const std::vector<std::uint8_t> &zip) {
-  std::unique_ptr<archive, ReadFree> a(archive_read_new());
-  archive_read_support_format_zip(a.get());
-  EXPECT_EQ(archive_read_open_memory(a.get(), zip.data(), zip.size()), ARCHIVE_OK) << archive_error_string(a.get());
-  views::EncodedFiles out;
-  archive_entry *e = nullptr;
-  while (archive_read_next_header(a.get(), &e) == ARCHIVE_OK) {
-    std::vector<std::uint8_t> bytes;
-    std::uint8_t buffer[8192];
-    la_ssize_t n;
-    while ((n = archive_read_data(a.get(), buffer, sizeof buffer)) > 0)
-      bytes.insert(bytes.end(), buffer, buffer + n);
-    out.emplace_back(archive_entry_pathname(e), std::move(bytes));
-  }
-  return out;
-}
-
 const std::vector<std::uint8_t> *entry(const views::EncodedFiles &files, const std::string &name) {
   for (const auto &[path, bytes] : files)
     if (path == name)
@@ -315,7 +292,7 @@ TEST(ViewTapTest, SnapshotZipHoldsTheConfidencePlanesWhenTheConfigComputesThem) 
     std::unique_lock lock(m);
     ASSERT_TRUE(cv.wait_for(lock, 20s, [&] { return outcome.has_value(); }));
     ASSERT_EQ(outcome->kind, SnapshotOutcome::Kind::Made) << outcome->error;
-    const auto files = unzip(outcome->zip);
+    const auto files = test::unzipped_files(outcome->zip);
     const auto *validity = entry(files, "polard-TAP1-12/validity.png");
     const auto *sigma = entry(files, "polard-TAP1-12/aolp_sigma.tiff");
     ASSERT_NE(entry(files, "polard-TAP1-12/intensity.tiff"), nullptr);
