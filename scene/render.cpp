@@ -57,39 +57,8 @@ struct RowBuffers {
   StokesRow stokes() { return StokesRow{s0.data(), dolp.data(), cos2a.data(), sin2a.data()}; }
 };
 
-// One delivered mosaic row from its polarization, noise included.
-void mosaic_row(RowBuffers &b, const float *cos_weight, const float *sin_weight, const Exposure &exposure,
-                const SensorRegion &region, int y, std::uint64_t frame, int n, float *out) {
-  const float half_scale = 0.5f * exposure.scale;
-  const float *s0 = b.s0.data();
-  const float *dolp = b.dolp.data();
-  const float *c2 = b.cos2a.data();
-  const float *s2 = b.sin2a.data();
-  if (!exposure.noise) {
-    for (int i = 0; i < n; ++i) {
-      const float v = half_scale * s0[i] * (1.0f + dolp[i] * (cos_weight[i] * c2[i] + sin_weight[i] * s2[i]));
-      out[i] = std::clamp(v, 0.0f, 1.0f);
-    }
-    return;
-  }
-  const NoiseModel &nm = *exposure.noise;
-  const PixelNoise rng(nm.seed, frame);
-  const int sy = region.sensor_y(y);
-  float *noise = b.noise.data();
-  for (int i = 0; i < n; ++i)
-    noise[i] = rng.normal(region.sensor_x(i), sy);
-  const float f = nm.full_scale_electrons;
-  const float inv_f = 1.0f / f;
-  const float read2 = nm.read_noise_electrons * nm.read_noise_electrons;
-  for (int i = 0; i < n; ++i) {
-    const float v = half_scale * s0[i] * (1.0f + dolp[i] * (cos_weight[i] * c2[i] + sin_weight[i] * s2[i]));
-    const float sigma = fast::sqrt_nonnegative(std::max(v, 0.0f) * f + read2) * inv_f;
-    out[i] = std::clamp(v + sigma * noise[i], 0.0f, 1.0f);
-  }
-}
-
-// The crosstalk path (rarely used, so kept apart from mosaic_row's): the noise-free
-// exposed value of each pixel first, then crosstalk, noise and clamping.
+// The noise-free exposed value of each pixel of a delivered row. Without crosstalk,
+// finish_row follows at once (mosaic_row); with it, on the mixed neighbours.
 void clean_row(const RowBuffers &b, const float *cos_weight, const float *sin_weight, const Exposure &exposure, int n,
                float *out) {
   const float half_scale = 0.5f * exposure.scale;
@@ -116,9 +85,10 @@ void crosstalk_row(const ImageF &clean, float c, int y, float *out) {
   }
 }
 
-// Noise and clamping of a row of noise-free exposed values (as mosaic_row does).
-void finish_row(const float *v, const Exposure &exposure, const SensorRegion &region, int y, std::uint64_t frame,
-                int n, float *out) {
+// Noise and clamping of a row of noise-free exposed values; `v` may be `out`. The noise of
+// the whole row is drawn first (a loop the compiler vectorises apart from the arithmetic).
+void finish_row(const float *v, std::vector<float> &noise, const Exposure &exposure, const SensorRegion &region, int y,
+                std::uint64_t frame, int n, float *out) {
   if (!exposure.noise) {
     for (int i = 0; i < n; ++i)
       out[i] = std::clamp(v[i], 0.0f, 1.0f);
@@ -127,13 +97,23 @@ void finish_row(const float *v, const Exposure &exposure, const SensorRegion &re
   const NoiseModel &nm = *exposure.noise;
   const PixelNoise rng(nm.seed, frame);
   const int sy = region.sensor_y(y);
+  noise.resize(std::size_t(n));
+  for (int i = 0; i < n; ++i)
+    noise[std::size_t(i)] = rng.normal(region.sensor_x(i), sy);
   const float f = nm.full_scale_electrons;
   const float inv_f = 1.0f / f;
   const float read2 = nm.read_noise_electrons * nm.read_noise_electrons;
   for (int i = 0; i < n; ++i) {
     const float sigma = fast::sqrt_nonnegative(std::max(v[i], 0.0f) * f + read2) * inv_f;
-    out[i] = std::clamp(v[i] + sigma * rng.normal(region.sensor_x(i), sy), 0.0f, 1.0f);
+    out[i] = std::clamp(v[i] + sigma * noise[std::size_t(i)], 0.0f, 1.0f);
   }
+}
+
+// One delivered mosaic row from its polarization, noise included.
+void mosaic_row(RowBuffers &b, const float *cos_weight, const float *sin_weight, const Exposure &exposure,
+                const SensorRegion &region, int y, std::uint64_t frame, int n, float *out) {
+  clean_row(b, cos_weight, sin_weight, exposure, n, out);
+  finish_row(out, b.noise, exposure, region, y, frame, n, out);
 }
 
 void truth_row(const RowBuffers &b, int n, float *s0, float *aolp, float *dolp) {
@@ -179,10 +159,10 @@ void finish_with_crosstalk(const ImageF &clean, const Exposure &exposure, const 
                            std::uint64_t frame, int threads, ImageF &mosaic) {
   const int w = clean.width();
   for_row_bands(clean.height(), threads, [&](int y_begin, int y_end) {
-    std::vector<float> mixed(static_cast<std::size_t>(w));
+    std::vector<float> mixed(static_cast<std::size_t>(w)), noise;
     for (int y = y_begin; y < y_end; ++y) {
       crosstalk_row(clean, exposure.imperfections.crosstalk, y, mixed.data());
-      finish_row(mixed.data(), exposure, region, y, frame, w, mosaic.row(y));
+      finish_row(mixed.data(), noise, exposure, region, y, frame, w, mosaic.row(y));
     }
   });
 }
